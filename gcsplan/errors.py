@@ -1,0 +1,68 @@
+"""The gcsplan error tree.
+
+::
+
+    GcsplanError
+    ├── MissionFileError (ValueError)      bad or unreadable mission file / field
+    ├── PlanningError
+    │   └── NoPathFoundError               the planner reported a failure status
+    ├── VerificationError                  an independent check rejected a result
+    ├── ExportError                        a file could not be written or read back
+    └── UploadError (RuntimeError)         talking to a vehicle failed
+        ├── VehicleNotFoundError           no autopilot answered within the timeout
+        └── ReadbackMismatchError          what the vehicle holds differs from what was sent
+
+Every message says where the problem is, what was found and what was expected.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+
+class GcsplanError(Exception):
+    """Root of every error gcsplan raises on purpose."""
+
+
+class MissionFileError(GcsplanError, ValueError):
+    """A mission file is unreadable or one of its fields is invalid."""
+
+
+class PlanningError(GcsplanError):
+    """Planning could not produce a trajectory."""
+
+
+class NoPathFoundError(PlanningError):
+    """The planner ended with a failure status; ``result`` holds the details."""
+
+    def __init__(self, message: str, result: Any = None) -> None:
+        super().__init__(message)
+        self.result = result
+
+
+class VerificationError(GcsplanError):
+    """An independent verifier rejected a trajectory or mission."""
+
+
+class ExportError(GcsplanError):
+    """An output file could not be produced."""
+
+
+class UploadError(GcsplanError, RuntimeError):
+    """Uploading to, or reading back from, a vehicle failed.
+
+    ``vehicle_state`` says what the vehicle's mission is now (for example
+    ``"unchanged"``, ``"undefined: upload again"``).
+    """
+
+    def __init__(self, message: str, vehicle_state: str = "unknown") -> None:
+        super().__init__(message)
+        self.vehicle_state = vehicle_state
+
+
+class VehicleNotFoundError(UploadError):
+    """No autopilot was seen on the link within the timeout."""
+
+
+class ReadbackMismatchError(UploadError):
+    """The mission read back from the vehicle differs from the one sent."""

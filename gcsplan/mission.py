@@ -1,0 +1,285 @@
+"""Mission files: the frozen input types and :func:`load_mission`, which validates every field.
+
+The only module that imports yaml. Errors name the file, the field path, the value and what is
+expected, e.g. ``missions/x.yaml: no_fly_zones[2].radius_m must be > 0, got -3``.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from gcsplan.errors import MissionFileError
+from gcsplan.planner.search import PlannerConfig
+
+HEADING_REFERENCES = ("true", "grid")
+
+PLANNER_KEYS: dict[str, type] = {
+    "mode": str,
+    "primitive_length_m": float,
+    "cell_m": float,
+    "n_headings": int,
+    "collision_step_m": float,
+    "output_step_m": float,
+    "heuristic_weight": float,
+    "connect_distance_m": float,
+    "node_limit": int,
+    "region_margin_m": float,
+    "curvature_fractions": list,
+    "time_budget_s": float,
+}
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class GeoPose:
+    """A geodetic point with a compass heading (deg, 0 = north, clockwise)."""
+
+    lat_deg: float
+    lon_deg: float
+    heading_deg: float
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class NoFlyZone:
+    """A circular no-fly zone: centre and true radius (the safety margin is added by the planner)."""
+
+    name: str
+    lat_deg: float
+    lon_deg: float
+    radius_m: float
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class AircraftLimits:
+    """Minimum turn radius and cruise speed."""
+
+    min_turn_radius_m: float
+    cruise_speed_m_s: float
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Mission:
+    """A validated mission file."""
+
+    name: str
+    source: str
+    heading_reference: str
+    start: GeoPose
+    goal: GeoPose
+    altitude_m: float
+    aircraft: AircraftLimits
+    safety_margin_m: float
+    zones: tuple[NoFlyZone, ...]
+    planner: PlannerConfig
+    planner_overrides: tuple[tuple[str, Any], ...] = ()
+    earth_radius_m: float = 6_371_000.0
+    description: str = ""
+    export: tuple[tuple[str, Any], ...] = field(default=())
+
+
+class _Reader:
+    """Field-path aware checks that raise :class:`MissionFileError`."""
+
+    def __init__(self, source: str) -> None:
+        self.source = source
+
+    def fail(self, path: str, message: str) -> MissionFileError:
+        return MissionFileError(f"{self.source}: {path} {message}")
+
+    def mapping(self, value: object, path: str, allowed: set[str], required: set[str]) -> Mapping[str, Any]:
+        if not isinstance(value, Mapping):
+            raise self.fail(path, f"must be a mapping, got {_show(value)}")
+        for key in value:
+            if not isinstance(key, str) or key not in allowed:
+                expected = ", ".join(sorted(allowed))
+                raise self.fail(_join(path, str(key)), f"is not a known key (expected one of: {expected})")
+        for key in sorted(required):
+            if key not in value:
+                raise self.fail(_join(path, key), "is required")
+        return value
+
+    def number(
+        self, value: object, path: str, *, gt: float | None = None, ge: float | None = None,
+        lt: float | None = None, le: float | None = None,
+    ) -> float:
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise self.fail(path, f"must be a number, got {_show(value)}")
+        v = float(value)
+        if not math.isfinite(v):
+            raise self.fail(path, f"must be finite, got {_show(value)}")
+        if gt is not None and not v > gt:
+            raise self.fail(path, f"must be > {gt:g}, got {_show(value)}")
+        if ge is not None and not v >= ge:
+            raise self.fail(path, f"must be >= {ge:g}, got {_show(value)}")
+        if lt is not None and not v < lt:
+            raise self.fail(path, f"must be < {lt:g}, got {_show(value)}")
+        if le is not None and not v <= le:
+            raise self.fail(path, f"must be <= {le:g}, got {_show(value)}")
+        return v
+
+    def integer(self, value: object, path: str, *, ge: int) -> int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise self.fail(path, f"must be a whole number, got {_show(value)}")
+        if value < ge:
+            raise self.fail(path, f"must be >= {ge}, got {_show(value)}")
+        return int(value)
+
+    def string(self, value: object, path: str, choices: tuple[str, ...] | None = None) -> str:
+        if not isinstance(value, str) or not value.strip():
+            raise self.fail(path, f"must be a non-empty string, got {_show(value)}")
+        if choices is not None and value not in choices:
+            raise self.fail(path, f"must be one of {', '.join(choices)}, got {_show(value)}")
+        return value
+
+    def geo_pose(self, value: object, path: str) -> GeoPose:
+        m = self.mapping(value, path, {"lat_deg", "lon_deg", "heading_deg"}, {"lat_deg", "lon_deg", "heading_deg"})
+        return GeoPose(
+            lat_deg=self.number(m["lat_deg"], f"{path}.lat_deg", ge=-90.0, le=90.0),
+            lon_deg=self.number(m["lon_deg"], f"{path}.lon_deg", ge=-180.0, le=180.0),
+            heading_deg=self.number(m["heading_deg"], f"{path}.heading_deg", ge=0.0, lt=360.0),
+        )
+
+
+def _join(path: str, key: str) -> str:
+    return f"{path}.{key}" if path else key
+
+
+def _show(value: object) -> str:
+    if isinstance(value, str):
+        return repr(value)
+    if value is None:
+        return "nothing (null)"
+    if isinstance(value, Mapping):
+        return "a mapping"
+    if isinstance(value, list):
+        return "a list"
+    return str(value)
+
+
+TOP_KEYS = {
+    "name", "description", "heading_reference", "start", "goal", "altitude_m", "aircraft",
+    "safety_margin_m", "no_fly_zones", "planner", "earth_radius_m", "export",
+}
+TOP_REQUIRED = {"start", "goal", "altitude_m", "aircraft", "safety_margin_m"}
+
+
+def parse_mission(data: object, source: str) -> Mission:
+    """Validate already-parsed YAML ``data``; ``source`` names the file in error messages."""
+    rd = _Reader(source)
+    top = rd.mapping(data, "", TOP_KEYS, TOP_REQUIRED)
+    stem = Path(source).stem if source else "mission"
+    name = rd.string(top.get("name", stem), "name")
+    if any(c in name for c in "/\\\0") or name in (".", ".."):
+        raise rd.fail("name", f"must be usable as a folder name (no '/' or '\\'), got {name!r}")
+    description = str(top.get("description", "") or "")
+    ref = rd.string(top.get("heading_reference", "true"), "heading_reference", HEADING_REFERENCES)
+    start = rd.geo_pose(top["start"], "start")
+    goal = rd.geo_pose(top["goal"], "goal")
+    altitude_m = rd.number(top["altitude_m"], "altitude_m", gt=0.0, le=100_000.0)
+    ac = rd.mapping(top["aircraft"], "aircraft", {"min_turn_radius_m", "cruise_speed_m_s"},
+                    {"min_turn_radius_m", "cruise_speed_m_s"})
+    aircraft = AircraftLimits(
+        min_turn_radius_m=rd.number(ac["min_turn_radius_m"], "aircraft.min_turn_radius_m", gt=0.0),
+        cruise_speed_m_s=rd.number(ac["cruise_speed_m_s"], "aircraft.cruise_speed_m_s", gt=0.0),
+    )
+    margin = rd.number(top["safety_margin_m"], "safety_margin_m", ge=0.0)
+    earth = rd.number(top.get("earth_radius_m", 6_371_000.0), "earth_radius_m", ge=6.0e6, le=6.5e6)
+
+    raw_zones = top.get("no_fly_zones", [])
+    if raw_zones is None:
+        raw_zones = []
+    if not isinstance(raw_zones, list):
+        raise rd.fail("no_fly_zones", f"must be a list, got {_show(raw_zones)}")
+    zones: list[NoFlyZone] = []
+    seen: dict[str, int] = {}
+    for i, z in enumerate(raw_zones):
+        p = f"no_fly_zones[{i}]"
+        zm = rd.mapping(z, p, {"name", "lat_deg", "lon_deg", "radius_m"}, {"name", "lat_deg", "lon_deg", "radius_m"})
+        zname = rd.string(zm["name"], f"{p}.name")
+        if zname in seen:
+            raise rd.fail(f"{p}.name", f"must be unique, got {zname!r} (also no_fly_zones[{seen[zname]}].name)")
+        seen[zname] = i
+        zones.append(
+            NoFlyZone(
+                name=zname,
+                lat_deg=rd.number(zm["lat_deg"], f"{p}.lat_deg", ge=-90.0, le=90.0),
+                lon_deg=rd.number(zm["lon_deg"], f"{p}.lon_deg", ge=-180.0, le=180.0),
+                radius_m=rd.number(zm["radius_m"], f"{p}.radius_m", gt=0.0),
+            )
+        )
+
+    raw_planner = top.get("planner", {}) or {}
+    pm = rd.mapping(raw_planner, "planner", set(PLANNER_KEYS), set())
+    overrides: dict[str, Any] = {}
+    for key, kind in PLANNER_KEYS.items():
+        if key not in pm:
+            continue
+        p = f"planner.{key}"
+        v = pm[key]
+        if kind is float:
+            overrides[key] = rd.number(v, p)
+        elif kind is int:
+            overrides[key] = rd.integer(v, p, ge=1)
+        elif kind is str:
+            overrides[key] = rd.string(v, p, ("paper", "optimize"))
+        else:
+            if not isinstance(v, list) or not v:
+                raise rd.fail(p, f"must be a non-empty list of numbers, got {_show(v)}")
+            overrides[key] = tuple(rd.number(x, f"{p}[{j}]", ge=-1.0, le=1.0) for j, x in enumerate(v))
+    config = PlannerConfig.for_radius(aircraft.min_turn_radius_m, **overrides)
+    for fld, value, reason in config.problems(aircraft.min_turn_radius_m):
+        raise rd.fail(f"planner.{fld}", f"{reason}, got {_show(value)}")
+
+    raw_export = top.get("export", {}) or {}
+    if not isinstance(raw_export, Mapping):
+        raise rd.fail("export", f"must be a mapping, got {_show(raw_export)}")
+
+    return Mission(
+        name=name,
+        source=source,
+        heading_reference=ref,
+        start=start,
+        goal=goal,
+        altitude_m=altitude_m,
+        aircraft=aircraft,
+        safety_margin_m=margin,
+        zones=tuple(zones),
+        planner=config,
+        planner_overrides=tuple(sorted(overrides.items())),
+        earth_radius_m=earth,
+        description=description,
+        export=tuple(sorted(raw_export.items())),
+    )
+
+
+def load_mission(path: str | os.PathLike[str]) -> Mission:
+    """Read and validate a mission YAML file.
+
+    Raises
+    ------
+    MissionFileError
+        When the file cannot be read or parsed, or any field is invalid.
+    """
+    source = str(path)
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise MissionFileError(f"{source}: no such file") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise MissionFileError(f"{source}: cannot read: {exc}") from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
+        problem = getattr(exc, "problem", None) or str(exc)
+        raise MissionFileError(f"{source}: not valid YAML{where}: {problem}") from None
+    if data is None:
+        raise MissionFileError(f"{source}: the file is empty; expected a mission mapping")
+    return parse_mission(data, source)

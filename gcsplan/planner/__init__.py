@@ -1,0 +1,1 @@
+"""The planner: a Cartesian plane in metres; it never sees latitude, longitude, YAML or MAVLink."""

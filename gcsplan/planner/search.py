@@ -1,0 +1,324 @@
+"""Weighted kinematic A* with a Dubins heuristic and a Dubins terminal connection (paper §3).
+
+The search works in a plane (metres, ENU yaw). :func:`plan_path` takes a :class:`PlanningProblem`
+and a :class:`PlannerConfig` and returns a :class:`SearchResult` whose ``status`` is a
+:class:`PlanStatus`; expected failures are statuses, never exceptions.
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from gcsplan.planner import _kernels as _k
+from gcsplan.planner.collision import CircleObstacles, Region
+from gcsplan.planner.dubins import WORDS, DubinsPath
+from gcsplan.planner.state_space import Pose2, Segment
+from gcsplan.units import FloatArray
+
+#: the paper's curvature levels, as fractions of 1/R_min, in the order children are pushed (Eq. 17)
+PAPER_CURVATURE_FRACTIONS: tuple[float, ...] = (-1.0, -2.0 / 3.0, -1.0 / 3.0, 0.0, 1.0 / 3.0, 2.0 / 3.0, 1.0)
+
+#: paper §4.1 proportions of length-like settings to the minimum turn radius (90 km there)
+PRIMITIVE_LENGTH_PER_RADIUS = 12.0 / 90.0
+CELL_PER_RADIUS = 5.0 / 90.0
+OUTPUT_STEP_PER_RADIUS = 2.0 / 90.0
+CONNECT_DISTANCE_PER_RADIUS = 180.0 / 90.0
+REGION_MARGIN_PER_RADIUS = 120.0 / 90.0
+COLLISION_STEP_PER_RADIUS = 0.8 / 90.0
+
+
+class PlanStatus(enum.Enum):
+    """Outcome of a search; the value is the status string of trajectory.json."""
+
+    SOLVED = "solved"
+    START_IN_ZONE = "start_in_zone"
+    GOAL_IN_ZONE = "goal_in_zone"
+    OPEN_EXHAUSTED = "open_exhausted"
+    NODE_LIMIT = "node_limit"
+    TIME_LIMIT = "time_limit"
+    INFEASIBLE = "infeasible"
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Zone:
+    """A circular no-fly zone in the local plane: centre, true radius, name."""
+
+    name: str
+    x_m: float
+    y_m: float
+    radius_m: float
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class PlannerConfig:
+    """Search settings (paper §4.1). Use :meth:`for_radius` for defaults scaled to an aircraft."""
+
+    primitive_length_m: float
+    cell_m: float
+    n_headings: int = 72
+    collision_step_m: float
+    output_step_m: float
+    heuristic_weight: float = 1.25
+    connect_distance_m: float
+    node_limit: int = 500_000
+    region_margin_m: float
+    curvature_fractions: tuple[float, ...] = PAPER_CURVATURE_FRACTIONS
+    g_tolerance_m: float = 1e-6
+    mode: str = "paper"
+    time_budget_s: float = 0.5
+
+    @classmethod
+    def for_radius(cls, min_turn_radius_m: float, **overrides: object) -> PlannerConfig:
+        """Paper defaults with every length-like value scaled by ``min_turn_radius_m`` (design.md §2)."""
+        r = float(min_turn_radius_m)
+        base: dict[str, object] = {
+            "primitive_length_m": PRIMITIVE_LENGTH_PER_RADIUS * r,
+            "cell_m": CELL_PER_RADIUS * r,
+            "collision_step_m": COLLISION_STEP_PER_RADIUS * r,
+            "output_step_m": OUTPUT_STEP_PER_RADIUS * r,
+            "connect_distance_m": CONNECT_DISTANCE_PER_RADIUS * r,
+            "region_margin_m": REGION_MARGIN_PER_RADIUS * r,
+        }
+        base.update(overrides)
+        return cls(**base)  # type: ignore[arg-type]
+
+    def problems(self, min_turn_radius_m: float) -> list[tuple[str, object, str]]:
+        """Settings that cannot work, as (field, value, reason); empty when the config is usable."""
+        out: list[tuple[str, object, str]] = []
+        r = min_turn_radius_m
+        for name in ("primitive_length_m", "cell_m", "collision_step_m", "output_step_m", "connect_distance_m"):
+            v = getattr(self, name)
+            if not (isinstance(v, float | int) and math.isfinite(v) and v > 0):
+                out.append((name, v, "must be a finite number > 0"))
+        if not (math.isfinite(self.region_margin_m) and self.region_margin_m >= 0):
+            out.append(("region_margin_m", self.region_margin_m, "must be >= 0"))
+        if not (math.isfinite(self.heuristic_weight) and self.heuristic_weight >= 1.0):
+            out.append(("heuristic_weight", self.heuristic_weight, "must be >= 1 (1 = plain A*)"))
+        if self.n_headings < 4:
+            out.append(("n_headings", self.n_headings, "must be >= 4"))
+        if self.node_limit < 1:
+            out.append(("node_limit", self.node_limit, "must be >= 1"))
+        if self.mode not in ("paper", "optimize"):
+            out.append(("mode", self.mode, "must be 'paper' or 'optimize'"))
+        if not (math.isfinite(self.time_budget_s) and self.time_budget_s > 0):
+            out.append(("time_budget_s", self.time_budget_s, "must be > 0"))
+        fr = self.curvature_fractions
+        if not fr or any(not (-1.0 <= f <= 1.0) for f in fr) or len(set(fr)) != len(fr):
+            out.append(("curvature_fractions", list(fr), "must be distinct values in [-1, 1]"))
+        elif max(abs(f) for f in fr) == 0.0:
+            out.append(("curvature_fractions", list(fr), "needs at least one turning level"))
+        if out:
+            return out
+        bin_rad = 2.0 * math.pi / self.n_headings
+        max_turn_rad = self.primitive_length_m / r * max(abs(f) for f in fr)
+        if max_turn_rad < bin_rad:
+            out.append((
+                "primitive_length_m", self.primitive_length_m,
+                f"its largest heading change ({math.degrees(max_turn_rad):.3g} deg at R_min {r:g} m) is "
+                f"smaller than one heading bin ({math.degrees(bin_rad):.3g} deg = 360/n_headings), so every "
+                f"turn collapses into the straight child's cell; use primitive_length_m >= "
+                f"{bin_rad * r / max(abs(f) for f in fr):.6g} or more n_headings",
+            ))
+        if self.primitive_length_m < self.cell_m:
+            out.append((
+                "primitive_length_m", self.primitive_length_m,
+                f"shorter than one grid cell (cell_m = {self.cell_m:g}): children land in their parent's "
+                f"cell and are pruned as duplicates; use primitive_length_m >= cell_m",
+            ))
+        if self.connect_distance_m < self.primitive_length_m:
+            out.append((
+                "connect_distance_m", self.connect_distance_m,
+                f"smaller than one primitive ({self.primitive_length_m:g} m): the search can step over the "
+                f"connection region without ever entering it",
+            ))
+        return out
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class PlanningProblem:
+    """Start and goal poses, zones, safety margin and the minimum turn radius, all in the local plane."""
+
+    start: Pose2
+    goal: Pose2
+    zones: tuple[Zone, ...]
+    margin_m: float
+    min_turn_radius_m: float
+
+    def region(self, region_margin_m: float) -> Region:
+        """The rectangular search region of Eq. 11."""
+        xs = [self.start.x_m, self.goal.x_m]
+        ys = [self.start.y_m, self.goal.y_m]
+        for z in self.zones:
+            r = z.radius_m + self.margin_m
+            xs += [z.x_m - r, z.x_m + r]
+            ys += [z.y_m - r, z.y_m + r]
+        b = region_margin_m
+        return Region(min(xs) - b, max(xs) + b, min(ys) - b, max(ys) + b)
+
+    def obstacles(self, region_margin_m: float) -> CircleObstacles:
+        """The collision model for this problem."""
+        centers = np.array([[z.x_m, z.y_m] for z in self.zones], dtype=np.float64).reshape(-1, 2)
+        radii = np.array([z.radius_m for z in self.zones], dtype=np.float64)
+        return CircleObstacles(centers, radii, self.margin_m, self.region(region_margin_m))
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class SearchTrace:
+    """Per expanded node: pose, g, h, f and the OPEN size when it was popped. Arrays of shape (E,)."""
+
+    x_m: FloatArray
+    y_m: FloatArray
+    yaw_rad: FloatArray
+    g_m: FloatArray
+    h_m: FloatArray
+    f_m: FloatArray
+    open_size: FloatArray
+
+    @classmethod
+    def empty(cls) -> SearchTrace:
+        """A trace with no expansions."""
+        z = np.zeros(0)
+        return cls(x_m=z, y_m=z, yaw_rad=z, g_m=z, h_m=z, f_m=z, open_size=z)
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class SearchResult:
+    """What :func:`plan_path` found: status, the exact segments (search part then Dubins) and counters."""
+
+    status: PlanStatus
+    failure_reason: str = ""
+    segments: tuple[Segment, ...] = ()
+    dubins_word: str = ""
+    expanded_nodes: int = 0
+    generated_nodes: int = 0
+    open_size_at_end: int = 0
+    planning_time_s: float = 0.0
+    trace: SearchTrace = field(default_factory=SearchTrace.empty)
+    zones_involved: tuple[str, ...] = ()
+
+
+def _zone_containing(obstacles: CircleObstacles, zones: tuple[Zone, ...], pose: Pose2) -> str | None:
+    for z, r_eff in zip(zones, obstacles.inflated_radii_m, strict=True):
+        d = math.hypot(pose.x_m - z.x_m, pose.y_m - z.y_m)
+        if d <= r_eff:
+            return (
+                f"'{z.name}' ({d:.1f} m from its centre; radius_m {z.radius_m:g} + safety margin "
+                f"{obstacles.margin_m:g} = {r_eff:g} m)"
+            )
+    return None
+
+
+def initial_failure(problem: PlanningProblem, config: PlannerConfig) -> SearchResult | None:
+    """Start or goal inside an inflated zone (Eq. 12): the failure found at initialisation, or None."""
+    obstacles = problem.obstacles(config.region_margin_m)
+    for status, pose, what in (
+        (PlanStatus.START_IN_ZONE, problem.start, "start"),
+        (PlanStatus.GOAL_IN_ZONE, problem.goal, "goal"),
+    ):
+        inside = _zone_containing(obstacles, problem.zones, pose)
+        if inside is not None:
+            name = inside.split("'")[1]
+            return SearchResult(
+                status=status,
+                failure_reason=f"{what} is inside no-fly zone {inside}; move the {what} or shrink the zone",
+                zones_involved=(name,),
+            )
+    return None
+
+
+def plan_path(problem: PlanningProblem, config: PlannerConfig) -> SearchResult:
+    """Run the paper's weighted kinematic A* (Eq. 15-26) on ``problem``.
+
+    Children are generated with the curvatures ``config.curvature_fractions / R_min`` in that order,
+    checked exactly against the inflated zones and the region, pruned on the (cell, heading) key
+    of Eq. 15 with the strict rule of Eq. 16, and pushed with f = g + w·h (Eq. 24). A popped node
+    whose g exceeds its key's best is discarded; an expanded node within ``connect_distance_m`` of
+    the goal tries the shortest Dubins path to the goal pose and the search ends when it is free.
+    """
+    t0 = time.perf_counter()
+    early = initial_failure(problem, config)
+    if early is not None:
+        return early
+    obstacles = problem.obstacles(config.region_margin_m)
+    r = problem.min_turn_radius_m
+    curv = np.array(config.curvature_fractions, dtype=np.float64) / r
+    out = _k.weighted_astar(
+        np.array(problem.start, dtype=np.float64),
+        np.array(problem.goal, dtype=np.float64),
+        r,
+        config.primitive_length_m,
+        curv,
+        config.cell_m,
+        config.n_headings,
+        obstacles.region.as_array(),
+        obstacles._zx,
+        obstacles._zy,
+        obstacles.inflated_radii_m,
+        config.heuristic_weight,
+        config.connect_distance_m,
+        config.node_limit,
+        config.g_tolerance_m,
+    )
+    (status_code, final, word, params, nx, ny, nyaw, _ng, npar, nprim, trace, generated, open_end) = out
+    elapsed = time.perf_counter() - t0
+    tr = SearchTrace(
+        x_m=trace[:, 1], y_m=trace[:, 2], yaw_rad=trace[:, 3], g_m=trace[:, 4],
+        h_m=trace[:, 5], f_m=trace[:, 6], open_size=trace[:, 7],
+    )
+    common = {
+        "expanded_nodes": int(trace.shape[0]),
+        "generated_nodes": int(generated),
+        "open_size_at_end": int(open_end),
+        "planning_time_s": elapsed,
+        "trace": tr,
+    }
+    if status_code == _k.ST_OPEN_EXHAUSTED:
+        return SearchResult(
+            status=PlanStatus.OPEN_EXHAUSTED,
+            failure_reason=(
+                f"the search exhausted OPEN after {trace.shape[0]} expansions: no chain of primitives "
+                f"reaches a collision-free Dubins connection inside the search region"
+            ),
+            **common,  # type: ignore[arg-type]
+        )
+    if status_code == _k.ST_NODE_LIMIT:
+        return SearchResult(
+            status=PlanStatus.NODE_LIMIT,
+            failure_reason=(
+                f"node limit reached: {generated} nodes generated (planner.node_limit = "
+                f"{config.node_limit}) without a collision-free Dubins connection"
+            ),
+            **common,  # type: ignore[arg-type]
+        )
+    # backtrack the parent chain
+    chain = []
+    n = int(final)
+    while npar[n] >= 0:
+        chain.append(n)
+        n = int(npar[n])
+    chain.reverse()
+    segments: list[Segment] = []
+    for node in chain:
+        p = int(npar[node])
+        segments.append(
+            Segment(
+                start=Pose2(float(nx[p]), float(ny[p]), float(nyaw[p])),
+                curvature_1pm=float(curv[nprim[node]]),
+                length_m=config.primitive_length_m,
+                source="search",
+            )
+        )
+    last = Pose2(float(nx[final]), float(ny[final]), float(nyaw[final]))
+    dpath = DubinsPath(last, WORDS[int(word)], (params[0] * r, params[1] * r, params[2] * r), r)
+    segments.extend(dpath.segments("dubins"))
+    return SearchResult(
+        status=PlanStatus.SOLVED,
+        segments=tuple(segments),
+        dubins_word=dpath.word,
+        **common,  # type: ignore[arg-type]
+    )
