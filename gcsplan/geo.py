@@ -79,3 +79,16 @@ class LocalFrame:
         """
         yaw = self.true_heading_to_grid_yaw_rad(lat_deg=lat_deg, lon_deg=lon_deg, heading_deg=0.0)
         return -math.degrees(wrap_to_pi(math.pi / 2 - yaw))
+
+    def grid_yaw_to_true_heading_deg_array(self, east_m: FloatArray, north_m: FloatArray, yaw_rad: FloatArray
+                                           ) -> FloatArray:
+        """Vectorised :meth:`grid_yaw_to_true_heading_deg`; arrays of shape (N,) in and out."""
+        e = np.asarray(east_m, dtype=np.float64)
+        n = np.asarray(north_m, dtype=np.float64)
+        c = np.cos(np.asarray(yaw_rad, dtype=np.float64))
+        s = np.sin(np.asarray(yaw_rad, dtype=np.float64))
+        lat0, lon0 = self.to_geodetic(e - c, n - s)
+        lat1, lon1 = self.to_geodetic(e + c, n + s)
+        az, _, _ = self._geod.inv(lon0, lat0, lon1, lat1)
+        out: FloatArray = np.mod(np.asarray(az, dtype=np.float64), 360.0)
+        return out

@@ -32,7 +32,7 @@ REGION_MARGIN_PER_RADIUS = 120.0 / 90.0
 COLLISION_STEP_PER_RADIUS = 0.8 / 90.0
 
 
-class PlanStatus(enum.Enum):
+class PlanStatus(str, enum.Enum):
     """Outcome of a search; the value is the status string of trajectory.json."""
 
     SOLVED = "solved"
@@ -42,6 +42,7 @@ class PlanStatus(enum.Enum):
     NODE_LIMIT = "node_limit"
     TIME_LIMIT = "time_limit"
     INFEASIBLE = "infeasible"
+    VERIFICATION_FAILED = "verification_failed"
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

@@ -1,0 +1,7 @@
+"""``python -m gcsplan``."""
+
+import sys
+
+from gcsplan.cli import main
+
+sys.exit(main())

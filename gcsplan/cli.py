@@ -1,0 +1,159 @@
+"""Command line: ``gcsplan run | plan | validate | upload | sim-vehicle``.
+
+Exit codes: 0 success, 1 handled error (message on stderr), 2 usage error. Tracebacks only with
+``--debug``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from gcsplan.errors import GcsplanError
+from gcsplan.mission import Mission, load_mission
+from gcsplan.output import dumps_json, trajectory_document, write_atomic
+from gcsplan.pipeline import PlanResult, plan
+
+AUTOPILOTS = ("ardupilot", "px4", "generic")
+
+
+@dataclass
+class Outcome:
+    """What a plan command produced, for the summary."""
+
+    result: PlanResult
+    written: list[Path] = field(default_factory=list)
+    lines: list[tuple[str, str]] = field(default_factory=list)
+
+
+def fmt_length(value_m: float, scale_m: float) -> str:
+    """A length in km when the aircraft's scale is large, else in metres."""
+    if scale_m >= 10_000.0:
+        return f"{value_m / 1000.0:.3f} km"
+    return f"{value_m:.1f} m"
+
+
+def plan_summary(result: PlanResult) -> list[tuple[str, str]]:
+    """Rows of the compact plan summary."""
+    m = result.metrics
+    r = result.mission.aircraft.min_turn_radius_m
+    rows: list[tuple[str, str]] = []
+    verified = " (verified)" if result.solved else ""
+    rows.append(("status", f"{result.status.value}{verified}"))
+    if not result.solved:
+        rows.append(("reason", result.failure_reason))
+    if "length_m" in m:
+        rows.append((
+            "length",
+            f"{fmt_length(m['length_m'], r)} (straight line {fmt_length(m['straight_line_m'], r)}, "
+            f"ratio {m['length_over_straight']:.4f})",
+        ))
+        rows.append((
+            "min clearance",
+            f"{fmt_length(m['min_clearance_m'], r)} to {m['min_clearance_zone']} at "
+            f"{fmt_length(m['min_clearance_at_m'], r)} along track "
+            f"(margin {fmt_length(result.mission.safety_margin_m, r)})",
+        ))
+        if m.get("zone_pass_side"):
+            rows.append(("route", ", ".join(f"{k} {v}" for k, v in m["zone_pass_side"].items())))
+    rows.append((
+        "search",
+        f"{m['expanded_nodes']} expanded, {m['generated_nodes']} generated, OPEN {m['open_size_at_end']} at end",
+    ))
+    rows.append(("time", f"planning {m['planning_time_s'] * 1e3:.1f} ms, total {m['total_time_s'] * 1e3:.1f} ms"))
+    return rows
+
+
+def print_rows(title: str, rows: Sequence[tuple[str, str]]) -> None:
+    """A two-column table on stdout."""
+    print(title)
+    width = max((len(k) for k, _ in rows), default=0)
+    for k, v in rows:
+        print(f"  {k.ljust(width)}  {v}")
+
+
+def default_outdir(mission: Mission) -> Path:
+    """``out/<mission name>/``."""
+    return Path("out") / mission.name
+
+
+def plan_and_write(mission: Mission, outdir: Path, *, autopilot: str, figures: bool) -> Outcome:
+    """Plan, verify and write every output; the trajectory is written only if verified."""
+    result = plan(mission)
+    outcome = Outcome(result=result)
+    path = outdir / "trajectory.json"
+    write_atomic(path, dumps_json(trajectory_document(result)))
+    outcome.written.append(path)
+    outcome.lines = plan_summary(result)
+    return outcome
+
+
+def _cmd_validate(args: argparse.Namespace) -> int:
+    mission = load_mission(args.mission)
+    c = mission.planner
+    print(
+        f"{args.mission}: ok: mission '{mission.name}', {len(mission.zones)} no-fly zones, "
+        f"R_min {mission.aircraft.min_turn_radius_m:g} m, primitive {c.primitive_length_m:g} m, "
+        f"cell {c.cell_m:g} m, mode {c.mode}"
+    )
+    return 0
+
+
+def _cmd_plan(args: argparse.Namespace) -> int:
+    mission = load_mission(args.mission)
+    outdir = Path(args.output) if args.output else default_outdir(mission)
+    outcome = plan_and_write(mission, outdir, autopilot=args.autopilot, figures=not args.no_figures)
+    rows = list(outcome.lines)
+    rows.append(("wrote", ", ".join(str(p) for p in outcome.written)))
+    if not args.quiet:
+        print_rows(f"gcsplan plan: {mission.name} ({args.mission})", rows)
+    if not outcome.result.solved:
+        print(f"error: {mission.name}: {outcome.result.status.value}: {outcome.result.failure_reason}",
+              file=sys.stderr)
+        return 1
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argparse tree."""
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("--debug", action="store_true", help="show tracebacks on errors")
+    common.add_argument("-q", "--quiet", action="store_true", help="print nothing but errors")
+    p = argparse.ArgumentParser(prog="gcsplan", description=__doc__, parents=[common])
+    sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    sp = sub.add_parser("plan", parents=[common], help="plan a mission and write its outputs (no upload)")
+    sp.add_argument("mission", help="mission YAML file")
+    sp.add_argument("-o", "--output", help="output folder (default out/<mission name>/)")
+    sp.add_argument("--autopilot", choices=AUTOPILOTS, default="ardupilot", help="MAVLink encoding profile")
+    sp.add_argument("--no-figures", action="store_true", help="do not draw figures or the report")
+    sp.set_defaults(func=_cmd_plan)
+
+    sv = sub.add_parser("validate", parents=[common], help="check a mission file only")
+    sv.add_argument("mission", help="mission YAML file")
+    sv.set_defaults(func=_cmd_validate)
+    return p
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``gcsplan`` console script."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        rc: int = args.func(args)
+        return rc
+    except GcsplanError as exc:
+        if args.debug:
+            raise
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print("error: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

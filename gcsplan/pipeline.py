@@ -1,0 +1,176 @@
+"""The one place that joins mission, local frame, planner and verifier (like OMPL's SimpleSetup)."""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from gcsplan.errors import NoPathFoundError
+from gcsplan.geo import LocalFrame
+from gcsplan.mission import Mission
+from gcsplan.planner.search import PlannerConfig, PlanningProblem, PlanStatus, SearchResult, Zone, plan_path
+from gcsplan.planner.state_space import Pose2
+from gcsplan.trajectory import Trajectory
+from gcsplan.units import heading_deg_to_yaw_rad
+from gcsplan.verify import VerificationReport, ZoneCheck, verify_trajectory
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class PlanResult:
+    """Everything a plan produced: status, the verified trajectory (or None), metrics and the search."""
+
+    mission: Mission
+    frame: LocalFrame
+    problem: PlanningProblem
+    config: PlannerConfig
+    status: PlanStatus
+    failure_reason: str
+    search: SearchResult
+    trajectory: Trajectory | None
+    verification: VerificationReport | None
+    metrics: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def solved(self) -> bool:
+        """True when a verified trajectory exists."""
+        return self.status is PlanStatus.SOLVED
+
+    def raise_for_status(self) -> None:
+        """Raise :class:`NoPathFoundError` unless solved."""
+        if not self.solved:
+            raise NoPathFoundError(f"{self.mission.name}: {self.status.value}: {self.failure_reason}", self)
+
+
+def local_frame(mission: Mission) -> LocalFrame:
+    """The azimuthal equidistant frame centred on the mission start."""
+    return LocalFrame(mission.start.lat_deg, mission.start.lon_deg, mission.earth_radius_m)
+
+
+def heading_to_yaw_rad(mission: Mission, frame: LocalFrame, *, lat_deg: float, lon_deg: float, heading_deg: float
+                       ) -> float:
+    """A mission heading (compass, in the file's reference) as local ENU yaw."""
+    if mission.heading_reference == "grid":
+        return heading_deg_to_yaw_rad(heading_deg)
+    return frame.true_heading_to_grid_yaw_rad(lat_deg=lat_deg, lon_deg=lon_deg, heading_deg=heading_deg)
+
+
+def build_problem(mission: Mission, frame: LocalFrame | None = None) -> tuple[LocalFrame, PlanningProblem]:
+    """Project the mission into its local frame."""
+    frame = frame or local_frame(mission)
+    lats = np.array([mission.start.lat_deg, mission.goal.lat_deg] + [z.lat_deg for z in mission.zones])
+    lons = np.array([mission.start.lon_deg, mission.goal.lon_deg] + [z.lon_deg for z in mission.zones])
+    e, n = frame.to_local(lat_deg=lats, lon_deg=lons)
+    s, g = mission.start, mission.goal
+    start = Pose2(float(e[0]), float(n[0]),
+                  heading_to_yaw_rad(mission, frame, lat_deg=s.lat_deg, lon_deg=s.lon_deg, heading_deg=s.heading_deg))
+    goal = Pose2(float(e[1]), float(n[1]),
+                 heading_to_yaw_rad(mission, frame, lat_deg=g.lat_deg, lon_deg=g.lon_deg, heading_deg=g.heading_deg))
+    zones = tuple(
+        Zone(name=z.name, x_m=float(e[i + 2]), y_m=float(n[i + 2]), radius_m=z.radius_m)
+        for i, z in enumerate(mission.zones)
+    )
+    problem = PlanningProblem(
+        start=start, goal=goal, zones=zones, margin_m=mission.safety_margin_m,
+        min_turn_radius_m=mission.aircraft.min_turn_radius_m,
+    )
+    return frame, problem
+
+
+def verify(problem: PlanningProblem, config: PlannerConfig, trajectory: Trajectory) -> VerificationReport:
+    """Run the independent verifier on a trajectory for ``problem``."""
+    reg = problem.region(config.region_margin_m)
+    return verify_trajectory(
+        trajectory,
+        start=problem.start,
+        goal=problem.goal,
+        zones=[ZoneCheck(name=z.name, x_m=z.x_m, y_m=z.y_m, radius_m=z.radius_m) for z in problem.zones],
+        margin_m=problem.margin_m,
+        min_turn_radius_m=problem.min_turn_radius_m,
+        region=(reg.x_min_m, reg.x_max_m, reg.y_min_m, reg.y_max_m),
+    )
+
+
+def run_search(problem: PlanningProblem, config: PlannerConfig) -> SearchResult:
+    """Dispatch on ``config.mode``: the paper's search, or the improvement mode when available."""
+    if config.mode == "optimize":
+        try:
+            from gcsplan.planner.optimize import plan_optimized
+        except ImportError:  # pragma: no cover - the optimize mode ships with the package
+            return plan_path(problem, config)
+        return plan_optimized(problem, config)
+    return plan_path(problem, config)
+
+
+def plan(mission: Mission) -> PlanResult:
+    """Plan, verify and measure a mission. Failures are statuses on the result, not exceptions."""
+    t0 = time.perf_counter()
+    frame, problem = build_problem(mission)
+    config = mission.planner
+    search = run_search(problem, config)
+    trajectory: Trajectory | None = None
+    report: VerificationReport | None = None
+    status = search.status
+    reason = search.failure_reason
+    if search.status is PlanStatus.SOLVED:
+        trajectory = Trajectory(search.segments)
+        t1 = time.perf_counter()
+        report = verify(problem, config, trajectory)
+        verify_time = time.perf_counter() - t1
+        if not report.ok:
+            status = PlanStatus.VERIFICATION_FAILED
+            reason = "the independent verifier rejected the trajectory: " + "; ".join(report.problems)
+    else:
+        verify_time = 0.0
+    metrics = compute_metrics(mission, problem, config, search, trajectory, report)
+    metrics["verify_time_s"] = verify_time
+    metrics["total_time_s"] = time.perf_counter() - t0
+    return PlanResult(
+        mission=mission, frame=frame, problem=problem, config=config, status=status, failure_reason=reason,
+        search=search, trajectory=trajectory if status is PlanStatus.SOLVED else None,
+        verification=report, metrics=metrics,
+    )
+
+
+def compute_metrics(
+    mission: Mission, problem: PlanningProblem, config: PlannerConfig, search: SearchResult,
+    trajectory: Trajectory | None, report: VerificationReport | None,
+) -> dict[str, Any]:
+    """The metrics block of trajectory.json (design.md §4)."""
+    straight = math.hypot(problem.goal.x_m - problem.start.x_m, problem.goal.y_m - problem.start.y_m)
+    m: dict[str, Any] = {
+        "straight_line_m": straight,
+        "expanded_nodes": search.expanded_nodes,
+        "generated_nodes": search.generated_nodes,
+        "open_size_at_end": search.open_size_at_end,
+        "planning_time_s": search.planning_time_s,
+    }
+    if trajectory is not None and report is not None:
+        samples = trajectory.sample(config.output_step_m)
+        poly = float(np.hypot(np.diff(samples[:, 1]), np.diff(samples[:, 2])).sum())
+        n_search = sum(1 for s in trajectory.segments if s.source == "search")
+        m.update({
+            "length_m": trajectory.length_m,
+            "polyline_length_m": poly,
+            "flight_time_s": trajectory.length_m / mission.aircraft.cruise_speed_m_s,
+            "length_over_straight": trajectory.length_m / straight if straight > 0 else math.inf,
+            "search_length_m": sum(s.length_m for s in trajectory.segments if s.source == "search"),
+            "dubins_length_m": sum(s.length_m for s in trajectory.segments if s.source == "dubins"),
+            "dubins_word": search.dubins_word,
+            "n_primitives": n_search,
+            "min_clearance_m": report.min_clearance_m,
+            "min_clearance_at_m": report.min_clearance_at_m,
+            "min_clearance_zone": report.min_clearance_zone,
+            "zone_min_clearance_m": report.zone_min_clearance_m,
+            "zone_min_clearance_at_m": report.zone_min_clearance_at_m,
+            "zone_pass_side": report.zone_pass_side,
+            "max_abs_curvature_1pm": report.max_abs_curvature_1pm,
+            "max_curvature_ratio": report.max_abs_curvature_1pm * problem.min_turn_radius_m,
+            "goal_position_error_m": report.goal_position_error_m,
+            "goal_yaw_error_rad": report.goal_yaw_error_rad,
+            "verified": report.ok,
+        })
+    return m

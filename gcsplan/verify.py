@@ -1,0 +1,241 @@
+"""Independent verification of a trajectory: continuity, curvature, end poses and exact clearance.
+
+This module deliberately shares no geometry code with the search (it does not import the planner's
+kernels, collision model or propagation): it recomputes every segment end and every closest point
+with its own closed forms, and cross-checks the closed-form clearance against dense sampling.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from gcsplan.trajectory import Trajectory
+from gcsplan.units import FloatArray
+
+POSITION_TOL_M = 1e-3
+YAW_TOL_RAD = 1e-6
+CURVATURE_REL_TOL = 1e-9
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class ZoneCheck:
+    """A circular zone as the verifier sees it (local plane)."""
+
+    name: str
+    x_m: float
+    y_m: float
+    radius_m: float
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class VerificationReport:
+    """Result of :func:`verify_trajectory`; ``ok`` is True only when ``problems`` is empty."""
+
+    ok: bool
+    problems: tuple[str, ...]
+    min_clearance_m: float
+    min_clearance_at_m: float
+    min_clearance_zone: str
+    zone_min_clearance_m: dict[str, float] = field(default_factory=dict)
+    zone_min_clearance_at_m: dict[str, float] = field(default_factory=dict)
+    zone_pass_side: dict[str, str] = field(default_factory=dict)
+    max_abs_curvature_1pm: float = 0.0
+    max_position_gap_m: float = 0.0
+    max_yaw_gap_rad: float = 0.0
+    start_position_error_m: float = 0.0
+    start_yaw_error_rad: float = 0.0
+    goal_position_error_m: float = 0.0
+    goal_yaw_error_rad: float = 0.0
+    sampled_min_clearance_m: float = math.inf
+
+
+def _wrap(a: float) -> float:
+    return (a + math.pi) % (2 * math.pi) - math.pi
+
+
+def _end(x: float, y: float, yaw: float, k: float, length: float) -> tuple[float, float, float]:
+    if k == 0.0:
+        return x + length * math.cos(yaw), y + length * math.sin(yaw), yaw
+    # chord form: independent of the propagation formula used by the planner
+    dpsi = k * length
+    chord = 2.0 * math.sin(dpsi / 2.0) / k
+    mid = yaw + dpsi / 2.0
+    return x + chord * math.cos(mid), y + chord * math.sin(mid), yaw + dpsi
+
+
+def _closest(x: float, y: float, yaw: float, k: float, length: float, cx: FloatArray, cy: FloatArray
+             ) -> tuple[FloatArray, FloatArray]:
+    """Distance from each centre to the segment and the arc length of the closest point."""
+    if k == 0.0:
+        ux, uy = math.cos(yaw), math.sin(yaw)
+        t = np.clip((cx - x) * ux + (cy - y) * uy, 0.0, length)
+        return np.hypot(cx - (x + t * ux), cy - (y + t * uy)), t
+    r = 1.0 / abs(k)
+    side = 1.0 if k > 0 else -1.0
+    ox = x - side * r * math.sin(yaw)
+    oy = y + side * r * math.cos(yaw)
+    # angle travelled along the arc to reach the radial line through each centre
+    a0 = math.atan2(y - oy, x - ox)
+    ac = np.arctan2(cy - oy, cx - ox)
+    travel = np.mod(side * (ac - a0), 2 * math.pi)  # in [0, 2pi)
+    sweep = abs(k) * length
+    dc = np.hypot(cx - ox, cy - oy)
+    on_arc = travel <= sweep
+    d_arc = np.abs(dc - r)
+    ex, ey, _ = _end(x, y, yaw, k, length)
+    d0 = np.hypot(cx - x, cy - y)
+    d1 = np.hypot(cx - ex, cy - ey)
+    d_end = np.minimum(d0, d1)
+    s_end = np.where(d0 <= d1, 0.0, length)
+    dist = np.where(on_arc, np.minimum(d_arc, d_end), d_end)
+    s = np.where(on_arc & (d_arc <= d_end), travel * r, s_end)
+    return dist, s
+
+
+_OCTANTS = ("N", "NE", "E", "SE", "S", "SW", "W", "NW")
+
+
+def verify_trajectory(
+    trajectory: Trajectory,
+    *,
+    start: Sequence[float],
+    goal: Sequence[float],
+    zones: Sequence[ZoneCheck],
+    margin_m: float,
+    min_turn_radius_m: float,
+    region: Sequence[float] | None = None,
+    sample_step_m: float | None = None,
+) -> VerificationReport:
+    """Check ``trajectory`` against the problem it was planned for.
+
+    Parameters
+    ----------
+    start, goal : (x_m, y_m, yaw_rad)
+        The required end poses.
+    zones : sequence of ZoneCheck
+        True zone radii; clearance must be strictly greater than ``margin_m`` everywhere.
+    region : (x_min_m, x_max_m, y_min_m, y_max_m), optional
+        When given, the dense samples must lie inside it.
+    sample_step_m : float, optional
+        Step of the dense cross-check (default: min turn radius / 200).
+    """
+    problems: list[str] = []
+    segs = trajectory.segments
+    scale = max(1.0, max(abs(v) for v in (*start[:2], *goal[:2])))
+    pos_tol = POSITION_TOL_M * max(1.0, scale / 1e5)
+
+    # continuity and curvature, recomputed with the chord formula
+    max_gap = 0.0
+    max_yaw_gap = 0.0
+    kmax = 0.0
+    klim = 1.0 / min_turn_radius_m
+    yaw_run = segs[0].start.yaw_rad
+    for i, sg in enumerate(segs):
+        x, y, yaw = sg.start
+        k = sg.curvature_1pm
+        kmax = max(kmax, abs(k))
+        if abs(k) > klim * (1.0 + CURVATURE_REL_TOL):
+            problems.append(f"segment {i}: |curvature| {abs(k):.6g} 1/m exceeds 1/R_min = {klim:.6g} 1/m")
+        if not sg.length_m > 0:
+            problems.append(f"segment {i}: length_m {sg.length_m} is not > 0")
+        if i:
+            gap = math.hypot(x - px, y - py)
+            ygap = abs(_wrap(yaw - pyaw))
+            max_gap = max(max_gap, gap)
+            max_yaw_gap = max(max_yaw_gap, ygap)
+            if gap > pos_tol:
+                problems.append(f"segment {i}: starts {gap:.6g} m from the end of segment {i - 1}")
+            if ygap > YAW_TOL_RAD:
+                problems.append(f"segment {i}: yaw jumps by {math.degrees(ygap):.6g} deg")
+        px, py, pyaw = _end(x, y, yaw, k, sg.length_m)
+        yaw_run = pyaw
+
+    s0 = segs[0].start
+    e_start = math.hypot(s0.x_m - start[0], s0.y_m - start[1])
+    y_start = abs(_wrap(s0.yaw_rad - start[2]))
+    e_goal = math.hypot(px - goal[0], py - goal[1])
+    y_goal = abs(_wrap(yaw_run - goal[2]))
+    if e_start > pos_tol or y_start > YAW_TOL_RAD:
+        problems.append(f"start pose missed by {e_start:.6g} m / {math.degrees(y_start):.6g} deg")
+    if e_goal > pos_tol or y_goal > YAW_TOL_RAD:
+        problems.append(f"goal pose missed by {e_goal:.6g} m / {math.degrees(y_goal):.6g} deg")
+
+    # exact clearance
+    names = [z.name for z in zones]
+    cx = np.array([z.x_m for z in zones], dtype=np.float64)
+    cy = np.array([z.y_m for z in zones], dtype=np.float64)
+    rr = np.array([z.radius_m for z in zones], dtype=np.float64)
+    best = np.full(len(zones), math.inf)
+    best_at = np.zeros(len(zones))
+    best_xy = np.zeros((len(zones), 2))
+    s_base = 0.0
+    for sg in segs:
+        if len(zones) == 0:
+            break
+        x, y, yaw = sg.start
+        d, s = _closest(x, y, yaw, sg.curvature_1pm, sg.length_m, cx, cy)
+        clr = d - rr
+        better = clr < best
+        if better.any():
+            best[better] = clr[better]
+            best_at[better] = s_base + s[better]
+        s_base += sg.length_m
+    zone_min = {n: float(v) for n, v in zip(names, best, strict=True)}
+    zone_at = {n: float(v) for n, v in zip(names, best_at, strict=True)}
+    if len(zones):
+        pts = trajectory.sample_at(best_at)
+        best_xy = pts[:, 1:3]
+        j = int(np.argmin(best))
+        min_clr, min_at, min_zone = float(best[j]), float(best_at[j]), names[j]
+    else:
+        min_clr, min_at, min_zone = math.inf, 0.0, ""
+    sides = {}
+    for i, n in enumerate(names):
+        ang = math.degrees(math.atan2(best_xy[i, 0] - cx[i], best_xy[i, 1] - cy[i])) % 360.0
+        sides[n] = _OCTANTS[int(((ang + 22.5) % 360.0) // 45.0)]
+    for n in names:
+        if not zone_min[n] > margin_m:
+            problems.append(
+                f"clearance to zone '{n}' is {zone_min[n]:.3f} m at s = {zone_at[n]:.1f} m, "
+                f"required > {margin_m:g} m"
+            )
+
+    # dense cross-check of the closed form (and of the region)
+    step = sample_step_m if sample_step_m is not None else min_turn_radius_m / 200.0
+    samples = trajectory.sample(step)
+    sampled_min = math.inf
+    if len(zones):
+        dd = np.hypot(samples[:, 1, None] - cx[None, :], samples[:, 2, None] - cy[None, :]) - rr[None, :]
+        sampled_min = float(dd.min())
+        if sampled_min < min_clr - 1e-6 * max(1.0, abs(min_clr)):
+            problems.append(
+                f"dense samples find clearance {sampled_min:.6g} m below the closed-form minimum {min_clr:.6g} m"
+            )
+    if region is not None:
+        x0, x1, y0, y1 = region
+        out = (samples[:, 1] < x0) | (samples[:, 1] > x1) | (samples[:, 2] < y0) | (samples[:, 2] > y1)
+        if out.any():
+            problems.append(f"{int(out.sum())} samples leave the search region")
+
+    return VerificationReport(
+        ok=not problems,
+        problems=tuple(problems),
+        min_clearance_m=min_clr,
+        min_clearance_at_m=min_at,
+        min_clearance_zone=min_zone,
+        zone_min_clearance_m=zone_min,
+        zone_min_clearance_at_m=zone_at,
+        zone_pass_side=sides,
+        max_abs_curvature_1pm=kmax,
+        max_position_gap_m=max_gap,
+        max_yaw_gap_rad=max_yaw_gap,
+        start_position_error_m=e_start,
+        start_yaw_error_rad=y_start,
+        goal_position_error_m=e_goal,
+        goal_yaw_error_rad=y_goal,
+        sampled_min_clearance_m=sampled_min,
+    )
