@@ -12,7 +12,15 @@ import numpy as np
 from gcsplan.errors import NoPathFoundError
 from gcsplan.geo import LocalFrame
 from gcsplan.mission import Mission
-from gcsplan.planner.search import PlannerConfig, PlanningProblem, PlanStatus, SearchResult, Zone, plan_path
+from gcsplan.planner.search import (
+    PlannerConfig,
+    PlanningProblem,
+    PlanStatus,
+    SearchProgress,
+    SearchResult,
+    Zone,
+    plan_path,
+)
 from gcsplan.planner.state_space import Pose2
 from gcsplan.trajectory import Trajectory
 from gcsplan.units import heading_deg_to_yaw_rad
@@ -94,23 +102,25 @@ def verify(problem: PlanningProblem, config: PlannerConfig, trajectory: Trajecto
     )
 
 
-def run_search(problem: PlanningProblem, config: PlannerConfig) -> SearchResult:
-    """Dispatch on ``config.mode``: the paper's search, or the improvement mode when available."""
+def run_search(problem: PlanningProblem, config: PlannerConfig, progress: SearchProgress | None = None
+               ) -> SearchResult:
+    """Dispatch on ``config.mode``: the paper's search, or the improvement mode."""
     if config.mode == "optimize":
-        try:
-            from gcsplan.planner.optimize import plan_optimized
-        except ImportError:  # pragma: no cover - the optimize mode ships with the package
-            return plan_path(problem, config)
-        return plan_optimized(problem, config)
-    return plan_path(problem, config)
+        from gcsplan.planner.optimize import plan_optimized
+
+        return plan_optimized(problem, config, progress)
+    return plan_path(problem, config, progress)
 
 
-def plan(mission: Mission) -> PlanResult:
-    """Plan, verify and measure a mission. Failures are statuses on the result, not exceptions."""
+def plan(mission: Mission, progress: SearchProgress | None = None) -> PlanResult:
+    """Plan, verify and measure a mission. Failures are statuses on the result, not exceptions.
+
+    ``progress`` (optional) is shared with the running search so another thread can display it.
+    """
     t0 = time.perf_counter()
     frame, problem = build_problem(mission)
     config = mission.planner
-    search = run_search(problem, config)
+    search = run_search(problem, config, progress)
     trajectory: Trajectory | None = None
     report: VerificationReport | None = None
     status = search.status

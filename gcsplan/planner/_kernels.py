@@ -30,6 +30,15 @@ WORD_SIGNS = np.array(
 ST_SOLVED = 0
 ST_OPEN_EXHAUSTED = 1
 ST_NODE_LIMIT = 2
+ST_CANCELLED = 3
+
+# slots of the shared progress array (written by the kernel, read by another thread)
+PR_EXPANDED = 0
+PR_GENERATED = 1
+PR_OPEN = 2
+PR_BEST_F = 3
+PR_CANCEL = 4
+PR_SIZE = 5
 
 jit = numba.njit(cache=True, fastmath=False, nogil=True)
 
@@ -286,9 +295,12 @@ def weighted_astar(
     start: np.ndarray, goal: np.ndarray, radius: float, prim_len: float, curvatures: np.ndarray,
     cell: float, n_headings: int, region: np.ndarray,
     zx: np.ndarray, zy: np.ndarray, zr: np.ndarray,
-    weight: float, connect_dist: float, node_limit: int, eps: float,
+    weight: float, connect_dist: float, node_limit: int, eps: float, progress: np.ndarray,
 ):
     """The paper's weighted kinematic A* (Eq. 15-26).
+
+    ``progress`` (PR_SIZE,) is updated every 64 expansions so another thread can show progress;
+    setting ``progress[PR_CANCEL]`` to non-zero stops the search with ST_CANCELLED.
 
     Returns (status, final_node, word, dubins_params(3), node_x, node_y, node_yaw, node_g,
     node_parent, node_prim, trace(n_exp, 8), generated, open_size_at_end). ``trace`` rows are
@@ -358,6 +370,14 @@ def weighted_astar(
         trace[n_trace, 6] = g + weight * h
         trace[n_trace, 7] = len(heap)
         n_trace += 1
+        if (n_trace & 63) == 0:
+            progress[PR_EXPANDED] = n_trace
+            progress[PR_GENERATED] = generated
+            progress[PR_OPEN] = len(heap)
+            progress[PR_BEST_F] = f
+            if progress[PR_CANCEL] != 0.0:
+                status = ST_CANCELLED
+                break
         # terminal Dubins connection, checked when the node is expanded (Eq. 25-26)
         if math.hypot(x - gx, y - gy) <= connect_dist and wi >= 0:
             if dubins_path_is_free(x, y, yaw, wi, work[wi], radius, zx, zy, zr, region):
@@ -422,6 +442,9 @@ def weighted_astar(
             status = ST_NODE_LIMIT
             break
 
+    progress[PR_EXPANDED] = n_trace
+    progress[PR_GENERATED] = generated
+    progress[PR_OPEN] = len(heap)
     return (
         status, final, word, params,
         nx_[:n_nodes].copy(), ny_[:n_nodes].copy(), nyaw[:n_nodes].copy(), ng[:n_nodes].copy(),

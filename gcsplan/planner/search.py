@@ -43,6 +43,7 @@ class PlanStatus(str, enum.Enum):
     TIME_LIMIT = "time_limit"
     INFEASIBLE = "infeasible"
     VERIFICATION_FAILED = "verification_failed"
+    CANCELLED = "cancelled"
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -232,7 +233,43 @@ def initial_failure(problem: PlanningProblem, config: PlannerConfig) -> SearchRe
     return None
 
 
-def plan_path(problem: PlanningProblem, config: PlannerConfig) -> SearchResult:
+class SearchProgress:
+    """A view of a running search, shared with the compiled kernel (which releases the GIL).
+
+    Another thread may read :attr:`expanded`, :attr:`generated`, :attr:`open_size` and
+    :attr:`best_f_m` while the search runs, and call :meth:`cancel` to stop it.
+    """
+
+    def __init__(self) -> None:
+        self.array = np.zeros(_k.PR_SIZE)
+
+    @property
+    def expanded(self) -> int:
+        """Nodes expanded so far."""
+        return int(self.array[_k.PR_EXPANDED])
+
+    @property
+    def generated(self) -> int:
+        """Nodes generated so far."""
+        return int(self.array[_k.PR_GENERATED])
+
+    @property
+    def open_size(self) -> int:
+        """Current size of OPEN."""
+        return int(self.array[_k.PR_OPEN])
+
+    @property
+    def best_f_m(self) -> float:
+        """f of the node expanded last."""
+        return float(self.array[_k.PR_BEST_F])
+
+    def cancel(self) -> None:
+        """Ask the search to stop at its next progress update."""
+        self.array[_k.PR_CANCEL] = 1.0
+
+
+def plan_path(problem: PlanningProblem, config: PlannerConfig, progress: SearchProgress | None = None
+              ) -> SearchResult:
     """Run the paper's weighted kinematic A* (Eq. 15-26) on ``problem``.
 
     Children are generated with the curvatures ``config.curvature_fractions / R_min`` in that order,
@@ -264,6 +301,7 @@ def plan_path(problem: PlanningProblem, config: PlannerConfig) -> SearchResult:
         config.connect_distance_m,
         config.node_limit,
         config.g_tolerance_m,
+        (progress or SearchProgress()).array,
     )
     (status_code, final, word, params, nx, ny, nyaw, _ng, npar, nprim, trace, generated, open_end) = out
     elapsed = time.perf_counter() - t0
@@ -285,6 +323,12 @@ def plan_path(problem: PlanningProblem, config: PlannerConfig) -> SearchResult:
                 f"the search exhausted OPEN after {trace.shape[0]} expansions: no chain of primitives "
                 f"reaches a collision-free Dubins connection inside the search region"
             ),
+            **common,  # type: ignore[arg-type]
+        )
+    if status_code == _k.ST_CANCELLED:
+        return SearchResult(
+            status=PlanStatus.CANCELLED,
+            failure_reason=f"the search was stopped after {trace.shape[0]} expansions",
             **common,  # type: ignore[arg-type]
         )
     if status_code == _k.ST_NODE_LIMIT:
