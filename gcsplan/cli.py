@@ -33,7 +33,7 @@ def fmt_length(value_m: float, scale_m: float) -> str:
     """A length in km when the aircraft's scale is large, else in metres."""
     if scale_m >= 10_000.0:
         return f"{value_m / 1000.0:.3f} km"
-    return f"{value_m:.1f} m"
+    return f"{value_m:.2f} m"
 
 
 def plan_summary(result: PlanResult) -> list[tuple[str, str]]:
@@ -57,8 +57,12 @@ def plan_summary(result: PlanResult) -> list[tuple[str, str]]:
             f"{fmt_length(m['min_clearance_at_m'], r)} along track "
             f"(margin {fmt_length(result.mission.safety_margin_m, r)})",
         ))
-        if m.get("zone_pass_side"):
-            rows.append(("route", ", ".join(f"{k} {v}" for k, v in m["zone_pass_side"].items())))
+        near = [
+            f"{k} {v}" for k, v in m.get("zone_pass_side", {}).items()
+            if m["zone_min_clearance_m"][k] < 3.0 * r + result.mission.safety_margin_m
+        ]
+        if near:
+            rows.append(("route", "passes " + ", ".join(near)))
     rows.append((
         "search",
         f"{m['expanded_nodes']} expanded, {m['generated_nodes']} generated, OPEN {m['open_size_at_end']} at end",

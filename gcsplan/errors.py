@@ -10,7 +10,10 @@
     ├── ExportError                        a file could not be written or read back
     └── UploadError (RuntimeError)         talking to a vehicle failed
         ├── VehicleNotFoundError           no autopilot answered within the timeout
-        └── ReadbackMismatchError          what the vehicle holds differs from what was sent
+        ├── ReadbackMismatchError          what the vehicle holds differs from what was sent
+        ├── ProfileMismatchError           the file was encoded for another autopilot
+        ├── VehicleRejectedError           the vehicle refused the upload (MISSION_ACK error)
+        └── LinkLostError                  the link failed or timed out during a transfer
 
 Every message says where the problem is, what was found and what was expected.
 """
@@ -66,3 +69,23 @@ class VehicleNotFoundError(UploadError):
 
 class ReadbackMismatchError(UploadError):
     """The mission read back from the vehicle differs from the one sent."""
+
+
+class ProfileMismatchError(UploadError):
+    """The mission was encoded for another autopilot than the one on the link."""
+
+
+class VehicleRejectedError(UploadError):
+    """The vehicle answered the upload with an error (too many items, bad frame, ...).
+
+    ``result`` is the name of mavsdk's ``MissionRawResult`` (for example
+    ``"TOO_MANY_MISSION_ITEMS"``).
+    """
+
+    def __init__(self, message: str, vehicle_state: str = "unknown", result: str = "") -> None:
+        super().__init__(message, vehicle_state)
+        self.result = result
+
+
+class LinkLostError(UploadError):
+    """The link dropped, or every retry timed out, during an upload or download."""

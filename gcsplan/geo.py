@@ -52,10 +52,10 @@ class LocalFrame:
     def true_heading_to_grid_yaw_rad(self, *, lat_deg: float, lon_deg: float, heading_deg: float) -> float:
         """Local ENU yaw of a true (compass) heading at a point.
 
-        A 1 m step each way along the heading on the sphere is projected, so the result is the
+        A 10 m step each way along the heading on the sphere is projected, so the result is the
         direction of that course in the plane, including the meridian convergence.
         """
-        step = 1.0
+        step = 10.0
         lon1, lat1, _ = self._geod.fwd(lon_deg, lat_deg, heading_deg, step)
         lon0, lat0, _ = self._geod.fwd(lon_deg, lat_deg, heading_deg + 180.0, step)
         e, n = self.to_local(lat_deg=np.array([lat0, lat1]), lon_deg=np.array([lon0, lon1]))
@@ -63,13 +63,11 @@ class LocalFrame:
 
     def grid_yaw_to_true_heading_deg(self, *, east_m: float, north_m: float, yaw_rad: float) -> float:
         """Inverse of :meth:`true_heading_to_grid_yaw_rad`: true heading (deg, [0, 360)) of a local yaw."""
-        step = 1.0
-        lat, lon = self.to_geodetic(
-            np.array([east_m - step * math.cos(yaw_rad), east_m + step * math.cos(yaw_rad)]),
-            np.array([north_m - step * math.sin(yaw_rad), north_m + step * math.sin(yaw_rad)]),
+        out = self.grid_yaw_to_true_heading_deg_array(
+            np.array([east_m], dtype=np.float64), np.array([north_m], dtype=np.float64),
+            np.array([yaw_rad], dtype=np.float64),
         )
-        az, _, _ = self._geod.inv(float(lon[0]), float(lat[0]), float(lon[1]), float(lat[1]))
-        return float(az) % 360.0
+        return float(out[0])
 
     def convergence_deg(self, *, lat_deg: float, lon_deg: float) -> float:
         """Meridian convergence at a point in degrees, with the sign of pyproj's ``Factors.meridian_convergence``.
@@ -82,13 +80,22 @@ class LocalFrame:
 
     def grid_yaw_to_true_heading_deg_array(self, east_m: FloatArray, north_m: FloatArray, yaw_rad: FloatArray
                                            ) -> FloatArray:
-        """Vectorised :meth:`grid_yaw_to_true_heading_deg`; arrays of shape (N,) in and out."""
+        """True headings (deg, [0, 360)) of local yaws at local points; arrays of shape (N,) in and out.
+
+        The points 10 m ahead and behind along the yaw are projected back; the heading is the mean
+        of the geodesic azimuths from the point towards the one ahead and away from the one behind.
+        """
         e = np.asarray(east_m, dtype=np.float64)
         n = np.asarray(north_m, dtype=np.float64)
-        c = np.cos(np.asarray(yaw_rad, dtype=np.float64))
-        s = np.sin(np.asarray(yaw_rad, dtype=np.float64))
+        c = 10.0 * np.cos(np.asarray(yaw_rad, dtype=np.float64))
+        s = 10.0 * np.sin(np.asarray(yaw_rad, dtype=np.float64))
+        lat, lon = self.to_geodetic(e, n)
         lat0, lon0 = self.to_geodetic(e - c, n - s)
         lat1, lon1 = self.to_geodetic(e + c, n + s)
-        az, _, _ = self._geod.inv(lon0, lat0, lon1, lat1)
-        out: FloatArray = np.mod(np.asarray(az, dtype=np.float64), 360.0)
-        return out
+        fwd, _, _ = self._geod.inv(lon, lat, lon1, lat1)
+        back, _, _ = self._geod.inv(lon, lat, lon0, lat0)
+        a = np.radians(np.asarray(fwd, dtype=np.float64))
+        b = np.radians(np.asarray(back, dtype=np.float64)) + np.pi
+        mean = np.degrees(np.arctan2(np.sin(a) + np.sin(b), np.cos(a) + np.cos(b)))
+        out: FloatArray = np.mod(mean, 360.0)
+        return np.where(out >= 360.0, 0.0, out)

@@ -45,8 +45,11 @@ jit = numba.njit(cache=True, fastmath=False, nogil=True)
 
 @jit
 def mod2pi(a: float) -> float:
+    """a mod 2pi in [0, 2pi), with values within 1e-10 rad of a full turn snapped to 0 (as OMPL does)."""
+    if a < 0.0 and a > -1e-10:
+        return 0.0
     r = a - TWO_PI * math.floor(a / TWO_PI)
-    if r >= TWO_PI:
+    if TWO_PI - r < 1e-10:
         r = 0.0
     return r
 

@@ -1,0 +1,29 @@
+"""Small builders for test missions (YAML text in a temporary folder)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+
+def small_mission(**overrides: Any) -> dict[str, Any]:
+    """A small-UAV mission dict: 150 m turn radius, ~1.5 km east, one zone off the line."""
+    base: dict[str, Any] = {
+        "name": "small",
+        "start": {"lat_deg": 47.0, "lon_deg": 8.0, "heading_deg": 90.0},
+        "goal": {"lat_deg": 47.0, "lon_deg": 8.02, "heading_deg": 90.0},
+        "altitude_m": 120.0,
+        "aircraft": {"min_turn_radius_m": 150.0, "cruise_speed_m_s": 20.0},
+        "safety_margin_m": 30.0,
+        "no_fly_zones": [{"name": "tower", "lat_deg": 47.0003, "lon_deg": 8.01, "radius_m": 150.0}],
+    }
+    base.update(overrides)
+    return base
+
+
+def write_mission(tmp_path: Path, data: dict[str, Any], name: str = "m.yaml") -> Path:
+    p = tmp_path / name
+    p.write_text(yaml.safe_dump(data, sort_keys=False), encoding="utf-8")
+    return p
