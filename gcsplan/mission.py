@@ -90,7 +90,7 @@ class _Reader:
         self.source = source
 
     def fail(self, path: str, message: str) -> MissionFileError:
-        return MissionFileError(f"{self.source}: {path} {message}")
+        return MissionFileError(f"{self.source}: {path or 'the top level'} {message}")
 
     def mapping(self, value: object, path: str, allowed: set[str], required: set[str]) -> Mapping[str, Any]:
         if not isinstance(value, Mapping):
@@ -178,7 +178,10 @@ def parse_mission(data: object, source: str) -> Mission:
     if any(c in name for c in "/\\\0") or name in (".", ".."):
         raise rd.fail("name", f"must be usable as a folder name (no '/' or '\\'), got {name!r}")
     description = str(top.get("description", "") or "")
-    ref = rd.string(top.get("heading_reference", "true"), "heading_reference", HEADING_REFERENCES)
+    raw_ref = top.get("heading_reference", "true")
+    if raw_ref is True:  # YAML reads a bare `true` as a boolean
+        raw_ref = "true"
+    ref = rd.string(raw_ref, "heading_reference", HEADING_REFERENCES)
     start = rd.geo_pose(top["start"], "start")
     goal = rd.geo_pose(top["goal"], "goal")
     altitude_m = rd.number(top["altitude_m"], "altitude_m", gt=0.0, le=100_000.0)
@@ -214,7 +217,9 @@ def parse_mission(data: object, source: str) -> Mission:
             )
         )
 
-    raw_planner = top.get("planner", {}) or {}
+    raw_planner = top.get("planner", {})
+    if raw_planner is None:
+        raw_planner = {}
     pm = rd.mapping(raw_planner, "planner", set(PLANNER_KEYS), set())
     overrides: dict[str, Any] = {}
     for key, kind in PLANNER_KEYS.items():
@@ -236,7 +241,9 @@ def parse_mission(data: object, source: str) -> Mission:
     for fld, value, reason in config.problems(aircraft.min_turn_radius_m):
         raise rd.fail(f"planner.{fld}", f"{reason}, got {_show(value)}")
 
-    raw_export = top.get("export", {}) or {}
+    raw_export = top.get("export", {})
+    if raw_export is None:
+        raw_export = {}
     if not isinstance(raw_export, Mapping):
         raise rd.fail("export", f"must be a mapping, got {_show(raw_export)}")
 

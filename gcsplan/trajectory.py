@@ -91,7 +91,7 @@ class Trajectory:
         """
         if not step_m > 0.0:
             raise ValueError(f"step_m must be > 0, got {step_m}")
-        n = int(math.floor(self.length_m / step_m + 1e-9))
+        n = math.floor(self.length_m / step_m + 1e-9)
         s = np.arange(n + 1, dtype=np.float64) * step_m
         if self.length_m - s[-1] > 1e-9 * max(1.0, self.length_m):
             s = np.append(s, self.length_m)

@@ -134,6 +134,7 @@ def verify_trajectory(
     kmax = 0.0
     klim = 1.0 / min_turn_radius_m
     yaw_run = segs[0].start.yaw_rad
+    px, py, pyaw = segs[0].start
     for i, sg in enumerate(segs):
         x, y, yaw = sg.start
         k = sg.curvature_1pm

@@ -181,10 +181,7 @@ def segment_point_distance(
     phi0 = math.atan2(y - cy, x - cx)
     if dc > 0.0:
         phic = math.atan2(vy, vx)
-        if sweep >= 0.0:
-            rel = mod2pi(phic - phi0)
-        else:
-            rel = mod2pi(phi0 - phic)
+        rel = mod2pi(phic - phi0) if sweep >= 0.0 else mod2pi(phi0 - phic)
         if rel <= abs(sweep):
             return abs(dc - rad)
     else:
@@ -220,10 +217,7 @@ def segment_bbox(x: float, y: float, yaw: float, k: float, length: float) -> tup
     phi0 = math.atan2(y - cy, x - cx)
     for q in range(4):
         ang = q * 0.5 * math.pi
-        if sweep >= 0.0:
-            rel = mod2pi(ang - phi0)
-        else:
-            rel = mod2pi(phi0 - ang)
+        rel = mod2pi(ang - phi0) if sweep >= 0.0 else mod2pi(phi0 - ang)
         if rel <= abs(sweep):
             ex = cx + rad * math.cos(ang)
             ey = cy + rad * math.sin(ang)
@@ -286,10 +280,10 @@ def dubins_path_is_free(
 
 @jit
 def _key(x: float, y: float, yaw: float, xmin: float, ymin: float, cell: float, nh: int, ny: int) -> int:
-    ix = max(0, int(math.floor((x - xmin) / cell)))
-    iy = max(0, int(math.floor((y - ymin) / cell)))
+    ix = max(0, (math.floor((x - xmin) / cell)))
+    iy = max(0, (math.floor((y - ymin) / cell)))
     m = yaw - TWO_PI * math.floor(yaw / TWO_PI)
-    ip = min(nh - 1, int(math.floor(m / TWO_PI * nh)))
+    ip = min(nh - 1, (math.floor(m / TWO_PI * nh)))
     return (ix * ny + iy) * nh + ip
 
 
@@ -311,7 +305,7 @@ def weighted_astar(
     """
     xmin = region[0]
     ymin = region[2]
-    ny = int(math.floor((region[3] - region[2]) / cell)) + 2
+    ny = (math.floor((region[3] - region[2]) / cell)) + 2
     cap = 1024
     nx_ = np.empty(cap)
     ny_ = np.empty(cap)
@@ -340,7 +334,7 @@ def weighted_astar(
     nprim[0] = -1
     n_nodes = 1
     best[_key(start[0], start[1], start[2], xmin, ymin, cell, n_headings, ny)] = 0.0
-    wi0, h0 = dubins_shortest(start[0], start[1], start[2], gx, gy, gyaw, radius, work)
+    _, h0 = dubins_shortest(start[0], start[1], start[2], gx, gy, gyaw, radius, work)
     heap = [(weight * h0, 0, 0)]
     counter = 1
     generated = 1
@@ -382,8 +376,11 @@ def weighted_astar(
                 status = ST_CANCELLED
                 break
         # terminal Dubins connection, checked when the node is expanded (Eq. 25-26)
-        if math.hypot(x - gx, y - gy) <= connect_dist and wi >= 0:
-            if dubins_path_is_free(x, y, yaw, wi, work[wi], radius, zx, zy, zr, region):
+        if (
+            math.hypot(x - gx, y - gy) <= connect_dist
+            and wi >= 0
+            and dubins_path_is_free(x, y, yaw, wi, work[wi], radius, zx, zy, zr, region)
+        ):
                 status = ST_SOLVED
                 final = node
                 word = wi
@@ -406,9 +403,8 @@ def weighted_astar(
             if not segment_is_free(x, y, yaw, k, prim_len, zx, zy, zr, region):
                 continue
             ck = _key(cxn, cyn, cyaw, xmin, ymin, cell, n_headings, ny)
-            if ck in best:
-                if not (gc < best[ck] - eps):
-                    continue
+            if ck in best and not (gc < best[ck] - eps):
+                continue
             best[ck] = gc
             if n_nodes == cap:
                 cap *= 2

@@ -32,7 +32,7 @@ REGION_MARGIN_PER_RADIUS = 120.0 / 90.0
 COLLISION_STEP_PER_RADIUS = 0.8 / 90.0
 
 
-class PlanStatus(str, enum.Enum):
+class PlanStatus(enum.StrEnum):
     """Outcome of a search; the value is the status string of trajectory.json."""
 
     SOLVED = "solved"

@@ -1,0 +1,132 @@
+"""The command line: exit codes, one-line errors, determinism, atomic outputs."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from gcsplan.cli import main
+from gcsplan.errors import ExportError
+from gcsplan.output import write_atomic
+from tests.helpers import small_mission, write_mission
+
+REPO = Path(__file__).resolve().parent.parent
+
+
+def _strip_times(doc: Any) -> Any:
+    if isinstance(doc, dict):
+        return {k: _strip_times(v) for k, v in doc.items() if not k.endswith("_time_s")}
+    if isinstance(doc, list):
+        return [_strip_times(v) for v in doc]
+    return doc
+
+
+def test_validate_ok(capsys: pytest.CaptureFixture[str], paper_mission_path: Path):
+    assert main(["validate", str(paper_mission_path)]) == 0
+    out = capsys.readouterr().out
+    assert "ok: mission 'paper-nfz', 4 no-fly zones" in out
+
+
+def test_bad_field_is_one_line_and_exit_1(tmp_path: Path, capsys: pytest.CaptureFixture[str]):
+    data = small_mission()
+    data["no_fly_zones"][0]["radius_m"] = -3
+    f = write_mission(tmp_path, data, "x.yaml")
+    assert main(["plan", str(f), "-o", str(tmp_path / "out")]) == 1
+    err = capsys.readouterr().err
+    assert err == f"error: {f}: no_fly_zones[0].radius_m must be > 0, got -3\n"
+    assert not (tmp_path / "out").exists(), "nothing is written for a bad mission file"
+
+
+def test_debug_shows_the_traceback(tmp_path: Path):
+    f = write_mission(tmp_path, small_mission(altitude_m=-1), "x.yaml")
+    plain = subprocess.run([sys.executable, "-m", "gcsplan", "validate", str(f)], capture_output=True, text=True,
+                           cwd=REPO)
+    assert plain.returncode == 1 and "Traceback" not in plain.stderr
+    assert "altitude_m must be > 0, got -1" in plain.stderr
+    dbg = subprocess.run([sys.executable, "-m", "gcsplan", "validate", str(f), "--debug"], capture_output=True,
+                         text=True, cwd=REPO)
+    assert dbg.returncode != 0 and "Traceback" in dbg.stderr
+
+
+def test_usage_error_is_exit_2(capsys: pytest.CaptureFixture[str]):
+    with pytest.raises(SystemExit) as exc:
+        main(["plan"])
+    assert exc.value.code == 2
+
+
+def test_plan_prints_a_summary_and_writes_trajectory(tmp_path: Path, capsys: pytest.CaptureFixture[str],
+                                                    paper_mission_path: Path):
+    out = tmp_path / "paper"
+    assert main(["plan", str(paper_mission_path), "-o", str(out), "--no-figures"]) == 0
+    text = capsys.readouterr().out
+    for word in ("status", "solved (verified)", "length", "ratio", "min clearance", "NFZ-2", "search", "expanded",
+                 "time"):
+        assert word in text
+    doc = json.loads((out / "trajectory.json").read_text())
+    assert doc["schema"] == "gcsplan.trajectory/1"
+    assert doc["status"] == "solved"
+    assert doc["frame"] == {"projection": "aeqd", "origin_lat_deg": 36.82, "origin_lon_deg": 93.7,
+                            "earth_radius_m": 6371000.0}
+    seg = doc["segments"][0]
+    assert set(seg) == {"source", "x_m", "y_m", "yaw_rad", "curvature_1pm", "length_m"}
+    assert {s["source"] for s in doc["segments"]} == {"search", "dubins"}
+    smp = doc["samples"]
+    assert {"s_m", "x_m", "y_m", "lat_deg", "lon_deg", "heading_deg", "curvature_1pm", "clearance_m"} <= set(smp[0])
+    assert smp[0]["lat_deg"] == pytest.approx(36.82) and smp[-1]["lon_deg"] == pytest.approx(87.71)
+    assert smp[0]["heading_deg"] == pytest.approx(290.0)
+    assert smp[1]["s_m"] - smp[0]["s_m"] == pytest.approx(2000.0)
+    m = doc["metrics"]
+    for key in ("length_m", "polyline_length_m", "flight_time_s", "straight_line_m", "min_clearance_m",
+                "min_clearance_at_m", "zone_min_clearance_m", "expanded_nodes", "generated_nodes",
+                "open_size_at_end", "planning_time_s"):
+        assert key in m
+    assert m["polyline_length_m"] <= m["length_m"] + 1e-6
+    assert m["flight_time_s"] == pytest.approx(m["length_m"] / 1870.0)
+    assert min(s["clearance_m"] for s in smp) >= m["min_clearance_m"] - 1e-6
+    assert len(doc["search"]["expanded"]) == m["expanded_nodes"]
+    assert set(doc["search"]["expanded"][0]) == {"x_m", "y_m", "yaw_rad", "g_m", "h_m", "f_m", "open_size"}
+
+
+def test_outputs_are_deterministic(tmp_path: Path, paper_mission_path: Path):
+    a, b = tmp_path / "a", tmp_path / "b"
+    assert main(["plan", str(paper_mission_path), "-o", str(a), "-q", "--no-figures"]) == 0
+    assert main(["plan", str(paper_mission_path), "-o", str(b), "-q", "--no-figures"]) == 0
+    da = json.loads((a / "trajectory.json").read_text())
+    db = json.loads((b / "trajectory.json").read_text())
+    assert _strip_times(da) == _strip_times(db)
+    assert json.dumps(da["segments"]) == json.dumps(db["segments"])
+    assert json.dumps(da["samples"]) == json.dumps(db["samples"])
+
+
+def test_failed_plan_is_reported_and_exit_1(tmp_path: Path, capsys: pytest.CaptureFixture[str]):
+    zones = [{"name": "hangar", "lat_deg": 47.0, "lon_deg": 8.0005, "radius_m": 60.0}]
+    f = write_mission(tmp_path, small_mission(no_fly_zones=zones))
+    out = tmp_path / "o"
+    assert main(["plan", str(f), "-o", str(out), "--no-figures"]) == 1
+    cap = capsys.readouterr()
+    assert "start_in_zone" in cap.out and "hangar" in cap.err
+    doc = json.loads((out / "trajectory.json").read_text())
+    assert doc["status"] == "start_in_zone" and doc["segments"] == [] and "hangar" in doc["failure_reason"]
+
+
+def test_write_atomic_never_leaves_a_half_written_file(tmp_path: Path, monkeypatch: pytest.MonkeyPatch):
+    target = tmp_path / "mission.plan"
+    target.write_text("old contents")
+
+    def boom(src: str, dst: str) -> None:
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(os, "replace", boom)
+    with pytest.raises(ExportError, match=r"mission\.plan: cannot write: No space left on device"):
+        write_atomic(target, "new contents")
+    assert target.read_text() == "old contents"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["mission.plan"], "the temporary file is removed"
+    monkeypatch.undo()
+    write_atomic(target, "new contents")
+    assert target.read_text() == "new contents"
