@@ -268,6 +268,26 @@ class SearchProgress:
         self.array[_k.PR_CANCEL] = 1.0
 
 
+_warm = False
+
+
+def warm_up() -> None:
+    """Load (or compile, the first time on a machine) the search kernels outside any timing.
+
+    numba caches the compiled kernels next to the package; loading them takes ~0.1 s once per
+    process, compiling them ~5-10 s once per installation.
+    """
+    global _warm
+    if _warm:
+        return
+    _k.weighted_astar(
+        np.array([0.0, 0.0, 0.0]), np.array([300.0, 0.0, 0.0]), 100.0, 20.0, np.array([-0.01, 0.0, 0.01]),
+        10.0, 8, np.array([-500.0, 800.0, -500.0, 500.0]), np.array([150.0]), np.array([200.0]),
+        np.array([10.0]), 1.25, 200.0, 1000, 1e-6, np.zeros(_k.PR_SIZE),
+    )
+    _warm = True
+
+
 def plan_path(problem: PlanningProblem, config: PlannerConfig, progress: SearchProgress | None = None
               ) -> SearchResult:
     """Run the paper's weighted kinematic A* (Eq. 15-26) on ``problem``.
@@ -278,6 +298,7 @@ def plan_path(problem: PlanningProblem, config: PlannerConfig, progress: SearchP
     whose g exceeds its key's best is discarded; an expanded node within ``connect_distance_m`` of
     the goal tries the shortest Dubins path to the goal pose and the search ends when it is free.
     """
+    warm_up()
     t0 = time.perf_counter()
     early = initial_failure(problem, config)
     if early is not None:
