@@ -84,13 +84,33 @@ def default_outdir(mission: Mission) -> Path:
     return Path("out") / mission.name
 
 
-def plan_and_write(mission: Mission, outdir: Path, *, autopilot: str, figures: bool) -> Outcome:
+def plan_and_write(mission: Mission, outdir: Path, *, autopilot: str, figures: bool, quiet: bool = False
+                   ) -> Outcome:
     """Plan, verify and write every output; the trajectory is written only if verified."""
-    result = plan(mission)
+    from gcsplan.planner.search import warm_up
+    from gcsplan.progress import progress_enabled, run_with_search_progress
+    from gcsplan.report import length_scale
+
+    warm_up()  # load the compiled kernels in this thread, outside the measured planning time
+    result = run_with_search_progress(
+        lambda progress: plan(mission, progress),
+        enabled=progress_enabled(quiet),
+        scale=length_scale(mission.aircraft.min_turn_radius_m),
+        node_limit=mission.planner.node_limit,
+    )
     outcome = Outcome(result=result)
+    doc = trajectory_document(result)
     path = outdir / "trajectory.json"
-    write_atomic(path, dumps_json(trajectory_document(result)))
+    write_atomic(path, dumps_json(doc))
     outcome.written.append(path)
+    if figures:
+        from gcsplan.figures import draw_figures
+        from gcsplan.report import write_report
+
+        figs = draw_figures(result, outdir)
+        outcome.written.append(write_report(result, outdir, figures=figs, document=doc))
+        if figs:
+            outcome.written.append(outdir / "figures")
     outcome.lines = plan_summary(result)
     return outcome
 
@@ -109,7 +129,8 @@ def _cmd_validate(args: argparse.Namespace) -> int:
 def _cmd_plan(args: argparse.Namespace) -> int:
     mission = load_mission(args.mission)
     outdir = Path(args.output) if args.output else default_outdir(mission)
-    outcome = plan_and_write(mission, outdir, autopilot=args.autopilot, figures=not args.no_figures)
+    outcome = plan_and_write(mission, outdir, autopilot=args.autopilot, figures=not args.no_figures,
+                             quiet=args.quiet)
     rows = list(outcome.lines)
     rows.append(("wrote", ", ".join(str(p) for p in outcome.written)))
     if not args.quiet:

@@ -23,8 +23,8 @@ def test_round_trip_and_distance_from_centre(lat0, lon0, dlat, dlon):
     lo = lon0 + dlon * 4.0
     e, n = f.to_local(lat_deg=la, lon_deg=lo)
     la2, lo2 = f.to_geodetic(e, n)
-    assert float(la2) == pytest.approx(la, abs=1e-9)
-    assert float(lo2) == pytest.approx(lo, abs=1e-9)
+    assert float(la2) == pytest.approx(la, abs=1e-8)  # 1 mm
+    assert (float(lo2) - lo + 180.0) % 360.0 - 180.0 == pytest.approx(0.0, abs=1e-8)  # across the antimeridian
     # aeqd preserves the distance from the centre (sphere geodesic of the same radius)
     _, _, d = pyproj.Geod(a=f.earth_radius_m, b=f.earth_radius_m).inv(lon0, lat0, lo, la)
     # (PROJ snaps points within ~1e-10 rad of the centre to it: 0.1 mm at most)

@@ -60,6 +60,40 @@ def wrap_pi(a: float) -> float:
 
 
 @jit
+def _word_end_error(d: float, alpha: float, beta: float, word: int, t: float, p: float, q: float) -> float:
+    """Position + heading miss of a word in the normalised frame (start (0,0,alpha), goal (d,0,beta))."""
+    x = 0.0
+    y = 0.0
+    h = alpha
+    for j in range(3):
+        seg = t if j == 0 else (p if j == 1 else q)
+        sgn = WORD_SIGNS[word, j]
+        if sgn == 0:
+            x += seg * math.cos(h)
+            y += seg * math.sin(h)
+        else:
+            h1 = h + sgn * seg
+            x += sgn * (math.sin(h1) - math.sin(h))
+            y += sgn * (math.cos(h) - math.cos(h1))
+            h = h1
+    return math.hypot(x - d, y) + abs(wrap_pi(h - beta))
+
+
+@jit
+def _single_arc_fix(d: float, alpha: float, beta: float, word: int, out: np.ndarray) -> None:
+    """LSL/RSR whose straight part vanishes: the split of the turn between t and q is then numerically
+    arbitrary and may add a full circle. Try the single-arc split and keep it when it reaches the goal."""
+    if out[word, 1] > 1e-6:
+        return
+    turn = mod2pi(beta - alpha) if word == 0 else mod2pi(alpha - beta)
+    if turn + out[word, 1] >= out[word, 0] + out[word, 1] + out[word, 2]:
+        return
+    if _word_end_error(d, alpha, beta, word, turn, out[word, 1], 0.0) <= 1e-9:
+        out[word, 0] = turn
+        out[word, 2] = 0.0
+
+
+@jit
 def dubins_words(d: float, alpha: float, beta: float, out: np.ndarray) -> None:
     """Fill ``out`` (6, 3) with normalised (t, p, q) for each word; NaN where a word does not exist."""
     sa = math.sin(alpha)
@@ -77,6 +111,7 @@ def dubins_words(d: float, alpha: float, beta: float, out: np.ndarray) -> None:
         out[0, 0] = mod2pi(-alpha + th)
         out[0, 1] = math.sqrt(max(tmp, 0.0))
         out[0, 2] = mod2pi(beta - th)
+        _single_arc_fix(d, alpha, beta, 0, out)
     # RSR
     tmp = 2.0 + d * d - 2.0 * cab + 2.0 * d * (sb - sa)
     if tmp >= DUBINS_ZERO:
@@ -84,6 +119,7 @@ def dubins_words(d: float, alpha: float, beta: float, out: np.ndarray) -> None:
         out[1, 0] = mod2pi(alpha - th)
         out[1, 1] = math.sqrt(max(tmp, 0.0))
         out[1, 2] = mod2pi(-beta + th)
+        _single_arc_fix(d, alpha, beta, 1, out)
     # LSR
     tmp = -2.0 + d * d + 2.0 * cab + 2.0 * d * (sa + sb)
     if tmp >= DUBINS_ZERO:

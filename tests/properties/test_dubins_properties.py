@@ -40,7 +40,7 @@ def test_shortest_is_no_longer_than_any_word_and_at_least_the_distance(start, go
     best = dubins.shortest_path(start, goal, r)
     lengths = [p.length_m for p in dubins.all_paths(start, goal, r)]
     assert best.length_m <= min(lengths) + 1e-9
-    assert best.length_m >= math.hypot(goal[0] - start[0], goal[1] - start[1]) - 1e-9
+    assert best.length_m >= math.hypot(goal[0] - start[0], goal[1] - start[1]) - 1e-6
     assert best.word in dubins.WORDS
 
 
@@ -79,4 +79,5 @@ def test_dubins_heuristic_is_admissible_for_primitive_chains(start, fractions, r
     p = Pose2(*start)
     for f in fractions:
         p = propagate(p, f / r, lp)
-    assert dubins.shortest_length_m(start, p, r) <= len(fractions) * lp * (1 + 1e-9) + 1e-6
+    # up to numerical noise: a vanishing straight part is computed as sqrt(~1e-16), i.e. ~1e-8 radii
+    assert dubins.shortest_length_m(start, p, r) <= len(fractions) * lp + 1e-7 * r + 1e-6

@@ -1,0 +1,229 @@
+"""Figures: produced for the paper mission and for failed plans, readable on their own, deterministic."""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+import struct
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from matplotlib.collections import PathCollection
+from matplotlib.figure import Figure
+from matplotlib.patches import Circle
+
+from gcsplan import load_mission, plan
+from gcsplan.figures import (
+    FIGURE_NAMES,
+    draw_figures,
+    figure_clearance,
+    figure_heading_curvature,
+    figure_local,
+    figure_search,
+    save_figure,
+)
+from gcsplan.pipeline import PlanResult
+from gcsplan.planner.search import PlanStatus
+from gcsplan.trajectory import Trajectory
+from tests.helpers import small_mission, write_mission
+
+REPO = Path(__file__).resolve().parent.parent
+
+
+def png_size(path: Path) -> tuple[int, int]:
+    """(width, height) from the PNG header; fails on anything that is not a PNG."""
+    head = path.read_bytes()[:24]
+    assert head[:8] == b"\x89PNG\r\n\x1a\n", f"{path} is not a PNG"
+    w, h = struct.unpack(">II", head[16:24])
+    return int(w), int(h)
+
+
+def all_text(fig: Figure) -> str:
+    """Every piece of text drawn in a figure (titles, labels, legends, annotations)."""
+    return "\n".join(t.get_text() for t in fig.findobj(lambda a: hasattr(a, "get_text")))
+
+
+def by_gid(fig: Figure, gid: str) -> list[object]:
+    return list(fig.findobj(lambda a: getattr(a, "get_gid", lambda: None)() == gid))
+
+
+@pytest.fixture(scope="module")
+def paper(paper_mission_path: Path) -> PlanResult:
+    r = plan(load_mission(paper_mission_path))
+    assert r.solved
+    return r
+
+
+@pytest.fixture(scope="module")
+def failed(tmp_path_factory: pytest.TempPathFactory) -> dict[str, PlanResult]:
+    d = tmp_path_factory.mktemp("failed-missions")
+    start_in = small_mission(name="start-in-zone",
+                             no_fly_zones=[{"name": "tower", "lat_deg": 47.0, "lon_deg": 8.0005, "radius_m": 150.0}])
+    out = {
+        "start_in_zone": plan(load_mission(write_mission(d, start_in, "a.yaml"))),
+        "node_limit": plan(load_mission(write_mission(d, small_mission(name="tiny-limit",
+                                                                        planner={"node_limit": 40}), "b.yaml"))),
+    }
+    assert out["start_in_zone"].status is PlanStatus.START_IN_ZONE
+    assert out["node_limit"].status is PlanStatus.NODE_LIMIT
+    assert out["node_limit"].search.trace.x_m.size > 0
+    return out
+
+
+@pytest.fixture(scope="module")
+def paper_pngs(paper: PlanResult, tmp_path_factory: pytest.TempPathFactory) -> list[Path]:
+    out = tmp_path_factory.mktemp("paper-figs")
+    smp = paper.trajectory.sample(paper.config.output_step_m * 10) if paper.trajectory else np.zeros((0, 5))
+    lat, lon = paper.frame.to_geodetic(smp[:, 1], smp[:, 2])
+    return draw_figures(paper, out, waypoints_latlon=np.column_stack([lat, lon]), flown_xy_m=smp[:, 1:3],
+                        extra={"mission_items": len(smp)})
+
+
+def test_paper_gets_all_five_figures(paper_pngs: list[Path]) -> None:
+    assert [p.stem for p in paper_pngs] == [FIGURE_NAMES[i] for i in range(1, 6)]
+    for p in paper_pngs:
+        assert p.parent.name == "figures"
+        w, h = png_size(p)
+        assert 900 <= w <= 2500 and 350 <= h <= 2000, (p.name, w, h)
+        assert p.stat().st_size > 30_000, f"{p.name} is suspiciously small (empty plot?)"
+    assert not list(paper_pngs[0].parent.glob(".*.tmp")), "no temporary files are left behind"
+
+
+def test_local_map_elements(paper: PlanResult) -> None:
+    smp = paper.trajectory.sample(20_000.0) if paper.trajectory else np.zeros((0, 5))
+    lat, lon = paper.frame.to_geodetic(smp[:, 1], smp[:, 2])
+    flown = smp[:, 1:3] + 500.0
+    fig = figure_local(paper, waypoints_latlon=np.column_stack([lat, lon]), flown_xy_m=flown)
+    ax = fig.axes[0]
+    zones = [a for a in by_gid(fig, "zone") if isinstance(a, Circle)]
+    rings = [a for a in by_gid(fig, "margin") if isinstance(a, Circle)]
+    assert len(zones) == len(rings) == 4
+    assert all(r.get_linestyle() == "--" for r in rings)
+    # km because R_min = 90 km; radii drawn in km
+    assert sorted(round(z.get_radius(), 6) for z in zones) == [15.0, 30.0, 40.0, 50.0]
+    assert sorted(round(r.get_radius(), 6) for r in rings) == [20.0, 35.0, 45.0, 55.0]
+    assert ax.get_xlabel() == "east of A (km)" and ax.get_ylabel() == "north of A (km)"
+    assert ax.get_aspect() == 1.0
+    assert by_gid(fig, "path-search") and by_gid(fig, "path-dubins")
+    # the waypoint markers are the lat/lon list converted back to the local frame
+    (wp,) = by_gid(fig, "waypoints")
+    np.testing.assert_allclose(wp.get_xdata(), smp[:, 1] / 1000.0, atol=1e-6)
+    np.testing.assert_allclose(wp.get_ydata(), smp[:, 2] / 1000.0, atol=1e-6)
+    (fl,) = by_gid(fig, "flown")
+    np.testing.assert_allclose(fl.get_xdata(), flown[:, 0] / 1000.0)
+    text = all_text(fig)
+    for needed in ("A* primitive chain", "Dubins terminal connection", "no-fly zone", "safety margin",
+                   "mission waypoints", "as flown", "min clearance 5.", "A start / heading", "B goal / heading"):
+        assert needed in text, needed
+    assert len(ax.texts) >= 4 + 2, "zone names and the A/B labels are written on the map"
+
+
+def test_shortcut_segments_are_distinguished(paper: PlanResult) -> None:
+    assert paper.trajectory is not None
+    segs = list(paper.trajectory.segments)
+    segs[3:6] = [dataclasses.replace(s, source="shortcut") for s in segs[3:6]]
+    r = dataclasses.replace(paper, trajectory=Trajectory(segs))
+    fig = figure_local(r)
+    assert by_gid(fig, "path-shortcut")
+    assert "shortcut" in all_text(fig)
+    assert "shortcut (span)" in all_text(figure_heading_curvature(r))
+
+
+def test_clearance_figure_marks_the_exact_minimum(paper: PlanResult) -> None:
+    fig = figure_clearance(paper)
+    m = paper.metrics
+    star = [ln for ax in fig.axes for ln in ax.get_lines() if ln.get_label().startswith("global minimum")]
+    assert star, "the global minimum is marked"
+    assert star[0].get_xdata()[0] == pytest.approx(m["min_clearance_at_m"] / 1000.0)
+    assert star[0].get_ydata()[0] == pytest.approx(m["min_clearance_m"] / 1000.0)
+    margin = [ln for ax in fig.axes for ln in ax.get_lines() if ln.get_label().startswith("safety margin")]
+    assert margin and margin[0].get_ydata()[0] == pytest.approx(5.0)
+    bars = fig.axes[-1].patches
+    heights = sorted(round(b.get_height(), 6) for b in bars)
+    assert heights == sorted(round(v / 1000.0, 6) for v in m["zone_min_clearance_m"].values())
+    assert "(km)" in fig.axes[0].get_ylabel()
+
+
+def test_heading_curvature_limits(paper: PlanResult) -> None:
+    fig = figure_heading_curvature(paper)
+    hx, kx = fig.axes[:2]
+    assert "compass" in hx.get_ylabel()
+    assert "true north" in all_text(fig) and "grid north" in all_text(fig)
+    limits = sorted(ln.get_ydata()[0] for ln in kx.get_lines() if ln.get_linestyle() == "--")
+    assert limits == [-1.0, 1.0]
+    (stairs,) = [p for p in kx.patches if p.get_label() == "curvature × R_min"]
+    assert stairs is not None
+
+
+def test_search_figure(paper: PlanResult) -> None:
+    fig = figure_search(paper)
+    (sc,) = [c for c in by_gid(fig, "explored") if isinstance(c, PathCollection)]
+    n = paper.metrics["expanded_nodes"]
+    assert sc.get_offsets().shape == (n, 2)
+    np.testing.assert_array_equal(sc.get_array(), np.arange(n))  # coloured by expansion order
+    text = all_text(fig)
+    for needed in ("g (length so far)", "h (Dubins length to B)", "f = g + 1.25 h", "OPEN size (nodes)",
+                   "expansion index", "expansion order", "final trajectory"):
+        assert needed in text, needed
+
+
+def test_failed_start_in_zone_gets_a_map_with_the_reason(failed: dict[str, PlanResult], tmp_path: Path) -> None:
+    r = failed["start_in_zone"]
+    pngs = draw_figures(r, tmp_path)
+    assert [p.stem for p in pngs] == [FIGURE_NAMES[1], FIGURE_NAMES[2]]
+    fig = figure_local(r)
+    title = fig.axes[0].get_title().replace("\n", " ")
+    assert "FAILED (start_in_zone)" in title and "start is inside no-fly zone 'tower'" in title
+    assert len([a for a in by_gid(fig, "zone") if isinstance(a, Circle)]) == 1
+    assert fig.axes[0].get_xlabel() == "east of A (m)", "a 150 m turn radius is shown in metres"
+    for p in pngs:
+        assert png_size(p)[0] >= 900
+
+
+def test_failed_search_shows_zones_and_explored_nodes(failed: dict[str, PlanResult], tmp_path: Path) -> None:
+    r = failed["node_limit"]
+    pngs = draw_figures(r, tmp_path)
+    assert [p.stem for p in pngs] == [FIGURE_NAMES[1], FIGURE_NAMES[2], FIGURE_NAMES[5]]
+    fig = figure_local(r)
+    (sc,) = [c for c in by_gid(fig, "explored") if isinstance(c, PathCollection)]
+    assert sc.get_offsets().shape[0] == r.metrics["expanded_nodes"] > 0
+    assert [a for a in by_gid(fig, "zone") if isinstance(a, Circle)]
+    assert "node limit reached" in fig.axes[0].get_title()
+    assert "node limit reached" in all_text(figure_search(r))
+    assert by_gid(figure_search(r), "region"), "a failed search shows the search region it was confined to"
+    with pytest.raises(ValueError, match="trajectory"):
+        figure_clearance(r)
+
+
+def test_stale_figures_are_removed(paper: PlanResult, failed: dict[str, PlanResult], tmp_path: Path) -> None:
+    save_figure(figure_local(paper), tmp_path / "figures" / f"{FIGURE_NAMES[3]}.png")
+    draw_figures(failed["start_in_zone"], tmp_path)
+    assert not (tmp_path / "figures" / f"{FIGURE_NAMES[3]}.png").exists()
+
+
+def test_png_bytes_are_reproducible(failed: dict[str, PlanResult], tmp_path: Path) -> None:
+    r = failed["node_limit"]
+    a = save_figure(figure_local(r), tmp_path / "a.png").read_bytes()
+    b = save_figure(figure_local(r), tmp_path / "b.png").read_bytes()
+    assert a == b
+    assert b"Software" not in a and b"matplotlib" not in a.lower()
+
+
+def test_no_display_and_no_pyplot_needed(tmp_path: Path) -> None:
+    """Drawing works with an interactive backend configured and no display, and never imports pyplot."""
+    m = write_mission(tmp_path, small_mission(name="headless", planner={"node_limit": 40}))
+    code = (
+        "import sys; from pathlib import Path; import gcsplan; from gcsplan.figures import draw_figures; "
+        f"r = gcsplan.plan(gcsplan.load_mission({str(m)!r})); "
+        f"print(len(draw_figures(r, Path({str(tmp_path)!r})))); print('matplotlib.pyplot' in sys.modules)"
+    )
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
+    env["MPLBACKEND"] = "TkAgg"
+    env["PYTHONPATH"] = str(REPO) + os.pathsep + env.get("PYTHONPATH", "")
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, cwd=REPO,
+                         timeout=120)
+    assert run.returncode == 0, run.stderr
+    assert run.stdout.split() == ["3", "False"]
