@@ -12,7 +12,10 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
+
 from gcsplan.errors import GcsplanError
+from gcsplan.export.build import FILES, ExportOutcome, export_all
 from gcsplan.mission import Mission, load_mission
 from gcsplan.output import dumps_json, trajectory_document, write_atomic
 from gcsplan.pipeline import PlanResult, plan
@@ -27,6 +30,9 @@ class Outcome:
     result: PlanResult
     written: list[Path] = field(default_factory=list)
     lines: list[tuple[str, str]] = field(default_factory=list)
+    export: ExportOutcome | None = None
+    removed: list[Path] = field(default_factory=list)
+    error: GcsplanError | None = None
 
 
 def fmt_length(value_m: float, scale_m: float) -> str:
@@ -99,20 +105,58 @@ def plan_and_write(mission: Mission, outdir: Path, *, autopilot: str, figures: b
         node_limit=mission.planner.node_limit,
     )
     outcome = Outcome(result=result)
+    export = None
+    export_error: GcsplanError | None = None
+    if result.solved:
+        try:
+            export = export_all(result, outdir, autopilot)
+        except GcsplanError as exc:  # refused as flown: the trajectory is still written, then we fail
+            export_error = exc
+    if export is not None:
+        result.metrics.update(export.metrics)
+        outcome.export = export
+    else:
+        outcome.removed = _remove_stale_exports(outdir)
     doc = trajectory_document(result)
     path = outdir / "trajectory.json"
     write_atomic(path, dumps_json(doc))
     outcome.written.append(path)
+    if export is not None:
+        outcome.written.extend(export.paths)
     if figures:
         from gcsplan.figures import draw_figures
         from gcsplan.report import write_report
 
-        figs = draw_figures(result, outdir)
-        outcome.written.append(write_report(result, outdir, figures=figs, document=doc))
+        waypoints = flown = None
+        if export is not None:
+            waypoints = np.array([[w.lat_deg, w.lon_deg] for w in export.built.waypoints])
+            flown = export.built.report.flight.track_xy_m
+        figs = draw_figures(result, outdir, waypoints_latlon=waypoints, flown_xy_m=flown)
+        warnings = list(export.warnings) if export is not None else []
+        if export_error is not None:
+            warnings.append(f"mission export refused: {export_error}")
+        outcome.written.append(write_report(result, outdir, figures=figs, document=doc, warnings=warnings))
         if figs:
             outcome.written.append(outdir / "figures")
-    outcome.lines = plan_summary(result)
+    outcome.lines = plan_summary(result) + (list(export.rows) if export is not None else [])
+    if outcome.removed:
+        outcome.lines.append(("removed", "stale " + ", ".join(p.name for p in outcome.removed)
+                              + " of an earlier run (this plan produced no mission)"))
+    if export_error is not None:
+        outcome.lines.append(("export", f"refused: {export_error}"))
+        outcome.error = export_error
     return outcome
+
+
+def _remove_stale_exports(outdir: Path) -> list[Path]:
+    """Delete mission files of an earlier run so they cannot be mistaken for this plan's."""
+    removed = []
+    for name in FILES:
+        p = outdir / name
+        if p.exists():
+            p.unlink()
+            removed.append(p)
+    return removed
 
 
 def _cmd_validate(args: argparse.Namespace) -> int:
@@ -138,6 +182,9 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     if not outcome.result.solved:
         print(f"error: {mission.name}: {outcome.result.status.value}: {outcome.result.failure_reason}",
               file=sys.stderr)
+        return 1
+    if outcome.error is not None:
+        print(f"error: {mission.name}: the mission was not exported: {outcome.error}", file=sys.stderr)
         return 1
     return 0
 

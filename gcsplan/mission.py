@@ -16,6 +16,7 @@ from typing import Any
 import yaml
 
 from gcsplan.errors import MissionFileError
+from gcsplan.export.options import ExportOptions, parse_export_options
 from gcsplan.planner.search import PlannerConfig
 
 HEADING_REFERENCES = ("true", "grid")
@@ -80,7 +81,7 @@ class Mission:
     planner_overrides: tuple[tuple[str, Any], ...] = ()
     earth_radius_m: float = 6_371_000.0
     description: str = ""
-    export: tuple[tuple[str, Any], ...] = field(default=())
+    export: ExportOptions = field(default_factory=ExportOptions)
 
 
 class _Reader:
@@ -244,8 +245,7 @@ def parse_mission(data: object, source: str) -> Mission:
     raw_export = top.get("export", {})
     if raw_export is None:
         raw_export = {}
-    if not isinstance(raw_export, Mapping):
-        raise rd.fail("export", f"must be a mapping, got {_show(raw_export)}")
+    export = parse_export_options(raw_export, source)
 
     return Mission(
         name=name,
@@ -261,7 +261,7 @@ def parse_mission(data: object, source: str) -> Mission:
         planner_overrides=tuple(sorted(overrides.items())),
         earth_radius_m=earth,
         description=description,
-        export=tuple(sorted(raw_export.items())),
+        export=export,
     )
 
 

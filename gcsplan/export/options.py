@@ -1,0 +1,250 @@
+"""The ``export:`` block of a mission file: options of the mission-export stage.
+
+Every field is optional; lengths that are not given are derived from the aircraft when the mission
+is exported (see :class:`ExportOptions`). Unknown keys are errors, like everywhere else in a
+mission file::
+
+    export:
+      cross_track_tolerance_m: 2.0     # polygon vs planned arc (default min(0.01 R_min, margin/4))
+      flat_map_tolerance_m: 0.5        # autopilot's flat-map leg vs planned line (default tolerance/4)
+      acceptance_radius_m: 30          # NAV_WAYPOINT param2 on every waypoint (default: per-vertex hint)
+      takeoff: true                    # start on the ground: NAV_TAKEOFF first
+      takeoff_pitch_deg: 15
+      takeoff_climb_angle_deg: 12      # climb-out length = altitude / tan(angle)
+      final_loiter_radius_m: 200       # >= aircraft.min_turn_radius_m (default: equal to it)
+      final_loiter_direction: auto     # auto | cw | ccw
+      home_altitude_amsl_m: 488        # plannedHomePosition altitude
+      goal_tolerance_m: 15             # simulated flight must pass this close to the goal
+      vehicle:                         # the simulated autopilot (defaults scale with R_min)
+        l1_distance_m: 40
+        wp_radius_m: 90
+        acceptance_radius_m: 40
+        bank_limit_deg: 35
+        roll_time_constant_s: 0.5
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+from gcsplan.errors import MissionFileError
+
+LOITER_DIRECTIONS = ("auto", "cw", "ccw")
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class VehicleOptions:
+    """Overrides of the simulated autopilot; None = derived from the aircraft (profiles.py)."""
+
+    l1_distance_m: float | None = None
+    wp_radius_m: float | None = None
+    acceptance_radius_m: float | None = None
+    bank_limit_deg: float | None = None
+    roll_time_constant_s: float | None = None
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class ExportOptions:
+    """Options of the export stage; None means "derive from the aircraft and margin".
+
+    Attributes
+    ----------
+    cross_track_tolerance_m : float or None
+        Tolerance of the waypoint polygon (with modelled corner cuts) from the planned arcs, > 0.
+        Default ``min(0.01 R_min, margin/4)`` (``0.01 R_min`` when the margin is 0).
+    flat_map_tolerance_m : float or None
+        Largest distance of the autopilot's flat-map leg from the planned line, > 0.
+        Default: a quarter of the cross-track tolerance.
+    slack_fraction : float
+        Share of an arc's clearance beyond the margin the polygon may spend towards a zone, (0, 1].
+    acceptance_radius_m : float or None
+        NAV_WAYPOINT param2 for every waypoint (ArduPilot: whole metres 0..255); default: the
+        per-vertex turn-anticipation hint.
+    takeoff : bool
+        Add a NAV_TAKEOFF (the mission starts on the ground, runway heading = start heading).
+    takeoff_pitch_deg : float
+        NAV_TAKEOFF param1 (minimum pitch), in (0, 45].
+    takeoff_climb_angle_deg : float
+        Climb-out angle; the climb-out ends ``altitude / tan(angle)`` ahead of the start, (0, 45].
+    final_loiter_radius_m : float or None
+        Radius of the final loiter, >= the minimum turn radius. Default: the minimum turn radius.
+    final_loiter_direction : str
+        ``auto`` (continue the last turn; the other side if that one is not clear), ``cw``, ``ccw``.
+    home_altitude_amsl_m : float
+        Altitude of the planned home (QGC plannedHomePosition, ArduPilot home placeholder).
+    goal_tolerance_m : float or None
+        How close the simulated flight must pass the goal. Default ``0.1 R_min``.
+    goal_heading_tolerance_deg : float
+        Largest heading error when passing the goal, (0, 180].
+    max_repairs : int
+        Rounds of moving waypoints away from a zone the simulated flight dipped towards, >= 0.
+    vehicle : VehicleOptions
+        The simulated autopilot.
+    """
+
+    cross_track_tolerance_m: float | None = None
+    flat_map_tolerance_m: float | None = None
+    slack_fraction: float = 0.5
+    acceptance_radius_m: float | None = None
+    takeoff: bool = False
+    takeoff_pitch_deg: float = 15.0
+    takeoff_climb_angle_deg: float = 15.0
+    final_loiter_radius_m: float | None = None
+    final_loiter_direction: str = "auto"
+    home_altitude_amsl_m: float = 0.0
+    goal_tolerance_m: float | None = None
+    goal_heading_tolerance_deg: float = 15.0
+    max_repairs: int = 8
+    vehicle: VehicleOptions = VehicleOptions()
+
+    def tolerance_m(self, min_turn_radius_m: float, margin_m: float) -> float:
+        """The cross-track tolerance in force for an aircraft and margin."""
+        if self.cross_track_tolerance_m is not None:
+            return self.cross_track_tolerance_m
+        tol = 0.01 * min_turn_radius_m
+        if margin_m > 0:
+            tol = min(tol, 0.25 * margin_m)
+        return tol
+
+    def flat_tolerance_m(self, tolerance_m: float) -> float:
+        """The flat-map tolerance in force."""
+        return self.flat_map_tolerance_m if self.flat_map_tolerance_m is not None else 0.25 * tolerance_m
+
+
+_FLOAT_FIELDS: dict[str, tuple[str, float | None, float | None, bool]] = {
+    # name: (kind of bound, low, high, optional-none-allowed)
+    "cross_track_tolerance_m": ("gt", 0.0, None, True),
+    "flat_map_tolerance_m": ("gt", 0.0, None, True),
+    "slack_fraction": ("gt_le", 0.0, 1.0, False),
+    "acceptance_radius_m": ("ge", 0.0, None, True),
+    "takeoff_pitch_deg": ("gt_le", 0.0, 45.0, False),
+    "takeoff_climb_angle_deg": ("gt_le", 0.0, 45.0, False),
+    "final_loiter_radius_m": ("gt", 0.0, None, True),
+    "home_altitude_amsl_m": ("range", -500.0, 10_000.0, False),
+    "goal_tolerance_m": ("gt", 0.0, None, True),
+    "goal_heading_tolerance_deg": ("gt_le", 0.0, 180.0, False),
+}
+_VEHICLE_FIELDS: dict[str, tuple[str, float | None, float | None]] = {
+    "l1_distance_m": ("gt", 0.0, None),
+    "wp_radius_m": ("ge", 0.0, None),
+    "acceptance_radius_m": ("ge", 0.0, None),
+    "bank_limit_deg": ("gt_lt", 0.0, 90.0),
+    "roll_time_constant_s": ("ge", 0.0, None),
+}
+_OTHER_FIELDS = ("takeoff", "final_loiter_direction", "max_repairs", "vehicle")
+
+
+def _show(value: object) -> str:
+    if isinstance(value, str):
+        return repr(value)
+    if value is None:
+        return "nothing (null)"
+    if isinstance(value, Mapping):
+        return "a mapping"
+    if isinstance(value, list):
+        return "a list"
+    return str(value)
+
+
+def _number(value: object, where: str, kind: str, lo: float | None, hi: float | None) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise MissionFileError(f"{where} must be a number, got {_show(value)}")
+    v = float(value)
+    if not math.isfinite(v):
+        raise MissionFileError(f"{where} must be finite, got {_show(value)}")
+    lo_v = -math.inf if lo is None else lo
+    hi_v = math.inf if hi is None else hi
+    if kind == "gt":
+        ok, text = v > lo_v, f"> {lo_v:g}"
+    elif kind == "ge":
+        ok, text = v >= lo_v, f">= {lo_v:g}"
+    elif kind == "gt_le":
+        ok, text = lo_v < v <= hi_v, f"in ({lo_v:g}, {hi_v:g}]"
+    elif kind == "gt_lt":
+        ok, text = lo_v < v < hi_v, f"in ({lo_v:g}, {hi_v:g})"
+    else:
+        ok, text = lo_v <= v <= hi_v, f"in [{lo_v:g}, {hi_v:g}]"
+    if not ok:
+        raise MissionFileError(f"{where} must be {text}, got {_show(value)}")
+    return v
+
+
+def parse_export_options(raw: Mapping[str, Any], source: str) -> ExportOptions:
+    """Validate the ``export:`` block of a mission file.
+
+    Parameters
+    ----------
+    raw : mapping
+        The block as loaded from YAML (``{}`` when absent).
+    source : str
+        The file name, for error messages.
+
+    Raises
+    ------
+    MissionFileError
+        ``"<source>: export.<field> must be …, got …"`` for any invalid or unknown field.
+
+    Examples
+    --------
+    >>> parse_export_options({"takeoff": True}, "m.yaml").takeoff
+    True
+    >>> parse_export_options({"final_loiter_direction": "left"}, "m.yaml")
+    Traceback (most recent call last):
+    ...
+    gcsplan.errors.MissionFileError: m.yaml: export.final_loiter_direction must be one of auto, cw, ccw, got 'left'
+    """
+    if not isinstance(raw, Mapping):
+        raise MissionFileError(f"{source}: export must be a mapping, got {_show(raw)}")
+    known = set(_FLOAT_FIELDS) | set(_OTHER_FIELDS)
+    for key in raw:
+        if not isinstance(key, str) or key not in known:
+            raise MissionFileError(
+                f"{source}: export.{key} is not a known key (expected one of: {', '.join(sorted(known))})"
+            )
+    values: dict[str, Any] = {}
+    for name, (kind, lo, hi, nullable) in _FLOAT_FIELDS.items():
+        if name not in raw:
+            continue
+        v = raw[name]
+        if v is None and nullable:
+            values[name] = None
+            continue
+        values[name] = _number(v, f"{source}: export.{name}", kind, lo, hi)
+    if "takeoff" in raw:
+        if not isinstance(raw["takeoff"], bool):
+            raise MissionFileError(f"{source}: export.takeoff must be true or false, got {_show(raw['takeoff'])}")
+        values["takeoff"] = raw["takeoff"]
+    if "final_loiter_direction" in raw:
+        d = raw["final_loiter_direction"]
+        if not isinstance(d, str) or d not in LOITER_DIRECTIONS:
+            raise MissionFileError(
+                f"{source}: export.final_loiter_direction must be one of {', '.join(LOITER_DIRECTIONS)}, got {_show(d)}"
+            )
+        values["final_loiter_direction"] = d
+    if "max_repairs" in raw:
+        n = raw["max_repairs"]
+        if isinstance(n, bool) or not isinstance(n, int) or n < 0:
+            raise MissionFileError(f"{source}: export.max_repairs must be a whole number >= 0, got {_show(n)}")
+        values["max_repairs"] = int(n)
+    if "vehicle" in raw:
+        vb = raw["vehicle"]
+        if vb is None:
+            vb = {}
+        if not isinstance(vb, Mapping):
+            raise MissionFileError(f"{source}: export.vehicle must be a mapping, got {_show(vb)}")
+        vv: dict[str, float | None] = {}
+        for key in vb:
+            if not isinstance(key, str) or key not in _VEHICLE_FIELDS:
+                raise MissionFileError(
+                    f"{source}: export.vehicle.{key} is not a known key "
+                    f"(expected one of: {', '.join(sorted(_VEHICLE_FIELDS))})"
+                )
+        for name, (kind, lo, hi) in _VEHICLE_FIELDS.items():
+            if name in vb:
+                vv[name] = None if vb[name] is None else _number(
+                    vb[name], f"{source}: export.vehicle.{name}", kind, lo, hi)
+        values["vehicle"] = VehicleOptions(**vv)
+    return ExportOptions(**values)

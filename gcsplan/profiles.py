@@ -1,0 +1,263 @@
+"""Autopilot profiles: how one mission is encoded for ArduPilot, PX4 or a generic MAVLink vehicle.
+
+A profile owns what differs between autopilots (formats.md §4, design.md §5):
+
+=====================  ==========================  ==========================  =========================
+                       ``ardupilot``               ``px4``                     ``generic``
+=====================  ==========================  ==========================  =========================
+home                   item 0 = home placeholder   no home item                no home item
+                       (NAV_WAYPOINT, frame 0,
+                       AMSL); the vehicle
+                       overwrites it
+frames                 3 GLOBAL_RELATIVE_ALT with  same                        same
+                       degE7 integers
+item limit             655 incl. home (SITL        500 (NuttX boards)          none known
+                       default storage)
+NAV_WAYPOINT p2        acceptance = turn           0 (fixed-wing PX4 uses      anticipation hint (m)
+                       anticipation hint, whole    NAV_ACC_RAD / the NPFG
+                       metres 1..255 (else 0: the  switch distance, not p2)
+                       vehicle's WP_RADIUS rule)
+NAV_WAYPOINT p3        0 (stored as a pass-by      0 (ignored by PX4)          signed pass radius of the
+                       *distance* 0..255; a                                    arc (+ CW, - CCW), as the
+                       negative value comes back                               MAVLink spec defines it
+                       as 255)
+NAV_WAYPOINT p4        0 (comes back 0)            NaN (keep yaw mode)         NaN
+final loiter           LOITER_UNLIM, p3 = signed   LOITER_UNLIM, p3 = signed   LOITER_UNLIM, p3 signed
+                       radius; whole metres to     radius (float)              radius (float)
+                       255 m, multiples of 10 m
+                       above, at most 65 530 m
+                       (16-bit storage)
+takeoff (optional)     NAV_TAKEOFF p1 = pitch      NAV_TAKEOFF p1 = pitch      NAV_TAKEOFF p1 = pitch
+=====================  ==========================  ==========================  =========================
+
+Radii are never sent as values the vehicle would silently change: the loiter radius is rounded
+*up* to the next value the profile stores exactly (so it stays >= the minimum turn radius and the
+circle is placed tangent with the radius actually stored) and clamped only when it exceeds the
+storage, with a warning.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from gcsplan.asflown import G_M_S2, TrackingModel
+from gcsplan.errors import ExportError
+from gcsplan.mavdefs import (
+    MAV_AUTOPILOT_ARDUPILOTMEGA,
+    MAV_AUTOPILOT_GENERIC,
+    MAV_AUTOPILOT_PX4,
+    MAV_FRAME_GLOBAL_RELATIVE_ALT,
+)
+from gcsplan.planner.state_space import Pose2
+
+#: default tracking model, as fractions of the minimum turn radius R and of R / V (see README)
+L1_PER_RADIUS = 0.25
+WP_RADIUS_PER_RADIUS = 0.6
+VEHICLE_TURN_RADIUS_PER_RADIUS = 0.8
+ROLL_TIME_CONSTANT_PER_RADIUS_TIME = 0.05
+L1_DAMPING = 0.75
+
+#: ArduPlane stores NAV_WAYPOINT param2/param3 in one byte each
+ARDUPILOT_BYTE_MAX_M = 255
+#: ArduPlane stores LOITER_UNLIM's radius in 16 bits; above 255 m only multiples of 10 m survive
+ARDUPILOT_LOITER_MAX_M = 65530
+ARDUPILOT_LOITER_STEP_ABOVE_BYTE_M = 10
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class EncodedRadius:
+    """A loiter radius as a profile can store it.
+
+    ``param`` is the signed value sent (+ clockwise, - counter-clockwise), ``radius_m`` its
+    magnitude (what the vehicle flies), ``rounded``/``clamped`` say whether it differs from the
+    requested radius, ``warning`` explains that.
+    """
+
+    param: float
+    radius_m: float
+    requested_m: float
+    rounded: bool
+    clamped: bool
+    warning: str = ""
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class FinalLoiter:
+    """The loiter that ends the mission: centre (local plane), radii and direction."""
+
+    x_m: float
+    y_m: float
+    planned_radius_m: float
+    encoded: EncodedRadius
+    ccw: bool
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class AutopilotProfile:
+    """Encoding rules of one autopilot family (see the module docstring)."""
+
+    name: str
+    firmware_type: int
+    has_home_item: bool
+    max_items: int
+    waypoint_frame: int
+    hint_limit_m: float
+    flat_map: str
+    description: str
+
+    # ---------------------------------------------------------------- NAV_WAYPOINT parameters
+
+    def waypoint_params(self, *, anticipation_m: float, pass_radius_m: float, acceptance_m: float | None
+                        ) -> tuple[float, float, float, float]:
+        """(p1, p2, p3, p4) of a NAV_WAYPOINT.
+
+        ``acceptance_m`` (from the mission file) overrides the anticipation hint when given.
+        """
+        if self.name == "ardupilot":
+            want = anticipation_m if acceptance_m is None else acceptance_m
+            return 0.0, float(self.ardupilot_acceptance(want)), 0.0, 0.0
+        if self.name == "px4":
+            return 0.0, 0.0, 0.0, math.nan
+        want = anticipation_m if acceptance_m is None else acceptance_m
+        return 0.0, round(max(0.0, want), 2), round(pass_radius_m, 2), math.nan
+
+    @staticmethod
+    def ardupilot_acceptance(distance_m: float) -> int:
+        """ArduPlane param2: whole metres 1..255, or 0 (vehicle WP_RADIUS rule) when it does not fit.
+
+        >>> [AutopilotProfile.ardupilot_acceptance(d) for d in (0.0, 0.4, 87.6, 255.9, 300.0)]
+        [0, 1, 87, 255, 0]
+        """
+        if not distance_m > 0:
+            return 0
+        if distance_m >= ARDUPILOT_BYTE_MAX_M + 1:
+            return 0
+        return max(1, min(ARDUPILOT_BYTE_MAX_M, math.floor(distance_m)))
+
+    # ---------------------------------------------------------------- loiter radius
+
+    def encode_loiter_radius(self, radius_m: float, *, ccw: bool) -> EncodedRadius:
+        """The stored radius nearest above ``radius_m`` (clamped to the storage, with a warning).
+
+        >>> p = get_profile("ardupilot")
+        >>> [p.encode_loiter_radius(r, ccw=False).radius_m for r in (150.0, 150.2, 256.0, 90000.0)]
+        [150.0, 151.0, 260.0, 65530.0]
+        >>> get_profile("ardupilot").encode_loiter_radius(150.0, ccw=True).param
+        -150.0
+        """
+        if not (math.isfinite(radius_m) and radius_m > 0):
+            raise ExportError(f"loiter radius must be > 0, got {radius_m}")
+        sign = -1.0 if ccw else 1.0
+        if self.name != "ardupilot":
+            stored = math.ceil(round(radius_m * 100.0, 6)) / 100.0
+            rounded = abs(stored - radius_m) > 1e-9
+            return EncodedRadius(param=sign * stored, radius_m=stored, requested_m=radius_m,
+                                 rounded=rounded, clamped=False)
+        if radius_m <= ARDUPILOT_BYTE_MAX_M:
+            stored = float(math.ceil(round(radius_m, 9)))
+        else:
+            step = ARDUPILOT_LOITER_STEP_ABOVE_BYTE_M
+            stored = float(step * math.ceil(round(radius_m / step, 9)))
+        clamped = stored > ARDUPILOT_LOITER_MAX_M
+        if clamped:
+            stored = float(ARDUPILOT_LOITER_MAX_M)
+        rounded = not clamped and abs(stored - radius_m) > 1e-9
+        warning = ""
+        if clamped:
+            warning = (
+                f"ArduPilot: final loiter radius {radius_m:.0f} m exceeds the {ARDUPILOT_LOITER_MAX_M} m "
+                f"LOITER_UNLIM storage; sent {stored:.0f} m (the vehicle circles the planned centre at "
+                f"that radius or at its own minimum turn radius, inside the planned circle)"
+            )
+        elif rounded:
+            why = "whole metres" if radius_m <= ARDUPILOT_BYTE_MAX_M else "multiples of 10 m above 255 m"
+            warning = (
+                f"ArduPilot: final loiter radius {radius_m:.2f} m rounded up to {stored:.0f} m "
+                f"(ArduPilot stores {why}); the circle is placed tangent at the goal with {stored:.0f} m"
+            )
+        return EncodedRadius(param=sign * stored, radius_m=stored, requested_m=radius_m, rounded=rounded,
+                             clamped=clamped, warning=warning)
+
+    def final_loiter(self, goal: Pose2, *, radius_m: float, ccw: bool) -> FinalLoiter:
+        """The loiter at the goal, tangent to the final heading, turning ``ccw`` (or clockwise).
+
+        The centre is ``radius`` to the left (counter-clockwise) or right of the goal, where
+        ``radius`` is the stored radius when it could be stored (it is >= the requested one), else
+        the requested radius (a clamped radius is a vehicle limit, not a plan).
+        """
+        enc = self.encode_loiter_radius(radius_m, ccw=ccw)
+        r = radius_m if enc.clamped else enc.radius_m
+        side = 1.0 if ccw else -1.0
+        x = goal.x_m - side * r * math.sin(goal.yaw_rad)
+        y = goal.y_m + side * r * math.cos(goal.yaw_rad)
+        return FinalLoiter(x_m=x, y_m=y, planned_radius_m=r, encoded=enc, ccw=ccw)
+
+    # ---------------------------------------------------------------- vehicle model
+
+    def tracking_model(
+        self,
+        *,
+        min_turn_radius_m: float,
+        cruise_speed_m_s: float,
+        l1_distance_m: float | None = None,
+        wp_radius_m: float | None = None,
+        acceptance_radius_m: float | None = None,
+        bank_limit_deg: float | None = None,
+        roll_time_constant_s: float | None = None,
+    ) -> TrackingModel:
+        """The simulated vehicle: defaults scale with the aircraft (fractions of R_min and R_min/V).
+
+        L1 = R/4, ArduPlane WP_RADIUS = 0.6 R, PX4/generic acceptance radius = L1 (PX4 switches at
+        its L1/NPFG distance), bank limit so that V²/(g tan φ) = 0.8 R, roll time constant
+        0.05 R/V.
+        """
+        r = min_turn_radius_m
+        v = cruise_speed_m_s
+        l1 = L1_PER_RADIUS * r if l1_distance_m is None else l1_distance_m
+        bank = (math.degrees(math.atan(v * v / (G_M_S2 * VEHICLE_TURN_RADIUS_PER_RADIUS * r)))
+                if bank_limit_deg is None else bank_limit_deg)
+        return TrackingModel(
+            rule=self.name,
+            speed_m_s=v,
+            l1_distance_m=l1,
+            l1_damping=L1_DAMPING,
+            wp_radius_m=WP_RADIUS_PER_RADIUS * r if wp_radius_m is None else wp_radius_m,
+            acceptance_radius_m=l1 if acceptance_radius_m is None else acceptance_radius_m,
+            bank_limit_deg=bank,
+            roll_time_constant_s=(ROLL_TIME_CONSTANT_PER_RADIUS_TIME * r / v
+                                  if roll_time_constant_s is None else roll_time_constant_s),
+        )
+
+
+PROFILES: dict[str, AutopilotProfile] = {
+    "ardupilot": AutopilotProfile(
+        name="ardupilot", firmware_type=MAV_AUTOPILOT_ARDUPILOTMEGA, has_home_item=True, max_items=655,
+        waypoint_frame=MAV_FRAME_GLOBAL_RELATIVE_ALT, hint_limit_m=float(ARDUPILOT_BYTE_MAX_M),
+        flat_map="ardupilot", description="ArduPlane (item 0 = home, 655 items incl. home)",
+    ),
+    "px4": AutopilotProfile(
+        name="px4", firmware_type=MAV_AUTOPILOT_PX4, has_home_item=False, max_items=500,
+        waypoint_frame=MAV_FRAME_GLOBAL_RELATIVE_ALT, hint_limit_m=0.0, flat_map="plane",
+        description="PX4 fixed wing (no home item, 500 items)",
+    ),
+    "generic": AutopilotProfile(
+        name="generic", firmware_type=MAV_AUTOPILOT_GENERIC, has_home_item=False, max_items=0,
+        waypoint_frame=MAV_FRAME_GLOBAL_RELATIVE_ALT, hint_limit_m=math.inf, flat_map="ardupilot",
+        description="MAVLink spec semantics (signed pass radius, acceptance radius honoured)",
+    ),
+}
+
+
+def get_profile(name: str) -> AutopilotProfile:
+    """The profile called ``name`` (``ardupilot``, ``px4``, ``generic``).
+
+    Raises
+    ------
+    ExportError
+        For an unknown name.
+    """
+    try:
+        return PROFILES[name]
+    except KeyError:
+        raise ExportError(f"unknown autopilot profile {name!r}; expected one of {', '.join(PROFILES)}") from None

@@ -1,0 +1,252 @@
+"""As-flown verification: exact leg clearance, the closed-loop simulation, scale invariance,
+refusal of unsafe missions, and the numbers for the paper mission and a small UAV."""
+
+from __future__ import annotations
+
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from gcsplan.asflown import (
+    G_M_S2,
+    FlownLoiter,
+    FlownWaypoint,
+    TrackingModel,
+    check_legs,
+    circle_clearance_m,
+    distance_to_path,
+    simulate,
+)
+from gcsplan.errors import VerificationError
+from gcsplan.export.build import build_mission
+from gcsplan.export.options import ExportOptions, VehicleOptions
+from gcsplan.geo import LocalFrame
+from gcsplan.mission import load_mission
+from gcsplan.pipeline import plan
+from gcsplan.planner.state_space import Pose2, Segment, propagate
+from gcsplan.profiles import get_profile
+from gcsplan.trajectory import Trajectory
+from gcsplan.waypoints import ResampleSettings, ZoneCircle, resample
+from tests.helpers import write_mission
+
+FRAME = LocalFrame(47.0, 8.0)
+
+
+def model(r: float, v: float, rule: str = "ardupilot") -> TrackingModel:
+    return get_profile(rule).tracking_model(min_turn_radius_m=r, cruise_speed_m_s=v)
+
+
+def test_turn_radius_follows_the_bank_limit() -> None:
+    m = model(150.0, 20.0)
+    assert m.turn_radius_m == pytest.approx(20.0**2 / (G_M_S2 * math.tan(math.radians(m.bank_limit_deg))))
+    assert m.turn_radius_m == pytest.approx(0.8 * 150.0)
+    paper = model(90_000.0, 1870.0)
+    assert paper.turn_radius_m == pytest.approx(72_000.0)
+    assert 70.0 < paper.bank_limit_deg < 85.0
+
+
+def test_switching_rules() -> None:
+    ap = model(150.0, 20.0, "ardupilot")
+    # ArduPlane: param2 wins; else min(WP_RADIUS, L1) scaled by turn angle / 90 deg
+    assert ap.switch_distance_m(0.3, 17.0) == 17.0
+    d90 = min(ap.wp_radius_m, ap.l1_distance_m)
+    assert ap.switch_distance_m(math.radians(45), 0.0) == pytest.approx(d90 / 2)
+    assert ap.switch_distance_m(math.radians(135), 0.0) == pytest.approx(d90)
+    px4 = model(150.0, 20.0, "px4")
+    assert px4.switch_distance_m(0.1, 99.0) == px4.acceptance_radius_m  # item value ignored
+    gen = model(150.0, 20.0, "generic")
+    assert gen.switch_distance_m(0.1, 12.5) == 12.5
+
+
+def test_leg_clearance_is_exact() -> None:
+    zones = [ZoneCircle(name="z", x_m=500.0, y_m=80.0, radius_m=30.0)]
+    legs = check_legs([FlownWaypoint(x_m=0, y_m=0), FlownWaypoint(x_m=1000, y_m=0)], frame=FRAME, zones=zones,
+                      flat_map="plane")
+    assert legs.min_clearance_m == pytest.approx(50.0, abs=1e-12)
+    assert legs.min_clearance_zone == "z"
+    end = check_legs([FlownWaypoint(x_m=0, y_m=0), FlownWaypoint(x_m=400, y_m=0)], frame=FRAME, zones=zones,
+                     flat_map="plane")
+    assert end.min_clearance_m == pytest.approx(math.hypot(100.0, 80.0) - 30.0, abs=1e-12)
+
+
+def test_loiter_annulus_clearance() -> None:
+    zones = [ZoneCircle(name="in", x_m=0, y_m=10, radius_m=5), ZoneCircle(name="out", x_m=0, y_m=300, radius_m=20)]
+    clr = circle_clearance_m(0.0, 0.0, 150.0, 200.0, zones)
+    assert clr.tolist() == pytest.approx([150 - 10 - 5, 300 - 200 - 20])
+
+
+def test_straight_flight_tracks_exactly_and_reaches_the_goal() -> None:
+    traj = Trajectory([Segment(start=Pose2(0, 0, 0), curvature_1pm=0.0, length_m=3000.0)])
+    wps = [FlownWaypoint(x_m=0, y_m=0), FlownWaypoint(x_m=3000, y_m=0, acceptance_m=1.0)]
+    fr = simulate(wps, start_xy_yaw=(0, 0, 0), model=model(150, 20), loiter=None, zones=[], trajectory=traj,
+                  goal_xy_yaw=(3000, 0, 0))
+    assert fr.reached_goal
+    assert fr.max_cross_track_m < 1e-6
+    # switched at the 1 m acceptance radius, within one step
+    assert fr.goal_miss_m <= 1.0 + 20.0 * fr.time_step_s
+
+
+def test_simulation_is_scale_invariant() -> None:
+    """Same geometry at 150 m and 90 km, speeds scaled by sqrt(k): same deviation relative to R."""
+    ratios = []
+    for r, v in ((150.0, 20.0), (90_000.0, 20.0 * math.sqrt(600.0))):
+        pose = Pose2(0, 0, 0)
+        segs = []
+        for k, length in ((0.0, 2 * r), (1 / r, math.pi / 2 * r), (0.0, 2 * r), (-1 / r, math.pi * r), (0.0, 2 * r)):
+            segs.append(Segment(start=pose, curvature_1pm=k, length_m=length))
+            pose = propagate(pose, k, length)
+        traj = Trajectory(segs)
+        m = model(r, v)
+        st = ResampleSettings(tolerance_m=0.01 * r, flat_map_tolerance_m=0.01 * r,
+                              vehicle_turn_radius_m=m.turn_radius_m, flat_map="plane")
+        rs = resample(traj, FRAME, zones=[], margin_m=0.0, settings=st)
+        wps = [FlownWaypoint(x_m=w.x_m, y_m=w.y_m, acceptance_m=1e-9 * r if w.role == "goal" else w.anticipation_m)
+               for w in rs.waypoints]
+        fr = simulate(wps, start_xy_yaw=tuple(traj.start), model=m, loiter=None, zones=[], trajectory=traj,
+                      goal_xy_yaw=tuple(traj.end))
+        assert fr.reached_goal
+        ratios.append(fr.max_cross_track_m / r)
+    assert ratios[0] == pytest.approx(ratios[1], rel=1e-3)
+    assert ratios[0] < 0.05
+
+
+def test_loiter_is_captured_at_its_radius() -> None:
+    r = 150.0
+    traj = Trajectory([Segment(start=Pose2(0, 0, 0), curvature_1pm=0.0, length_m=500.0)])
+    lo = FlownLoiter(x_m=500.0, y_m=r, radius_m=r, planned_radius_m=r, ccw=True)
+    fr = simulate([FlownWaypoint(x_m=0, y_m=0), FlownWaypoint(x_m=500, y_m=0, acceptance_m=1.0)],
+                  start_xy_yaw=(0, 0, 0), model=model(r, 20), loiter=lo, zones=[], trajectory=traj,
+                  goal_xy_yaw=(500, 0, 0), loiter_turns=2.0)
+    tail = fr.track_xy_m[fr.goal_index:]
+    rr = np.hypot(tail[:, 0] - 500.0, tail[:, 1] - r)
+    assert float(np.abs(rr - r).max()) < 0.02 * r
+    # counter-clockwise: the angle about the centre increases
+    ang = np.unwrap(np.arctan2(tail[:, 1] - r, tail[:, 0] - 500.0))
+    assert ang[-1] - ang[0] > 3.5 * math.pi
+
+
+def test_distance_to_path_matches_dense_sampling() -> None:
+    traj = Trajectory([Segment(start=Pose2(0, 0, 0), curvature_1pm=1 / 150, length_m=300.0)])
+    rng = np.random.default_rng(42)
+    px, py = rng.uniform(-200, 300, 50), rng.uniform(-100, 400, 50)
+    exact = distance_to_path(traj, px, py)
+    smp = traj.sample(0.01)
+    dense = np.hypot(px[:, None] - smp[None, :, 1], py[:, None] - smp[None, :, 2]).min(1)
+    assert exact == pytest.approx(dense, abs=1e-4)
+    assert (exact <= dense + 1e-12).all()
+
+
+# ------------------------------------------------------------------------------------------ missions
+
+
+def uav_mission(tmp_path: Path) -> Path:
+    """A small UAV through three zones (the planner passes them at the margin)."""
+    return write_mission(tmp_path, {
+        "name": "uav-three",
+        "start": {"lat_deg": 47.3977, "lon_deg": 8.5456, "heading_deg": 90},
+        "goal": {"lat_deg": 47.4037, "lon_deg": 8.5856, "heading_deg": 45},
+        "altitude_m": 100,
+        "aircraft": {"min_turn_radius_m": 150, "cruise_speed_m_s": 20},
+        "safety_margin_m": 30,
+        "no_fly_zones": [
+            {"name": "tower", "lat_deg": 47.3985, "lon_deg": 8.5560, "radius_m": 250},
+            {"name": "school", "lat_deg": 47.4030, "lon_deg": 8.5700, "radius_m": 300},
+            {"name": "farm", "lat_deg": 47.3990, "lon_deg": 8.5780, "radius_m": 200},
+        ],
+    })
+
+
+@pytest.fixture(scope="module")
+def uav_result(tmp_path_factory: pytest.TempPathFactory):  # type: ignore[no-untyped-def]
+    res = plan(load_mission(uav_mission(tmp_path_factory.mktemp("uav"))))
+    assert res.solved
+    return res
+
+
+@pytest.fixture(scope="module")
+def paper_result(paper_mission_path: Path):  # type: ignore[no-untyped-def]
+    res = plan(load_mission(paper_mission_path))
+    assert res.solved
+    return res
+
+
+@pytest.mark.parametrize("profile", ["ardupilot", "px4", "generic"])
+def test_uav_mission_is_safe_as_flown(uav_result, profile: str) -> None:  # type: ignore[no-untyped-def]
+    built = build_mission(uav_result, profile)
+    margin = uav_result.mission.safety_margin_m
+    rep = built.report
+    assert rep.ok, rep.problems
+    assert rep.legs.min_clearance_m > margin
+    assert rep.flight.min_clearance_m > margin
+    assert rep.flight.reached_goal and rep.flight.goal_miss_m <= 15.0
+    assert built.item_count <= (built.profile.max_items or 10**9)
+    # fewer items than the planner's segments
+    assert len(built.waypoints) < len(uav_result.trajectory.segments)
+
+
+@pytest.mark.parametrize("profile", ["ardupilot", "px4", "generic"])
+def test_paper_mission_is_safe_as_flown(paper_result, profile: str) -> None:  # type: ignore[no-untyped-def]
+    t0 = time.perf_counter()
+    built = build_mission(paper_result, profile)
+    elapsed = time.perf_counter() - t0
+    rep = built.report
+    assert rep.ok, rep.problems
+    assert rep.legs.min_clearance_m > 5000.0
+    assert rep.flight.min_clearance_m > 5000.0
+    assert built.item_count < 100
+    # the simulation (and the whole build, repairs included) is fast at 1870 m/s
+    assert elapsed < 1.0
+    if profile == "ardupilot":
+        assert any("65530" in w for w in built.warnings)  # 90 km loiter does not fit ArduPilot
+        assert built.loiter.encoded.clamped
+
+
+def test_paper_simulation_alone_is_well_under_a_second(paper_result) -> None:  # type: ignore[no-untyped-def]
+    built = build_mission(paper_result, "generic")
+    g = paper_result.problem.goal
+    wps = [FlownWaypoint(x_m=w.x_m, y_m=w.y_m, acceptance_m=w.anticipation_m) for w in built.waypoints]
+    t0 = time.perf_counter()
+    simulate(wps, start_xy_yaw=tuple(paper_result.problem.start), model=built.model, loiter=None, zones=[],
+             trajectory=paper_result.trajectory, goal_xy_yaw=tuple(g))
+    assert time.perf_counter() - t0 < 0.5
+
+
+def test_unsafe_mission_is_refused(uav_result) -> None:  # type: ignore[no-untyped-def]
+    """A sluggish vehicle (long L1, late switching) and no repairs: the export is refused."""
+    opts = ExportOptions(max_repairs=0, vehicle=VehicleOptions(l1_distance_m=140.0, wp_radius_m=5.0))
+    with pytest.raises(VerificationError, match="not safe as flown") as err:
+        build_mission(uav_result, "ardupilot", opts)
+    assert "margin" in str(err.value)
+
+
+def test_goal_must_be_reached(uav_result) -> None:  # type: ignore[no-untyped-def]
+    """A goal tolerance below what the vehicle achieves is reported as such."""
+    with pytest.raises(VerificationError, match="passes the goal"):
+        build_mission(uav_result, "px4", ExportOptions(goal_tolerance_m=1e-6))
+
+
+def test_repairs_move_waypoints_away_from_the_zone(uav_result) -> None:  # type: ignore[no-untyped-def]
+    """Where the plan grazes the margin, repairs move waypoints away from the nearest zone, never towards."""
+    built = build_mission(uav_result, "ardupilot")
+    before = built.resampling.waypoints
+    assert len(before) == len(built.waypoints)
+    if built.repairs == 0:
+        pytest.skip("no repair was needed for this plan")
+    zones = [(z.x_m, z.y_m) for z in uav_result.problem.zones]
+    moved_any = False
+    for b, w in zip(before, built.waypoints, strict=True):
+        moved = math.hypot(w.x_m - b.x_m, w.y_m - b.y_m)
+        if moved == 0.0:
+            continue
+        moved_any = True
+        assert b.role not in ("start", "goal")
+        near = min(zones, key=lambda z: math.hypot(b.x_m - z[0], b.y_m - z[1]))
+        assert math.hypot(w.x_m - near[0], w.y_m - near[1]) > math.hypot(b.x_m - near[0], b.y_m - near[1])
+        assert moved <= 3.0 * built.tolerance_m
+    assert moved_any
+    # without repairs the same plan is refused: the repair was needed
+    with pytest.raises(VerificationError):
+        build_mission(uav_result, "ardupilot", ExportOptions(max_repairs=0))
