@@ -151,3 +151,25 @@ def test_a_trajectory_that_fails_verification_is_not_written(tmp_path: Path, mon
     assert doc["segments"] == [] and doc["samples"] == []
     assert "independent verifier rejected" in doc["failure_reason"]
     assert "verification_failed" in capsys.readouterr().err
+
+
+def test_plan_writes_every_output_and_a_failed_replan_removes_stale_missions(tmp_path: Path,
+                                                                             capsys: pytest.CaptureFixture[str]):
+    out = tmp_path / "o"
+    good = write_mission(tmp_path, small_mission(), "good.yaml")
+    assert main(["plan", str(good), "-o", str(out)]) == 0
+    names = {p.name for p in out.iterdir()}
+    assert {"trajectory.json", "mission.plan", "mission.waypoints", "trajectory.geojson", "report.md",
+            "figures"} <= names
+    doc = json.loads((out / "trajectory.json").read_text())
+    m = doc["metrics"]
+    assert m["mission_items"] == m["mission_items_by_profile"]["ardupilot"]
+    assert m["asflown_leg_min_clearance_m"] > 30.0 and m["asflown_sim_min_clearance_m"] > 30.0
+    text = capsys.readouterr().out
+    assert "items per profile" in text and "as flown" in text
+    # the same folder, now a mission whose start is in a zone: no stale mission file may survive
+    zones = [{"name": "hangar", "lat_deg": 47.0, "lon_deg": 8.0005, "radius_m": 60.0}]
+    bad = write_mission(tmp_path, small_mission(no_fly_zones=zones), "bad.yaml")
+    assert main(["plan", str(bad), "-o", str(out), "--no-figures"]) == 1
+    assert not (out / "mission.plan").exists() and not (out / "mission.waypoints").exists()
+    assert "removed" in capsys.readouterr().out
