@@ -11,14 +11,19 @@ import sys
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from gcsplan.errors import GcsplanError
+from gcsplan.errors import GcsplanError, UploadError
 from gcsplan.export.build import FILES, ExportOutcome, export_all
+from gcsplan.items import MissionPackage
 from gcsplan.mission import Mission, load_mission
 from gcsplan.output import dumps_json, trajectory_document, write_atomic
 from gcsplan.pipeline import PlanResult, plan
+
+if TYPE_CHECKING:
+    from gcsplan.upload import UploadReport
 
 AUTOPILOTS = ("ardupilot", "px4", "generic")
 
@@ -189,6 +194,133 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     return 0
 
 
+def _upload_rows(report: UploadReport, known_warnings: Sequence[str] = ()) -> list[tuple[str, str]]:
+    """Summary rows of an upload (warnings already shown by the plan are not repeated)."""
+    r = report
+    rows = [
+        ("vehicle", f"{r.vehicle_autopilot} {r.vehicle_type.lower()} (system {r.system_id}) on {r.url}"),
+        ("profile", r.profile + (f" ({r.note})" if r.note else "")),
+        ("uploaded", f"{r.n_mission_items} mission items in {r.mission_attempts} attempt(s), "
+                     f"{r.n_fence_items} fence items" + (f" ({r.fence_note})" if r.fence_note else "")),
+        ("upload time", f"upload {r.upload_time_s:.2f} s, read-back {r.readback_time_s:.2f} s "
+                        f"(per-message timeout {r.message_timeout_s:g} s)"),
+        ("read-back", r.mission_readback.summary()),
+    ]
+    if r.fence_readback is not None:
+        rows.append(("", r.fence_readback.summary()))
+    for comparison in (r.mission_readback, r.fence_readback):
+        if comparison is not None:
+            rows.extend(("", f"note: {n}") for n in comparison.notes)
+    rows.extend(("warning", w) for w in r.warnings if w not in known_warnings)
+    return rows
+
+
+def _upload(pkg: MissionPackage, url: str | None, args: argparse.Namespace) -> UploadReport:
+    """Upload to ``url``, or to the built-in simulated vehicle when ``url`` is None."""
+    from gcsplan.progress import UploadProgress, progress_enabled
+    from gcsplan.upload import upload_package_sync
+
+    with UploadProgress(progress_enabled(args.quiet)) as bar:
+        kwargs = {
+            "timeout_s": args.timeout, "fence": not args.no_fence, "message_timeout_s": args.message_timeout,
+            "retries": args.retries, "progress": bar,
+        }
+        if url is not None:
+            return upload_package_sync(pkg, url, **kwargs)  # type: ignore[arg-type]
+        from gcsplan.simvehicle import start_sim_vehicle_in_thread
+
+        with start_sim_vehicle_in_thread(
+            pkg.profile, home_lat_deg=pkg.home_lat_deg, home_lon_deg=pkg.home_lon_deg, home_alt_m=pkg.home_alt_m
+        ) as sim_url:
+            return upload_package_sync(pkg, sim_url, **kwargs)  # type: ignore[arg-type]
+
+
+def _upload_failed(exc: UploadError) -> int:
+    print(f"error: {exc}", file=sys.stderr)
+    print(f"vehicle mission: {exc.vehicle_state}", file=sys.stderr)
+    return 1
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    mission = load_mission(args.mission)
+    outdir = Path(args.output) if args.output else default_outdir(mission)
+    outcome = plan_and_write(mission, outdir, autopilot=args.autopilot, figures=not args.no_figures,
+                             quiet=args.quiet)
+    rows = list(outcome.lines)
+    rows.append(("wrote", ", ".join(str(p) for p in outcome.written)))
+    title = f"gcsplan run: {mission.name} ({args.mission})"
+    if not outcome.result.solved or outcome.export is None:
+        if not args.quiet:
+            print_rows(title, rows)
+        reason = outcome.error or f"{outcome.result.status.value}: {outcome.result.failure_reason}"
+        print(f"error: {mission.name}: {reason}; nothing was uploaded, the vehicle's mission is unchanged",
+              file=sys.stderr)
+        return 1
+    target = args.connect or "built-in simulated vehicle"
+    try:
+        report = _upload(outcome.export.package, args.connect, args)
+    except UploadError as exc:
+        if not args.quiet:
+            print_rows(title, rows)
+        return _upload_failed(exc)
+    rows.append(("upload", f"to {target}: the vehicle holds the planned mission (read-back matched)"))
+    rows += _upload_rows(report, outcome.export.warnings)
+    if not args.quiet:
+        print_rows(title, rows)
+    return 0
+
+
+def _cmd_upload(args: argparse.Namespace) -> int:
+    from gcsplan.upload import load_package_file
+
+    path = Path(args.file)
+    if path.suffix.lower() in (".yaml", ".yml"):
+        from gcsplan.export.build import build_mission
+
+        mission = load_mission(path)
+        result = plan(mission)
+        result.raise_for_status()
+        pkg = build_mission(result, args.autopilot).package
+        source = f"{path} (planned: {result.metrics['length_m'] / 1000.0:.3f} km, {len(pkg.items)} items)"
+    else:
+        pkg = load_package_file(path)
+        source = str(path)
+    try:
+        report = _upload(pkg, args.connect, args)
+    except UploadError as exc:
+        return _upload_failed(exc)
+    if not args.quiet:
+        print_rows(f"gcsplan upload: {source}", _upload_rows(report))
+    return 0
+
+
+def _cmd_sim_vehicle(args: argparse.Namespace) -> int:
+    import logging
+
+    from gcsplan.simvehicle import sim_vehicle_main
+
+    logging.basicConfig(level=logging.DEBUG if args.verbose else logging.INFO, stream=sys.stderr,
+                        format="%(asctime)s %(name)s: %(message)s")
+    if not args.verbose:
+        logging.getLogger("gcsplan.mavsdk").setLevel(logging.WARNING)
+    return sim_vehicle_main(args.connect, args.autopilot, home_lat_deg=args.home_lat_deg,
+                            home_lon_deg=args.home_lon_deg, home_alt_m=args.home_alt_m,
+                            fault_readback_seq=args.fault_readback_seq)
+
+
+def _add_upload_options(p: argparse.ArgumentParser) -> None:
+    from gcsplan.upload import DEFAULT_MESSAGE_TIMEOUT_S, DEFAULT_RETRIES, DEFAULT_TIMEOUT_S
+
+    p.add_argument("--timeout", type=float, default=DEFAULT_TIMEOUT_S, metavar="S",
+                   help=f"seconds to wait for an autopilot on the link (default {DEFAULT_TIMEOUT_S:g})")
+    p.add_argument("--no-fence", action="store_true", help="do not upload the no-fly zones as fence circles")
+    p.add_argument("--message-timeout", type=float, default=DEFAULT_MESSAGE_TIMEOUT_S, metavar="S",
+                   help=f"per-message timeout of the mission protocol, seconds (default {DEFAULT_MESSAGE_TIMEOUT_S:g},"
+                        " suits a 57600 baud telemetry radio)")
+    p.add_argument("--retries", type=int, default=DEFAULT_RETRIES, metavar="N",
+                   help=f"repeat a timed-out transfer up to N times (default {DEFAULT_RETRIES})")
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argparse tree."""
     common = argparse.ArgumentParser(add_help=False)
@@ -203,6 +335,36 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--autopilot", choices=AUTOPILOTS, default="ardupilot", help="MAVLink encoding profile")
     sp.add_argument("--no-figures", action="store_true", help="do not draw figures or the report")
     sp.set_defaults(func=_cmd_plan)
+
+    sr = sub.add_parser("run", parents=[common],
+                        help="plan, verify, write every output, upload, read back and compare (the main job)")
+    sr.add_argument("mission", nargs="?", default="missions/paper-nfz.yaml",
+                    help="mission YAML file (default missions/paper-nfz.yaml)")
+    sr.add_argument("--connect", metavar="URL",
+                    help="vehicle link, e.g. tcpout://127.0.0.1:5760 (ArduPilot SITL), udpin://0.0.0.0:14540 "
+                         "(PX4 SITL), serial:///dev/ttyACM0:57600; default: the built-in simulated vehicle")
+    sr.add_argument("-o", "--output", help="output folder (default out/<mission name>/)")
+    sr.add_argument("--autopilot", choices=AUTOPILOTS, default="ardupilot", help="MAVLink encoding profile")
+    sr.add_argument("--no-figures", action="store_true", help="do not draw figures or the report")
+    _add_upload_options(sr)
+    sr.set_defaults(func=_cmd_run)
+
+    su = sub.add_parser("upload", parents=[common], help="upload a .plan, .waypoints or mission YAML to a vehicle")
+    su.add_argument("file", help="mission.plan, mission.waypoints, or a mission YAML (planned first)")
+    su.add_argument("--connect", metavar="URL", required=True,
+                    help="vehicle link: tcpout://HOST:PORT, udpin://0.0.0.0:PORT, udpout://HOST:PORT, "
+                         "serial:///dev/ttyACM0:57600")
+    su.add_argument("--autopilot", choices=AUTOPILOTS, default="ardupilot",
+                    help="encoding profile for a mission YAML (files carry their own)")
+    _add_upload_options(su)
+    su.set_defaults(func=_cmd_upload)
+
+    ss = sub.add_parser("sim-vehicle", parents=[common],
+                        help="run the built-in simulated vehicle (accepts missions and fences) until Ctrl-C")
+    from gcsplan.simvehicle import add_sim_vehicle_arguments
+
+    add_sim_vehicle_arguments(ss)
+    ss.set_defaults(func=_cmd_sim_vehicle)
 
     sv = sub.add_parser("validate", parents=[common], help="check a mission file only")
     sv.add_argument("mission", help="mission YAML file")

@@ -22,7 +22,8 @@ interrupted. Two implementations sit behind one entry point:
       "Only 655 items are supported");
     - ArduPilot: item 0 is replaced by the vehicle's home; it asks for items with
       MISSION_REQUEST (#40); NAV_WAYPOINT param2/param3 are stored as whole metres 0-255
-      (negative → 255) and param1/param4 come back 0; loiter radii keep their sign, whole
+      (negative → 255) and param1/param4 come back 0; NAV_TAKEOFF pitch in whole degrees;
+      loiter radii keep their sign, whole
       metres, LOITER_TURNS radii above 255 m rounded down to 10 m; altitudes are stored in
       centimetres; frames come back without ``_INT``; an upload is not atomic (MISSION_COUNT
       truncates the stored mission and items are written as they arrive);
@@ -51,7 +52,7 @@ from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field, replace
 from typing import Any, Protocol
 
-from pymavlink.dialects.v20 import common as mavlink2  # type: ignore[import-untyped]
+from pymavlink.dialects.v20 import common as mavlink2
 
 from gcsplan.errors import GcsplanError
 
@@ -70,7 +71,7 @@ AUTOPILOTS = ("ardupilot", "px4", "generic")
 
 _LOG = logging.getLogger("gcsplan.simvehicle")
 
-#: Default home: Zürich airfield area, 408 m AMSL (any valid position works).
+#: Default home (PX4/ArduPilot SITL default location near Zürich), metres AMSL.
 DEFAULT_HOME_LAT_DEG = 47.3977419
 DEFAULT_HOME_LON_DEG = 8.5455938
 DEFAULT_HOME_ALT_M = 488.0
@@ -207,9 +208,7 @@ def vehicle_model(autopilot: str) -> VehicleModel:
             upload_timeout_s=5.0,
             flight_sw_version=(1 << 24) | (16 << 16) | (0 << 8),
         )
-    raise SimVehicleError(
-        f"unknown sim-vehicle autopilot {autopilot!r}; expected one of {', '.join(AUTOPILOTS)}"
-    )
+    raise SimVehicleError(f"unknown sim-vehicle autopilot {autopilot!r}; expected one of {', '.join(AUTOPILOTS)}")
 
 
 # --------------------------------------------------------------------------------------
@@ -380,7 +379,7 @@ class _SerialTransport:
 
     def __init__(self, device: str, baud: int) -> None:
         try:
-            import serial  # type: ignore[import-untyped]  # noqa: PLC0415
+            import serial  # type: ignore[import-untyped,unused-ignore]
         except ImportError as exc:
             raise SimVehicleError(
                 "a serial sim-vehicle needs pyserial (pip install pyserial); "
@@ -413,8 +412,7 @@ def _open_transport(url: str) -> _Transport:
     scheme, sep, rest = url.partition("://")
     if not sep:
         raise SimVehicleError(
-            f"connection URL {url!r} has no scheme; use udpin://, udpout://, tcpin://, "
-            "tcpout:// or serial://"
+            f"connection URL {url!r} has no scheme; use udpin://, udpout://, tcpin://, tcpout:// or serial://"
         )
     scheme = scheme.lower()
     if scheme in ("serial", "serial_flowcontrol"):
@@ -481,6 +479,9 @@ def _ardupilot_store(item: StoredItem) -> StoredItem:
     elif cmd == mavlink2.MAV_CMD_NAV_LOITER_TURNS:
         p1 = p1 if p1 < 1 else float(min(255, int(p1)))
         p3 = _loiter_turns_radius(p3)
+    elif cmd == mavlink2.MAV_CMD_NAV_TAKEOFF:
+        p1 = float(min(65535, int(p1))) if p1 >= 0 else 0.0  # minimum pitch, uint16 degrees
+        p2, p3, p4 = 0.0, 0.0, 0.0
     elif cmd == mavlink2.MAV_CMD_NAV_LOITER_UNLIM:
         p3 = math.copysign(float(min(65535, int(abs(p3)))), p3)
     elif cmd == mavlink2.MAV_CMD_NAV_LOITER_TO_ALT:
@@ -498,17 +499,21 @@ def _px4_store(item: StoredItem) -> StoredItem:
 def _check_item(model: VehicleModel, item: StoredItem) -> int:
     """Return MAV_MISSION_ACCEPTED or the MAV_MISSION_RESULT the vehicle refuses with."""
     if item.mission_type != _MISSION:
-        if item.command in (
-            mavlink2.MAV_CMD_NAV_FENCE_CIRCLE_INCLUSION,
-            mavlink2.MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION,
-        ) and not item.param1 > 0:
-            return mavlink2.MAV_MISSION_INVALID_PARAM1  # radius 0 is refused
-        return mavlink2.MAV_MISSION_ACCEPTED
+        if (
+            item.command
+            in (
+                mavlink2.MAV_CMD_NAV_FENCE_CIRCLE_INCLUSION,
+                mavlink2.MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION,
+            )
+            and not item.param1 > 0
+        ):
+            return int(mavlink2.MAV_MISSION_INVALID_PARAM1)  # radius 0 is refused
+        return int(mavlink2.MAV_MISSION_ACCEPTED)
     frames = _ARDUPILOT_FRAMES if model.autopilot == "ardupilot" else _PX4_FRAMES
     if item.frame not in frames:
-        return mavlink2.MAV_MISSION_UNSUPPORTED_FRAME
+        return int(mavlink2.MAV_MISSION_UNSUPPORTED_FRAME)
     if model.autopilot == "px4" and item.command in _PX4_UNSUPPORTED_COMMANDS:
-        return mavlink2.MAV_MISSION_UNSUPPORTED
+        return int(mavlink2.MAV_MISSION_UNSUPPORTED)
     params = (item.param1, item.param2, item.param3, item.param4)
     for index, value in enumerate(params):
         if math.isfinite(value):
@@ -518,12 +523,12 @@ def _check_item(model: VehicleModel, item: StoredItem) -> int:
         return int(_INVALID_PARAM[index])
     if item.frame != mavlink2.MAV_FRAME_MISSION:
         if not -900_000_000 <= item.x <= 900_000_000:
-            return mavlink2.MAV_MISSION_INVALID_PARAM5_X
+            return int(mavlink2.MAV_MISSION_INVALID_PARAM5_X)
         if not -1_800_000_000 <= item.y <= 1_800_000_000:
-            return mavlink2.MAV_MISSION_INVALID_PARAM6_Y
+            return int(mavlink2.MAV_MISSION_INVALID_PARAM6_Y)
         if not math.isfinite(item.z):
-            return mavlink2.MAV_MISSION_INVALID_PARAM7
-    return mavlink2.MAV_MISSION_ACCEPTED
+            return int(mavlink2.MAV_MISSION_INVALID_PARAM7)
+    return int(mavlink2.MAV_MISSION_ACCEPTED)
 
 
 # --------------------------------------------------------------------------------------
@@ -606,7 +611,7 @@ class _PymavlinkVehicle:
 
     def _request(self, upload: _Upload) -> None:
         gcs = upload.gcs
-        if self._model.legacy_request and upload.mission_type == _MISSION:
+        if self._model.legacy_request:  # ArduPilot MissionItemProtocol: MISSION_REQUEST for every type
             msg = self._mav.mission_request_encode(gcs[0], gcs[1], upload.next_seq, upload.mission_type)
         else:
             msg = self._mav.mission_request_int_encode(gcs[0], gcs[1], upload.next_seq, upload.mission_type)
@@ -619,24 +624,49 @@ class _PymavlinkVehicle:
             z += 1.0  # test hook: this vehicle misreports one item on read-back
         if as_int:
             msg = self._mav.mission_item_int_encode(
-                gcs[0], gcs[1], item.seq, item.frame, item.command, item.current, item.autocontinue,
-                item.param1, item.param2, item.param3, item.param4, item.x, item.y, z,
+                gcs[0],
+                gcs[1],
+                item.seq,
+                item.frame,
+                item.command,
+                item.current,
+                item.autocontinue,
+                item.param1,
+                item.param2,
+                item.param3,
+                item.param4,
+                item.x,
+                item.y,
+                z,
                 item.mission_type,
-            )  # fmt: skip
+            )
         else:
             msg = self._mav.mission_item_encode(
-                gcs[0], gcs[1], item.seq, item.frame, item.command, item.current, item.autocontinue,
-                item.param1, item.param2, item.param3, item.param4, item.x / 1e7, item.y / 1e7, z,
+                gcs[0],
+                gcs[1],
+                item.seq,
+                item.frame,
+                item.command,
+                item.current,
+                item.autocontinue,
+                item.param1,
+                item.param2,
+                item.param3,
+                item.param4,
+                item.x / 1e7,
+                item.y / 1e7,
+                z,
                 item.mission_type,
-            )  # fmt: skip
+            )
         self._send(msg)
 
     # -- receiving --------------------------------------------------------------------
 
     def _for_us(self, msg: Any) -> bool:
-        return getattr(msg, "target_system", 0) in (0, _SYSTEM_ID) and getattr(
-            msg, "target_component", 0
-        ) in (0, _COMPONENT_ID)
+        return getattr(msg, "target_system", 0) in (0, _SYSTEM_ID) and getattr(msg, "target_component", 0) in (
+            0,
+            _COMPONENT_ID,
+        )
 
     def handle(self, msg: Any) -> None:
         kind = msg.get_type()
@@ -728,8 +758,12 @@ class _PymavlinkVehicle:
             name = mavlink2.enums["MAV_MISSION_RESULT"][result].name
             _LOG.warning(
                 "refusing %s item %d (frame %d, command %d): %s",
-                _TYPE_NAMES[upload.mission_type], item.seq, item.frame, item.command, name,
-            )  # fmt: skip
+                _TYPE_NAMES[upload.mission_type],
+                item.seq,
+                item.frame,
+                item.command,
+                name,
+            )
             self._ack(gcs, result, upload.mission_type)
             self._abort(upload, name)
             return
@@ -776,16 +810,28 @@ class _PymavlinkVehicle:
             if mtype == _FENCE and item.command == mavlink2.MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION:
                 _LOG.info(
                     "  fence %d: exclusion circle r=%.1f m at %.7f, %.7f",
-                    item.seq, item.param1, item.x / 1e7, item.y / 1e7,
-                )  # fmt: skip
+                    item.seq,
+                    item.param1,
+                    item.x / 1e7,
+                    item.y / 1e7,
+                )
             elif mtype == _MISSION and self._model.home_in_item0 and item.seq == 0:
                 _LOG.info("  item 0: home %.7f, %.7f, %.2f m AMSL", item.x / 1e7, item.y / 1e7, item.z)
             else:
                 _LOG.info(
                     "  %s %d: cmd %d frame %d p=(%g, %g, %g, %g) %.7f, %.7f, %.2f m",
-                    name, item.seq, item.command, item.frame, item.param1, item.param2,
-                    item.param3, item.param4, item.x / 1e7, item.y / 1e7, item.z,
-                )  # fmt: skip
+                    name,
+                    item.seq,
+                    item.command,
+                    item.frame,
+                    item.param1,
+                    item.param2,
+                    item.param3,
+                    item.param4,
+                    item.x / 1e7,
+                    item.y / 1e7,
+                    item.z,
+                )
 
     def _abort(self, upload: _Upload, reason: str) -> None:
         name = _TYPE_NAMES[upload.mission_type]
@@ -794,13 +840,21 @@ class _PymavlinkVehicle:
             _LOG.warning(
                 "%s upload aborted after %d of %d items (%s); the stored mission now holds "
                 "%d items, a mix of the new and the previous mission",
-                name, upload.next_seq, upload.count, reason, len(store),
-            )  # fmt: skip
+                name,
+                upload.next_seq,
+                upload.count,
+                reason,
+                len(store),
+            )
         else:
             _LOG.warning(
                 "%s upload aborted after %d of %d items (%s); the previous %s is kept",
-                name, upload.next_seq, upload.count, reason, name,
-            )  # fmt: skip
+                name,
+                upload.next_seq,
+                upload.count,
+                reason,
+                name,
+            )
         self._upload = None
 
     def _on_request_list(self, msg: Any, gcs: tuple[int, int]) -> None:
@@ -822,11 +876,7 @@ class _PymavlinkVehicle:
 
     def _on_ack(self, msg: Any, gcs: tuple[int, int]) -> None:
         upload = self._upload
-        if (
-            upload is not None
-            and upload.gcs == gcs
-            and int(msg.type) == mavlink2.MAV_MISSION_OPERATION_CANCELLED
-        ):
+        if upload is not None and upload.gcs == gcs and int(msg.type) == mavlink2.MAV_MISSION_OPERATION_CANCELLED:
             self._abort(upload, "cancelled by the ground station")
 
     def _on_clear(self, msg: Any, gcs: tuple[int, int]) -> None:
@@ -841,8 +891,7 @@ class _PymavlinkVehicle:
     def _on_command(self, msg: Any, gcs: tuple[int, int]) -> None:
         command = int(msg.command)
         wants_version = command == mavlink2.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES or (
-            command == mavlink2.MAV_CMD_REQUEST_MESSAGE
-            and int(msg.param1) == mavlink2.MAVLINK_MSG_ID_AUTOPILOT_VERSION
+            command == mavlink2.MAV_CMD_REQUEST_MESSAGE and int(msg.param1) == mavlink2.MAVLINK_MSG_ID_AUTOPILOT_VERSION
         )
         result = mavlink2.MAV_RESULT_ACCEPTED if wants_version else mavlink2.MAV_RESULT_UNSUPPORTED
         self._send(self._mav.command_ack_encode(command, result, 0, 0, gcs[0], gcs[1]))
@@ -855,9 +904,18 @@ class _PymavlinkVehicle:
             )
             self._send(
                 self._mav.autopilot_version_encode(
-                    capabilities, self._model.flight_sw_version, 0, 0, 0,
-                    [0] * 8, [0] * 8, [0] * 8, 0, 0, 0,
-                )  # fmt: skip
+                    capabilities,
+                    self._model.flight_sw_version,
+                    0,
+                    0,
+                    0,
+                    [0] * 8,
+                    [0] * 8,
+                    [0] * 8,
+                    0,
+                    0,
+                    0,
+                )
             )
 
     # -- main loop --------------------------------------------------------------------
@@ -895,14 +953,16 @@ class _PymavlinkVehicle:
 
 def _run_mission_raw_server(url: str, stop_event: threading.Event, ready: Callable[[str], None]) -> None:
     # Imported here: only the generic vehicle needs mavsdk's native library.
-    from mavsdk.component_type import ComponentType  # type: ignore[import-untyped]  # noqa: PLC0415
-    from mavsdk.mavsdk import Configuration, Mavsdk  # type: ignore[import-untyped]  # noqa: PLC0415
-    from mavsdk.plugins.mission_raw_server import (  # type: ignore[import-untyped]  # noqa: PLC0415
+    from mavsdk.component_type import ComponentType
+    from mavsdk.mavsdk import Configuration, Mavsdk
+    from mavsdk.plugins.mission_raw_server import (
         MissionRawServer,
         MissionRawServerResult,
     )
 
-    _route_mavsdk_log()
+    from gcsplan.upload import route_mavsdk_log
+
+    route_mavsdk_log()
     config = Configuration.create_with_component_type(ComponentType.AUTOPILOT)
     instance = Mavsdk(config)
     try:
@@ -922,42 +982,26 @@ def _run_mission_raw_server(url: str, stop_event: threading.Event, ready: Callab
             for item in items:
                 _LOG.info(
                     "  %s %d: cmd %d frame %d p=(%g, %g, %g, %g) %.7f, %.7f, %.2f m",
-                    kind, item.seq, item.command, item.frame, item.param1, item.param2,
-                    item.param3, item.param4, item.x / 1e7, item.y / 1e7, item.z,
-                )  # fmt: skip
+                    kind,
+                    item.seq,
+                    item.command,
+                    item.frame,
+                    item.param1,
+                    item.param2,
+                    item.param3,
+                    item.param4,
+                    item.x / 1e7,
+                    item.y / 1e7,
+                    item.z,
+                )
 
         handle = server.subscribe_incoming_mission(on_mission)
         ready(url)
-        stop_event.wait()
+        while not stop_event.wait(0.25):
+            pass
         server.unsubscribe_incoming_mission(handle)
     finally:
         instance.destroy()
-
-
-_MAVSDK_LOG = logging.getLogger("gcsplan.mavsdk")
-_mavsdk_log_routed = False
-
-
-def _route_mavsdk_log() -> None:
-    """Send mavsdk's C++ log lines to the ``gcsplan.mavsdk`` logger instead of stdout."""
-    global _mavsdk_log_routed
-    if _mavsdk_log_routed:
-        return
-    from mavsdk.logging import LogLevel, log_subscribe  # type: ignore[import-untyped]  # noqa: PLC0415
-
-    levels = {
-        LogLevel.DEBUG: logging.DEBUG,
-        LogLevel.INFO: logging.DEBUG,
-        LogLevel.WARN: logging.INFO,
-        LogLevel.ERROR: logging.WARNING,
-    }
-
-    def on_log(level: Any, message: str, _file: str | None, _line: int) -> bool:
-        _MAVSDK_LOG.log(levels.get(level, logging.INFO), "%s", message)
-        return True
-
-    log_subscribe(on_log)
-    _mavsdk_log_routed = True
 
 
 # --------------------------------------------------------------------------------------
@@ -1031,9 +1075,7 @@ def run_sim_vehicle(
         If the URL is malformed, the port cannot be opened or the autopilot is unknown.
     """
     if autopilot not in AUTOPILOTS:
-        raise SimVehicleError(
-            f"unknown sim-vehicle autopilot {autopilot!r}; expected one of {', '.join(AUTOPILOTS)}"
-        )
+        raise SimVehicleError(f"unknown sim-vehicle autopilot {autopilot!r}; expected one of {', '.join(AUTOPILOTS)}")
     stop = stop_event if stop_event is not None else threading.Event()
     notify = ready if ready is not None else (lambda _endpoint: None)
     if autopilot == "generic":
@@ -1206,9 +1248,15 @@ def add_sim_vehicle_arguments(parser: argparse.ArgumentParser) -> None:
         default="ardupilot",
         help="autopilot to behave like (default: ardupilot); generic = mavsdk MissionRawServer",
     )
-    parser.add_argument("--home-lat-deg", type=float, default=DEFAULT_HOME_LAT_DEG, help="home latitude, degrees")
-    parser.add_argument("--home-lon-deg", type=float, default=DEFAULT_HOME_LON_DEG, help="home longitude, degrees")
-    parser.add_argument("--home-alt-m", type=float, default=DEFAULT_HOME_ALT_M, help="home altitude, metres AMSL")
+    parser.add_argument(
+        "--home-lat-deg", type=float, default=DEFAULT_HOME_LAT_DEG, metavar="DEG", help="home latitude, degrees"
+    )
+    parser.add_argument(
+        "--home-lon-deg", type=float, default=DEFAULT_HOME_LON_DEG, metavar="DEG", help="home longitude, degrees"
+    )
+    parser.add_argument(
+        "--home-alt-m", type=float, default=DEFAULT_HOME_ALT_M, metavar="M", help="home altitude, metres AMSL"
+    )
     parser.add_argument(
         "--fault-readback-seq",
         type=int,

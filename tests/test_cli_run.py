@@ -1,0 +1,73 @@
+"""`gcsplan run` and `gcsplan upload` end to end over real MAVLink on loopback."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from gcsplan.cli import main
+from tests._sim import free_udp_port, vehicle_process
+
+REPO = Path(__file__).resolve().parent.parent
+
+
+def test_run_plans_exports_uploads_and_reads_back(tmp_path: Path, capsys: pytest.CaptureFixture[str],
+                                                   paper_mission_path: Path):
+    out = tmp_path / "paper"
+    assert main(["run", str(paper_mission_path), "-o", str(out), "--no-figures"]) == 0
+    text = capsys.readouterr().out
+    assert "solved (verified)" in text
+    assert "to built-in simulated vehicle: the vehicle holds the planned mission (read-back matched)" in text
+    assert "mission: match" in text and "fence: match — 4 items (4 exact)" in text
+    doc = json.loads((out / "trajectory.json").read_text())
+    assert f"{doc['metrics']['mission_items']} mission items in 1 attempt(s)" in text
+    assert (out / "mission.plan").exists() and (out / "mission.waypoints").exists()
+
+
+def test_upload_exported_files_to_a_vehicle_process(tmp_path: Path, capsys: pytest.CaptureFixture[str],
+                                                    paper_mission_path: Path):
+    out = tmp_path / "paper"
+    assert main(["plan", str(paper_mission_path), "-o", str(out), "--no-figures", "-q"]) == 0
+    n_items = json.loads((out / "trajectory.json").read_text())["metrics"]["mission_items"]
+    with vehicle_process("ardupilot", tmp_path) as vehicle:
+        for name in ("mission.plan", "mission.waypoints"):
+            assert main(["upload", str(out / name), "--connect", vehicle.url]) == 0, name
+            text = capsys.readouterr().out
+            assert "ardupilot fixed_wing" in text and f"{n_items} mission items" in text
+            assert "mission: match" in text
+        assert "fence download" in vehicle.log()
+
+
+def test_upload_to_the_wrong_autopilot_says_so_and_leaves_the_mission(tmp_path: Path,
+                                                                     capsys: pytest.CaptureFixture[str],
+                                                                     paper_mission_path: Path):
+    out = tmp_path / "paper"
+    assert main(["plan", str(paper_mission_path), "-o", str(out), "--no-figures", "-q"]) == 0
+    with vehicle_process("px4", tmp_path) as vehicle:
+        assert main(["upload", str(out / "mission.plan"), "--connect", vehicle.url]) == 1
+        err = capsys.readouterr().err
+        assert "encoded for the ardupilot profile but the vehicle" in err and "PX4" in err
+        assert "vehicle mission: unchanged" in err
+        # the YAML path plans for the profile asked for, and then uploads
+        assert main(["upload", str(paper_mission_path), "--autopilot", "px4", "--connect", vehicle.url]) == 0
+        assert "px4 fixed_wing" in capsys.readouterr().out
+
+
+def test_no_vehicle_is_a_clear_error_within_the_timeout(tmp_path: Path, paper_mission_path: Path):
+    port = free_udp_port()
+    t0 = time.monotonic()
+    proc = subprocess.run(
+        [sys.executable, "-m", "gcsplan", "run", str(paper_mission_path), "-o", str(tmp_path / "o"),
+         "--no-figures", "--connect", f"udpout://127.0.0.1:{port}", "--timeout", "2"],
+        capture_output=True, text=True, cwd=REPO,
+    )
+    elapsed = time.monotonic() - t0
+    assert proc.returncode == 1
+    assert "no autopilot answered" in proc.stderr and "vehicle mission: unchanged" in proc.stderr
+    assert "Traceback" not in proc.stderr
+    assert elapsed < 2 + 2 + 3.0  # timeout + 2 s, plus interpreter start-up and planning

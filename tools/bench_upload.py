@@ -1,0 +1,92 @@
+"""Measure upload and read-back time against the simulated vehicle.
+
+Runs the vehicle in a child process (as the tests do) and uploads a paper-sized mission and a
+600-item mission, directly over loopback UDP and through a relay that delays every packet by
+100 ms and drops 10 % each way, with the default per-message timeout and retries. Prints a
+table. Loopback only.
+
+    python tools/bench_upload.py                      # ardupilot, 80 and 600 items, both links
+    python tools/bench_upload.py --autopilot px4 --sizes 80 --repeat 3
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(REPO))
+sys.path.insert(0, str(REPO / "tests"))
+
+from _sim import LossyUdpRelay, make_package, vehicle_process  # noqa: E402
+
+from gcsplan.upload import DEFAULT_MESSAGE_TIMEOUT_S, DEFAULT_RETRIES, upload_package_sync  # noqa: E402
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--autopilot", choices=("ardupilot", "px4", "generic"), default="ardupilot")
+    parser.add_argument("--sizes", default="80,600", help="flight items per mission, comma-separated")
+    parser.add_argument("--repeat", type=int, default=1, help="runs per cell (median is shown)")
+    parser.add_argument("--no-relay", action="store_true", help="only the direct loopback link")
+    parser.add_argument("--seed", type=int, default=1, help="relay drop RNG seed")
+    args = parser.parse_args(argv)
+    sizes = [int(s) for s in args.sizes.split(",") if s]
+    links = ["loopback"] if args.no_relay else ["loopback", "relay 100 ms / 10 % loss"]
+    profile = "px4" if args.autopilot == "px4" else "ardupilot"
+
+    rows: list[tuple[str, int, int, float, float, float, int, int]] = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for size in sizes:
+            if args.autopilot == "px4" and size > 500:
+                print(f"skipping {size} items: over PX4's 500-item limit", file=sys.stderr)
+                continue
+            pkg = make_package(profile, size, n_fence=4)
+            for link in links:
+                ups, downs, totals, attempts, dropped = [], [], [], 0, 0
+                for run in range(args.repeat):
+                    with vehicle_process(args.autopilot, Path(tmp)) as vehicle:
+                        started = time.monotonic()
+                        if link == "loopback":
+                            report = upload_package_sync(pkg, vehicle.url)
+                        else:
+                            with LossyUdpRelay(vehicle.port, delay_s=0.1, drop=0.1, seed=args.seed + run) as relay:
+                                report = upload_package_sync(pkg, relay.gcs_url)
+                                dropped += relay.dropped
+                        totals.append(time.monotonic() - started)
+                    assert report.readback_ok
+                    ups.append(report.upload_time_s)
+                    downs.append(report.readback_time_s)
+                    attempts = max(attempts, report.mission_attempts)
+                rows.append(
+                    (
+                        link,
+                        report.n_mission_items,
+                        report.n_fence_items,
+                        statistics.median(ups),
+                        statistics.median(downs),
+                        statistics.median(totals),
+                        attempts,
+                        dropped // args.repeat,
+                    )
+                )
+                print(f"done: {link}, {report.n_mission_items} items", file=sys.stderr)
+
+    print(
+        f"\nsim vehicle: {args.autopilot}; per-message timeout {DEFAULT_MESSAGE_TIMEOUT_S} s, "
+        f"retries {DEFAULT_RETRIES}; median of {args.repeat} run(s); total includes connecting\n"
+    )
+    header = ("link", "mission", "fence", "upload s", "read-back s", "total s", "attempts", "dropped")
+    print("| " + " | ".join(header) + " |")
+    print("|" + "|".join("---" for _ in header) + "|")
+    for link, n, nf, up, down, total, att, drop in rows:
+        print(f"| {link} | {n} | {nf} | {up:.2f} | {down:.2f} | {total:.2f} | {att} | {drop} |")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
