@@ -175,13 +175,19 @@ def _cmd_validate(args: argparse.Namespace) -> int:
     return 0
 
 
-def _cmd_plan(args: argparse.Namespace) -> int:
+def _plan_command(args: argparse.Namespace) -> tuple[Mission, Outcome, list[tuple[str, str]]]:
+    """The part `plan` and `run` share: load, plan, write, and the summary rows."""
     mission = load_mission(args.mission)
     outdir = Path(args.output) if args.output else default_outdir(mission)
     outcome = plan_and_write(mission, outdir, autopilot=args.autopilot, figures=not args.no_figures,
                              quiet=args.quiet)
     rows = list(outcome.lines)
     rows.append(("wrote", ", ".join(str(p) for p in outcome.written)))
+    return mission, outcome, rows
+
+
+def _cmd_plan(args: argparse.Namespace) -> int:
+    mission, outcome, rows = _plan_command(args)
     if not args.quiet:
         print_rows(f"gcsplan plan: {mission.name} ({args.mission})", rows)
     if not outcome.result.solved:
@@ -242,12 +248,7 @@ def _upload_failed(exc: UploadError) -> int:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    mission = load_mission(args.mission)
-    outdir = Path(args.output) if args.output else default_outdir(mission)
-    outcome = plan_and_write(mission, outdir, autopilot=args.autopilot, figures=not args.no_figures,
-                             quiet=args.quiet)
-    rows = list(outcome.lines)
-    rows.append(("wrote", ", ".join(str(p) for p in outcome.written)))
+    mission, outcome, rows = _plan_command(args)
     title = f"gcsplan run: {mission.name} ({args.mission})"
     if not outcome.result.solved or outcome.export is None:
         if not args.quiet:
