@@ -311,6 +311,198 @@ def dubins_path_is_free(
 
 
 # ----------------------------------------------------------------------------------------------
+# spatial index: a uniform grid of candidate zone lists
+#
+# A grid is the tuple (gm, gs, gi, stamp):
+#   gm    float (5,): x0, y0, cell, nx, ny of a uniform grid of square cells;
+#   gs    int64 (nx*ny + 1,), gi int64: CSR lists of the zones whose (slightly padded) bounding box
+#         overlaps each cell, cell (ix, iy) at row ix * ny + iy;
+#   stamp int64 (n + 1,): scratch to test each zone once per query (last slot: query counter).
+# A zone that can touch a segment is listed in a cell the segment passes through, so testing the
+# zones listed in those cells gives exactly the answer of the loop over all zones, at a cost that
+# does not grow with the number of zones far from the segment.
+
+#: below this many zones the segment test loops over all of them (cheaper than the grid)
+GRID_MIN_ZONES = 64
+
+
+@jit
+def grid_build(zx: np.ndarray, zy: np.ndarray, zr: np.ndarray, gm: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """CSR lists (starts, items) of the zones whose padded bounding box overlaps each cell."""
+    x0 = gm[0]
+    y0 = gm[1]
+    cs = gm[2]
+    nx = int(gm[3])
+    ny = int(gm[4])
+    pad = 1e-6 * cs
+    n = zx.shape[0]
+    counts = np.zeros(nx * ny + 1, dtype=np.int64)
+    for j in range(n):
+        i0 = max(0, math.floor((zx[j] - zr[j] - pad - x0) / cs))
+        i1 = min(nx - 1, math.floor((zx[j] + zr[j] + pad - x0) / cs))
+        k0 = max(0, math.floor((zy[j] - zr[j] - pad - y0) / cs))
+        k1 = min(ny - 1, math.floor((zy[j] + zr[j] + pad - y0) / cs))
+        for i in range(i0, i1 + 1):
+            for k in range(k0, k1 + 1):
+                counts[i * ny + k + 1] += 1
+    starts = np.cumsum(counts)
+    items = np.empty(starts[-1], dtype=np.int64)
+    fill = starts[:-1].copy()
+    for j in range(n):
+        i0 = max(0, math.floor((zx[j] - zr[j] - pad - x0) / cs))
+        i1 = min(nx - 1, math.floor((zx[j] + zr[j] + pad - x0) / cs))
+        k0 = max(0, math.floor((zy[j] - zr[j] - pad - y0) / cs))
+        k1 = min(ny - 1, math.floor((zy[j] + zr[j] + pad - y0) / cs))
+        for i in range(i0, i1 + 1):
+            for k in range(k0, k1 + 1):
+                c = i * ny + k
+                items[fill[c]] = j
+                fill[c] += 1
+    return starts, items
+
+
+@jit
+def _next_query(stamp: np.ndarray) -> int:
+    q = int(stamp[-1]) + 1
+    stamp[-1] = q
+    return q
+
+
+@jit
+def _cell_range(lo: float, hi: float, o: float, cs: float, nmax: int) -> tuple[int, int]:
+    a = math.floor((lo - o) / cs)
+    b = math.floor((hi - o) / cs)
+    return max(a, 0), min(b, nmax - 1)
+
+
+@jit
+def _zone_blocks(x: float, y: float, yaw: float, k: float, length: float, j: int,
+                 zx: np.ndarray, zy: np.ndarray, zr: np.ndarray,
+                 bx0: float, bx1: float, by0: float, by1: float) -> bool:
+    r = zr[j]
+    if zx[j] + r < bx0 or zx[j] - r > bx1 or zy[j] + r < by0 or zy[j] - r > by1:
+        return False
+    return bool(segment_point_distance(x, y, yaw, k, length, zx[j], zy[j]) <= r)
+
+
+@jit
+def seg_free_grid(
+    x: float, y: float, yaw: float, k: float, length: float,
+    zx: np.ndarray, zy: np.ndarray, zr: np.ndarray, region: np.ndarray,
+    gm: np.ndarray, gs: np.ndarray, gi: np.ndarray, stamp: np.ndarray,
+) -> bool:
+    """Same answer as :func:`segment_is_free`, testing only the zones listed in the cells the
+    segment can touch: its bounding box for arcs and short lines, the cells it crosses (and their
+    neighbours, against rounding at cell corners) for long lines."""
+    bx0, bx1, by0, by1 = segment_bbox(x, y, yaw, k, length)
+    if bx0 < region[0] or bx1 > region[1] or by0 < region[2] or by1 > region[3]:
+        return False
+    n = zx.shape[0]
+    if n <= GRID_MIN_ZONES:
+        # a handful of zones: the plain loop is cheaper than walking the grid
+        for j in range(n):  # noqa: SIM110 (a generator does not compile in nopython mode)
+            if _zone_blocks(x, y, yaw, k, length, j, zx, zy, zr, bx0, bx1, by0, by1):
+                return False
+        return True
+    x0 = gm[0]
+    y0 = gm[1]
+    cs = gm[2]
+    nx = int(gm[3])
+    ny = int(gm[4])
+    q = _next_query(stamp)
+    if abs(k) < 1e-12 and length > 2.0 * cs:
+        # walk the cells crossed by the line (Amanatides & Woo)
+        ux = math.cos(yaw)
+        uy = math.sin(yaw)
+        ix = math.floor((x - x0) / cs)
+        iy = math.floor((y - y0) / cs)
+        jx = math.floor((x + length * ux - x0) / cs)
+        jy = math.floor((y + length * uy - y0) / cs)
+        sx = 1 if ux > 0 else -1
+        sy = 1 if uy > 0 else -1
+        if abs(ux) > 1e-15:
+            tdx = cs / abs(ux)
+            tmx = (x0 + (ix + (1 if sx > 0 else 0)) * cs - x) / ux
+        else:
+            tdx = INF
+            tmx = INF
+        if abs(uy) > 1e-15:
+            tdy = cs / abs(uy)
+            tmy = (y0 + (iy + (1 if sy > 0 else 0)) * cs - y) / uy
+        else:
+            tdy = INF
+            tmy = INF
+        steps = abs(jx - ix) + abs(jy - iy) + 1
+        for _ in range(steps):
+            for ddx in range(-1, 2):
+                cx_ = ix + ddx
+                if cx_ < 0 or cx_ >= nx:
+                    continue
+                for ddy in range(-1, 2):
+                    cy_ = iy + ddy
+                    if cy_ < 0 or cy_ >= ny:
+                        continue
+                    c = cx_ * ny + cy_
+                    for p in range(gs[c], gs[c + 1]):
+                        j = gi[p]
+                        if stamp[j] == q:
+                            continue
+                        stamp[j] = q
+                        if _zone_blocks(x, y, yaw, k, length, j, zx, zy, zr, bx0, bx1, by0, by1):
+                            return False
+            if ix == jx and iy == jy:
+                break
+            if tmx < tmy:
+                tmx += tdx
+                ix += sx
+            else:
+                tmy += tdy
+                iy += sy
+        return True
+    i0, i1 = _cell_range(bx0, bx1, x0, cs, nx)
+    k0, k1 = _cell_range(by0, by1, y0, cs, ny)
+    for i in range(i0, i1 + 1):
+        for kk in range(k0, k1 + 1):
+            c = i * ny + kk
+            for p in range(gs[c], gs[c + 1]):
+                j = gi[p]
+                if stamp[j] == q:
+                    continue
+                stamp[j] = q
+                if _zone_blocks(x, y, yaw, k, length, j, zx, zy, zr, bx0, bx1, by0, by1):
+                    return False
+    return True
+
+
+@jit
+def dubins_path_is_free_grid(
+    x0: float, y0: float, yaw0: float, word: int, params: np.ndarray, radius: float,
+    zx: np.ndarray, zy: np.ndarray, zr: np.ndarray, region: np.ndarray,
+    gm: np.ndarray, gs: np.ndarray, gi: np.ndarray, stamp: np.ndarray,
+) -> bool:
+    """:func:`dubins_path_is_free` with the grid index (same answer)."""
+    x = x0
+    y = y0
+    yaw = yaw0
+    for j in range(3):
+        seg_len = params[j] * radius
+        if seg_len <= 0.0:
+            continue
+        k = WORD_SIGNS[word, j] / radius
+        if not seg_free_grid(x, y, yaw, k, seg_len, zx, zy, zr, region, gm, gs, gi, stamp):
+            return False
+        if WORD_SIGNS[word, j] == 0:
+            x += seg_len * math.cos(yaw)
+            y += seg_len * math.sin(yaw)
+        else:
+            yaw1 = yaw + k * seg_len
+            x += (math.sin(yaw1) - math.sin(yaw)) / k
+            y += (math.cos(yaw) - math.cos(yaw1)) / k
+            yaw = yaw1
+    return True
+
+
+# ----------------------------------------------------------------------------------------------
 # weighted kinematic A*
 
 
@@ -328,9 +520,13 @@ def weighted_astar(
     start: np.ndarray, goal: np.ndarray, radius: float, prim_len: float, curvatures: np.ndarray,
     cell: float, n_headings: int, region: np.ndarray,
     zx: np.ndarray, zy: np.ndarray, zr: np.ndarray,
+    gm: np.ndarray, gs: np.ndarray, gi: np.ndarray, stamp: np.ndarray,
     weight: float, connect_dist: float, node_limit: int, eps: float, progress: np.ndarray,
 ):
     """The paper's weighted kinematic A* (Eq. 15-26).
+
+    Collisions are tested through the grid index ``(gm, gs, gi, stamp)`` of the zones
+    (:func:`seg_free_grid`), which gives the answers of testing every zone.
 
     ``progress`` (PR_SIZE,) is updated every 64 expansions so another thread can show progress;
     setting ``progress[PR_CANCEL]`` to non-zero stops the search with ST_CANCELLED.
@@ -415,7 +611,7 @@ def weighted_astar(
         if (
             math.hypot(x - gx, y - gy) <= connect_dist
             and wi >= 0
-            and dubins_path_is_free(x, y, yaw, wi, work[wi], radius, zx, zy, zr, region)
+            and dubins_path_is_free_grid(x, y, yaw, wi, work[wi], radius, zx, zy, zr, region, gm, gs, gi, stamp)
         ):
                 status = ST_SOLVED
                 final = node
@@ -436,7 +632,7 @@ def weighted_astar(
                 cxn = x + (math.sin(yaw1) - math.sin(yaw)) / k
                 cyn = y + (math.cos(yaw) - math.cos(yaw1)) / k
                 cyaw = wrap_pi(yaw1)
-            if not segment_is_free(x, y, yaw, k, prim_len, zx, zy, zr, region):
+            if not seg_free_grid(x, y, yaw, k, prim_len, zx, zy, zr, region, gm, gs, gi, stamp):
                 continue
             ck = _key(cxn, cyn, cyaw, xmin, ymin, cell, n_headings, ny)
             if ck in best and not (gc < best[ck] - eps):

@@ -17,6 +17,7 @@ import numpy as np
 from gcsplan.planner import _kernels as _k
 from gcsplan.planner.collision import CircleObstacles, Region
 from gcsplan.planner.dubins import WORDS, DubinsPath
+from gcsplan.planner.spatial import ZoneGrid
 from gcsplan.planner.state_space import Pose2, Segment
 from gcsplan.units import FloatArray
 
@@ -216,7 +217,15 @@ def _zone_containing(obstacles: CircleObstacles, zones: tuple[Zone, ...], pose: 
 
 
 def initial_failure(problem: PlanningProblem, config: PlannerConfig) -> SearchResult | None:
-    """Start or goal inside an inflated zone (Eq. 12): the failure found at initialisation, or None."""
+    """The failure found at initialisation, or None.
+
+    Start or goal inside an inflated zone (Eq. 12) gives START_IN_ZONE / GOAL_IN_ZONE; a proof that
+    no curvature-bounded path exists (start or goal boxed in at the minimum turn radius, or the goal
+    separated from the start by a ring of zones, :mod:`gcsplan.planner.infeasible`) gives INFEASIBLE
+    with the zones of the proof in ``zones_involved``.
+    """
+    from gcsplan.planner import infeasible
+
     obstacles = problem.obstacles(config.region_margin_m)
     for status, pose, what in (
         (PlanStatus.START_IN_ZONE, problem.start, "start"),
@@ -230,6 +239,9 @@ def initial_failure(problem: PlanningProblem, config: PlannerConfig) -> SearchRe
                 failure_reason=f"{what} is inside no-fly zone {inside}; move the {what} or shrink the zone",
                 zones_involved=(name,),
             )
+    proof = infeasible.prove_infeasible(problem, config.region_margin_m)
+    if proof is not None:
+        return SearchResult(status=PlanStatus.INFEASIBLE, failure_reason=proof.message, zones_involved=proof.zones)
     return None
 
 
@@ -280,11 +292,16 @@ def warm_up() -> None:
     global _warm
     if _warm:
         return
+    zx, zy, zr = np.array([150.0]), np.array([200.0]), np.array([10.0])
+    grid = ZoneGrid.build(zx, zy, zr, (-500.0, 800.0, -500.0, 500.0))
     _k.weighted_astar(
         np.array([0.0, 0.0, 0.0]), np.array([300.0, 0.0, 0.0]), 100.0, 20.0, np.array([-0.01, 0.0, 0.01]),
-        10.0, 8, np.array([-500.0, 800.0, -500.0, 500.0]), np.array([150.0]), np.array([200.0]),
-        np.array([10.0]), 1.25, 200.0, 1000, 1e-6, np.zeros(_k.PR_SIZE),
+        10.0, 8, np.array([-500.0, 800.0, -500.0, 500.0]), zx, zy, zr, *grid.kernel_index(),
+        1.25, 200.0, 1000, 1e-6, np.zeros(_k.PR_SIZE),
     )
+    from gcsplan.planner import infeasible
+
+    infeasible.warm_up()
     _warm = True
 
 
@@ -304,6 +321,9 @@ def plan_path(problem: PlanningProblem, config: PlannerConfig, progress: SearchP
     if early is not None:
         return early
     obstacles = problem.obstacles(config.region_margin_m)
+    region = obstacles.region.as_array()
+    grid = ZoneGrid.build(obstacles._zx, obstacles._zy, obstacles.inflated_radii_m,
+                          (float(region[0]), float(region[1]), float(region[2]), float(region[3])))
     r = problem.min_turn_radius_m
     curv = np.array(config.curvature_fractions, dtype=np.float64) / r
     out = _k.weighted_astar(
@@ -318,6 +338,7 @@ def plan_path(problem: PlanningProblem, config: PlannerConfig, progress: SearchP
         obstacles._zx,
         obstacles._zy,
         obstacles.inflated_radii_m,
+        *grid.kernel_index(),
         config.heuristic_weight,
         config.connect_distance_m,
         config.node_limit,
