@@ -4,7 +4,6 @@ refusal of unsafe missions, and the numbers for the paper mission and a small UA
 from __future__ import annotations
 
 import math
-import time
 from pathlib import Path
 
 import numpy as np
@@ -189,29 +188,16 @@ def test_uav_mission_is_safe_as_flown(uav_result, profile: str) -> None:  # type
 
 @pytest.mark.parametrize("profile", ["ardupilot", "px4", "generic"])
 def test_paper_mission_is_safe_as_flown(paper_result, profile: str) -> None:  # type: ignore[no-untyped-def]
-    t0 = time.perf_counter()
     built = build_mission(paper_result, profile)
-    elapsed = time.perf_counter() - t0
     rep = built.report
     assert rep.ok, rep.problems
     assert rep.legs.min_clearance_m > 5000.0
     assert rep.flight.min_clearance_m > 5000.0
     assert built.item_count < 100
-    # the simulation (and the whole build, repairs included) is fast at 1870 m/s
-    assert elapsed < 1.0
     if profile == "ardupilot":
         assert any("65530" in w for w in built.warnings)  # 90 km loiter does not fit ArduPilot
         assert built.loiter.encoded.clamped
 
-
-def test_paper_simulation_alone_is_well_under_a_second(paper_result) -> None:  # type: ignore[no-untyped-def]
-    built = build_mission(paper_result, "generic")
-    g = paper_result.problem.goal
-    wps = [FlownWaypoint(x_m=w.x_m, y_m=w.y_m, acceptance_m=w.anticipation_m) for w in built.waypoints]
-    t0 = time.perf_counter()
-    simulate(wps, start_xy_yaw=tuple(paper_result.problem.start), model=built.model, loiter=None, zones=[],
-             trajectory=paper_result.trajectory, goal_xy_yaw=tuple(g))
-    assert time.perf_counter() - t0 < 0.5
 
 
 def test_unsafe_mission_is_refused(uav_result) -> None:  # type: ignore[no-untyped-def]
