@@ -31,11 +31,19 @@ from dataclasses import dataclass, field
 import numpy as np
 import numpy.typing as npt
 
+from gcsplan import polygon as _poly
 from gcsplan.geo import LocalFrame
+from gcsplan.planner.polygons import PolygonZone
 from gcsplan.planner.state_space import Segment, propagate_array
 from gcsplan.trajectory import Trajectory
 from gcsplan.units import FloatArray
-from gcsplan.waypoints import ZoneCircle, flat_map_leg_deviation_m, merge_segments, point_arc_distance
+from gcsplan.waypoints import (
+    ZoneCircle,
+    flat_map_leg_deviation_m,
+    leg_polygon_clearance,
+    merge_segments,
+    point_arc_distance,
+)
 
 G_M_S2 = 9.80665
 #: simulation steps per length scale min(vehicle turn radius, L1) of flight (results change by
@@ -179,14 +187,27 @@ def _segment_distance(ax: float, ay: float, bx: float, by: float, cx: FloatArray
 
 
 def circle_clearance_m(cx_m: float, cy_m: float, radius_lo_m: float, radius_hi_m: float,
-                       zones: Sequence[ZoneCircle]) -> FloatArray:
-    """Clearance of each zone to the annulus of radii [lo, hi] around (cx, cy) (exact)."""
+                       zones: Sequence[ZoneCircle], polygons: Sequence[PolygonZone] = ()) -> FloatArray:
+    """Clearance of each zone, then each polygon, to the annulus of radii [lo, hi] around (cx, cy) (exact)."""
     zx = np.array([z.x_m for z in zones], dtype=np.float64)
     zy = np.array([z.y_m for z in zones], dtype=np.float64)
     zr = np.array([z.radius_m for z in zones], dtype=np.float64)
     d = np.hypot(zx - cx_m, zy - cy_m)
     gap = np.where(d > radius_hi_m, d - radius_hi_m, np.where(d < radius_lo_m, radius_lo_m - d, 0.0))
-    return np.asarray(gap - zr, dtype=np.float64)
+    pc = [_poly.annulus_polygon_clearance(cx_m, cy_m, radius_lo_m, radius_hi_m, _poly.counter_clockwise(p.array))
+          for p in polygons]
+    return np.concatenate([np.asarray(gap - zr, dtype=np.float64), np.array(pc, dtype=np.float64)])
+
+
+def point_clearances_m(px: FloatArray, py: FloatArray, zones: Sequence[ZoneCircle],
+                       polygons: Sequence[PolygonZone] = ()) -> FloatArray:
+    """(N, Z + P) clearance of points to each zone, then each polygon (negative inside)."""
+    zx = np.array([z.x_m for z in zones], dtype=np.float64)
+    zy = np.array([z.y_m for z in zones], dtype=np.float64)
+    zr = np.array([z.radius_m for z in zones], dtype=np.float64)
+    cols = [np.hypot(px[:, None] - zx[None, :], py[:, None] - zy[None, :]) - zr[None, :]]
+    cols += [_poly.point_signed_distance(_poly.counter_clockwise(p.array), px, py)[:, None] for p in polygons]
+    return np.concatenate(cols, axis=1)
 
 
 def check_legs(
@@ -197,18 +218,23 @@ def check_legs(
     flat_map: str,
     loiter: FlownLoiter | None = None,
     prefix_xy_m: Sequence[tuple[float, float]] = (),
+    polygons: Sequence[PolygonZone] = (),
 ) -> LegReport:
     """Exact clearance of the straight legs (and of the loiter circle) as the autopilot flies them.
 
     ``prefix_xy_m`` are points flown straight before the first waypoint (a take-off climb-out).
+    Polygons (local plane, straight edges) are measured with the exact leg-to-polygon distance,
+    reduced by the flat-map deviation like the circles.
     """
     pts = [*prefix_xy_m, *((w.x_m, w.y_m) for w in waypoints)]
-    names = [z.name for z in zones]
+    names = [z.name for z in zones] + [p.name for p in polygons]
     zx = np.array([z.x_m for z in zones], dtype=np.float64)
     zy = np.array([z.y_m for z in zones], dtype=np.float64)
     zr = np.array([z.radius_m for z in zones], dtype=np.float64)
-    best = np.full(len(zones), math.inf)
-    best_leg = np.zeros(len(zones), dtype=int)
+    pverts = [_poly.counter_clockwise(p.array) for p in polygons]
+    n_obs = len(names)
+    best = np.full(n_obs, math.inf)
+    best_leg = np.zeros(n_obs, dtype=int)
     max_dev = 0.0
     for i in range(1, len(pts)):
         (ax, ay), (bx, by) = pts[i - 1], pts[i]
@@ -216,20 +242,23 @@ def check_legs(
         # the flat-map curve is sampled; 1 % on top covers the sampling of a smooth bulge
         dev *= 1.01
         max_dev = max(max_dev, dev)
-        if not zones:
+        if not n_obs:
             continue
-        clr = _segment_distance(ax, ay, bx, by, zx, zy) - zr - dev
+        clr = np.concatenate([
+            _segment_distance(ax, ay, bx, by, zx, zy) - zr,
+            np.array([leg_polygon_clearance(ax, ay, bx, by, v) for v in pverts], dtype=np.float64),
+        ]) - dev
         better = clr < best
         best[better] = clr[better]
         best_leg[better] = i
     loiter_clr = math.inf
-    if loiter is not None and zones:
+    if loiter is not None and n_obs:
         lo = min(loiter.radius_m, loiter.planned_radius_m)
         hi = max(loiter.radius_m, loiter.planned_radius_m)
-        lc = circle_clearance_m(loiter.x_m, loiter.y_m, lo, hi, zones)
+        lc = circle_clearance_m(loiter.x_m, loiter.y_m, lo, hi, zones, polygons)
         loiter_clr = float(lc.min())
         best = np.minimum(best, lc)
-    if not zones:
+    if not n_obs:
         return LegReport(min_clearance_m=math.inf, min_clearance_zone="", min_clearance_leg=0,
                          loiter_min_clearance_m=math.inf, max_flat_map_deviation_m=max_dev)
     j = int(np.argmin(best))
@@ -265,6 +294,7 @@ def simulate(
     goal_xy_yaw: tuple[float, float, float],
     loiter_turns: float = 1.0,
     max_time_factor: float = 3.0,
+    polygons: Sequence[PolygonZone] = (),
 ) -> FlightReport:
     """Fly the waypoint list from ``start_xy_yaw`` and then ``loiter_turns`` of the loiter.
 
@@ -371,7 +401,8 @@ def simulate(
         step += 1
 
     track = np.column_stack([xs[:step], ys[:step]])
-    return _flight_report(track, act[:step].copy(), goal_index, dt, zones, trajectory, goal_xy_yaw, loiter, v)
+    return _flight_report(track, act[:step].copy(), goal_index, dt, zones, trajectory, goal_xy_yaw, loiter, v,
+                          polygons)
 
 
 def _loiter_accel(x: float, y: float, vx: float, vy: float, lo: FlownLoiter, v: float, l1: float,
@@ -449,22 +480,19 @@ def trajectory_segment_points(seg: Segment, n: int) -> FloatArray:
 
 def _flight_report(track: FloatArray, active: npt.NDArray[np.int64], goal_index: int, dt: float,
                    zones: Sequence[ZoneCircle], trajectory: Trajectory, goal: tuple[float, float, float],
-                   loiter: FlownLoiter | None, v: float) -> FlightReport:
+                   loiter: FlownLoiter | None, v: float, polygons: Sequence[PolygonZone] = ()) -> FlightReport:
     n = track.shape[0]
     reached = goal_index >= 0
     g_end = goal_index if reached else n
     mission_part = track[:g_end] if g_end > 0 else track[:1]
     loiter_part = track[g_end:] if reached else track[:0]
-    names = [z.name for z in zones]
+    names = [z.name for z in zones] + [p.name for p in polygons]
     min_clr, zone, at = math.inf, "", (float("nan"), float("nan"))
     loiter_clr = math.inf
-    if zones and n:
-        zx = np.array([z.x_m for z in zones])
-        zy = np.array([z.y_m for z in zones])
-        zr = np.array([z.radius_m for z in zones])
-        clr = np.hypot(track[:, 0, None] - zx[None, :], track[:, 1, None] - zy[None, :]) - zr[None, :]
+    if names and n:
+        clr = point_clearances_m(track[:, 0], track[:, 1], zones, polygons)
         flat = int(np.argmin(clr))
-        k, j = divmod(flat, len(zones))
+        k, j = divmod(flat, len(names))
         min_clr, zone, at = float(clr[k, j]), names[j], (float(track[k, 0]), float(track[k, 1]))
         if loiter_part.shape[0]:
             loiter_clr = float(clr[g_end:].min())

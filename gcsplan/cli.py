@@ -168,8 +168,9 @@ def _cmd_validate(args: argparse.Namespace) -> int:
     mission = load_mission(args.mission)
     c = mission.planner
     print(
-        f"{args.mission}: ok: mission '{mission.name}', {len(mission.zones)} no-fly zones, "
-        f"R_min {mission.aircraft.min_turn_radius_m:g} m, primitive {c.primitive_length_m:g} m, "
+        f"{args.mission}: ok: mission '{mission.name}', {len(mission.zones)} no-fly zones"
+        + (f" and {len(mission.polygons)} polygons" if mission.polygons else "") + ", "
+        + f"R_min {mission.aircraft.min_turn_radius_m:g} m, primitive {c.primitive_length_m:g} m, "
         f"cell {c.cell_m:g} m, mode {c.mode}"
     )
     return 0

@@ -39,9 +39,10 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Circle, Patch, Polygon, Rectangle
 from matplotlib.ticker import FuncFormatter, MaxNLocator
 
+from gcsplan import polygon as _poly
 from gcsplan.errors import PlanningError
 from gcsplan.output import write_atomic
-from gcsplan.pipeline import PlanResult
+from gcsplan.pipeline import PlanResult, problem_polygons
 from gcsplan.planner.state_space import propagate_array
 from gcsplan.report import LengthScale, format_value, label_for, length_scale
 from gcsplan.trajectory import Trajectory
@@ -175,19 +176,27 @@ def _zone_arrays(result: PlanResult) -> tuple[FloatArray, FloatArray, FloatArray
             np.array([z.radius_m for z in zs], dtype=np.float64))
 
 
+def _polygon_arrays(result: PlanResult) -> list[FloatArray]:
+    return [_poly.counter_clockwise(p.array) for p in problem_polygons(result.problem)]
+
+
+def _has_zones(result: PlanResult) -> bool:
+    return bool(result.problem.zones) or bool(problem_polygons(result.problem))
+
+
 def _clearance(result: PlanResult, xy_m: FloatArray) -> FloatArray:
     """Clearance (m) of each point (N, 2) to the nearest zone boundary; +inf without zones."""
-    zx, zy, zr = _zone_arrays(result)
-    if zr.size == 0 or xy_m.shape[0] == 0:
+    if not _has_zones(result) or xy_m.shape[0] == 0:
         return np.full(xy_m.shape[0], math.inf)
-    d: FloatArray = np.hypot(xy_m[:, 0, None] - zx[None, :], xy_m[:, 1, None] - zy[None, :]) - zr[None, :]
-    return np.asarray(d.min(axis=1), dtype=np.float64)
+    return np.asarray(_zone_clearances(result, xy_m).min(axis=1), dtype=np.float64)
 
 
 def _zone_clearances(result: PlanResult, xy_m: FloatArray) -> FloatArray:
-    """Clearance (m) of each point to each zone: (N, Z)."""
+    """Clearance (m) of each point to each zone, circles then polygons (negative inside): (N, Z + P)."""
     zx, zy, zr = _zone_arrays(result)
-    out: FloatArray = np.hypot(xy_m[:, 0, None] - zx[None, :], xy_m[:, 1, None] - zy[None, :]) - zr[None, :]
+    cols = [np.hypot(xy_m[:, 0, None] - zx[None, :], xy_m[:, 1, None] - zy[None, :]) - zr[None, :]]
+    cols += [_poly.point_signed_distance(v, xy_m[:, 0], xy_m[:, 1])[:, None] for v in _polygon_arrays(result)]
+    out: FloatArray = np.concatenate(cols, axis=1)
     return out
 
 
@@ -242,6 +251,8 @@ def _map_extent(result: PlanResult, runs: list[_Run], extras: list[FloatArray]
     for z in result.problem.zones:
         r = z.radius_m + grow
         pts.append(np.array([[z.x_m - r, z.y_m - r], [z.x_m + r, z.y_m + r]]))
+    for v in _polygon_arrays(result):
+        pts.append(np.vstack([v.min(axis=0) - grow, v.max(axis=0) + grow]))
     p = result.problem
     pts.append(np.array([[p.start.x_m, p.start.y_m], [p.goal.x_m, p.goal.y_m]]))
     pts += [r.xy_m for r in runs]
@@ -305,7 +316,19 @@ class _MapDraw:
                                          lw=2.2 if hot else 1.3, gid="margin"))
             self.ax.text(c[0], c[1], z.name, ha="center", va="center", fontsize=8.5, color="#3d0000",
                          fontweight="bold", zorder=6)
-        if self.result.problem.zones:
+        for poly in problem_polygons(self.result.problem):
+            hot = poly.name in involved
+            v = _poly.counter_clockwise(poly.array)
+            self.ax.add_patch(Polygon(self.xy(v), closed=True, facecolor=ZONE_FACE, edgecolor=ZONE_EDGE, alpha=0.55,
+                                      lw=1.0, gid="zone"))
+            ring = self.xy(_poly.offset_outline(v, margin))
+            ring = np.vstack([ring, ring[:1]])
+            self.ax.plot(ring[:, 0], ring[:, 1], ls="--", color=ZONE_EDGE if hot else MARGIN_COLOR,
+                         lw=2.2 if hot else 1.3, gid="margin")
+            c = self.xy(v.mean(axis=0)[None, :])[0]
+            self.ax.text(c[0], c[1], poly.name, ha="center", va="center", fontsize=8.5, color="#3d0000",
+                         fontweight="bold", zorder=6)
+        if _has_zones(self.result):
             self.handles.append(Patch(facecolor=ZONE_FACE, edgecolor=ZONE_EDGE, alpha=0.55, label="no-fly zone"))
             self.handles.append(Line2D([], [], ls="--", color=MARGIN_COLOR, lw=1.3,
                                        label=f"safety margin ({self.scale.fmt(margin, 1)})"))
@@ -372,13 +395,19 @@ class _MapDraw:
         """The point of minimum clearance and the gap to the zone boundary."""
         m = self.result.metrics
         traj = self.result.trajectory
-        if traj is None or not self.result.problem.zones or "min_clearance_at_m" not in m:
+        if traj is None or not _has_zones(self.result) or "min_clearance_at_m" not in m:
             return
         pose = traj.pose_at(float(m["min_clearance_at_m"]))
-        zone = next(z for z in self.result.problem.zones if z.name == m["min_clearance_zone"])
-        d = math.hypot(pose.x_m - zone.x_m, pose.y_m - zone.y_m)
-        bx = zone.x_m + (pose.x_m - zone.x_m) * zone.radius_m / d
-        by = zone.y_m + (pose.y_m - zone.y_m) * zone.radius_m / d
+        zone = next((z for z in self.result.problem.zones if z.name == m["min_clearance_zone"]), None)
+        if zone is not None:
+            d = math.hypot(pose.x_m - zone.x_m, pose.y_m - zone.y_m)
+            bx = zone.x_m + (pose.x_m - zone.x_m) * zone.radius_m / d
+            by = zone.y_m + (pose.y_m - zone.y_m) * zone.radius_m / d
+        else:
+            poly = next(p for p in problem_polygons(self.result.problem) if p.name == m["min_clearance_zone"])
+            _, q = _poly.point_boundary_distance(_poly.counter_clockwise(poly.array), np.array([pose.x_m]),
+                                                 np.array([pose.y_m]))
+            bx, by = float(q[0, 0]), float(q[0, 1])
         xy = self.xy(np.array([[pose.x_m, pose.y_m], [bx, by]]))
         self.ax.plot(xy[:, 0], xy[:, 1], color="black", lw=1.6, zorder=8)
         self.ax.plot([xy[0, 0]], [xy[0, 1]], marker="*", ms=13, color="gold", mec="black", zorder=9, ls="none")
@@ -938,7 +967,7 @@ def draw_figures(
     emit(1, figure_local(result, waypoints_latlon=waypoints_latlon, flown_xy_m=flown_xy_m, extra=extra))
     emit(2, figure_geographic(result, waypoints_latlon=waypoints_latlon, flown_xy_m=flown_xy_m))
     if result.trajectory is not None:
-        if result.problem.zones:  # clearance to nothing is not a figure
+        if _has_zones(result):  # clearance to nothing is not a figure
             emit(3, figure_clearance(result, flown_xy_m=flown_xy_m))
         emit(4, figure_heading_curvature(result))
     if result.search.trace.x_m.size:

@@ -13,8 +13,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import yaml
 
+from gcsplan import polygon
 from gcsplan.errors import MissionFileError
 from gcsplan.export.options import ExportOptions, parse_export_options
 from gcsplan.planner.search import PlannerConfig
@@ -57,6 +59,15 @@ class NoFlyZone:
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
+class NoFlyPolygon:
+    """A polygonal no-fly zone: its vertices as (lat_deg, lon_deg), in the file's order, without a
+    closing vertex. Its edges are straight lines in the mission's local (azimuthal equidistant) plane."""
+
+    name: str
+    vertices_deg: tuple[tuple[float, float], ...]
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
 class AircraftLimits:
     """Minimum turn radius and cruise speed."""
 
@@ -78,6 +89,7 @@ class Mission:
     safety_margin_m: float
     zones: tuple[NoFlyZone, ...]
     planner: PlannerConfig
+    polygons: tuple[NoFlyPolygon, ...] = ()
     planner_overrides: tuple[tuple[str, Any], ...] = ()
     earth_radius_m: float = 6_371_000.0
     description: str = ""
@@ -201,14 +213,23 @@ def parse_mission(data: object, source: str) -> Mission:
     if not isinstance(raw_zones, list):
         raise rd.fail("no_fly_zones", f"must be a list, got {_show(raw_zones)}")
     zones: list[NoFlyZone] = []
+    polygons: list[NoFlyPolygon] = []
     seen: dict[str, int] = {}
     for i, z in enumerate(raw_zones):
         p = f"no_fly_zones[{i}]"
-        zm = rd.mapping(z, p, {"name", "lat_deg", "lon_deg", "radius_m"}, {"name", "lat_deg", "lon_deg", "radius_m"})
+        if isinstance(z, Mapping) and "vertices" in z:
+            zm = rd.mapping(z, p, {"name", "vertices"}, {"name", "vertices"})
+        else:
+            zm = rd.mapping(z, p, {"name", "lat_deg", "lon_deg", "radius_m", "vertices"},
+                            {"name", "lat_deg", "lon_deg", "radius_m"})
         zname = rd.string(zm["name"], f"{p}.name")
         if zname in seen:
             raise rd.fail(f"{p}.name", f"must be unique, got {zname!r} (also no_fly_zones[{seen[zname]}].name)")
         seen[zname] = i
+        if "vertices" in zm:
+            verts = _polygon_vertices(rd, zm["vertices"], f"{p}.vertices")
+            polygons.append(NoFlyPolygon(name=zname, vertices_deg=verts))
+            continue
         zones.append(
             NoFlyZone(
                 name=zname,
@@ -257,12 +278,51 @@ def parse_mission(data: object, source: str) -> Mission:
         aircraft=aircraft,
         safety_margin_m=margin,
         zones=tuple(zones),
+        polygons=tuple(polygons),
         planner=config,
         planner_overrides=tuple(sorted(overrides.items())),
         earth_radius_m=earth,
         description=description,
         export=export,
     )
+
+
+def _polygon_vertices(rd: _Reader, value: object, path: str) -> tuple[tuple[float, float], ...]:
+    """Validate a polygon's vertex list: [[lat_deg, lon_deg], ...], >= 3 distinct vertices, simple.
+
+    A last vertex equal to the first (a closed ring, as GeoJSON writes it) is dropped.
+    """
+    if not isinstance(value, list):
+        raise rd.fail(path, f"must be a list of [lat_deg, lon_deg] pairs, got {_show(value)}")
+    verts: list[tuple[float, float]] = []
+    for j, v in enumerate(value):
+        if not isinstance(v, list | tuple) or len(v) != 2:
+            raise rd.fail(f"{path}[{j}]", f"must be a [lat_deg, lon_deg] pair, got {_show(v)}")
+        lat = rd.number(v[0], f"{path}[{j}][0]", ge=-90.0, le=90.0)
+        lon = rd.number(v[1], f"{path}[{j}][1]", ge=-180.0, le=180.0)
+        verts.append((lat, lon))
+    if len(verts) >= 2 and verts[-1] == verts[0]:
+        verts.pop()
+    if len(verts) < 3:
+        raise rd.fail(path, f"needs at least 3 distinct vertices, got {len(verts)}")
+    for j, v in enumerate(verts):
+        for k in range(j):
+            if verts[k] == v:
+                raise rd.fail(f"{path}[{j}]", f"repeats vertex {k} ({v[0]:g}, {v[1]:g}); vertices must be distinct")
+    # planar checks on an equirectangular view (the polygon is small against the Earth)
+    lat0 = math.radians(sum(v[0] for v in verts) / len(verts))
+    lon_ref = verts[0][1]
+    xy = np.array([[((v[1] - lon_ref + 180.0) % 360.0 - 180.0) * math.cos(lat0), v[0]] for v in verts])
+    rel = xy[1:] - xy[0]
+    spread = float(np.abs(rel[:-1, 0] * rel[1:, 1] - rel[:-1, 1] * rel[1:, 0]).sum())  # 0 when collinear
+    extent = float(np.ptp(xy, axis=0).max())
+    if not spread > 1e-12 * max(extent, 1e-9) ** 2:
+        raise rd.fail(path, "has zero area (all vertices on one line); the polygon must enclose an area")
+    cross = polygon.first_crossing(xy)
+    if cross is not None:
+        raise rd.fail(path + ":", f"edges {cross[0]} and {cross[1]} cross; the polygon must be simple "
+                            f"(edge i runs from vertex i to vertex i+1)")
+    return tuple(verts)
 
 
 def load_mission(path: str | os.PathLike[str]) -> Mission:

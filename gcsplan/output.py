@@ -16,8 +16,9 @@ from typing import Any
 
 import numpy as np
 
+from gcsplan import polygon as _poly
 from gcsplan.errors import ExportError
-from gcsplan.pipeline import PlanResult
+from gcsplan.pipeline import PlanResult, problem_polygons
 from gcsplan.units import yaw_rad_to_heading_deg, yaw_rad_to_heading_deg_array
 
 SCHEMA = "gcsplan.trajectory/1"
@@ -105,6 +106,11 @@ def trajectory_document(result: PlanResult) -> dict[str, Any]:
                  "x_m": _r(pz.x_m, 6), "y_m": _r(pz.y_m, 6)}
                 for z, pz in zip(m.zones, result.problem.zones, strict=True)
             ],
+            **({"no_fly_polygons": [
+                {"name": p.name, "vertices_deg": [[a, b] for a, b in p.vertices_deg],
+                 "vertices_m": [[_r(x, 6), _r(y, 6)] for x, y in pp.vertices_m]}
+                for p, pp in zip(m.polygons, problem_polygons(result.problem), strict=True)
+            ]} if m.polygons else {}),
         },
         "frame": {
             "projection": "aeqd",
@@ -158,6 +164,9 @@ def trajectory_document(result: PlanResult) -> dict[str, Any]:
             clr = (np.hypot(smp[:, 1, None] - zx[None, :], smp[:, 2, None] - zy[None, :]) - zr[None, :]).min(1)
         else:
             clr = np.full(smp.shape[0], math.inf)
+        for poly in problem_polygons(result.problem):
+            pclr = _poly.point_signed_distance(_poly.counter_clockwise(poly.array), smp[:, 1], smp[:, 2])
+            clr = np.minimum(clr, pclr)
         doc["samples"] = [
             {
                 "s_m": _r(smp[i, 0], 6),

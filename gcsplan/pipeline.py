@@ -12,6 +12,7 @@ import numpy as np
 from gcsplan.errors import NoPathFoundError
 from gcsplan.geo import LocalFrame
 from gcsplan.mission import Mission
+from gcsplan.planner.polygons import PolygonZone, ccw_vertices
 from gcsplan.planner.search import (
     PlannerConfig,
     PlanningProblem,
@@ -24,7 +25,12 @@ from gcsplan.planner.search import (
 from gcsplan.planner.state_space import Pose2
 from gcsplan.trajectory import Trajectory
 from gcsplan.units import heading_deg_to_yaw_rad
-from gcsplan.verify import VerificationReport, ZoneCheck, verify_trajectory
+from gcsplan.verify import PolygonCheck, VerificationReport, ZoneCheck, verify_trajectory
+
+
+def problem_polygons(problem: PlanningProblem) -> tuple[PolygonZone, ...]:
+    """The polygonal zones of ``problem`` (local plane, counter-clockwise)."""
+    return problem.polygons
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -81,9 +87,15 @@ def build_problem(mission: Mission, frame: LocalFrame | None = None) -> tuple[Lo
         Zone(name=z.name, x_m=float(e[i + 2]), y_m=float(n[i + 2]), radius_m=z.radius_m)
         for i, z in enumerate(mission.zones)
     )
+    polygons = []
+    for poly in mission.polygons:
+        pe, pn = frame.to_local(lat_deg=np.array([v[0] for v in poly.vertices_deg]),
+                                lon_deg=np.array([v[1] for v in poly.vertices_deg]))
+        polygons.append(PolygonZone(
+            name=poly.name, vertices_m=ccw_vertices([(float(a), float(b)) for a, b in zip(pe, pn, strict=True)])))
     problem = PlanningProblem(
         start=start, goal=goal, zones=zones, margin_m=mission.safety_margin_m,
-        min_turn_radius_m=mission.aircraft.min_turn_radius_m,
+        min_turn_radius_m=mission.aircraft.min_turn_radius_m, polygons=tuple(polygons),
     )
     return frame, problem
 
@@ -99,6 +111,7 @@ def verify(problem: PlanningProblem, config: PlannerConfig, trajectory: Trajecto
         margin_m=problem.margin_m,
         min_turn_radius_m=problem.min_turn_radius_m,
         region=(reg.x_min_m, reg.x_max_m, reg.y_min_m, reg.y_max_m),
+        polygons=[PolygonCheck(name=p.name, vertices_m=p.vertices_m) for p in problem_polygons(problem)],
     )
 
 

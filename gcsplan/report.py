@@ -286,6 +286,13 @@ def _mission_section(result: PlanResult, scale: LengthScale) -> list[str]:
         for z, pz in zip(m.zones, result.problem.zones, strict=True)
     ]
     lines += _table(["zone", "lat (deg)", "lon (deg)", "radius", f"centre east, north ({scale.unit})"], zrows)
+    if m.polygons:
+        lines += ["", f"Polygonal no-fly zones ({len(m.polygons)}; edges straight in the local plane):", ""]
+        prows = []
+        for poly in m.polygons:
+            verts = "; ".join(f"{lat:.6f}, {lon:.6f}" for lat, lon in poly.vertices_deg)
+            prows.append([poly.name, str(len(poly.vertices_deg)), verts])
+        lines += _table(["zone", "vertices", "vertices (lat, lon deg)"], prows)
     overrides = dict(m.planner_overrides)
     c = result.config
     prow = [

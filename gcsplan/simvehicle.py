@@ -815,6 +815,20 @@ class _PymavlinkVehicle:
                     item.x / 1e7,
                     item.y / 1e7,
                 )
+            elif mtype == _FENCE and item.command in (
+                mavlink2.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION,
+                mavlink2.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION,
+            ):
+                excl = item.command == mavlink2.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION
+                kind = "exclusion" if excl else "inclusion"
+                _LOG.info(
+                    "  fence %d: %s polygon vertex (of %d) at %.7f, %.7f",
+                    item.seq,
+                    kind,
+                    round(item.param1),
+                    item.x / 1e7,
+                    item.y / 1e7,
+                )
             elif mtype == _MISSION and self._model.home_in_item0 and item.seq == 0:
                 _LOG.info("  item 0: home %.7f, %.7f, %.2f m AMSL", item.x / 1e7, item.y / 1e7, item.z)
             else:

@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from gcsplan import polygon as _poly
 from gcsplan.trajectory import Trajectory
 from gcsplan.units import FloatArray
 
@@ -29,6 +30,14 @@ class ZoneCheck:
     x_m: float
     y_m: float
     radius_m: float
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class PolygonCheck:
+    """A polygonal zone as the verifier sees it: name and (east_m, north_m) vertices (local plane)."""
+
+    name: str
+    vertices_m: tuple[tuple[float, float], ...]
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -109,6 +118,7 @@ def verify_trajectory(
     min_turn_radius_m: float,
     region: Sequence[float] | None = None,
     sample_step_m: float | None = None,
+    polygons: Sequence[PolygonCheck] = (),
 ) -> VerificationReport:
     """Check ``trajectory`` against the problem it was planned for.
 
@@ -118,6 +128,9 @@ def verify_trajectory(
         The required end poses.
     zones : sequence of ZoneCheck
         True zone radii; clearance must be strictly greater than ``margin_m`` everywhere.
+    polygons : sequence of PolygonCheck
+        Polygonal zones; the clearance to each (distance to its boundary, negative inside) must
+        be strictly greater than ``margin_m`` everywhere. Reported with the circles by name.
     region : (x_min_m, x_max_m, y_min_m, y_max_m), optional
         When given, the dense samples must lie inside it.
     sample_step_m : float, optional
@@ -190,15 +203,42 @@ def verify_trajectory(
     if len(zones):
         pts = trajectory.sample_at(best_at)
         best_xy = pts[:, 1:3]
-        j = int(np.argmin(best))
-        min_clr, min_at, min_zone = float(best[j]), float(best_at[j]), names[j]
-    else:
-        min_clr, min_at, min_zone = math.inf, 0.0, ""
     sides = {}
     for i, n in enumerate(names):
         ang = math.degrees(math.atan2(best_xy[i, 0] - cx[i], best_xy[i, 1] - cy[i])) % 360.0
         sides[n] = _OCTANTS[int(((ang + 22.5) % 360.0) // 45.0)]
-    for n in names:
+    # polygons: exact boundary distance per segment; containment makes it negative
+    step = sample_step_m if sample_step_m is not None else min_turn_radius_m / 200.0
+    samples = trajectory.sample(step)
+    pverts = [_poly.counter_clockwise(_poly.as_vertices(p.vertices_m)) for p in polygons]
+    for p, verts in zip(polygons, pverts, strict=True):
+        pbest, pat = math.inf, 0.0
+        s_base = 0.0
+        for sg in segs:
+            x, y, yaw = sg.start
+            pd, ps = _poly.segment_polygon_clearance(x, y, yaw, sg.curvature_1pm, sg.length_m, verts)
+            if pd < pbest:
+                pbest, pat = pd, s_base + ps
+            s_base += sg.length_m
+        if pbest <= 0.0:
+            # the path meets or enters the polygon: report how deep it goes (dense samples)
+            sd = _poly.point_signed_distance(verts, samples[:, 1], samples[:, 2])
+            k = int(np.argmin(sd))
+            if float(sd[k]) < pbest:
+                pbest, pat = float(sd[k]), float(samples[k, 0])
+        zone_min[p.name] = pbest
+        zone_at[p.name] = pat
+        q = trajectory.sample_at(np.array([pat]))[0]
+        _, near = _poly.point_boundary_distance(verts, np.array([q[1]]), np.array([q[2]]))
+        ang = math.degrees(math.atan2(q[1] - near[0, 0], q[2] - near[0, 1])) % 360.0
+        sides[p.name] = _OCTANTS[int(((ang + 22.5) % 360.0) // 45.0)]
+    all_names = [*names, *(p.name for p in polygons)]
+    if all_names:
+        min_zone = min(all_names, key=lambda n: zone_min[n])
+        min_clr, min_at = zone_min[min_zone], zone_at[min_zone]
+    else:
+        min_clr, min_at, min_zone = math.inf, 0.0, ""
+    for n in all_names:
         if not zone_min[n] > margin_m:
             problems.append(
                 f"clearance to zone '{n}' is {zone_min[n]:.3f} m at s = {zone_at[n]:.1f} m, "
@@ -206,16 +246,16 @@ def verify_trajectory(
             )
 
     # dense cross-check of the closed form (and of the region)
-    step = sample_step_m if sample_step_m is not None else min_turn_radius_m / 200.0
-    samples = trajectory.sample(step)
     sampled_min = math.inf
     if len(zones):
         dd = np.hypot(samples[:, 1, None] - cx[None, :], samples[:, 2, None] - cy[None, :]) - rr[None, :]
         sampled_min = float(dd.min())
-        if sampled_min < min_clr - 1e-6 * max(1.0, abs(min_clr)):
-            problems.append(
-                f"dense samples find clearance {sampled_min:.6g} m below the closed-form minimum {min_clr:.6g} m"
-            )
+    for verts in pverts:
+        sampled_min = min(sampled_min, float(_poly.point_signed_distance(verts, samples[:, 1], samples[:, 2]).min()))
+    if all_names and sampled_min < min_clr - 1e-6 * max(1.0, abs(min_clr)):
+        problems.append(
+            f"dense samples find clearance {sampled_min:.6g} m below the closed-form minimum {min_clr:.6g} m"
+        )
     if region is not None:
         x0, x1, y0, y1 = region
         out = (samples[:, 1] < x0) | (samples[:, 1] > x1) | (samples[:, 2] < y0) | (samples[:, 2] > y1)

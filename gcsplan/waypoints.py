@@ -56,8 +56,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from gcsplan import polygon as _poly
 from gcsplan.geo import LocalFrame
-from gcsplan.planner.state_space import STRAIGHT_EPS_1PM, Segment
+from gcsplan.planner.polygons import PolygonZone
+from gcsplan.planner.state_space import STRAIGHT_EPS_1PM, Segment, propagate
 from gcsplan.trajectory import Trajectory
 from gcsplan.units import FloatArray
 
@@ -464,17 +466,34 @@ class _PathSamples:
     slack: FloatArray  # (N, Z): clearance beyond the margin per zone
 
 
-def _path_samples(trajectory: Trajectory, zones: Sequence[ZoneCircle], margin_m: float, step_m: float
-                  ) -> _PathSamples:
+def _poly_vertices(polygons: Sequence[PolygonZone]) -> list[FloatArray]:
+    return [_poly.counter_clockwise(p.array) for p in polygons]
+
+
+def _point_clearances(px: FloatArray, py: FloatArray, zx: FloatArray, zy: FloatArray, zr: FloatArray,
+                      pverts: Sequence[FloatArray]) -> FloatArray:
+    """(N, Z + P) clearance of points to each circle, then each polygon (negative inside)."""
+    cols = [np.hypot(px[:, None] - zx[None, :], py[:, None] - zy[None, :]) - zr[None, :]]
+    cols += [_poly.point_signed_distance(v, px, py)[:, None] for v in pverts]
+    return np.concatenate(cols, axis=1) if cols else np.zeros((px.shape[0], 0))
+
+
+def leg_polygon_clearance(ax: float, ay: float, bx: float, by: float, vertices: FloatArray) -> float:
+    """Exact clearance of the straight leg A→B to a polygon (<= 0 when it meets or lies inside it)."""
+    d, _ = _poly.line_polygon_distance(ax, ay, bx, by, vertices)
+    if d > 0 and bool(_poly.points_inside(vertices, np.array([ax]), np.array([ay]))[0]):
+        return -d
+    return d
+
+
+def _path_samples(trajectory: Trajectory, zones: Sequence[ZoneCircle], margin_m: float, step_m: float,
+                  polygons: Sequence[PolygonZone] = ()) -> _PathSamples:
     smp = trajectory.sample(step_m)
     x, y = smp[:, 1], smp[:, 2]
-    if zones:
-        zx = np.array([z.x_m for z in zones])
-        zy = np.array([z.y_m for z in zones])
-        zr = np.array([z.radius_m for z in zones])
-        slack = np.hypot(x[:, None] - zx[None, :], y[:, None] - zy[None, :]) - zr[None, :] - margin_m
-    else:
-        slack = np.zeros((x.shape[0], 0))
+    zx = np.array([z.x_m for z in zones], dtype=np.float64)
+    zy = np.array([z.y_m for z in zones], dtype=np.float64)
+    zr = np.array([z.radius_m for z in zones], dtype=np.float64)
+    slack = _point_clearances(x, y, zx, zy, zr, _poly_vertices(polygons)) - margin_m
     return _PathSamples(smp[:, 0].copy(), x.copy(), y.copy(), np.maximum(slack, 0.0))
 
 
@@ -491,14 +510,16 @@ class _Simplifier:
     """Greedy removal of polygon vertices while the flown-path model stays within tolerance."""
 
     def __init__(self, pts: list[_Pt], samples: _PathSamples, zones: Sequence[ZoneCircle],
-                 margin_m: float, settings: ResampleSettings) -> None:
+                 margin_m: float, settings: ResampleSettings, polygons: Sequence[PolygonZone] = ()) -> None:
         self.pts = pts
         self.smp = samples
         self.settings = settings
         self.margin = margin_m
-        self.zx = np.array([z.x_m for z in zones])
-        self.zy = np.array([z.y_m for z in zones])
-        self.zr = np.array([z.radius_m for z in zones])
+        self.zx = np.array([z.x_m for z in zones], dtype=np.float64)
+        self.zy = np.array([z.y_m for z in zones], dtype=np.float64)
+        self.zr = np.array([z.radius_m for z in zones], dtype=np.float64)
+        self.pverts = _poly_vertices(polygons)
+        self.n_obstacles = len(zones) + len(polygons)
         n = len(pts)
         self.prev = list(range(-1, n - 1))
         self.next = [*range(1, n), -1]
@@ -522,9 +543,9 @@ class _Simplifier:
         d = np.hypot(px[:, None] - sx[None, :], py[:, None] - sy[None, :]).min(axis=1)
         if float(d.max()) > self.tol + 0.5 * self.step:
             return False
-        if self.zx.shape[0]:
+        if self.n_obstacles:
             need = self.margin + self.keep * self.smp.slack[sec].min(axis=0)
-            clr = np.hypot(px[:, None] - self.zx[None, :], py[:, None] - self.zy[None, :]) - self.zr[None, :]
+            clr = _point_clearances(px, py, self.zx, self.zy, self.zr, self.pverts)
             if bool((clr < need[None, :]).any()):
                 return False
         return True
@@ -567,9 +588,12 @@ class _Simplifier:
         ly = pa[1] + t * (pb[1] - pa[1])
         if not self._points_ok(lx, ly, sec):
             return None
-        if self.zx.shape[0]:
+        if self.n_obstacles:
             need = self.margin + self.keep * self.smp.slack[sec].min(axis=0)
-            clr = _seg_dist(pa[0], pa[1], pb[0], pb[1], self.zx, self.zy) - self.zr
+            clr = np.concatenate([
+                _seg_dist(pa[0], pa[1], pb[0], pb[1], self.zx, self.zy) - self.zr,
+                np.array([leg_polygon_clearance(pa[0], pa[1], pb[0], pb[1], v) for v in self.pverts]),
+            ])
             if bool((clr < need).any()):
                 return None
         # the corners at a and b change
@@ -624,17 +648,39 @@ class _Simplifier:
 # --------------------------------------------------------------------------------------------
 
 
-def _slacks(seg: Segment, zones: Sequence[ZoneCircle], margin_m: float) -> tuple[float, float]:
+def _polygon_side(seg: Segment, vertices: FloatArray) -> tuple[float, float]:
+    """(clearance, c) of an arc to a polygon, c > 0 when the polygon's nearest point lies inwards."""
+    x, y, yaw = seg.start
+    d, s = _poly.segment_polygon_distance(x, y, yaw, seg.curvature_1pm, seg.length_m, vertices)
+    q = propagate(seg.start, seg.curvature_1pm, s)
+    inside = bool(_poly.points_inside(vertices, np.array([q.x_m]), np.array([q.y_m]))[0])
+    if d <= 0 or inside:
+        return -1.0 if inside else 0.0, 0.0
+    _, near = _poly.point_boundary_distance(vertices, np.array([q.x_m]), np.array([q.y_m]))
+    cx, cy = arc_center(seg)
+    r = 1.0 / abs(seg.curvature_1pm)
+    rx, ry = (q.x_m - cx) / r, (q.y_m - cy) / r
+    c = -((near[0, 0] - q.x_m) * rx + (near[0, 1] - q.y_m) * ry) / d
+    return d, float(c)
+
+
+def _slacks(seg: Segment, zones: Sequence[ZoneCircle], margin_m: float,
+            polygons: Sequence[PolygonZone] = ()) -> tuple[float, float]:
     """Clearance beyond the margin this arc has on its inner and outer side."""
-    if not zones:
+    if not zones and not polygons:
         return math.inf, math.inf
-    zx = np.array([z.x_m for z in zones])
-    zy = np.array([z.y_m for z in zones])
-    zr = np.array([z.radius_m for z in zones])
+    zx = np.array([z.x_m for z in zones], dtype=np.float64)
+    zy = np.array([z.y_m for z in zones], dtype=np.float64)
+    zr = np.array([z.radius_m for z in zones], dtype=np.float64)
     d, c = point_arc_distance(seg, zx, zy)
-    slack = d - zr - margin_m
+    slack_l = (d - zr - margin_m).tolist()
+    c_l = c.tolist()
+    for v in _poly_vertices(polygons):
+        dp, cp = _polygon_side(seg, v)
+        slack_l.append(dp - margin_m)
+        c_l.append(cp)
     s_in, s_out = math.inf, math.inf
-    for sl, ci in zip(slack.tolist(), c.tolist(), strict=True):
+    for sl, ci in zip(slack_l, c_l, strict=True):
         # c > 0: the zone lies inwards of the closest point; near-tangential zones count both ways
         if ci > -0.2:
             s_in = min(s_in, sl)
@@ -650,6 +696,7 @@ def resample(
     zones: Sequence[ZoneCircle],
     margin_m: float,
     settings: ResampleSettings,
+    polygons: Sequence[PolygonZone] = (),
 ) -> Resampling:
     """Waypoints for ``trajectory`` (see the module docstring for the method).
 
@@ -661,6 +708,8 @@ def resample(
         Converts the local plane to latitude/longitude.
     zones : sequence of ZoneCircle
         No-fly zones (true radii) in the local plane.
+    polygons : sequence of PolygonZone
+        Polygonal no-fly zones in the local plane.
     margin_m : float
         The safety margin, >= 0.
     settings : ResampleSettings
@@ -688,7 +737,7 @@ def resample(
         side = 1.0 if seg.curvature_1pm > 0 else -1.0
         cx, cy = arc_center(seg)
         a0 = math.atan2(seg.start.y_m - cy, seg.start.x_m - cx)
-        slack_in, slack_out = _slacks(seg, zones, margin_m)
+        slack_in, slack_out = _slacks(seg, zones, margin_m, polygons)
         allow_in = min(settings.tolerance_m, settings.slack_fraction * slack_in)
         allow_out = min(settings.tolerance_m, settings.slack_fraction * slack_out)
         model = _ArcModel(r, sweep, settings)
@@ -746,8 +795,8 @@ def resample(
     if settings.simplify and len(clean) > 2:
         r_min = min((1.0 / abs(sg.curvature_1pm) for sg in segs if not sg.is_straight), default=trajectory.length_m)
         step = max(min(0.25 * settings.tolerance_m, 0.02 * r_min), 1e-6 * trajectory.length_m)
-        samples = _path_samples(trajectory, zones, margin_m, step)
-        clean = _Simplifier(clean, samples, zones, margin_m, settings).run()
+        samples = _path_samples(trajectory, zones, margin_m, step, polygons)
+        clean = _Simplifier(clean, samples, zones, margin_m, settings, polygons).run()
 
     # split long legs for the flat-map tolerance
     final: list[tuple[float, float, str, float, float, float]] = [clean[0]]

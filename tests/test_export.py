@@ -475,3 +475,20 @@ def test_loiter_radius_rounding_is_reported(golden: PlanResult) -> None:
     assert any("rounded up to 310 m" in w for w in built.warnings)
     px4 = build_mission(golden, "px4", ExportOptions(final_loiter_radius_m=300.4))
     assert abs(px4.package.items[-1].param3) == 300.4
+
+
+def test_mavsdk_imports_polygon_fences(importers: Importers) -> None:
+    """Exclusion polygons in the .plan come back from mavsdk's QGC importer as one
+    NAV_FENCE_POLYGON_VERTEX_EXCLUSION per vertex (param1 = vertex count); the .waypoints file carries
+    no fence, so the Mission Planner importer returns none."""
+    from tests.test_polygons import polygon_fence, polygon_package
+
+    pkg = polygon_package("px4")
+    data = importers.import_plan(dumps_plan(pkg))
+    got = [(int(r.command), f32(float(r.param1)), int(r.x), int(r.y), int(r.mission_type))
+           for r in data.geofence_items]
+    want = [(f.command, f32(f.param1), f.x, f.y, MISSION_TYPE_FENCE) for f in polygon_fence()]
+    assert [g for g in got if g[0] == want[0][0]] == want
+    assert sum(1 for g in got if g[0] == MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION) == 2
+    wpl = importers.import_wpl(dumps_wpl(pkg))
+    assert list(wpl.geofence_items) == []

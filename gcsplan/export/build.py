@@ -24,6 +24,7 @@ from typing import Any
 
 import numpy as np
 
+from gcsplan import polygon as _poly
 from gcsplan.asflown import (
     FlightReport,
     FlownLoiter,
@@ -32,6 +33,7 @@ from gcsplan.asflown import (
     TrackingModel,
     check_legs,
     circle_clearance_m,
+    point_clearances_m,
     simulate,
 )
 from gcsplan.errors import ExportError, GcsplanError, VerificationError
@@ -42,6 +44,7 @@ from gcsplan.export.wpl import dumps_wpl
 from gcsplan.items import MISSION_TYPE_FENCE, MissionPackage, RawItem
 from gcsplan.mavdefs import (
     MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION,
+    MAV_CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION,
     MAV_CMD_NAV_LOITER_UNLIM,
     MAV_CMD_NAV_TAKEOFF,
     MAV_CMD_NAV_WAYPOINT,
@@ -49,10 +52,19 @@ from gcsplan.mavdefs import (
 )
 from gcsplan.mission import Mission
 from gcsplan.output import write_atomic
-from gcsplan.pipeline import PlanResult
+from gcsplan.pipeline import PlanResult, problem_polygons
+from gcsplan.planner.polygons import PolygonZone
 from gcsplan.planner.state_space import Pose2
 from gcsplan.profiles import AutopilotProfile, FinalLoiter, get_profile
-from gcsplan.waypoints import MissionWaypoint, ResampleSettings, Resampling, ZoneCircle, merge_segments, resample
+from gcsplan.waypoints import (
+    MissionWaypoint,
+    ResampleSettings,
+    Resampling,
+    ZoneCircle,
+    leg_polygon_clearance,
+    merge_segments,
+    resample,
+)
 
 #: the acceptance radius (m) of the goal waypoint where a profile honours one: reach the goal itself
 GOAL_ACCEPTANCE_M = 1.0
@@ -138,6 +150,11 @@ def zones_of(result: PlanResult) -> tuple[ZoneCircle, ...]:
     return tuple(ZoneCircle(name=z.name, x_m=z.x_m, y_m=z.y_m, radius_m=z.radius_m) for z in result.problem.zones)
 
 
+def polygons_of(result: PlanResult) -> tuple[PolygonZone, ...]:
+    """The problem's polygonal zones (local plane, counter-clockwise)."""
+    return problem_polygons(result.problem)
+
+
 def _fmt(value_m: float, scale_m: float) -> str:
     if not math.isfinite(value_m):
         return "none"
@@ -204,6 +221,16 @@ def encode_package(
                 mission_type=MISSION_TYPE_FENCE)
         for j, z in enumerate(m.zones)
     )
+    # one MAV_CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION per vertex, param1 = the polygon's vertex count
+    poly_items: list[RawItem] = []
+    for poly in m.polygons:
+        for lat, lon in poly.vertices_deg:
+            poly_items.append(RawItem(
+                seq=len(fence) + len(poly_items), frame=MAV_FRAME_GLOBAL,
+                command=MAV_CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION, autocontinue=0,
+                param1=float(len(poly.vertices_deg)), x=_deg_e7(lat), y=_deg_e7(lon), z=0.0,
+                mission_type=MISSION_TYPE_FENCE))
+    fence = fence + tuple(poly_items)
     return MissionPackage(
         profile=profile.name, items=tuple(items), fence=fence, home_lat_deg=m.start.lat_deg,
         home_lon_deg=m.start.lon_deg, home_alt_m=options.home_altitude_amsl_m,
@@ -278,6 +305,7 @@ def _repair(
     legs_clearance: Sequence[tuple[int, int, float]],
     zones: Sequence[ZoneCircle],
     target_m: float,
+    polygons: Sequence[PolygonZone] = (),
 ) -> np.ndarray | None:
     """Moves (n, 2) of the waypoints away from zones the flight or a leg came too close to.
 
@@ -285,17 +313,18 @@ def _repair(
     Waypoints with role ``start``/``goal`` stay; ``flown[i]`` corresponds to ``wps[i]``.
     """
     n = len(wps)
-    if not zones or n != len(flown):
+    n_obs = len(zones) + len(polygons)
+    if not n_obs or n != len(flown):
         return None
     zx = np.array([z.x_m for z in zones])
     zy = np.array([z.y_m for z in zones])
-    zr = np.array([z.radius_m for z in zones])
+    pverts = [_poly.counter_clockwise(p.array) for p in polygons]
     tr = flight.track_xy_m
     act = flight.active_index
     g_end = flight.goal_index if flight.reached_goal else tr.shape[0]
-    clr = np.hypot(tr[:g_end, 0, None] - zx[None, :], tr[:g_end, 1, None] - zy[None, :]) - zr[None, :]
+    clr = point_clearances_m(tr[:g_end, 0], tr[:g_end, 1], zones, polygons)
     deficit = target_m - clr  # > 0 where too close
-    need = np.zeros((n + 1, len(zones)))
+    need = np.zeros((n + 1, n_obs))
     ks, js = np.nonzero(deficit > 0)
     if ks.size:
         np.maximum.at(need, (np.minimum(act[:g_end][ks], n), js), deficit[ks, js])
@@ -307,7 +336,13 @@ def _repair(
         d = float(need[i, j]) * REPAIR_GAIN
         for w in (i - 1, i, i + 1) if i + 1 < n and not movable[i] else (i - 1, i):
             if 0 <= w < n and movable[w]:
-                dx, dy = flown[w].x_m - zx[j], flown[w].y_m - zy[j]
+                if j < len(zones):
+                    dx, dy = flown[w].x_m - zx[j], flown[w].y_m - zy[j]
+                else:  # away from the polygon's nearest boundary point
+                    px, py = np.array([flown[w].x_m]), np.array([flown[w].y_m])
+                    _, q = _poly.point_boundary_distance(pverts[j - len(zones)], px, py)
+                    sgn = -1.0 if bool(_poly.points_inside(pverts[j - len(zones)], px, py)[0]) else 1.0
+                    dx, dy = sgn * (flown[w].x_m - q[0, 0]), sgn * (flown[w].y_m - q[0, 1])
                 dist = math.hypot(dx, dy)
                 if dist == 0:
                     continue
@@ -321,9 +356,19 @@ def _repair(
 
 
 def _leg_deficits(flown: Sequence[FlownWaypoint], prefix_len: int, legs: LegReport, zones: Sequence[ZoneCircle],
-                  target_m: float) -> list[tuple[int, int, float]]:
-    """(waypoint index, zone index, deficit) for legs closer than the target (flat-map bound included)."""
+                  target_m: float, polygons: Sequence[PolygonZone] = ()) -> list[tuple[int, int, float]]:
+    """(waypoint index, zone index, deficit) for legs closer than the target (flat-map bound included).
+
+    Polygons are numbered after the circles."""
     out: list[tuple[int, int, float]] = []
+    dev = legs.max_flat_map_deviation_m
+    pverts = [_poly.counter_clockwise(p.array) for p in polygons]
+    for i in range(1, len(flown)):
+        a, b = flown[i - 1], flown[i]
+        for jp, v in enumerate(pverts):
+            d = leg_polygon_clearance(a.x_m, a.y_m, b.x_m, b.y_m, v) - dev
+            if d < target_m:
+                out.append((i, len(zones) + jp, float(target_m - d)))
     if not zones:
         return out
     zx = np.array([z.x_m for z in zones])
@@ -378,11 +423,12 @@ def _choose_loiter(result: PlanResult, profile: AutopilotProfile, options: Expor
     for ccw in order:
         assert ccw is not None
         lo = profile.final_loiter(Pose2(goal.x_m, goal.y_m, goal.yaw_rad), radius_m=radius, ccw=ccw)
-        if not zones:
+        polys = polygons_of(result)
+        if not zones and not polys:
             chosen = lo
             break
         rr = (lo.encoded.radius_m, lo.planned_radius_m)
-        clr = float(circle_clearance_m(lo.x_m, lo.y_m, min(rr), max(rr), zones).min())
+        clr = float(circle_clearance_m(lo.x_m, lo.y_m, min(rr), max(rr), zones, polys).min())
         if clr > m.safety_margin_m:
             chosen = lo
             if ccw != order[0]:
@@ -420,6 +466,7 @@ def build_mission(result: PlanResult, autopilot: str = "ardupilot", options: Exp
     r_min = m.aircraft.min_turn_radius_m
     margin = m.safety_margin_m
     zones = zones_of(result)
+    polys = polygons_of(result)
     veh = opts.vehicle
     model = profile.tracking_model(
         min_turn_radius_m=r_min, cruise_speed_m_s=m.aircraft.cruise_speed_m_s, l1_distance_m=veh.l1_distance_m,
@@ -448,7 +495,7 @@ def build_mission(result: PlanResult, autopilot: str = "ardupilot", options: Exp
         hint_limit_m=profile.hint_limit_m if fixed_acc is None else 0.0,
         min_leg_m=model.acceptance_radius_m if profile.name == "px4" else 0.0, flat_map=profile.flat_map,
     )
-    rs = resample(traj, result.frame, zones=zones, margin_m=margin, settings=settings)
+    rs = resample(traj, result.frame, zones=zones, margin_m=margin, settings=settings, polygons=polys)
     warnings = list(rs.warnings)
     loiter, lw = _choose_loiter(result, profile, opts, zones)
     warnings += lw
@@ -502,14 +549,15 @@ def build_mission(result: PlanResult, autopilot: str = "ardupilot", options: Exp
             )
         prefix, flown, flown_loiter = decode_package(result, profile, pkg, loiter.planned_radius_m)
         legs = check_legs(flown, frame=result.frame, zones=zones, flat_map=profile.flat_map, loiter=flown_loiter,
-                          prefix_xy_m=prefix)
+                          prefix_xy_m=prefix, polygons=polys)
         flight = simulate(flown, start_xy_yaw=sim_start, model=model, loiter=flown_loiter, zones=zones,
-                          trajectory=traj, goal_xy_yaw=(goal.x_m, goal.y_m, goal.yaw_rad))
+                          trajectory=traj, goal_xy_yaw=(goal.x_m, goal.y_m, goal.yaw_rad), polygons=polys)
         report = _judge(legs, flight, margin_m=margin, scale_m=r_min, goal_tol_m=goal_tol,
                         heading_tol_deg=opts.goal_heading_tolerance_deg)
         if report.ok or repairs >= opts.max_repairs:
             break
-        push = _repair(wps, flown, flight, _leg_deficits(flown, len(prefix), legs, zones, target), zones, target)
+        push = _repair(wps, flown, flight, _leg_deficits(flown, len(prefix), legs, zones, target, polys), zones,
+                       target, polys)
         if push is None:
             break
         new_total = total_push + push
@@ -638,6 +686,7 @@ def export_all(result: PlanResult, outdir: Path, autopilot: str = "ardupilot",
     pkg = built.package
     doc = geojson_document(
         frame=result.frame, trajectory=result.trajectory, package=pkg, zones=zones_of(result),
+        polygons=polygons_of(result),
         margin_m=m.safety_margin_m, min_turn_radius_m=m.aircraft.min_turn_radius_m,
         start_heading_deg=m.start.heading_deg, goal_heading_deg=m.goal.heading_deg,
         loiter_xy_radius_m=(built.loiter.x_m, built.loiter.y_m, built.loiter.encoded.radius_m),

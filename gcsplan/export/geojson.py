@@ -9,7 +9,9 @@ Features, each with a ``kind`` property:
   parameters (NaN as null);
 * ``final_loiter`` - the loiter circle as encoded (LineString);
 * ``no_fly_zone`` and ``margin`` - each zone and its margin ring as Polygons (circles with 128
-  vertices computed in the local plane, counter-clockwise).
+  vertices computed in the local plane, counter-clockwise); a polygonal zone is its own vertices
+  (``shape: "polygon"``) and its margin outline the rounded offset polygon (round corners sampled
+  every 3 degrees, for display).
 
 Coordinates are rounded to 1e-8 deg; output is deterministic (sorted keys).
 """
@@ -23,9 +25,11 @@ from typing import Any, TextIO
 
 import numpy as np
 
+from gcsplan import polygon as _poly
 from gcsplan.geo import LocalFrame
 from gcsplan.items import MissionPackage
 from gcsplan.mavdefs import command_name
+from gcsplan.planner.polygons import PolygonZone
 from gcsplan.profiles import get_profile
 from gcsplan.trajectory import Trajectory
 from gcsplan.units import FloatArray
@@ -71,6 +75,7 @@ def geojson_document(
     goal_heading_deg: float,
     loiter_xy_radius_m: tuple[float, float, float] | None = None,
     track_xy_m: FloatArray | None = None,
+    polygons: Sequence[PolygonZone] = (),
 ) -> dict[str, Any]:
     """The GeoJSON FeatureCollection as a dict."""
     feats: list[dict[str, Any]] = []
@@ -120,6 +125,17 @@ def geojson_document(
             {"type": "Polygon", "coordinates": [_ring(frame, z.x_m, z.y_m, z.radius_m + margin_m)]},
             kind="margin", name=z.name, radius_m=round(z.radius_m + margin_m, 3), margin_m=round(margin_m, 3),
         ))
+    for p in polygons:
+        v = _poly.counter_clockwise(p.array)
+        ring = _line(frame, np.append(v[:, 0], v[0, 0]), np.append(v[:, 1], v[0, 1]))
+        ring[-1] = ring[0]
+        feats.append(_feature({"type": "Polygon", "coordinates": [ring]}, kind="no_fly_zone", name=p.name,
+                              shape="polygon", n_vertices=int(v.shape[0])))
+        o = _poly.offset_outline(v, margin_m)
+        oring = _line(frame, np.append(o[:, 0], o[0, 0]), np.append(o[:, 1], o[0, 1]))
+        oring[-1] = oring[0]
+        feats.append(_feature({"type": "Polygon", "coordinates": [oring]}, kind="margin", name=p.name,
+                              shape="polygon", margin_m=round(margin_m, 3)))
     return {"type": "FeatureCollection", "name": package.name, "features": feats}
 
 

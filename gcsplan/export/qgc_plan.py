@@ -8,8 +8,9 @@ What QGC and MAVSDK require (formats.md §1, §3.5, §8.9): ``fileType`` "Plan",
 ``SimpleItem`` with exactly 7 params (NaN written as ``null``), ``autoContinue`` as a JSON bool,
 ``doJumpId`` counting from 1 and the editor keys ``Altitude``/``AltitudeMode``/
 ``AMSLAltAboveTerrain`` all together. Home is not an item: an ArduPilot package's home placeholder
-(item 0) goes to ``plannedHomePosition`` only. Every no-fly zone is an exclusion circle with its
-true radius.
+(item 0) goes to ``plannedHomePosition`` only. Every circular no-fly zone is an exclusion circle
+with its true radius, every polygonal one an exclusion polygon (``geoFence.polygons``, version 1,
+vertices [lat, lon]).
 
 The writer is pure and deterministic: sorted keys, 4-space indent, floats rounded to 1e-7 deg,
 1e-3 m and 1e-6 for other parameters.
@@ -22,7 +23,15 @@ import math
 from typing import Any, TextIO
 
 from gcsplan.items import MissionPackage, RawItem
-from gcsplan.mavdefs import MAV_FRAME_GLOBAL, MAV_FRAME_GLOBAL_RELATIVE_ALT, MAV_TYPE_FIXED_WING
+from gcsplan.mavdefs import (
+    MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION,
+    MAV_CMD_NAV_FENCE_CIRCLE_INCLUSION,
+    MAV_CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION,
+    MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION,
+    MAV_FRAME_GLOBAL,
+    MAV_FRAME_GLOBAL_RELATIVE_ALT,
+    MAV_TYPE_FIXED_WING,
+)
 from gcsplan.profiles import get_profile
 
 PLAN_FILE_VERSION = 1
@@ -30,6 +39,7 @@ MISSION_VERSION = 2
 GEOFENCE_VERSION = 2
 RALLY_VERSION = 2
 FENCE_CIRCLE_VERSION = 1
+FENCE_POLYGON_VERSION = 1
 GROUND_STATION = "gcsplan"
 
 #: QGroundControlQmlGlobal::AltMode for the frames we write
@@ -72,6 +82,27 @@ def _simple_item(item: RawItem, jump_id: int) -> dict[str, Any]:
     return out
 
 
+def fence_polygons(fence: tuple[RawItem, ...]) -> list[tuple[bool, list[RawItem]]]:
+    """Polygon fences as (inclusion, vertex items): runs of POLYGON_VERTEX items, ``param1`` long.
+
+    >>> v = [RawItem(seq=i, frame=0, command=5002, param1=3.0, mission_type=1) for i in range(3)]
+    >>> [(inc, len(vs)) for inc, vs in fence_polygons(tuple(v))]
+    [(False, 3)]
+    """
+    out: list[tuple[bool, list[RawItem]]] = []
+    kinds = (MAV_CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION, MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION)
+    i = 0
+    while i < len(fence):
+        f = fence[i]
+        if f.command not in kinds:
+            i += 1
+            continue
+        n = max(1, round(f.param1))
+        out.append((f.command == MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION, list(fence[i:i + n])))
+        i += n
+    return out
+
+
 def plan_document(pkg: MissionPackage) -> dict[str, Any]:
     """The ``.plan`` JSON document as a dict."""
     profile = get_profile(pkg.profile)
@@ -79,10 +110,15 @@ def plan_document(pkg: MissionPackage) -> dict[str, Any]:
     circles = [
         {
             "circle": {"center": [_deg(f.x), _deg(f.y)], "radius": round(float(f.param1), 3)},
-            "inclusion": False,
+            "inclusion": f.command == MAV_CMD_NAV_FENCE_CIRCLE_INCLUSION,
             "version": FENCE_CIRCLE_VERSION,
         }
         for f in pkg.fence
+        if f.command in (MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION, MAV_CMD_NAV_FENCE_CIRCLE_INCLUSION)
+    ]
+    polygons = [
+        {"inclusion": inclusion, "polygon": [[_deg(v.x), _deg(v.y)] for v in verts], "version": FENCE_POLYGON_VERSION}
+        for inclusion, verts in fence_polygons(pkg.fence)
     ]
     return {
         "fileType": "Plan",
@@ -97,7 +133,7 @@ def plan_document(pkg: MissionPackage) -> dict[str, Any]:
             "plannedHomePosition": [round(pkg.home_lat_deg, 7), round(pkg.home_lon_deg, 7), _alt(pkg.home_alt_m)],
             "items": [_simple_item(it, k + 1) for k, it in enumerate(items)],
         },
-        "geoFence": {"version": GEOFENCE_VERSION, "circles": circles, "polygons": []},
+        "geoFence": {"version": GEOFENCE_VERSION, "circles": circles, "polygons": polygons},
         "rallyPoints": {"version": RALLY_VERSION, "points": []},
     }
 

@@ -17,6 +17,8 @@ import math
 import numba
 import numpy as np
 
+from gcsplan.planner._kernels_poly import GM_BASE, grid_poly_free
+
 TWO_PI = 2.0 * math.pi
 DUBINS_ZERO = -1e-10
 INF = np.inf
@@ -393,9 +395,13 @@ def seg_free_grid(
 ) -> bool:
     """Same answer as :func:`segment_is_free`, testing only the zones listed in the cells the
     segment can touch: its bounding box for arcs and short lines, the cells it crosses (and their
-    neighbours, against rounding at cell corners) for long lines."""
+    neighbours, against rounding at cell corners) for long lines. Polygons packed after the grid
+    meta ``gm`` (:func:`gcsplan.planner._kernels_poly.grid_poly_free`) are tested first; a grid
+    without them skips that test."""
     bx0, bx1, by0, by1 = segment_bbox(x, y, yaw, k, length)
     if bx0 < region[0] or bx1 > region[1] or by0 < region[2] or by1 > region[3]:
+        return False
+    if gm.shape[0] > GM_BASE and not grid_poly_free(x, y, yaw, k, length, gm, bx0, bx1, by0, by1):
         return False
     n = zx.shape[0]
     if n <= GRID_MIN_ZONES:

@@ -16,6 +16,8 @@ import math
 import numba
 import numpy as np
 
+# numba's cache is keyed by this file only: a change to a kernel imported here (seg_free_grid also
+# tests the polygons packed in the grid meta, since the polygon support) needs this file touched too.
 from gcsplan.planner._kernels import (
     WORD_SIGNS,
     _next_query,

@@ -96,9 +96,10 @@ class _Scene:
         zy = obstacles._zy
         zr = obstacles.inflated_radii_m
         r = problem.min_turn_radius_m
-        grid = ZoneGrid.build(zx, zy, zr, bounds)
+        grid = ZoneGrid.build(zx, zy, zr, bounds, polygons=problem.packed_polygons())
         cell = float(grid.meta[2])
-        padded = ZoneGrid.build(zx, zy, zr + CLEARANCE_PAD_PER_RADIUS * r, bounds, cell_m=cell)
+        pad = CLEARANCE_PAD_PER_RADIUS * r
+        padded = ZoneGrid.build(zx, zy, zr + pad, bounds, cell_m=cell, polygons=problem.packed_polygons(pad))
         return cls(problem=problem, config=config, region=region, grid=grid, padded=padded, radius_m=r)
 
     def kernel_zones(self, padded: bool = True) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray,
@@ -515,9 +516,6 @@ def plan_optimized(problem: PlanningProblem, config: PlannerConfig, progress: Se
     zones involved), CANCELLED, TIME_LIMIT when a search was still running at the end of the budget,
     NODE_LIMIT, or OPEN_EXHAUSTED when both searches ran out of nodes to expand.
     """
-    if getattr(problem, "polygons", ()):
-        # polygonal zones are not wired into the improvement mode's kernels yet: plan as paper mode
-        return plan_path(problem, config, progress)
     warm_up()
     t0 = time.perf_counter()
     early = initial_failure(problem, config)

@@ -17,6 +17,7 @@ import numpy as np
 from gcsplan.planner import _kernels as _k
 from gcsplan.planner.collision import CircleObstacles, Region
 from gcsplan.planner.dubins import WORDS, DubinsPath
+from gcsplan.planner.polygons import PackedPolygons, PolygonZone
 from gcsplan.planner.spatial import ZoneGrid
 from gcsplan.planner.state_space import Pose2, Segment
 from gcsplan.units import FloatArray
@@ -151,17 +152,26 @@ class PlanningProblem:
     zones: tuple[Zone, ...]
     margin_m: float
     min_turn_radius_m: float
+    polygons: tuple[PolygonZone, ...] = ()
 
     def region(self, region_margin_m: float) -> Region:
-        """The rectangular search region of Eq. 11."""
+        """The rectangular search region of Eq. 11 (zones and polygons grown by the margin)."""
         xs = [self.start.x_m, self.goal.x_m]
         ys = [self.start.y_m, self.goal.y_m]
         for z in self.zones:
             r = z.radius_m + self.margin_m
             xs += [z.x_m - r, z.x_m + r]
             ys += [z.y_m - r, z.y_m + r]
+        for p in self.polygons:
+            x0, x1, y0, y1 = p.bounds()
+            xs += [x0 - self.margin_m, x1 + self.margin_m]
+            ys += [y0 - self.margin_m, y1 + self.margin_m]
         b = region_margin_m
         return Region(min(xs) - b, max(xs) + b, min(ys) - b, max(ys) + b)
+
+    def packed_polygons(self, extra_margin_m: float = 0.0) -> PackedPolygons:
+        """The polygons packed for the kernels, with the margin (plus ``extra_margin_m``)."""
+        return PackedPolygons.build(self.polygons, self.margin_m + extra_margin_m)
 
     def obstacles(self, region_margin_m: float) -> CircleObstacles:
         """The collision model for this problem."""
@@ -232,6 +242,13 @@ def initial_failure(problem: PlanningProblem, config: PlannerConfig) -> SearchRe
         (PlanStatus.GOAL_IN_ZONE, problem.goal, "goal"),
     ):
         inside = _zone_containing(obstacles, problem.zones, pose)
+        if inside is None and problem.polygons:
+            packed = problem.packed_polygons()
+            j = packed.containing(pose.x_m, pose.y_m)
+            if j >= 0:
+                d = packed.boundary_distance(j, pose.x_m, pose.y_m)
+                inside = (f"'{problem.polygons[j].name}' (a polygon; {d:.1f} m from its boundary, safety "
+                          f"margin {problem.margin_m:g} m)")
         if inside is not None:
             name = inside.split("'")[1]
             return SearchResult(
@@ -323,7 +340,8 @@ def plan_path(problem: PlanningProblem, config: PlannerConfig, progress: SearchP
     obstacles = problem.obstacles(config.region_margin_m)
     region = obstacles.region.as_array()
     grid = ZoneGrid.build(obstacles._zx, obstacles._zy, obstacles.inflated_radii_m,
-                          (float(region[0]), float(region[1]), float(region[2]), float(region[3])))
+                          (float(region[0]), float(region[1]), float(region[2]), float(region[3])),
+                          polygons=problem.packed_polygons())
     r = problem.min_turn_radius_m
     curv = np.array(config.curvature_fractions, dtype=np.float64) / r
     out = _k.weighted_astar(

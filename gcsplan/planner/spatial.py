@@ -14,6 +14,7 @@ import numpy as np
 import numpy.typing as npt
 
 from gcsplan.planner import _kernels as _k
+from gcsplan.planner.polygons import PackedPolygons
 from gcsplan.units import FloatArray
 
 IntArray = npt.NDArray[np.int64]
@@ -42,10 +43,13 @@ class ZoneGrid:
     def build(
         cls, zx: FloatArray, zy: FloatArray, zr: FloatArray,
         bounds: tuple[float, float, float, float], cell_m: float | None = None,
+        polygons: PackedPolygons | None = None,
     ) -> ZoneGrid:
         """Index circles ``(zx, zy, zr)`` (inflated radii, metres) over ``bounds`` = (xmin, xmax, ymin, ymax).
 
         ``cell_m`` defaults to about the median radius, coarser when the area holds few zones.
+        ``polygons`` (margin included) ride along after the five meta values, so every kernel that
+        takes the grid also tests them; without polygons ``meta`` is unchanged.
         """
         zx = np.ascontiguousarray(zx, dtype=np.float64)
         zy = np.ascontiguousarray(zy, dtype=np.float64)
@@ -67,6 +71,8 @@ class ZoneGrid:
         ny = max(1, math.ceil(h / cell_m))
         meta = np.array([x0, y0, cell_m, nx, ny], dtype=np.float64)
         starts, items = _k.grid_build(zx, zy, zr, meta)
+        if polygons is not None and polygons.count:
+            meta = np.concatenate([meta, polygons.meta_tail()])
         stamp = np.zeros(zx.size + 1, dtype=np.int64)
         return cls(zx=zx, zy=zy, zr=zr, meta=meta, starts=starts, items=items, stamp=stamp)
 
