@@ -7,6 +7,7 @@ Exit codes: 0 success, 1 handled error (message on stderr), 2 usage error. Trace
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import sys
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -179,6 +180,8 @@ def _cmd_validate(args: argparse.Namespace) -> int:
 def _plan_command(args: argparse.Namespace) -> tuple[Mission, Outcome, list[tuple[str, str]]]:
     """The part `plan` and `run` share: load, plan, write, and the summary rows."""
     mission = load_mission(args.mission)
+    if args.mode is not None and args.mode != mission.planner.mode:
+        mission = dataclasses.replace(mission, planner=dataclasses.replace(mission.planner, mode=args.mode))
     outdir = Path(args.output) if args.output else default_outdir(mission)
     outcome = plan_and_write(mission, outdir, autopilot=args.autopilot, figures=not args.no_figures,
                              quiet=args.quiet)
@@ -336,6 +339,8 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("-o", "--output", help="output folder (default out/<mission name>/)")
     sp.add_argument("--autopilot", choices=AUTOPILOTS, default="ardupilot", help="MAVLink encoding profile")
     sp.add_argument("--no-figures", action="store_true", help="do not draw figures or the report")
+    sp.add_argument("--mode", choices=("paper", "optimize"),
+                    help="override planner.mode: the paper's method, or the improvement mode")
     sp.set_defaults(func=_cmd_plan)
 
     sr = sub.add_parser("run", parents=[common],
@@ -348,6 +353,8 @@ def build_parser() -> argparse.ArgumentParser:
     sr.add_argument("-o", "--output", help="output folder (default out/<mission name>/)")
     sr.add_argument("--autopilot", choices=AUTOPILOTS, default="ardupilot", help="MAVLink encoding profile")
     sr.add_argument("--no-figures", action="store_true", help="do not draw figures or the report")
+    sr.add_argument("--mode", choices=("paper", "optimize"),
+                    help="override planner.mode: the paper's method, or the improvement mode")
     _add_upload_options(sr)
     sr.set_defaults(func=_cmd_run)
 

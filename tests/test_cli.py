@@ -173,3 +173,13 @@ def test_plan_writes_every_output_and_a_failed_replan_removes_stale_missions(tmp
     assert main(["plan", str(bad), "-o", str(out), "--no-figures"]) == 1
     assert not (out / "mission.plan").exists() and not (out / "mission.waypoints").exists()
     assert "removed" in capsys.readouterr().out
+
+
+def test_mode_flag_overrides_the_mission_file(tmp_path: Path, paper_mission_path: Path):
+    out = tmp_path / "opt"
+    assert main(["plan", str(paper_mission_path), "-o", str(out), "--no-figures", "-q", "--mode", "optimize"]) == 0
+    doc = json.loads((out / "trajectory.json").read_text())
+    assert doc["planner"]["mode"] == "optimize"
+    assert doc["status"] == "solved"
+    assert doc["metrics"]["length_m"] <= 552_200.0  # shorter than OMPL BIT*'s best after 60 s
+    assert doc["metrics"]["min_clearance_m"] > 5000.0
