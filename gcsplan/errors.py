@@ -20,7 +20,25 @@ Every message says where the problem is, what was found and what was expected.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from typing import Any
+
+
+def show_value(value: object) -> str:
+    """How a field value read from a file is quoted in an error message.
+
+    >>> show_value("big"), show_value(None), show_value([1]), show_value(-3)
+    ("'big'", 'nothing (null)', 'a list', '-3')
+    """
+    if isinstance(value, str):
+        return repr(value)
+    if value is None:
+        return "nothing (null)"
+    if isinstance(value, Mapping):
+        return "a mapping"
+    if isinstance(value, list):
+        return "a list"
+    return str(value)
 
 
 class GcsplanError(Exception):

@@ -18,6 +18,7 @@ import yaml
 
 from gcsplan import polygon
 from gcsplan.errors import MissionFileError
+from gcsplan.errors import show_value as _show
 from gcsplan.export.options import ExportOptions, parse_export_options
 from gcsplan.planner.search import PlannerConfig
 
@@ -163,16 +164,6 @@ def _join(path: str, key: str) -> str:
     return f"{path}.{key}" if path else key
 
 
-def _show(value: object) -> str:
-    if isinstance(value, str):
-        return repr(value)
-    if value is None:
-        return "nothing (null)"
-    if isinstance(value, Mapping):
-        return "a mapping"
-    if isinstance(value, list):
-        return "a list"
-    return str(value)
 
 
 TOP_KEYS = {

@@ -31,6 +31,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from gcsplan.errors import MissionFileError
+from gcsplan.errors import show_value as _show
 
 LOITER_DIRECTIONS = ("auto", "cw", "ccw")
 
@@ -137,16 +138,6 @@ _VEHICLE_FIELDS: dict[str, tuple[str, float | None, float | None]] = {
 _OTHER_FIELDS = ("takeoff", "final_loiter_direction", "max_repairs", "vehicle")
 
 
-def _show(value: object) -> str:
-    if isinstance(value, str):
-        return repr(value)
-    if value is None:
-        return "nothing (null)"
-    if isinstance(value, Mapping):
-        return "a mapping"
-    if isinstance(value, list):
-        return "a list"
-    return str(value)
 
 
 def _number(value: object, where: str, kind: str, lo: float | None, hi: float | None) -> float:
