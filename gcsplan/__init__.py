@@ -10,9 +10,10 @@ The stable Python API::
 
 from gcsplan.errors import GcsplanError, MissionFileError, NoPathFoundError, UploadError
 from gcsplan.mission import Mission, load_mission
-from gcsplan.pipeline import PlanResult, plan
+from gcsplan.pipeline import plan
 from gcsplan.planner import dubins
 from gcsplan.planner.search import PlanStatus
+from gcsplan.result import PlanResult
 from gcsplan.trajectory import Trajectory
 
 __all__ = [

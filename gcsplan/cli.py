@@ -17,14 +17,16 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from gcsplan.errors import GcsplanError, UploadError
-from gcsplan.export.build import FILES, ExportOutcome, export_all
-from gcsplan.items import MissionPackage
+from gcsplan.export.atomic import dumps_json, write_atomic
+from gcsplan.export.files import FILES, ExportOutcome, export_all
+from gcsplan.export.trajectory_json import trajectory_document
+from gcsplan.mavlink.items import MissionPackage
 from gcsplan.mission import Mission, load_mission
-from gcsplan.output import dumps_json, trajectory_document, write_atomic
-from gcsplan.pipeline import PlanResult, plan
+from gcsplan.pipeline import plan
+from gcsplan.result import PlanResult
 
 if TYPE_CHECKING:
-    from gcsplan.upload import UploadReport
+    from gcsplan.upload.session import UploadReport
 
 AUTOPILOTS = ("ardupilot", "px4", "generic")
 
@@ -100,8 +102,8 @@ def plan_and_write(mission: Mission, outdir: Path, *, autopilot: str, figures: b
                    ) -> Outcome:
     """Plan, verify and write every output; the trajectory is written only if verified."""
     from gcsplan.planner.search import warm_up
-    from gcsplan.progress import progress_enabled, run_with_search_progress
-    from gcsplan.report import length_scale
+    from gcsplan.report.markdown import length_scale
+    from gcsplan.report.progress import progress_enabled, run_with_search_progress
 
     warm_up()  # load the compiled kernels in this thread, outside the measured planning time
     result = run_with_search_progress(
@@ -130,8 +132,8 @@ def plan_and_write(mission: Mission, outdir: Path, *, autopilot: str, figures: b
     if export is not None:
         outcome.written.extend(export.paths)
     if figures:
-        from gcsplan.figures import draw_figures
-        from gcsplan.report import write_report
+        from gcsplan.report.figures import draw_figures
+        from gcsplan.report.markdown import write_report
 
         waypoints = flown = None
         if export is not None:
@@ -227,8 +229,8 @@ def _upload_rows(report: UploadReport, known_warnings: Sequence[str] = ()) -> li
 
 def _upload(pkg: MissionPackage, url: str | None, args: argparse.Namespace) -> UploadReport:
     """Upload to ``url``, or to the built-in simulated vehicle when ``url`` is None."""
-    from gcsplan.progress import UploadProgress, progress_enabled
-    from gcsplan.upload import upload_package_sync
+    from gcsplan.report.progress import UploadProgress, progress_enabled
+    from gcsplan.upload.session import upload_package_sync
 
     with UploadProgress(progress_enabled(args.quiet)) as bar:
         kwargs = {
@@ -237,7 +239,7 @@ def _upload(pkg: MissionPackage, url: str | None, args: argparse.Namespace) -> U
         }
         if url is not None:
             return upload_package_sync(pkg, url, **kwargs)  # type: ignore[arg-type]
-        from gcsplan.simvehicle import start_sim_vehicle_in_thread
+        from gcsplan.simvehicle.vehicle import start_sim_vehicle_in_thread
 
         with start_sim_vehicle_in_thread(
             pkg.profile, home_lat_deg=pkg.home_lat_deg, home_lon_deg=pkg.home_lon_deg, home_alt_m=pkg.home_alt_m
@@ -276,11 +278,11 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 
 def _cmd_upload(args: argparse.Namespace) -> int:
-    from gcsplan.upload import load_package_file
+    from gcsplan.upload.session import load_package_file
 
     path = Path(args.file)
     if path.suffix.lower() in (".yaml", ".yml"):
-        from gcsplan.export.build import build_mission
+        from gcsplan.mavlink.build import build_mission
 
         mission = load_mission(path)
         result = plan(mission)
@@ -302,7 +304,7 @@ def _cmd_upload(args: argparse.Namespace) -> int:
 def _cmd_sim_vehicle(args: argparse.Namespace) -> int:
     import logging
 
-    from gcsplan.simvehicle import sim_vehicle_main
+    from gcsplan.simvehicle.vehicle import sim_vehicle_main
 
     logging.basicConfig(level=logging.DEBUG if args.verbose else logging.INFO, stream=sys.stderr,
                         format="%(asctime)s %(name)s: %(message)s")
@@ -314,7 +316,7 @@ def _cmd_sim_vehicle(args: argparse.Namespace) -> int:
 
 
 def _add_upload_options(p: argparse.ArgumentParser) -> None:
-    from gcsplan.upload import DEFAULT_MESSAGE_TIMEOUT_S, DEFAULT_RETRIES, DEFAULT_TIMEOUT_S
+    from gcsplan.upload.session import DEFAULT_MESSAGE_TIMEOUT_S, DEFAULT_RETRIES, DEFAULT_TIMEOUT_S
 
     p.add_argument("--timeout", type=float, default=DEFAULT_TIMEOUT_S, metavar="S",
                    help=f"seconds to wait for an autopilot on the link (default {DEFAULT_TIMEOUT_S:g})")
@@ -370,7 +372,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     ss = sub.add_parser("sim-vehicle", parents=[common],
                         help="run the built-in simulated vehicle (accepts missions and fences) until Ctrl-C")
-    from gcsplan.simvehicle import add_sim_vehicle_arguments
+    from gcsplan.simvehicle.vehicle import add_sim_vehicle_arguments
 
     add_sim_vehicle_arguments(ss)
     ss.set_defaults(func=_cmd_sim_vehicle)

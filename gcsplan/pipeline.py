@@ -4,59 +4,21 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
-from gcsplan.errors import NoPathFoundError
 from gcsplan.geo import LocalFrame
 from gcsplan.mission import Mission
-from gcsplan.planner.polygons import PolygonZone, ccw_vertices
-from gcsplan.planner.search import (
-    PlannerConfig,
-    PlanningProblem,
-    PlanStatus,
-    SearchProgress,
-    SearchResult,
-    Zone,
-    plan_path,
-)
+from gcsplan.planner.polygon_pack import ccw_vertices
+from gcsplan.planner.search import PlanningProblem, PlanStatus, SearchProgress, SearchResult, plan_path
 from gcsplan.planner.state_space import Pose2
+from gcsplan.result import PlanResult, problem_polygons
+from gcsplan.settings import PlannerConfig
 from gcsplan.trajectory import Trajectory
 from gcsplan.units import heading_deg_to_yaw_rad
-from gcsplan.verify import PolygonCheck, VerificationReport, ZoneCheck, verify_trajectory
-
-
-def problem_polygons(problem: PlanningProblem) -> tuple[PolygonZone, ...]:
-    """The polygonal zones of ``problem`` (local plane, counter-clockwise)."""
-    return problem.polygons
-
-
-@dataclass(frozen=True, slots=True, kw_only=True)
-class PlanResult:
-    """Everything a plan produced: status, the verified trajectory (or None), metrics and the search."""
-
-    mission: Mission
-    frame: LocalFrame
-    problem: PlanningProblem
-    config: PlannerConfig
-    status: PlanStatus
-    failure_reason: str
-    search: SearchResult
-    trajectory: Trajectory | None
-    verification: VerificationReport | None
-    metrics: dict[str, Any] = field(default_factory=dict)
-
-    @property
-    def solved(self) -> bool:
-        """True when a verified trajectory exists."""
-        return self.status is PlanStatus.SOLVED
-
-    def raise_for_status(self) -> None:
-        """Raise :class:`NoPathFoundError` unless solved."""
-        if not self.solved:
-            raise NoPathFoundError(f"{self.mission.name}: {self.status.value}: {self.failure_reason}", self)
+from gcsplan.verify import VerificationReport, verify_trajectory
+from gcsplan.zones import CircleZone, PolygonZone
 
 
 def local_frame(mission: Mission) -> LocalFrame:
@@ -84,7 +46,7 @@ def build_problem(mission: Mission, frame: LocalFrame | None = None) -> tuple[Lo
     goal = Pose2(float(e[1]), float(n[1]),
                  heading_to_yaw_rad(mission, frame, lat_deg=g.lat_deg, lon_deg=g.lon_deg, heading_deg=g.heading_deg))
     zones = tuple(
-        Zone(name=z.name, x_m=float(e[i + 2]), y_m=float(n[i + 2]), radius_m=z.radius_m)
+        CircleZone(name=z.name, x_m=float(e[i + 2]), y_m=float(n[i + 2]), radius_m=z.radius_m)
         for i, z in enumerate(mission.zones)
     )
     polygons = []
@@ -107,11 +69,11 @@ def verify(problem: PlanningProblem, config: PlannerConfig, trajectory: Trajecto
         trajectory,
         start=problem.start,
         goal=problem.goal,
-        zones=[ZoneCheck(name=z.name, x_m=z.x_m, y_m=z.y_m, radius_m=z.radius_m) for z in problem.zones],
+        zones=[CircleZone(name=z.name, x_m=z.x_m, y_m=z.y_m, radius_m=z.radius_m) for z in problem.zones],
         margin_m=problem.margin_m,
         min_turn_radius_m=problem.min_turn_radius_m,
         region=(reg.x_min_m, reg.x_max_m, reg.y_min_m, reg.y_max_m),
-        polygons=[PolygonCheck(name=p.name, vertices_m=p.vertices_m) for p in problem_polygons(problem)],
+        polygons=[PolygonZone(name=p.name, vertices_m=p.vertices_m) for p in problem_polygons(problem)],
     )
 
 

@@ -15,6 +15,28 @@ FloatArray = npt.NDArray[np.float64]
 BoolArray = npt.NDArray[np.bool_]
 
 TWO_PI = 2.0 * math.pi
+#: standard gravity (m/s^2)
+G_M_S2 = 9.80665
+#: MAVLink's integer latitude/longitude scale (degrees * 1e7)
+DEG_E7 = 1e7
+
+
+def deg_to_deg_e7(value_deg: float) -> int:
+    """Degrees to MAVLink's integer degrees * 1e7 (rounded to nearest).
+
+    >>> deg_to_deg_e7(47.3977419)
+    473977419
+    """
+    return round(float(value_deg) * DEG_E7)
+
+
+def deg_e7_to_deg(value_deg_e7: int) -> float:
+    """MAVLink's integer degrees * 1e7 back to degrees.
+
+    >>> deg_e7_to_deg(473977419)
+    47.3977419
+    """
+    return value_deg_e7 / DEG_E7
 
 
 def wrap_to_pi(angle_rad: float) -> float:

@@ -23,7 +23,7 @@ from typing import Any
 
 from pymavlink.dialects.v20 import common as mavlink2
 
-from gcsplan.items import MISSION_TYPE_FENCE, MissionPackage, RawItem
+from gcsplan.mavlink.items import MISSION_TYPE_FENCE, MissionPackage, RawItem
 
 REPO = Path(__file__).resolve().parent.parent
 

@@ -11,9 +11,10 @@ from pathlib import Path
 
 from gcsplan import dubins
 from gcsplan.mission import Mission, load_mission
-from gcsplan.pipeline import PlanResult, build_problem, verify
+from gcsplan.pipeline import build_problem, verify
 from gcsplan.planner.search import PlanStatus, SearchResult
 from gcsplan.planner.state_space import Segment
+from gcsplan.result import PlanResult
 from gcsplan.trajectory import Trajectory
 
 GOLDEN_DIR = Path(__file__).resolve().parent / "golden"

@@ -9,7 +9,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gcsplan.asflown import (
+from gcsplan.errors import VerificationError
+from gcsplan.geo import LocalFrame
+from gcsplan.mavlink.asflown import (
     G_M_S2,
     FlownLoiter,
     FlownWaypoint,
@@ -19,16 +21,15 @@ from gcsplan.asflown import (
     distance_to_path,
     simulate,
 )
-from gcsplan.errors import VerificationError
-from gcsplan.export.build import build_mission
-from gcsplan.export.options import ExportOptions, VehicleOptions
-from gcsplan.geo import LocalFrame
+from gcsplan.mavlink.build import build_mission
+from gcsplan.mavlink.profiles import get_profile
+from gcsplan.mavlink.resample import ResampleSettings, resample
 from gcsplan.mission import load_mission
+from gcsplan.mission.export_options import ExportOptions, VehicleOptions
 from gcsplan.pipeline import plan
 from gcsplan.planner.state_space import Pose2, Segment, propagate
-from gcsplan.profiles import get_profile
 from gcsplan.trajectory import Trajectory
-from gcsplan.waypoints import ResampleSettings, ZoneCircle, resample
+from gcsplan.zones import CircleZone
 from tests.helpers import write_mission
 
 FRAME = LocalFrame(47.0, 8.0)
@@ -61,7 +62,7 @@ def test_switching_rules() -> None:
 
 
 def test_leg_clearance_is_exact() -> None:
-    zones = [ZoneCircle(name="z", x_m=500.0, y_m=80.0, radius_m=30.0)]
+    zones = [CircleZone(name="z", x_m=500.0, y_m=80.0, radius_m=30.0)]
     legs = check_legs([FlownWaypoint(x_m=0, y_m=0), FlownWaypoint(x_m=1000, y_m=0)], frame=FRAME, zones=zones,
                       flat_map="plane")
     assert legs.min_clearance_m == pytest.approx(50.0, abs=1e-12)
@@ -72,7 +73,7 @@ def test_leg_clearance_is_exact() -> None:
 
 
 def test_loiter_annulus_clearance() -> None:
-    zones = [ZoneCircle(name="in", x_m=0, y_m=10, radius_m=5), ZoneCircle(name="out", x_m=0, y_m=300, radius_m=20)]
+    zones = [CircleZone(name="in", x_m=0, y_m=10, radius_m=5), CircleZone(name="out", x_m=0, y_m=300, radius_m=20)]
     clr = circle_clearance_m(0.0, 0.0, 150.0, 200.0, zones)
     assert clr.tolist() == pytest.approx([150 - 10 - 5, 300 - 200 - 20])
 

@@ -13,7 +13,7 @@ import pytest
 
 from gcsplan.cli import main
 from gcsplan.errors import ExportError
-from gcsplan.output import write_atomic
+from gcsplan.export.atomic import write_atomic
 from tests.helpers import small_mission, write_mission
 
 REPO = Path(__file__).resolve().parent.parent

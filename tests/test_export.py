@@ -27,12 +27,11 @@ import numpy as np
 import pytest
 
 from gcsplan.errors import ExportError, MissionFileError, VerificationError
-from gcsplan.export.build import FILES, build_mission, export_all
-from gcsplan.export.options import ExportOptions, VehicleOptions, parse_export_options
+from gcsplan.export.files import FILES, export_all
 from gcsplan.export.qgc_plan import dumps_plan
 from gcsplan.export.wpl import dumps_wpl, load_wpl, wpl_items
-from gcsplan.items import MISSION_TYPE_FENCE, MISSION_TYPE_MISSION, MissionPackage, RawItem
-from gcsplan.mavdefs import (
+from gcsplan.mavlink.build import build_mission
+from gcsplan.mavlink.definitions import (
     MAV_AUTOPILOT_ARDUPILOTMEGA,
     MAV_AUTOPILOT_GENERIC,
     MAV_AUTOPILOT_PX4,
@@ -44,8 +43,11 @@ from gcsplan.mavdefs import (
     MAV_FRAME_GLOBAL_RELATIVE_ALT,
     MAV_TYPE_FIXED_WING,
 )
+from gcsplan.mavlink.items import MISSION_TYPE_FENCE, MISSION_TYPE_MISSION, MissionPackage, RawItem
 from gcsplan.mission import load_mission
-from gcsplan.pipeline import PlanResult, plan
+from gcsplan.mission.export_options import ExportOptions, VehicleOptions, parse_export_options
+from gcsplan.pipeline import plan
+from gcsplan.result import PlanResult
 from tests.export_golden import GOLDEN_DIR, GOLDEN_FILES, golden_result
 
 PROFILES = ("ardupilot", "px4", "generic")

@@ -16,7 +16,8 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Circle
 
 from gcsplan import load_mission, plan
-from gcsplan.figures import (
+from gcsplan.planner.search import PlanStatus
+from gcsplan.report.figures import (
     FIGURE_NAMES,
     draw_figures,
     figure_clearance,
@@ -25,8 +26,7 @@ from gcsplan.figures import (
     figure_search,
     save_figure,
 )
-from gcsplan.pipeline import PlanResult
-from gcsplan.planner.search import PlanStatus
+from gcsplan.result import PlanResult
 from gcsplan.trajectory import Trajectory
 from tests.helpers import small_mission, write_mission
 
@@ -216,7 +216,7 @@ def test_no_display_and_no_pyplot_needed(tmp_path: Path) -> None:
     """Drawing works with an interactive backend configured and no display, and never imports pyplot."""
     m = write_mission(tmp_path, small_mission(name="headless", planner={"node_limit": 40}))
     code = (
-        "import sys; from pathlib import Path; import gcsplan; from gcsplan.figures import draw_figures; "
+        "import sys; from pathlib import Path; import gcsplan; from gcsplan.report.figures import draw_figures; "
         f"r = gcsplan.plan(gcsplan.load_mission({str(m)!r})); "
         f"print(len(draw_figures(r, Path({str(tmp_path)!r})))); print('matplotlib.pyplot' in sys.modules)"
     )

@@ -11,9 +11,11 @@ import pytest
 from gcsplan.pipeline import run_search
 from gcsplan.planner import _kernels_opt as _ko
 from gcsplan.planner.infeasible import prove_infeasible, separating_zones
-from gcsplan.planner.scenarios import random_problem, scenario_set
-from gcsplan.planner.search import PlannerConfig, PlanningProblem, PlanStatus, Zone, plan_path
+from gcsplan.planner.search import PlanningProblem, PlanStatus, plan_path
 from gcsplan.planner.state_space import Pose2
+from gcsplan.settings import PlannerConfig
+from gcsplan.zones import CircleZone
+from tests.scenarios import random_problem, scenario_set
 
 R = 1000.0
 
@@ -21,7 +23,7 @@ R = 1000.0
 def _problem(start: Pose2, goal: Pose2, zones: list[tuple[str, float, float, float]], margin: float = 0.0,
              radius: float = R) -> PlanningProblem:
     return PlanningProblem(
-        start=start, goal=goal, zones=tuple(Zone(name=n, x_m=x, y_m=y, radius_m=r) for n, x, y, r in zones),
+        start=start, goal=goal, zones=tuple(CircleZone(name=n, x_m=x, y_m=y, radius_m=r) for n, x, y, r in zones),
         margin_m=margin, min_turn_radius_m=radius,
     )
 

@@ -10,8 +10,8 @@ import pytest
 from gcsplan.mission import load_mission
 from gcsplan.pipeline import build_problem
 from gcsplan.planner.lower_bound import GoalDistanceBound, euclidean_lower_bound_m, shortest_path_around_circles
-from gcsplan.planner.scenarios import random_problem
 from gcsplan.planner.spatial import ZoneGrid
+from tests.scenarios import random_problem
 
 
 def _around_one_circle(a: float, r: float) -> float:

@@ -162,6 +162,6 @@ def test_paper_file_has_the_paper_values(paper_mission_path: Path):
     assert m.heading_reference == "grid"
     assert [z.name for z in m.zones] == ["NFZ-1", "NFZ-2", "NFZ-3", "NFZ-4"]
     # the explicit planner block equals the scaled defaults at 90 km
-    from gcsplan.planner.search import PlannerConfig
+    from gcsplan.settings import PlannerConfig
 
     assert PlannerConfig.for_radius(90_000.0) == c

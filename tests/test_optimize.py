@@ -16,10 +16,11 @@ from gcsplan.pipeline import build_problem, run_search, verify
 from gcsplan.planner import _kernels as _k
 from gcsplan.planner import optimize as opt
 from gcsplan.planner.lower_bound import euclidean_lower_bound_m
-from gcsplan.planner.scenarios import random_problem, scenario_set
-from gcsplan.planner.search import PlannerConfig, PlanningProblem, PlanStatus, SearchProgress, plan_path
+from gcsplan.planner.search import PlanningProblem, PlanStatus, SearchProgress, plan_path
 from gcsplan.planner.spatial import ZoneGrid
+from gcsplan.settings import PlannerConfig
 from gcsplan.trajectory import Trajectory
+from tests.scenarios import random_problem, scenario_set
 
 SOURCES = {"search", "dubins", "shortcut"}
 

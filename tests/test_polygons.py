@@ -11,18 +11,19 @@ import numpy as np
 import pytest
 from pymavlink.dialects.v20 import common as mavlink2
 
-from gcsplan import polygon as geom
+from gcsplan import polygon_geometry as geom
 from gcsplan.errors import MissionFileError
 from gcsplan.export.qgc_plan import dumps_plan, plan_document
 from gcsplan.export.wpl import dumps_wpl
-from gcsplan.items import MISSION_TYPE_FENCE, MissionPackage, RawItem
+from gcsplan.mavlink.items import MISSION_TYPE_FENCE, MissionPackage, RawItem
 from gcsplan.mission import load_mission, parse_mission
 from gcsplan.planner import _kernels_poly as kp
-from gcsplan.planner.polygons import PackedPolygons, PolygonZone
+from gcsplan.planner.polygon_pack import PackedPolygons
 from gcsplan.planner.state_space import Pose2, Segment, propagate_array
 from gcsplan.trajectory import Trajectory
-from gcsplan.upload import load_package_file, upload_package_sync
-from gcsplan.verify import PolygonCheck, verify_trajectory
+from gcsplan.upload.session import load_package_file, upload_package_sync
+from gcsplan.verify import verify_trajectory
+from gcsplan.zones import PolygonZone
 
 REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO / "tests"))
@@ -189,7 +190,7 @@ def test_verifier_catches_a_corner_cut_between_samples() -> None:
     tip_x = 503.7  # between the samples at 500 and 510 m
     tri = ((tip_x, margin - 0.01), (tip_x + 2.0, 300.0), (tip_x - 2.0, 300.0))
     rep = verify_trajectory(traj, start=(0.0, 0.0, 0.0), goal=(1000.0, 0.0, 0.0), zones=[], margin_m=margin,
-                            min_turn_radius_m=2000.0, polygons=[PolygonCheck(name="spike", vertices_m=tri)])
+                            min_turn_radius_m=2000.0, polygons=[PolygonZone(name="spike", vertices_m=tri)])
     assert not rep.ok
     assert rep.zone_min_clearance_m["spike"] == pytest.approx(margin - 0.01, abs=1e-9)
     assert rep.zone_min_clearance_at_m["spike"] == pytest.approx(tip_x)
@@ -201,7 +202,7 @@ def test_verifier_reports_depth_inside_a_polygon() -> None:
     traj = Trajectory((Segment(start=Pose2(0.0, 0.0, 0.0), curvature_1pm=0.0, length_m=100.0, source="search"),))
     box = ((40.0, -10.0), (60.0, -10.0), (60.0, 10.0), (40.0, 10.0))
     rep = verify_trajectory(traj, start=(0.0, 0.0, 0.0), goal=(100.0, 0.0, 0.0), zones=[], margin_m=1.0,
-                            min_turn_radius_m=100.0, polygons=[PolygonCheck(name="box", vertices_m=box)])
+                            min_turn_radius_m=100.0, polygons=[PolygonZone(name="box", vertices_m=box)])
     assert not rep.ok and rep.zone_min_clearance_m["box"] == pytest.approx(-10.0, abs=0.5)
 
 
@@ -297,7 +298,7 @@ def test_planner_avoids_polygons(polygon_plans: dict, mode: str) -> None:
 def test_polygon_mission_exports_fences(polygon_plans: dict, tmp_path: Path) -> None:
     import json
 
-    from gcsplan.export.build import export_all
+    from gcsplan.export.files import export_all
 
     res = polygon_plans["paper"]
     out = export_all(res, tmp_path, "ardupilot", count_profiles=False)

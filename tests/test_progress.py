@@ -14,16 +14,16 @@ from pathlib import Path
 import pytest
 
 from gcsplan import load_mission, plan
-from gcsplan.pipeline import PlanResult
 from gcsplan.planner import _kernels as k
 from gcsplan.planner.search import PlanStatus, SearchProgress
-from gcsplan.progress import (
+from gcsplan.report.markdown import length_scale
+from gcsplan.report.progress import (
     UploadProgress,
     progress_enabled,
     run_with_search_progress,
     search_progress,
 )
-from gcsplan.report import length_scale
+from gcsplan.result import PlanResult
 
 
 class FakeTTY(io.StringIO):

@@ -12,11 +12,12 @@ import pytest
 
 from gcsplan import load_mission, plan
 from gcsplan.cli import main
-from gcsplan.figures import draw_figures
-from gcsplan.output import dumps_json, trajectory_document, write_atomic
-from gcsplan.pipeline import PlanResult
+from gcsplan.export.atomic import dumps_json, write_atomic
+from gcsplan.export.trajectory_json import trajectory_document
 from gcsplan.planner.search import PlanStatus
-from gcsplan.report import length_scale, write_report
+from gcsplan.report.figures import draw_figures
+from gcsplan.report.markdown import length_scale, write_report
+from gcsplan.result import PlanResult
 from tests.helpers import small_mission, write_mission
 
 ROW = re.compile(r"^\| (?P<label>.*?) \| (?P<value>.*?) \| `(?P<key>[^`]+)` \| (?P<json>.*) \|$")

@@ -13,9 +13,11 @@ import gcsplan
 from gcsplan.mission import load_mission
 from gcsplan.pipeline import build_problem, verify
 from gcsplan.planner import _kernels as kern
-from gcsplan.planner.search import PlannerConfig, PlanningProblem, PlanStatus, Zone, plan_path
+from gcsplan.planner.search import PlanningProblem, PlanStatus, plan_path
 from gcsplan.planner.state_space import Pose2
+from gcsplan.settings import PlannerConfig
 from gcsplan.trajectory import Trajectory
+from gcsplan.zones import CircleZone
 from tests.helpers import small_mission, write_mission
 
 
@@ -117,7 +119,7 @@ def test_margin_counts_for_start_in_zone(tmp_path: Path):
 
 def _wall_problem() -> tuple[PlanningProblem, PlannerConfig]:
     """A column of overlapping zones across the whole (margin-less) region between start and goal."""
-    zones = tuple(Zone(name=f"w{i}", x_m=600.0, y_m=-600.0 + 150.0 * i, radius_m=100.0) for i in range(9))
+    zones = tuple(CircleZone(name=f"w{i}", x_m=600.0, y_m=-600.0 + 150.0 * i, radius_m=100.0) for i in range(9))
     problem = PlanningProblem(start=Pose2(0.0, 0.0, 0.0), goal=Pose2(1200.0, 0.0, 0.0), zones=zones,
                               margin_m=10.0, min_turn_radius_m=150.0)
     config = PlannerConfig.for_radius(150.0, region_margin_m=0.0, primitive_length_m=40.0, cell_m=20.0,

@@ -30,9 +30,9 @@ from gcsplan.errors import (
     VehicleNotFoundError,
     VehicleRejectedError,
 )
-from gcsplan.items import MISSION_TYPE_FENCE, RawItem
-from gcsplan.simvehicle import start_sim_vehicle_in_thread
-from gcsplan.upload import compare_readback, load_package_file, upload_package_sync
+from gcsplan.mavlink.items import MISSION_TYPE_FENCE, RawItem
+from gcsplan.simvehicle.vehicle import start_sim_vehicle_in_thread
+from gcsplan.upload.session import compare_readback, load_package_file, upload_package_sync
 
 _HERE = Path(__file__).resolve().parent
 if str(_HERE) not in sys.path:

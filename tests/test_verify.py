@@ -13,19 +13,20 @@ from gcsplan.planner import _kernels as kern
 from gcsplan.planner import dubins
 from gcsplan.planner.state_space import Pose2, Segment, propagate_array
 from gcsplan.trajectory import Trajectory
-from gcsplan.verify import ZoneCheck, _closest, verify_trajectory
+from gcsplan.verify.check import _closest, verify_trajectory
+from gcsplan.zones import CircleZone
 
 R = 100.0
 
 
-def _verify(traj: Trajectory, goal: tuple[float, float, float], zones: list[ZoneCheck], margin: float = 10.0):
+def _verify(traj: Trajectory, goal: tuple[float, float, float], zones: list[CircleZone], margin: float = 10.0):
     return verify_trajectory(traj, start=traj.start, goal=goal, zones=zones, margin_m=margin, min_turn_radius_m=R)
 
 
 def test_valid_dubins_path_is_ok():
     goal = (1000.0, 300.0, 1.0)
     traj = Trajectory(dubins.shortest_path((0.0, 0.0, 0.0), goal, R).segments())
-    rep = _verify(traj, goal, [ZoneCheck(name="far", x_m=500.0, y_m=-800.0, radius_m=50.0)])
+    rep = _verify(traj, goal, [CircleZone(name="far", x_m=500.0, y_m=-800.0, radius_m=50.0)])
     assert rep.ok, rep.problems
     assert rep.min_clearance_zone == "far"
     assert rep.zone_pass_side["far"] == "N"
@@ -33,7 +34,7 @@ def test_valid_dubins_path_is_ok():
 
 def test_clearance_violation_is_reported_with_where():
     traj = Trajectory([Segment(start=Pose2(0.0, 0.0, 0.0), curvature_1pm=0.0, length_m=1000.0)])
-    zones = [ZoneCheck(name="tower", x_m=500.0, y_m=55.0, radius_m=50.0)]
+    zones = [CircleZone(name="tower", x_m=500.0, y_m=55.0, radius_m=50.0)]
     rep = _verify(traj, (1000.0, 0.0, 0.0), zones, margin=10.0)
     assert not rep.ok
     assert rep.min_clearance_m == pytest.approx(5.0)
@@ -43,7 +44,7 @@ def test_clearance_violation_is_reported_with_where():
 
 def test_strict_margin():
     traj = Trajectory([Segment(start=Pose2(0.0, 0.0, 0.0), curvature_1pm=0.0, length_m=1000.0)])
-    zones = [ZoneCheck(name="edge", x_m=500.0, y_m=60.0, radius_m=50.0)]
+    zones = [CircleZone(name="edge", x_m=500.0, y_m=60.0, radius_m=50.0)]
     assert not _verify(traj, (1000.0, 0.0, 0.0), zones, margin=10.0).ok  # exactly on the margin fails
     assert _verify(traj, (1000.0, 0.0, 0.0), zones, margin=9.999).ok
 

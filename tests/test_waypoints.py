@@ -9,17 +9,17 @@ import numpy as np
 import pytest
 
 from gcsplan.geo import LocalFrame
-from gcsplan.planner.state_space import Pose2, Segment, propagate
-from gcsplan.trajectory import Trajectory
-from gcsplan.waypoints import (
+from gcsplan.mavlink.resample import (
     MissionWaypoint,
     ResampleSettings,
-    ZoneCircle,
     flat_map_leg_deviation_m,
     merge_segments,
     point_arc_distance,
     resample,
 )
+from gcsplan.planner.state_space import Pose2, Segment, propagate
+from gcsplan.trajectory import Trajectory
+from gcsplan.zones import CircleZone
 
 R = 150.0
 FRAME = LocalFrame(47.0, 8.0)
@@ -114,7 +114,7 @@ def test_arc_bending_away_from_a_close_zone_gets_chord_points() -> None:
     ang = -math.pi / 4
     cx, cy = 100 + R * math.cos(ang), 150 + R * math.sin(ang)
     dist = 30.0 + 50.0 + 0.001
-    zone = ZoneCircle(name="z", x_m=cx + dist * math.cos(ang), y_m=cy + dist * math.sin(ang), radius_m=50.0)
+    zone = CircleZone(name="z", x_m=cx + dist * math.cos(ang), y_m=cy + dist * math.sin(ang), radius_m=50.0)
     rs = resample(traj, FRAME, zones=[zone], margin_m=30.0, settings=settings(2.0))
     arc = rs.arcs[0]
     assert arc.placement == "chord"
@@ -126,7 +126,7 @@ def test_arc_bending_away_from_a_close_zone_gets_chord_points() -> None:
 def test_arc_wrapped_around_a_zone_gets_the_circumscribed_polygon() -> None:
     """Zone inside the turn: the polygon stays outside the arc (legs tangent to it)."""
     traj = chain(Pose2(0, 0, 0), [(0.0, 100), (1 / R, math.pi * R), (0.0, 100)])
-    zone = ZoneCircle(name="z", x_m=100.0, y_m=150.0, radius_m=R - 30.0 - 0.001)
+    zone = CircleZone(name="z", x_m=100.0, y_m=150.0, radius_m=R - 30.0 - 0.001)
     rs = resample(traj, FRAME, zones=[zone], margin_m=30.0, settings=settings(2.0, simplify=False))
     assert rs.arcs[0].placement in ("circumscribed", "outside")
     for w in rs.waypoints:

@@ -13,7 +13,7 @@ What it measures (all in one process, after a warm-up run so numba compilation i
   mode, expansions, length and length over the lower bound; the plain numpy implementation of the
   same search (``tools/_numpy_baseline.py``) on the same input, its speed ratio and a check that it
   returns the same path; OMPL's Dubins planners, median over ``--ompl-seeds`` runs.
-- **random set**: ``--count`` seeded scenes with 10-60 zones (``gcsplan.planner.scenarios``: paper
+- **random set**: ``--count`` seeded scenes with 10-60 zones (``tests.scenarios``: paper
   scale, 90 km turn radius, 5 km margin, zones of 10-40 km radius in a 400 km corridor, headings
   within about 25 degrees of the start-goal bearing). Scenes may be infeasible: the table shows the
   proof (``INF:start``, ``INF:goal``, ``INF:sep``) or the failure status and how long it took.
@@ -62,10 +62,11 @@ from gcsplan.pipeline import build_problem, run_search, verify  # noqa: E402
 from gcsplan.planner import _kernels as _k  # noqa: E402
 from gcsplan.planner import _kernels_opt as _ko  # noqa: E402
 from gcsplan.planner.lower_bound import euclidean_lower_bound_m  # noqa: E402
-from gcsplan.planner.scenarios import random_problem, scenario_set  # noqa: E402
-from gcsplan.planner.search import PlannerConfig, PlanningProblem, PlanStatus, SearchResult  # noqa: E402
+from gcsplan.planner.search import PlanningProblem, PlanStatus, SearchResult  # noqa: E402
 from gcsplan.planner.spatial import ZoneGrid  # noqa: E402
+from gcsplan.settings import PlannerConfig  # noqa: E402
 from gcsplan.trajectory import Trajectory  # noqa: E402
+from tests.scenarios import random_problem, scenario_set  # noqa: E402
 
 OMPL_PLANNERS = ("RRTstar", "InformedRRTstar", "BITstar")
 SHORT = {"RRTstar": "RRT*", "InformedRRTstar": "IRRT*", "BITstar": "BIT*"}

@@ -24,7 +24,7 @@ sys.path.insert(0, str(REPO / "tests"))
 
 from _sim import LossyUdpRelay, make_package, vehicle_process  # noqa: E402
 
-from gcsplan.upload import DEFAULT_MESSAGE_TIMEOUT_S, DEFAULT_RETRIES, upload_package_sync  # noqa: E402
+from gcsplan.upload.session import DEFAULT_MESSAGE_TIMEOUT_S, DEFAULT_RETRIES, upload_package_sync  # noqa: E402
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -22,7 +22,7 @@ if str(REPO) not in sys.path:  # run as a script from a checkout without install
     sys.path.insert(0, str(REPO))
 
 from gcsplan import load_mission, plan  # noqa: E402
-from gcsplan.figures import FIGURE_NAMES, figure_clearance, figure_local, figure_search, save_figure  # noqa: E402
+from gcsplan.report.figures import FIGURE_NAMES, figure_clearance, figure_local, figure_search, save_figure  # noqa: E402
 
 
 def main(argv: Sequence[str] | None = None) -> int:

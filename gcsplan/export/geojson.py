@@ -25,15 +25,14 @@ from typing import Any, TextIO
 
 import numpy as np
 
-from gcsplan import polygon as _poly
+from gcsplan import polygon_geometry as _poly
 from gcsplan.geo import LocalFrame
-from gcsplan.items import MissionPackage
-from gcsplan.mavdefs import command_name
-from gcsplan.planner.polygons import PolygonZone
-from gcsplan.profiles import get_profile
+from gcsplan.mavlink.definitions import command_name
+from gcsplan.mavlink.items import MissionPackage
+from gcsplan.mavlink.profiles import get_profile
 from gcsplan.trajectory import Trajectory
 from gcsplan.units import FloatArray
-from gcsplan.waypoints import ZoneCircle
+from gcsplan.zones import CircleZone, PolygonZone
 
 CIRCLE_VERTICES = 128
 MAX_TRACK_POINTS = 2000
@@ -68,7 +67,7 @@ def geojson_document(
     frame: LocalFrame,
     trajectory: Trajectory,
     package: MissionPackage,
-    zones: Sequence[ZoneCircle],
+    zones: Sequence[CircleZone],
     margin_m: float,
     min_turn_radius_m: float,
     start_heading_deg: float,

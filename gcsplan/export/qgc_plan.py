@@ -1,4 +1,4 @@
-"""QGroundControl ``.plan`` files (JSON), written from a :class:`~gcsplan.items.MissionPackage`.
+"""QGroundControl ``.plan`` files (JSON), written from a :class:`~gcsplan.mavlink.items.MissionPackage`.
 
 What QGC and MAVSDK require (formats.md §1, §3.5, §8.9): ``fileType`` "Plan", ``version`` 1, a
 ``groundStation`` string, ``mission`` version 2 with ``firmwareType`` (MAV_AUTOPILOT),
@@ -22,8 +22,7 @@ import json
 import math
 from typing import Any, TextIO
 
-from gcsplan.items import MissionPackage, RawItem
-from gcsplan.mavdefs import (
+from gcsplan.mavlink.definitions import (
     MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION,
     MAV_CMD_NAV_FENCE_CIRCLE_INCLUSION,
     MAV_CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION,
@@ -32,7 +31,8 @@ from gcsplan.mavdefs import (
     MAV_FRAME_GLOBAL_RELATIVE_ALT,
     MAV_TYPE_FIXED_WING,
 )
-from gcsplan.profiles import get_profile
+from gcsplan.mavlink.items import MissionPackage, RawItem
+from gcsplan.mavlink.profiles import get_profile
 
 PLAN_FILE_VERSION = 1
 MISSION_VERSION = 2
@@ -141,7 +141,7 @@ def plan_document(pkg: MissionPackage) -> dict[str, Any]:
 def dumps_plan(pkg: MissionPackage) -> str:
     """The ``.plan`` text (deterministic, newline at the end).
 
-    >>> from gcsplan.items import RawItem, MissionPackage
+    >>> from gcsplan.mavlink.items import RawItem, MissionPackage
     >>> pkg = MissionPackage(profile="px4", items=(RawItem(seq=0, frame=3, command=16, current=1,
     ...     param4=float("nan"), x=473977000, y=85456000, z=50.0),), name="t")
     >>> '"params": [\\n' in dumps_plan(pkg) and "null" in dumps_plan(pkg)

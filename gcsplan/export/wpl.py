@@ -9,7 +9,7 @@ Only row 0 has ``current`` = 1.
 
 Latitude and longitude are written from the degE7 integers with exactly 7 decimals (pymavlink's
 ``mavwp.save`` prints 6, about 0.1 m); parameters and altitude with 6 decimals, NaN as ``nan``.
-Command and frame numbers come from pymavlink's definitions (:mod:`gcsplan.mavdefs`);
+Command and frame numbers come from pymavlink's definitions (:mod:`gcsplan.mavlink.definitions`);
 :func:`load_wpl` reads a file back with pymavlink's own ``MAVWPLoader``.
 """
 
@@ -19,9 +19,9 @@ import math
 import os
 from typing import TextIO
 
-from gcsplan.items import MissionPackage, RawItem
-from gcsplan.mavdefs import MAV_CMD_NAV_WAYPOINT, MAV_FRAME_GLOBAL, read_wpl
-from gcsplan.profiles import get_profile
+from gcsplan.mavlink.definitions import MAV_CMD_NAV_WAYPOINT, MAV_FRAME_GLOBAL, read_wpl
+from gcsplan.mavlink.items import MissionPackage, RawItem
+from gcsplan.mavlink.profiles import get_profile
 
 HEADER = "QGC WPL 110"
 

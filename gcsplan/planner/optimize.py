@@ -41,7 +41,6 @@ from gcsplan.planner import _kernels_opt as _ko
 from gcsplan.planner.dubins import WORDS, DubinsPath
 from gcsplan.planner.lower_bound import GoalDistanceBound
 from gcsplan.planner.search import (
-    PlannerConfig,
     PlanningProblem,
     PlanStatus,
     SearchProgress,
@@ -52,6 +51,7 @@ from gcsplan.planner.search import (
 )
 from gcsplan.planner.spatial import ZoneGrid
 from gcsplan.planner.state_space import Pose2, Segment
+from gcsplan.settings import PlannerConfig
 from gcsplan.units import FloatArray
 
 #: zones are inflated by this fraction of R_min in the improvement mode's checks (0.09 m at 90 km)
@@ -620,11 +620,12 @@ def warm_up() -> None:
     global _warm
     if _warm:
         return
-    from gcsplan.planner.search import Zone
     from gcsplan.planner.search import warm_up as warm_paper
+    from gcsplan.zones import CircleZone
 
     warm_paper()
-    zones = (Zone(name="a", x_m=400.0, y_m=30.0, radius_m=60.0), Zone(name="b", x_m=700.0, y_m=-40.0, radius_m=50.0))
+    zones = (CircleZone(name="a", x_m=400.0, y_m=30.0, radius_m=60.0),
+             CircleZone(name="b", x_m=700.0, y_m=-40.0, radius_m=50.0))
     prob = PlanningProblem(start=Pose2(0.0, 0.0, 0.0), goal=Pose2(1100.0, 0.0, 0.0), zones=zones, margin_m=5.0,
                            min_turn_radius_m=100.0)
     cfg = PlannerConfig.for_radius(100.0, mode="optimize", time_budget_s=60.0)

@@ -14,7 +14,7 @@ import numpy as np
 import numpy.typing as npt
 
 from gcsplan.planner import _kernels as _k
-from gcsplan.planner.polygons import PackedPolygons
+from gcsplan.planner.polygon_pack import PackedPolygons
 from gcsplan.units import FloatArray
 
 IntArray = npt.NDArray[np.int64]

@@ -13,31 +13,20 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from gcsplan import polygon as _poly
+from gcsplan import polygon_geometry as _poly
 from gcsplan.trajectory import Trajectory
 from gcsplan.units import FloatArray
+from gcsplan.zones import CircleZone, PolygonZone
 
 POSITION_TOL_M = 1e-3
 YAW_TOL_RAD = 1e-6
 CURVATURE_REL_TOL = 1e-9
 
 
-@dataclass(frozen=True, slots=True, kw_only=True)
-class ZoneCheck:
-    """A circular zone as the verifier sees it (local plane)."""
-
-    name: str
-    x_m: float
-    y_m: float
-    radius_m: float
 
 
-@dataclass(frozen=True, slots=True, kw_only=True)
-class PolygonCheck:
-    """A polygonal zone as the verifier sees it: name and (east_m, north_m) vertices (local plane)."""
 
-    name: str
-    vertices_m: tuple[tuple[float, float], ...]
+
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -113,12 +102,12 @@ def verify_trajectory(
     *,
     start: Sequence[float],
     goal: Sequence[float],
-    zones: Sequence[ZoneCheck],
+    zones: Sequence[CircleZone],
     margin_m: float,
     min_turn_radius_m: float,
     region: Sequence[float] | None = None,
     sample_step_m: float | None = None,
-    polygons: Sequence[PolygonCheck] = (),
+    polygons: Sequence[PolygonZone] = (),
 ) -> VerificationReport:
     """Check ``trajectory`` against the problem it was planned for.
 
@@ -126,9 +115,9 @@ def verify_trajectory(
     ----------
     start, goal : (x_m, y_m, yaw_rad)
         The required end poses.
-    zones : sequence of ZoneCheck
+    zones : sequence of CircleZone
         True zone radii; clearance must be strictly greater than ``margin_m`` everywhere.
-    polygons : sequence of PolygonCheck
+    polygons : sequence of PolygonZone
         Polygonal zones; the clearance to each (distance to its boundary, negative inside) must
         be strictly greater than ``margin_m`` everywhere. Reported with the circles by name.
     region : (x_min_m, x_max_m, y_min_m, y_max_m), optional

@@ -31,21 +31,14 @@ from dataclasses import dataclass, field
 import numpy as np
 import numpy.typing as npt
 
-from gcsplan import polygon as _poly
+from gcsplan import polygon_geometry as _poly
 from gcsplan.geo import LocalFrame
-from gcsplan.planner.polygons import PolygonZone
+from gcsplan.mavlink.resample import flat_map_leg_deviation_m, leg_polygon_clearance, merge_segments, point_arc_distance
 from gcsplan.planner.state_space import Segment, propagate_array
 from gcsplan.trajectory import Trajectory
-from gcsplan.units import FloatArray
-from gcsplan.waypoints import (
-    ZoneCircle,
-    flat_map_leg_deviation_m,
-    leg_polygon_clearance,
-    merge_segments,
-    point_arc_distance,
-)
+from gcsplan.units import G_M_S2, FloatArray
+from gcsplan.zones import CircleZone, PolygonZone
 
-G_M_S2 = 9.80665
 #: simulation steps per length scale min(vehicle turn radius, L1) of flight (results change by
 #: < 1e-4 of that scale between 100 and 400 steps)
 STEPS_PER_RADIUS = 100.0
@@ -187,7 +180,7 @@ def _segment_distance(ax: float, ay: float, bx: float, by: float, cx: FloatArray
 
 
 def circle_clearance_m(cx_m: float, cy_m: float, radius_lo_m: float, radius_hi_m: float,
-                       zones: Sequence[ZoneCircle], polygons: Sequence[PolygonZone] = ()) -> FloatArray:
+                       zones: Sequence[CircleZone], polygons: Sequence[PolygonZone] = ()) -> FloatArray:
     """Clearance of each zone, then each polygon, to the annulus of radii [lo, hi] around (cx, cy) (exact)."""
     zx = np.array([z.x_m for z in zones], dtype=np.float64)
     zy = np.array([z.y_m for z in zones], dtype=np.float64)
@@ -199,7 +192,7 @@ def circle_clearance_m(cx_m: float, cy_m: float, radius_lo_m: float, radius_hi_m
     return np.concatenate([np.asarray(gap - zr, dtype=np.float64), np.array(pc, dtype=np.float64)])
 
 
-def point_clearances_m(px: FloatArray, py: FloatArray, zones: Sequence[ZoneCircle],
+def point_clearances_m(px: FloatArray, py: FloatArray, zones: Sequence[CircleZone],
                        polygons: Sequence[PolygonZone] = ()) -> FloatArray:
     """(N, Z + P) clearance of points to each zone, then each polygon (negative inside)."""
     zx = np.array([z.x_m for z in zones], dtype=np.float64)
@@ -214,7 +207,7 @@ def check_legs(
     waypoints: Sequence[FlownWaypoint],
     *,
     frame: LocalFrame,
-    zones: Sequence[ZoneCircle],
+    zones: Sequence[CircleZone],
     flat_map: str,
     loiter: FlownLoiter | None = None,
     prefix_xy_m: Sequence[tuple[float, float]] = (),
@@ -289,7 +282,7 @@ def simulate(
     start_xy_yaw: tuple[float, float, float],
     model: TrackingModel,
     loiter: FlownLoiter | None,
-    zones: Sequence[ZoneCircle],
+    zones: Sequence[CircleZone],
     trajectory: Trajectory,
     goal_xy_yaw: tuple[float, float, float],
     loiter_turns: float = 1.0,
@@ -479,7 +472,7 @@ def trajectory_segment_points(seg: Segment, n: int) -> FloatArray:
 
 
 def _flight_report(track: FloatArray, active: npt.NDArray[np.int64], goal_index: int, dt: float,
-                   zones: Sequence[ZoneCircle], trajectory: Trajectory, goal: tuple[float, float, float],
+                   zones: Sequence[CircleZone], trajectory: Trajectory, goal: tuple[float, float, float],
                    loiter: FlownLoiter | None, v: float, polygons: Sequence[PolygonZone] = ()) -> FlightReport:
     n = track.shape[0]
     reached = goal_index >= 0

@@ -974,7 +974,7 @@ def _run_mission_raw_server(url: str, stop_event: threading.Event, ready: Callab
         MissionRawServerResult,
     )
 
-    from gcsplan.upload import route_mavsdk_log
+    from gcsplan.upload.session import route_mavsdk_log
 
     route_mavsdk_log()
     config = Configuration.create_with_component_type(ComponentType.AUTOPILOT)

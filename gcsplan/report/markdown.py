@@ -1,11 +1,11 @@
 """The human-readable ``report.md`` of a plan: mission inputs, metrics, warnings and figures.
 
 Every number in the metrics table comes from the ``metrics`` block of the same
-``trajectory.json`` document (:func:`gcsplan.output.trajectory_document`), so the report and the
+``trajectory.json`` document (:func:`gcsplan.export.trajectory_json.trajectory_document`), so the report and the
 data file cannot disagree: each row shows the value in readable units *and* the exact JSON value
 under its key. A failed plan gets a report that says why it failed.
 
-This module does not import matplotlib; :mod:`gcsplan.figures` draws the images it embeds.
+This module does not import matplotlib; :mod:`gcsplan.report.figures` draws the images it embeds.
 """
 
 from __future__ import annotations
@@ -18,8 +18,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from gcsplan.output import trajectory_document, write_atomic
-from gcsplan.pipeline import PlanResult
+from gcsplan.export.atomic import write_atomic
+from gcsplan.export.trajectory_json import trajectory_document
+from gcsplan.result import PlanResult
 
 __all__ = [
     "FIGURE_CAPTIONS",
@@ -34,7 +35,7 @@ __all__ = [
 #: aircraft whose minimum turn radius is at least this are shown in kilometres (else metres)
 KM_THRESHOLD_M = 10_000.0
 
-#: captions of the figures drawn by :mod:`gcsplan.figures`, by file stem
+#: captions of the figures drawn by :mod:`gcsplan.report.figures`, by file stem
 FIGURE_CAPTIONS: dict[str, str] = {
     "fig1_trajectory_local": "Figure 1: trajectory in the local east/north frame",
     "fig2_trajectory_geographic": "Figure 2: trajectory in longitude/latitude",
@@ -444,7 +445,7 @@ def write_report(
     outdir : Path
         The output folder; figures are linked relative to it.
     figures : sequence of Path
-        PNG files to embed (usually what :func:`gcsplan.figures.draw_figures` returned).
+        PNG files to embed (usually what :func:`gcsplan.report.figures.draw_figures` returned).
     extra_metrics : mapping, optional
         More metrics (export item counts, as-flown clearances, ...). Keys follow the unit-suffix
         convention (``_m``, ``_s``, ...), which picks the display format; values are numbers,
@@ -453,7 +454,7 @@ def write_report(
         Notes for the user, listed under "Warnings".
     document : mapping, optional
         The ``trajectory.json`` document already written for ``result``; when omitted it is
-        rebuilt with :func:`gcsplan.output.trajectory_document`. Its ``metrics`` block is the
+        rebuilt with :func:`gcsplan.export.trajectory_json.trajectory_document`. Its ``metrics`` block is the
         single source of every number in the metrics table.
 
     Returns

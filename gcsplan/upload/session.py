@@ -1,4 +1,4 @@
-"""Upload a :class:`~gcsplan.items.MissionPackage` to an autopilot with mavsdk 4.x and prove it.
+"""Upload a :class:`~gcsplan.mavlink.items.MissionPackage` to an autopilot with mavsdk 4.x and prove it.
 
 The only module that talks to mavsdk (the native ``mavsdk.asyncio`` binding). One call,
 :func:`upload_package`, does the whole job:
@@ -48,7 +48,7 @@ from gcsplan.errors import (
     VehicleNotFoundError,
     VehicleRejectedError,
 )
-from gcsplan.items import MISSION_TYPE_FENCE, MISSION_TYPE_MISSION, PROFILES, MissionPackage, RawItem
+from gcsplan.mavlink.items import MISSION_TYPE_FENCE, MISSION_TYPE_MISSION, PROFILES, MissionPackage, RawItem
 
 __all__ = [
     "DEFAULT_MESSAGE_TIMEOUT_S",

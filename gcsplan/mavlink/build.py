@@ -1,31 +1,27 @@
-"""Turn a verified plan into a MAVLink mission that is safe as flown, and write its files.
+"""Turn a verified plan into a MAVLink mission that is safe as flown.
 
-:func:`build_mission` resamples the trajectory (:mod:`gcsplan.waypoints`), encodes the waypoints,
-the optional take-off and the final loiter for one autopilot profile (:mod:`gcsplan.profiles`),
+:func:`build_mission` resamples the trajectory (:mod:`gcsplan.mavlink.resample`), encodes the waypoints,
+the optional take-off and the final loiter for one autopilot profile (:mod:`gcsplan.mavlink.profiles`),
 decodes what was encoded back into the local plane and verifies *that* as flown
-(:mod:`gcsplan.asflown`): straight legs and a closed-loop simulated flight must keep the margin, and
+(:mod:`gcsplan.mavlink.asflown`): straight legs and a closed-loop simulated flight must keep the margin, and
 the flight must pass the goal pose. When the simulated flight dips towards a zone (the planner
 leaves next to no slack where it passes a zone closest), the waypoints flown at that moment are
 moved away from the zone by the deficit and everything is checked again, a bounded number of
 times; a mission that still fails raises :class:`~gcsplan.errors.VerificationError`.
-
-:func:`export_all` does that for the requested profile, counts the items the other profiles need,
-writes ``mission.plan``, ``mission.waypoints`` and ``trajectory.geojson`` atomically and returns the
-summary rows and the metrics for ``trajectory.json``.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, field, replace
-from pathlib import Path
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
 
-from gcsplan import polygon as _poly
-from gcsplan.asflown import (
+from gcsplan import polygon_geometry as _poly
+from gcsplan.errors import ExportError, VerificationError
+from gcsplan.mavlink.asflown import (
     FlightReport,
     FlownLoiter,
     FlownWaypoint,
@@ -36,13 +32,7 @@ from gcsplan.asflown import (
     point_clearances_m,
     simulate,
 )
-from gcsplan.errors import ExportError, GcsplanError, VerificationError
-from gcsplan.export.geojson import dumps_geojson, geojson_document
-from gcsplan.export.options import ExportOptions, parse_export_options
-from gcsplan.export.qgc_plan import dumps_plan
-from gcsplan.export.wpl import dumps_wpl
-from gcsplan.items import MISSION_TYPE_FENCE, MissionPackage, RawItem
-from gcsplan.mavdefs import (
+from gcsplan.mavlink.definitions import (
     MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION,
     MAV_CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION,
     MAV_CMD_NAV_LOITER_UNLIM,
@@ -50,21 +40,21 @@ from gcsplan.mavdefs import (
     MAV_CMD_NAV_WAYPOINT,
     MAV_FRAME_GLOBAL,
 )
-from gcsplan.mission import Mission
-from gcsplan.output import write_atomic
-from gcsplan.pipeline import PlanResult, problem_polygons
-from gcsplan.planner.polygons import PolygonZone
-from gcsplan.planner.state_space import Pose2
-from gcsplan.profiles import AutopilotProfile, FinalLoiter, get_profile
-from gcsplan.waypoints import (
+from gcsplan.mavlink.items import MISSION_TYPE_FENCE, MissionPackage, RawItem
+from gcsplan.mavlink.profiles import AutopilotProfile, FinalLoiter, get_profile
+from gcsplan.mavlink.resample import (
     MissionWaypoint,
     ResampleSettings,
     Resampling,
-    ZoneCircle,
     leg_polygon_clearance,
     merge_segments,
     resample,
 )
+from gcsplan.mission import Mission
+from gcsplan.mission.export_options import ExportOptions, parse_export_options
+from gcsplan.planner.state_space import Pose2
+from gcsplan.result import PlanResult, problem_polygons
+from gcsplan.zones import CircleZone, PolygonZone
 
 #: the acceptance radius (m) of the goal waypoint where a profile honours one: reach the goal itself
 GOAL_ACCEPTANCE_M = 1.0
@@ -76,8 +66,6 @@ REPAIR_GAIN = 1.25
 REPAIR_MAX_TOLERANCES = 3.0
 #: ArduPilot's default fence storage holds this many circles (formats.md §0)
 ARDUPILOT_FENCE_CIRCLES = 51
-
-FILES = ("mission.plan", "mission.waypoints", "trajectory.geojson")
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -115,23 +103,6 @@ class BuiltMission:
         return len(self.package.items)
 
 
-@dataclass(frozen=True, slots=True, kw_only=True)
-class ExportOutcome:
-    """What :func:`export_all` produced."""
-
-    built: BuiltMission
-    paths: tuple[Path, ...]
-    warnings: tuple[str, ...]
-    rows: tuple[tuple[str, str], ...]
-    metrics: dict[str, Any] = field(default_factory=dict)
-    items_by_profile: dict[str, int | None] = field(default_factory=dict)
-
-    @property
-    def package(self) -> MissionPackage:
-        """The package for the requested profile (what ``gcsplan run`` uploads)."""
-        return self.built.package
-
-
 # --------------------------------------------------------------------------------------------
 # helpers
 # --------------------------------------------------------------------------------------------
@@ -145,9 +116,9 @@ def export_options_of(mission: Mission) -> ExportOptions:
     return parse_export_options(dict(raw or ()), mission.source)
 
 
-def zones_of(result: PlanResult) -> tuple[ZoneCircle, ...]:
+def zones_of(result: PlanResult) -> tuple[CircleZone, ...]:
     """The problem's zones (local plane, true radii)."""
-    return tuple(ZoneCircle(name=z.name, x_m=z.x_m, y_m=z.y_m, radius_m=z.radius_m) for z in result.problem.zones)
+    return tuple(CircleZone(name=z.name, x_m=z.x_m, y_m=z.y_m, radius_m=z.radius_m) for z in result.problem.zones)
 
 
 def polygons_of(result: PlanResult) -> tuple[PolygonZone, ...]:
@@ -303,7 +274,7 @@ def _repair(
     flown: Sequence[FlownWaypoint],
     flight: FlightReport,
     legs_clearance: Sequence[tuple[int, int, float]],
-    zones: Sequence[ZoneCircle],
+    zones: Sequence[CircleZone],
     target_m: float,
     polygons: Sequence[PolygonZone] = (),
 ) -> np.ndarray | None:
@@ -355,7 +326,7 @@ def _repair(
     return push
 
 
-def _leg_deficits(flown: Sequence[FlownWaypoint], prefix_len: int, legs: LegReport, zones: Sequence[ZoneCircle],
+def _leg_deficits(flown: Sequence[FlownWaypoint], prefix_len: int, legs: LegReport, zones: Sequence[CircleZone],
                   target_m: float, polygons: Sequence[PolygonZone] = ()) -> list[tuple[int, int, float]]:
     """(waypoint index, zone index, deficit) for legs closer than the target (flat-map bound included).
 
@@ -405,7 +376,7 @@ def _loiter_direction(result: PlanResult, options: ExportOptions) -> bool | None
 
 
 def _choose_loiter(result: PlanResult, profile: AutopilotProfile, options: ExportOptions,
-                   zones: Sequence[ZoneCircle]) -> tuple[FinalLoiter, list[str]]:
+                   zones: Sequence[CircleZone]) -> tuple[FinalLoiter, list[str]]:
     m = result.mission
     r_min = m.aircraft.min_turn_radius_m
     radius = r_min if options.final_loiter_radius_m is None else options.final_loiter_radius_m
@@ -589,119 +560,4 @@ def build_mission(result: PlanResult, autopilot: str = "ardupilot", options: Exp
         profile=profile, package=replace(pkg, warnings=tuple(warnings)), resampling=rs, waypoints=tuple(wps),
         loiter=loiter, takeoff_end_xy_m=takeoff_end, model=model, report=report, tolerance_m=tol,
         flat_map_tolerance_m=flat, repairs=repairs, max_repair_shift_m=shift, warnings=tuple(warnings),
-    )
-
-
-# --------------------------------------------------------------------------------------------
-# the entry point
-# --------------------------------------------------------------------------------------------
-
-
-def export_metrics(built: BuiltMission, items_by_profile: dict[str, int | None]) -> dict[str, Any]:
-    """The keys ``export_all`` adds to ``trajectory.json``'s ``metrics``."""
-    rep = built.report
-    return {
-        "export_autopilot": built.profile.name,
-        "mission_items": built.item_count,
-        "mission_items_by_profile": dict(items_by_profile),
-        "mission_waypoints": len(built.waypoints),
-        "resample_tolerance_m": built.tolerance_m,
-        "flat_map_tolerance_m": built.flat_map_tolerance_m,
-        "asflown_leg_min_clearance_m": rep.legs.min_clearance_m,
-        "asflown_leg_min_clearance_zone": rep.legs.min_clearance_zone,
-        "asflown_sim_min_clearance_m": rep.flight.min_clearance_m,
-        "asflown_sim_min_clearance_zone": rep.flight.min_clearance_zone,
-        "asflown_max_cross_track_m": rep.flight.max_cross_track_m,
-        "asflown_goal_miss_m": rep.flight.goal_miss_m,
-        "asflown_goal_heading_error_deg": rep.flight.goal_heading_error_deg,
-        "asflown_repairs": built.repairs,
-        "asflown_max_repair_shift_m": built.max_repair_shift_m,
-        "final_loiter_radius_m": built.loiter.encoded.radius_m,
-        "final_loiter_direction": "ccw" if built.loiter.ccw else "cw",
-    }
-
-
-def export_rows(built: BuiltMission, items_by_profile: dict[str, int | None], margin_m: float, scale_m: float
-                ) -> list[tuple[str, str]]:
-    """Summary rows for ``gcsplan plan``."""
-    rep = built.report
-    others = ", ".join(f"{k} {v if v is not None else 'fails'}" for k, v in items_by_profile.items())
-    lo = built.loiter
-    takeoff = ", take-off" if built.takeoff_end_xy_m is not None else ""
-    rows = [
-        ("mission", f"{built.item_count} items for {built.profile.name} ({len(built.waypoints)} waypoints{takeoff}, "
-                    f"final loiter {_fmt(lo.encoded.radius_m, scale_m)} {'ccw' if lo.ccw else 'cw'}); "
-                    f"items per profile: {others}"),
-        ("resampling", f"cross-track tolerance {_fmt(built.tolerance_m, scale_m)}, flat-map tolerance "
-                       f"{_fmt(built.flat_map_tolerance_m, scale_m)}, {built.resampling.n_merged_segments} merged "
-                       f"segments"),
-        ("as flown", (f"legs min clearance {_fmt(rep.legs.min_clearance_m, scale_m)} "
-                      f"({rep.legs.min_clearance_zone}), simulated {_fmt(rep.flight.min_clearance_m, scale_m)} "
-                      f"({rep.flight.min_clearance_zone}); margin {_fmt(margin_m, scale_m)}")
-                     if rep.legs.min_clearance_zone else "no no-fly zones"),
-        ("tracking", f"max cross-track {_fmt(rep.flight.max_cross_track_m, scale_m)}, goal passed at "
-                     f"{_fmt(rep.flight.goal_miss_m, scale_m)} / {rep.flight.goal_heading_error_deg:.1f} deg"
-                     + (f"; {built.repairs} repair round(s), up to {_fmt(built.max_repair_shift_m, scale_m)}"
-                        if built.repairs else "")),
-    ]
-    rows += [("warning", w) for w in built.warnings]
-    return rows
-
-
-def export_all(result: PlanResult, outdir: Path, autopilot: str = "ardupilot",
-               options: ExportOptions | None = None, *, count_profiles: bool = True) -> ExportOutcome:
-    """Build, verify and write ``mission.plan``, ``mission.waypoints`` and ``trajectory.geojson``.
-
-    Parameters
-    ----------
-    result : PlanResult
-        A solved plan.
-    outdir : Path
-        Output folder (created if needed); files are written atomically.
-    autopilot : str
-        ``ardupilot`` (default), ``px4`` or ``generic``.
-    options : ExportOptions, optional
-        Default: the mission's ``export:`` block.
-    count_profiles : bool
-        Also build (and verify) the other profiles to report their item counts.
-
-    Raises
-    ------
-    ExportError, VerificationError
-        As :func:`build_mission`; nothing is written then.
-    """
-    opts = options if options is not None else export_options_of(result.mission)
-    built = build_mission(result, autopilot, opts)
-    counts: dict[str, int | None] = {}
-    for name in ("ardupilot", "px4", "generic"):
-        if name == built.profile.name:
-            counts[name] = built.item_count
-        elif count_profiles:
-            try:
-                counts[name] = build_mission(result, name, opts).item_count
-            except GcsplanError:
-                counts[name] = None
-    m = result.mission
-    assert result.trajectory is not None
-    pkg = built.package
-    doc = geojson_document(
-        frame=result.frame, trajectory=result.trajectory, package=pkg, zones=zones_of(result),
-        polygons=polygons_of(result),
-        margin_m=m.safety_margin_m, min_turn_radius_m=m.aircraft.min_turn_radius_m,
-        start_heading_deg=m.start.heading_deg, goal_heading_deg=m.goal.heading_deg,
-        loiter_xy_radius_m=(built.loiter.x_m, built.loiter.y_m, built.loiter.encoded.radius_m),
-        track_xy_m=built.report.flight.track_xy_m,
-    )
-    texts = {"mission.plan": dumps_plan(pkg), "mission.waypoints": dumps_wpl(pkg),
-             "trajectory.geojson": dumps_geojson(doc)}
-    paths: list[Path] = []
-    for name in FILES:
-        path = Path(outdir) / name
-        write_atomic(path, texts[name])
-        paths.append(path)
-    scale = m.aircraft.min_turn_radius_m
-    return ExportOutcome(
-        built=built, paths=tuple(paths), warnings=built.warnings,
-        rows=tuple(export_rows(built, counts, m.safety_margin_m, scale)),
-        metrics=export_metrics(built, counts), items_by_profile=counts,
     )

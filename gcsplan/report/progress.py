@@ -33,7 +33,7 @@ from collections.abc import Callable, Iterator
 from typing import TextIO, TypeVar
 
 from gcsplan.planner.search import SearchProgress
-from gcsplan.report import LengthScale
+from gcsplan.report.markdown import LengthScale
 
 __all__ = [
     "ProgressLine",

@@ -15,9 +15,10 @@ import math
 
 import numpy as np
 
-from gcsplan.planner.search import PlanningProblem, Zone
+from gcsplan.planner.search import PlanningProblem
 from gcsplan.planner.state_space import Pose2
 from gcsplan.units import wrap_to_pi
+from gcsplan.zones import CircleZone
 
 PAPER_RADIUS_M = 90_000.0
 PAPER_MARGIN_M = 5_000.0
@@ -43,7 +44,7 @@ def random_problem(
     sig = math.radians(heading_sigma_deg)
     start = Pose2(0.0, 0.0, wrap_to_pi(bearing + float(rng.normal(0.0, sig))))
     goal = Pose2(gx, gy, wrap_to_pi(bearing + float(rng.normal(0.0, sig))))
-    zones: list[Zone] = []
+    zones: list[CircleZone] = []
     while len(zones) < n_zones:
         a = float(rng.uniform(-50_000.0, dist + 50_000.0))
         c = float(rng.uniform(-0.5 * corridor_width_m, 0.5 * corridor_width_m))
@@ -53,7 +54,7 @@ def random_problem(
         reff = r + margin_m + keep_out_m
         if math.hypot(x, y) <= reff * 1.001 or math.hypot(x - gx, y - gy) <= reff * 1.001:
             continue
-        zones.append(Zone(name=f"Z{len(zones) + 1:02d}", x_m=x, y_m=y, radius_m=r))
+        zones.append(CircleZone(name=f"Z{len(zones) + 1:02d}", x_m=x, y_m=y, radius_m=r))
     return PlanningProblem(start=start, goal=goal, zones=tuple(zones), margin_m=margin_m,
                            min_turn_radius_m=min_turn_radius_m)
 

@@ -41,15 +41,16 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from gcsplan.asflown import G_M_S2, TrackingModel
 from gcsplan.errors import ExportError
-from gcsplan.mavdefs import (
+from gcsplan.mavlink.asflown import TrackingModel
+from gcsplan.mavlink.definitions import (
     MAV_AUTOPILOT_ARDUPILOTMEGA,
     MAV_AUTOPILOT_GENERIC,
     MAV_AUTOPILOT_PX4,
     MAV_FRAME_GLOBAL_RELATIVE_ALT,
 )
 from gcsplan.planner.state_space import Pose2
+from gcsplan.units import G_M_S2
 
 #: default tracking model, as fractions of the minimum turn radius R and of R / V (see README)
 L1_PER_RADIUS = 0.25

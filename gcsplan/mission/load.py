@@ -16,11 +16,11 @@ from typing import Any
 import numpy as np
 import yaml
 
-from gcsplan import polygon
+from gcsplan import polygon_geometry as polygon
 from gcsplan.errors import MissionFileError
 from gcsplan.errors import show_value as _show
-from gcsplan.export.options import ExportOptions, parse_export_options
-from gcsplan.planner.search import PlannerConfig
+from gcsplan.mission.export_options import ExportOptions, parse_export_options
+from gcsplan.settings import PlannerConfig
 
 HEADING_REFERENCES = ("true", "grid")
 

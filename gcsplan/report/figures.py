@@ -39,12 +39,12 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Circle, Patch, Polygon, Rectangle
 from matplotlib.ticker import FuncFormatter, MaxNLocator
 
-from gcsplan import polygon as _poly
+from gcsplan import polygon_geometry as _poly
 from gcsplan.errors import PlanningError
-from gcsplan.output import write_atomic
-from gcsplan.pipeline import PlanResult, problem_polygons
+from gcsplan.export.atomic import write_atomic
 from gcsplan.planner.state_space import propagate_array
-from gcsplan.report import LengthScale, format_value, label_for, length_scale
+from gcsplan.report.markdown import LengthScale, format_value, label_for, length_scale
+from gcsplan.result import PlanResult, problem_polygons
 from gcsplan.trajectory import Trajectory
 from gcsplan.units import FloatArray, yaw_rad_to_heading_deg_array
 

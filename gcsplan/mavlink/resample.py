@@ -2,7 +2,7 @@
 
 No fixed-wing autopilot flies an arc command, so every turn becomes a short polygon whose legs the
 autopilot flies as straight lines, switching to the next leg early (turn anticipation). This module
-chooses where those polygon vertices go; :mod:`gcsplan.asflown` then checks, independently, what
+chooses where those polygon vertices go; :mod:`gcsplan.mavlink.asflown` then checks, independently, what
 the vehicle does with them.
 
 Where the vertices of an arc go
@@ -56,12 +56,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from gcsplan import polygon as _poly
+from gcsplan import polygon_geometry as _poly
 from gcsplan.geo import LocalFrame
-from gcsplan.planner.polygons import PolygonZone
 from gcsplan.planner.state_space import STRAIGHT_EPS_1PM, Segment, propagate
 from gcsplan.trajectory import Trajectory
 from gcsplan.units import FloatArray
+from gcsplan.zones import CircleZone, PolygonZone
 
 #: relative curvature difference below which consecutive segments are merged
 MERGE_REL_TOL = 1e-9
@@ -78,14 +78,7 @@ SwitchModel = Callable[[float], float]
 """Anticipation distance (m) before a vertex as a function of its absolute turn angle (rad)."""
 
 
-@dataclass(frozen=True, slots=True, kw_only=True)
-class ZoneCircle:
-    """A circular no-fly zone in the local plane (true radius; the margin is separate)."""
 
-    name: str
-    x_m: float
-    y_m: float
-    radius_m: float
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -486,7 +479,7 @@ def leg_polygon_clearance(ax: float, ay: float, bx: float, by: float, vertices: 
     return d
 
 
-def _path_samples(trajectory: Trajectory, zones: Sequence[ZoneCircle], margin_m: float, step_m: float,
+def _path_samples(trajectory: Trajectory, zones: Sequence[CircleZone], margin_m: float, step_m: float,
                   polygons: Sequence[PolygonZone] = ()) -> _PathSamples:
     smp = trajectory.sample(step_m)
     x, y = smp[:, 1], smp[:, 2]
@@ -509,7 +502,7 @@ def _seg_dist(ax: float, ay: float, bx: float, by: float, px: FloatArray, py: Fl
 class _Simplifier:
     """Greedy removal of polygon vertices while the flown-path model stays within tolerance."""
 
-    def __init__(self, pts: list[_Pt], samples: _PathSamples, zones: Sequence[ZoneCircle],
+    def __init__(self, pts: list[_Pt], samples: _PathSamples, zones: Sequence[CircleZone],
                  margin_m: float, settings: ResampleSettings, polygons: Sequence[PolygonZone] = ()) -> None:
         self.pts = pts
         self.smp = samples
@@ -664,7 +657,7 @@ def _polygon_side(seg: Segment, vertices: FloatArray) -> tuple[float, float]:
     return d, float(c)
 
 
-def _slacks(seg: Segment, zones: Sequence[ZoneCircle], margin_m: float,
+def _slacks(seg: Segment, zones: Sequence[CircleZone], margin_m: float,
             polygons: Sequence[PolygonZone] = ()) -> tuple[float, float]:
     """Clearance beyond the margin this arc has on its inner and outer side."""
     if not zones and not polygons:
@@ -693,7 +686,7 @@ def resample(
     trajectory: Trajectory,
     frame: LocalFrame,
     *,
-    zones: Sequence[ZoneCircle],
+    zones: Sequence[CircleZone],
     margin_m: float,
     settings: ResampleSettings,
     polygons: Sequence[PolygonZone] = (),
@@ -706,7 +699,7 @@ def resample(
         The verified exact path (local plane).
     frame : LocalFrame
         Converts the local plane to latitude/longitude.
-    zones : sequence of ZoneCircle
+    zones : sequence of CircleZone
         No-fly zones (true radii) in the local plane.
     polygons : sequence of PolygonZone
         Polygonal no-fly zones in the local plane.

@@ -14,7 +14,7 @@ from typing import Any
 from pymavlink.dialects.v20 import common as _mavlink
 
 from gcsplan.errors import ExportError
-from gcsplan.items import MISSION_TYPE_MISSION, RawItem
+from gcsplan.mavlink.items import MISSION_TYPE_MISSION, RawItem
 
 MAV_CMD_NAV_WAYPOINT: int = _mavlink.MAV_CMD_NAV_WAYPOINT
 MAV_CMD_NAV_LOITER_UNLIM: int = _mavlink.MAV_CMD_NAV_LOITER_UNLIM

@@ -1,0 +1,151 @@
+"""Write a plan's mission files: the MAVLink mission for one profile as ``.plan``, ``.waypoints`` and GeoJSON.
+
+:func:`export_all` builds the mission for the requested profile (:func:`gcsplan.mavlink.build.build_mission`),
+counts the items the other profiles need, writes ``mission.plan``, ``mission.waypoints`` and
+``trajectory.geojson`` atomically and returns the summary rows and the metrics for ``trajectory.json``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from gcsplan.errors import GcsplanError
+from gcsplan.export.atomic import write_atomic
+from gcsplan.export.geojson import dumps_geojson, geojson_document
+from gcsplan.export.qgc_plan import dumps_plan
+from gcsplan.export.wpl import dumps_wpl
+from gcsplan.mavlink.build import BuiltMission, _fmt, build_mission, export_options_of, polygons_of, zones_of
+from gcsplan.mavlink.items import MissionPackage
+from gcsplan.mission.export_options import ExportOptions
+from gcsplan.result import PlanResult
+
+FILES = ("mission.plan", "mission.waypoints", "trajectory.geojson")
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class ExportOutcome:
+    """What :func:`export_all` produced."""
+
+    built: BuiltMission
+    paths: tuple[Path, ...]
+    warnings: tuple[str, ...]
+    rows: tuple[tuple[str, str], ...]
+    metrics: dict[str, Any] = field(default_factory=dict)
+    items_by_profile: dict[str, int | None] = field(default_factory=dict)
+
+    @property
+    def package(self) -> MissionPackage:
+        """The package for the requested profile (what ``gcsplan run`` uploads)."""
+        return self.built.package
+
+
+def export_metrics(built: BuiltMission, items_by_profile: dict[str, int | None]) -> dict[str, Any]:
+    """The keys ``export_all`` adds to ``trajectory.json``'s ``metrics``."""
+    rep = built.report
+    return {
+        "export_autopilot": built.profile.name,
+        "mission_items": built.item_count,
+        "mission_items_by_profile": dict(items_by_profile),
+        "mission_waypoints": len(built.waypoints),
+        "resample_tolerance_m": built.tolerance_m,
+        "flat_map_tolerance_m": built.flat_map_tolerance_m,
+        "asflown_leg_min_clearance_m": rep.legs.min_clearance_m,
+        "asflown_leg_min_clearance_zone": rep.legs.min_clearance_zone,
+        "asflown_sim_min_clearance_m": rep.flight.min_clearance_m,
+        "asflown_sim_min_clearance_zone": rep.flight.min_clearance_zone,
+        "asflown_max_cross_track_m": rep.flight.max_cross_track_m,
+        "asflown_goal_miss_m": rep.flight.goal_miss_m,
+        "asflown_goal_heading_error_deg": rep.flight.goal_heading_error_deg,
+        "asflown_repairs": built.repairs,
+        "asflown_max_repair_shift_m": built.max_repair_shift_m,
+        "final_loiter_radius_m": built.loiter.encoded.radius_m,
+        "final_loiter_direction": "ccw" if built.loiter.ccw else "cw",
+    }
+
+
+def export_rows(built: BuiltMission, items_by_profile: dict[str, int | None], margin_m: float, scale_m: float
+                ) -> list[tuple[str, str]]:
+    """Summary rows for ``gcsplan plan``."""
+    rep = built.report
+    others = ", ".join(f"{k} {v if v is not None else 'fails'}" for k, v in items_by_profile.items())
+    lo = built.loiter
+    takeoff = ", take-off" if built.takeoff_end_xy_m is not None else ""
+    rows = [
+        ("mission", f"{built.item_count} items for {built.profile.name} ({len(built.waypoints)} waypoints{takeoff}, "
+                    f"final loiter {_fmt(lo.encoded.radius_m, scale_m)} {'ccw' if lo.ccw else 'cw'}); "
+                    f"items per profile: {others}"),
+        ("resampling", f"cross-track tolerance {_fmt(built.tolerance_m, scale_m)}, flat-map tolerance "
+                       f"{_fmt(built.flat_map_tolerance_m, scale_m)}, {built.resampling.n_merged_segments} merged "
+                       f"segments"),
+        ("as flown", (f"legs min clearance {_fmt(rep.legs.min_clearance_m, scale_m)} "
+                      f"({rep.legs.min_clearance_zone}), simulated {_fmt(rep.flight.min_clearance_m, scale_m)} "
+                      f"({rep.flight.min_clearance_zone}); margin {_fmt(margin_m, scale_m)}")
+                     if rep.legs.min_clearance_zone else "no no-fly zones"),
+        ("tracking", f"max cross-track {_fmt(rep.flight.max_cross_track_m, scale_m)}, goal passed at "
+                     f"{_fmt(rep.flight.goal_miss_m, scale_m)} / {rep.flight.goal_heading_error_deg:.1f} deg"
+                     + (f"; {built.repairs} repair round(s), up to {_fmt(built.max_repair_shift_m, scale_m)}"
+                        if built.repairs else "")),
+    ]
+    rows += [("warning", w) for w in built.warnings]
+    return rows
+
+
+def export_all(result: PlanResult, outdir: Path, autopilot: str = "ardupilot",
+               options: ExportOptions | None = None, *, count_profiles: bool = True) -> ExportOutcome:
+    """Build, verify and write ``mission.plan``, ``mission.waypoints`` and ``trajectory.geojson``.
+
+    Parameters
+    ----------
+    result : PlanResult
+        A solved plan.
+    outdir : Path
+        Output folder (created if needed); files are written atomically.
+    autopilot : str
+        ``ardupilot`` (default), ``px4`` or ``generic``.
+    options : ExportOptions, optional
+        Default: the mission's ``export:`` block.
+    count_profiles : bool
+        Also build (and verify) the other profiles to report their item counts.
+
+    Raises
+    ------
+    ExportError, VerificationError
+        As :func:`build_mission`; nothing is written then.
+    """
+    opts = options if options is not None else export_options_of(result.mission)
+    built = build_mission(result, autopilot, opts)
+    counts: dict[str, int | None] = {}
+    for name in ("ardupilot", "px4", "generic"):
+        if name == built.profile.name:
+            counts[name] = built.item_count
+        elif count_profiles:
+            try:
+                counts[name] = build_mission(result, name, opts).item_count
+            except GcsplanError:
+                counts[name] = None
+    m = result.mission
+    assert result.trajectory is not None
+    pkg = built.package
+    doc = geojson_document(
+        frame=result.frame, trajectory=result.trajectory, package=pkg, zones=zones_of(result),
+        polygons=polygons_of(result),
+        margin_m=m.safety_margin_m, min_turn_radius_m=m.aircraft.min_turn_radius_m,
+        start_heading_deg=m.start.heading_deg, goal_heading_deg=m.goal.heading_deg,
+        loiter_xy_radius_m=(built.loiter.x_m, built.loiter.y_m, built.loiter.encoded.radius_m),
+        track_xy_m=built.report.flight.track_xy_m,
+    )
+    texts = {"mission.plan": dumps_plan(pkg), "mission.waypoints": dumps_wpl(pkg),
+             "trajectory.geojson": dumps_geojson(doc)}
+    paths: list[Path] = []
+    for name in FILES:
+        path = Path(outdir) / name
+        write_atomic(path, texts[name])
+        paths.append(path)
+    scale = m.aircraft.min_turn_radius_m
+    return ExportOutcome(
+        built=built, paths=tuple(paths), warnings=built.warnings,
+        rows=tuple(export_rows(built, counts, m.safety_margin_m, scale)),
+        metrics=export_metrics(built, counts), items_by_profile=counts,
+    )

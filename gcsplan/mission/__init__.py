@@ -1,0 +1,13 @@
+"""Mission files: loading, validation and the frozen mission types (imports no planner and no export)."""
+
+from gcsplan.mission.load import (
+    AircraftLimits,
+    GeoPose,
+    Mission,
+    NoFlyPolygon,
+    NoFlyZone,
+    load_mission,
+    parse_mission,
+)
+
+__all__ = ["AircraftLimits", "GeoPose", "Mission", "NoFlyPolygon", "NoFlyZone", "load_mission", "parse_mission"]

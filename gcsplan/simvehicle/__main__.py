@@ -1,0 +1,7 @@
+"""``python -m gcsplan.simvehicle``: the simulated vehicle, until Ctrl-C."""
+
+import sys
+
+from gcsplan.simvehicle.vehicle import main
+
+sys.exit(main())
