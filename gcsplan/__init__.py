@@ -5,14 +5,15 @@ The stable Python API::
     import gcsplan
     mission = gcsplan.load_mission("missions/paper-nfz.yaml")
     result = gcsplan.plan(mission)        # .status, .trajectory, .metrics
+    outcome = gcsplan.plan_and_export(mission, "out/paper-nfz")   # what `gcsplan plan` writes
     gcsplan.dubins.shortest_path((0, 0, 0), (1000, 0, 0), radius_m=150)
 """
 
 from gcsplan.errors import GcsplanError, MissionFileError, NoPathFoundError, UploadError
 from gcsplan.mission import Mission, load_mission
-from gcsplan.pipeline import plan
+from gcsplan.pipeline import PlanOutcome, plan, plan_and_export
 from gcsplan.planner import dubins
-from gcsplan.planner.search import PlanStatus
+from gcsplan.planner.problem import PlanStatus
 from gcsplan.result import PlanResult
 from gcsplan.trajectory import Trajectory
 
@@ -21,6 +22,7 @@ __all__ = [
     "Mission",
     "MissionFileError",
     "NoPathFoundError",
+    "PlanOutcome",
     "PlanResult",
     "PlanStatus",
     "Trajectory",
@@ -29,6 +31,7 @@ __all__ = [
     "dubins",
     "load_mission",
     "plan",
+    "plan_and_export",
 ]
 
 __version__ = "0.1.0"

@@ -1,53 +1,45 @@
-"""Command line: ``gcsplan run | plan | validate | upload | sim-vehicle``.
+"""Command line: ``gcsplan run | plan | validate | upload | sim-vehicle | missions``.
 
-Exit codes: 0 success, 1 handled error (message on stderr), 2 usage error. Tracebacks only with
-``--debug``.
+A thin layer over :mod:`gcsplan.pipeline`: argparse, exit codes and printing. Exit codes: 0 success,
+1 handled error (one line on stderr), 2 usage error. The global options ``--quiet`` and ``--debug``
+(tracebacks on errors) may stand before or after the command.
 """
 
 from __future__ import annotations
 
 import argparse
 import dataclasses
+import enum
+import math
+import shutil
 import sys
-from collections.abc import Sequence
-from dataclasses import dataclass, field
+from collections.abc import Callable, Sequence
+from importlib import resources
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-import numpy as np
-
 from gcsplan.errors import GcsplanError, UploadError
-from gcsplan.export.atomic import dumps_json, write_atomic
-from gcsplan.export.files import FILES, ExportOutcome, export_all
-from gcsplan.export.trajectory_json import trajectory_document
-from gcsplan.mavlink.items import MissionPackage
 from gcsplan.mission import Mission, load_mission
-from gcsplan.pipeline import plan
+from gcsplan.pipeline import PlanOutcome, plan, plan_and_export
 from gcsplan.result import PlanResult
+from gcsplan.settings import Autopilot, PlannerMode
+from gcsplan.units import KM_THRESHOLD_M, format_length_m
 
 if TYPE_CHECKING:
-    from gcsplan.upload.session import UploadReport
+    from gcsplan.mavlink.items import MissionPackage
+    from gcsplan.upload.report import UploadReport
 
-AUTOPILOTS = ("ardupilot", "px4", "generic")
-
-
-@dataclass
-class Outcome:
-    """What a plan command produced, for the summary."""
-
-    result: PlanResult
-    written: list[Path] = field(default_factory=list)
-    lines: list[tuple[str, str]] = field(default_factory=list)
-    export: ExportOutcome | None = None
-    removed: list[Path] = field(default_factory=list)
-    error: GcsplanError | None = None
+#: the options every command takes; defined on the root parser only, accepted after the command too
+GLOBAL_FLAGS = ("-q", "--quiet", "--debug")
+#: the mission ``gcsplan run`` plans when given none (shipped with the package)
+DEFAULT_RUN_MISSION = "paper-nfz.yaml"
 
 
 def fmt_length(value_m: float, scale_m: float) -> str:
-    """A length in km when the aircraft's scale is large, else in metres."""
-    if scale_m >= 10_000.0:
-        return f"{value_m / 1000.0:.3f} km"
-    return f"{value_m:.2f} m"
+    """A length in km when the aircraft's scale is large, else in metres (``inf m`` when there is none)."""
+    if math.isfinite(value_m):
+        return format_length_m(value_m, scale_m)
+    return f"{value_m} {'km' if scale_m >= KM_THRESHOLD_M else 'm'}"
 
 
 def plan_summary(result: PlanResult) -> list[tuple[str, str]]:
@@ -85,6 +77,18 @@ def plan_summary(result: PlanResult) -> list[tuple[str, str]]:
     return rows
 
 
+def outcome_rows(outcome: PlanOutcome) -> list[tuple[str, str]]:
+    """The summary rows of ``gcsplan plan``: the plan, the export, stale files removed, a refused export."""
+    rows = plan_summary(outcome.result) + (list(outcome.export.rows) if outcome.export is not None else [])
+    if outcome.removed:
+        rows.append(("removed", "stale " + ", ".join(p.name for p in outcome.removed)
+                     + " of an earlier run (this plan produced no mission)"))
+    if outcome.error is not None:
+        rows.append(("export", f"refused: {outcome.error}"))
+    rows.append(("wrote", ", ".join(str(p) for p in outcome.written)))
+    return rows
+
+
 def print_rows(title: str, rows: Sequence[tuple[str, str]]) -> None:
     """A two-column table on stdout."""
     print(title)
@@ -98,73 +102,13 @@ def default_outdir(mission: Mission) -> Path:
     return Path("out") / mission.name
 
 
-def plan_and_write(mission: Mission, outdir: Path, *, autopilot: str, figures: bool, quiet: bool = False
-                   ) -> Outcome:
-    """Plan, verify and write every output; the trajectory is written only if verified."""
-    from gcsplan.planner.search import warm_up
-    from gcsplan.report.markdown import length_scale
-    from gcsplan.report.progress import progress_enabled, run_with_search_progress
-
-    warm_up()  # load the compiled kernels in this thread, outside the measured planning time
-    result = run_with_search_progress(
-        lambda progress: plan(mission, progress),
-        enabled=progress_enabled(quiet),
-        scale=length_scale(mission.aircraft.min_turn_radius_m),
-        node_limit=mission.planner.node_limit,
-    )
-    outcome = Outcome(result=result)
-    export = None
-    export_error: GcsplanError | None = None
-    if result.solved:
-        try:
-            export = export_all(result, outdir, autopilot)
-        except GcsplanError as exc:  # refused as flown: the trajectory is still written, then we fail
-            export_error = exc
-    if export is not None:
-        result.metrics.update(export.metrics)
-        outcome.export = export
-    else:
-        outcome.removed = _remove_stale_exports(outdir)
-    doc = trajectory_document(result)
-    path = outdir / "trajectory.json"
-    write_atomic(path, dumps_json(doc))
-    outcome.written.append(path)
-    if export is not None:
-        outcome.written.extend(export.paths)
-    if figures:
-        from gcsplan.report.figures import draw_figures
-        from gcsplan.report.markdown import write_report
-
-        waypoints = flown = None
-        if export is not None:
-            waypoints = np.array([[w.lat_deg, w.lon_deg] for w in export.built.waypoints])
-            flown = export.built.report.flight.track_xy_m
-        figs = draw_figures(result, outdir, waypoints_latlon=waypoints, flown_xy_m=flown)
-        warnings = list(export.warnings) if export is not None else []
-        if export_error is not None:
-            warnings.append(f"mission export refused: {export_error}")
-        outcome.written.append(write_report(result, outdir, figures=figs, document=doc, warnings=warnings))
-        if figs:
-            outcome.written.append(outdir / "figures")
-    outcome.lines = plan_summary(result) + (list(export.rows) if export is not None else [])
-    if outcome.removed:
-        outcome.lines.append(("removed", "stale " + ", ".join(p.name for p in outcome.removed)
-                              + " of an earlier run (this plan produced no mission)"))
-    if export_error is not None:
-        outcome.lines.append(("export", f"refused: {export_error}"))
-        outcome.error = export_error
-    return outcome
+def packaged_missions() -> list[Path]:
+    """The example missions shipped inside the package (``gcsplan/missions/*.yaml``), sorted by name."""
+    folder = Path(str(resources.files("gcsplan").joinpath("missions")))
+    return sorted(folder.glob("*.yaml"))
 
 
-def _remove_stale_exports(outdir: Path) -> list[Path]:
-    """Delete mission files of an earlier run so they cannot be mistaken for this plan's."""
-    removed = []
-    for name in FILES:
-        p = outdir / name
-        if p.exists():
-            p.unlink()
-            removed.append(p)
-    return removed
+# --- commands ---------------------------------------------------------------------------------
 
 
 def _cmd_validate(args: argparse.Namespace) -> int:
@@ -179,17 +123,15 @@ def _cmd_validate(args: argparse.Namespace) -> int:
     return 0
 
 
-def _plan_command(args: argparse.Namespace) -> tuple[Mission, Outcome, list[tuple[str, str]]]:
+def _plan_command(args: argparse.Namespace) -> tuple[Mission, PlanOutcome, list[tuple[str, str]]]:
     """The part `plan` and `run` share: load, plan, write, and the summary rows."""
     mission = load_mission(args.mission)
     if args.mode is not None and args.mode != mission.planner.mode:
         mission = dataclasses.replace(mission, planner=dataclasses.replace(mission.planner, mode=args.mode))
     outdir = Path(args.output) if args.output else default_outdir(mission)
-    outcome = plan_and_write(mission, outdir, autopilot=args.autopilot, figures=not args.no_figures,
-                             quiet=args.quiet)
-    rows = list(outcome.lines)
-    rows.append(("wrote", ", ".join(str(p) for p in outcome.written)))
-    return mission, outcome, rows
+    outcome = plan_and_export(mission, outdir, autopilot=args.autopilot, figures=not args.no_figures,
+                              progress=not args.quiet)
+    return mission, outcome, outcome_rows(outcome)
 
 
 def _cmd_plan(args: argparse.Namespace) -> int:
@@ -239,7 +181,7 @@ def _upload(pkg: MissionPackage, url: str | None, args: argparse.Namespace) -> U
         }
         if url is not None:
             return upload_package_sync(pkg, url, **kwargs)  # type: ignore[arg-type]
-        from gcsplan.simvehicle.vehicle import start_sim_vehicle_in_thread
+        from gcsplan.simvehicle import start_sim_vehicle_in_thread
 
         with start_sim_vehicle_in_thread(
             pkg.profile, home_lat_deg=pkg.home_lat_deg, home_lon_deg=pkg.home_lon_deg, home_alt_m=pkg.home_alt_m
@@ -254,6 +196,8 @@ def _upload_failed(exc: UploadError) -> int:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
+    if args.mission is None:
+        args.mission = str(_packaged_mission(DEFAULT_RUN_MISSION))
     mission, outcome, rows = _plan_command(args)
     title = f"gcsplan run: {mission.name} ({args.mission})"
     if not outcome.result.solved or outcome.export is None:
@@ -278,7 +222,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 
 def _cmd_upload(args: argparse.Namespace) -> int:
-    from gcsplan.upload.session import load_package_file
+    from gcsplan.export.readers import load_package_file
 
     path = Path(args.file)
     if path.suffix.lower() in (".yaml", ".yml"):
@@ -304,7 +248,7 @@ def _cmd_upload(args: argparse.Namespace) -> int:
 def _cmd_sim_vehicle(args: argparse.Namespace) -> int:
     import logging
 
-    from gcsplan.simvehicle.vehicle import sim_vehicle_main
+    from gcsplan.simvehicle import sim_vehicle_main
 
     logging.basicConfig(level=logging.DEBUG if args.verbose else logging.INFO, stream=sys.stderr,
                         format="%(asctime)s %(name)s: %(message)s")
@@ -315,89 +259,207 @@ def _cmd_sim_vehicle(args: argparse.Namespace) -> int:
                             fault_readback_seq=args.fault_readback_seq)
 
 
+def _packaged_mission(name: str) -> Path:
+    for path in packaged_missions():
+        if path.name == name:
+            return path
+    raise GcsplanError(f"the packaged mission {name} is missing from this installation of gcsplan")
+
+
+def _cmd_missions(args: argparse.Namespace) -> int:
+    paths = packaged_missions()
+    if args.copy is None:
+        if not args.quiet:
+            folder = paths[0].parent if paths else "the package"
+            print(f"gcsplan missions: {len(paths)} example missions in {folder} (copy them with --copy DIR)")
+            width = max((len(p.name) for p in paths), default=0)
+            for p in paths:
+                print(f"  {p.name.ljust(width)}  {load_mission(p).description}")
+        return 0
+    dest = Path(args.copy)
+    clashes = [dest / p.name for p in paths if (dest / p.name).exists()
+               and (dest / p.name).read_bytes() != p.read_bytes()]
+    if clashes:
+        raise GcsplanError(f"{clashes[0]}: exists and differs from the packaged mission; nothing was copied "
+                           "(remove it or copy into another folder)")
+    try:
+        dest.mkdir(parents=True, exist_ok=True)
+        for p in paths:
+            shutil.copyfile(p, dest / p.name)
+    except OSError as exc:
+        raise GcsplanError(f"{dest}: cannot copy the missions: {exc.strerror or exc}") from exc
+    if not args.quiet:
+        print(f"gcsplan missions: copied {', '.join(p.name for p in paths)} to {dest}")
+    return 0
+
+
+# --- argument parsing -------------------------------------------------------------------------
+
+
+def _number(kind: Callable[[str], float], what: str, ok: Callable[[float], bool]) -> Callable[[str], float]:
+    """An argparse ``type`` that parses with ``kind`` and accepts only values where ``ok`` holds.
+
+    A rejected value becomes a usage error (exit 2) naming the flag, the value and ``what`` is expected.
+    """
+
+    def parse(text: str) -> float:
+        try:
+            value = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}") from None
+        if not (math.isfinite(value) and ok(value)):
+            raise argparse.ArgumentTypeError(f"expected {what}, got {text}")
+        return value
+
+    parse.__name__ = kind.__name__  # argparse names the type in some messages
+    return parse
+
+
+SECONDS = _number(float, "a number of seconds > 0", lambda v: v > 0.0)
+COUNT = _number(int, "a whole number >= 0", lambda v: v >= 0)
+LATITUDE = _number(float, "a latitude in degrees in [-90, 90]", lambda v: -90.0 <= v <= 90.0)
+LONGITUDE = _number(float, "a longitude in degrees in [-180, 180]", lambda v: -180.0 <= v <= 180.0)
+METRES = _number(float, "a finite number of metres", lambda v: True)
+
+
+def _choice_of(kind: type[enum.StrEnum]) -> Callable[[str], enum.StrEnum | str]:
+    """An argparse ``type`` giving the enum member; unknown text is kept so ``choices`` reports it."""
+
+    def parse(text: str) -> enum.StrEnum | str:
+        try:
+            return kind(text)
+        except ValueError:
+            return text
+
+    return parse
+
+
+def _add_profile_option(p: argparse.ArgumentParser, help_text: str) -> None:
+    p.add_argument("--autopilot", type=_choice_of(Autopilot), choices=list(Autopilot), default=Autopilot.ARDUPILOT,
+                   help=help_text)
+
+
+def _add_plan_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("-o", "--output", help="output folder (default out/<mission name>/)")
+    _add_profile_option(p, "MAVLink encoding profile")
+    p.add_argument("--no-figures", action="store_true", help="do not draw figures or the report")
+    p.add_argument("--mode", type=_choice_of(PlannerMode), choices=list(PlannerMode),
+                   help="override planner.mode: the paper's method, or the improvement mode")
+
+
 def _add_upload_options(p: argparse.ArgumentParser) -> None:
     from gcsplan.upload.session import DEFAULT_MESSAGE_TIMEOUT_S, DEFAULT_RETRIES, DEFAULT_TIMEOUT_S
 
-    p.add_argument("--timeout", type=float, default=DEFAULT_TIMEOUT_S, metavar="S",
-                   help=f"seconds to wait for an autopilot on the link (default {DEFAULT_TIMEOUT_S:g})")
+    p.add_argument("--timeout", type=SECONDS, default=DEFAULT_TIMEOUT_S, metavar="S",
+                   help=f"seconds to wait for an autopilot on the link, > 0 (default {DEFAULT_TIMEOUT_S:g})")
     p.add_argument("--no-fence", action="store_true", help="do not upload the no-fly zones as fence circles")
-    p.add_argument("--message-timeout", type=float, default=DEFAULT_MESSAGE_TIMEOUT_S, metavar="S",
-                   help=f"per-message timeout of the mission protocol, seconds (default {DEFAULT_MESSAGE_TIMEOUT_S:g},"
-                        " suits a 57600 baud telemetry radio)")
-    p.add_argument("--retries", type=int, default=DEFAULT_RETRIES, metavar="N",
-                   help=f"repeat a timed-out transfer up to N times (default {DEFAULT_RETRIES})")
+    p.add_argument("--message-timeout", type=SECONDS, default=DEFAULT_MESSAGE_TIMEOUT_S, metavar="S",
+                   help=f"per-message timeout of the mission protocol, seconds > 0 (default "
+                        f"{DEFAULT_MESSAGE_TIMEOUT_S:g}, suits a 57600 baud telemetry radio)")
+    p.add_argument("--retries", type=COUNT, default=DEFAULT_RETRIES, metavar="N",
+                   help=f"repeat a timed-out transfer up to N >= 0 times (default {DEFAULT_RETRIES})")
+
+
+def _add_sim_vehicle_options(p: argparse.ArgumentParser) -> None:
+    """The simulated vehicle's own options, with the range checks of this command line."""
+    from gcsplan.simvehicle import add_sim_vehicle_arguments
+
+    add_sim_vehicle_arguments(p)
+    checks = {"home_lat_deg": LATITUDE, "home_lon_deg": LONGITUDE, "home_alt_m": METRES, "fault_readback_seq": COUNT}
+    for action in p._actions:  # the options are defined by the vehicle; only their types are tightened here
+        if action.dest in checks:
+            action.type = checks[action.dest]
+
+
+_GLOBAL_HELP = "global options: -q/--quiet and --debug may stand before or after the command"
 
 
 def build_parser() -> argparse.ArgumentParser:
-    """The argparse tree."""
-    common = argparse.ArgumentParser(add_help=False)
-    common.add_argument("--debug", action="store_true", help="show tracebacks on errors")
-    common.add_argument("-q", "--quiet", action="store_true", help="print nothing but errors")
-    p = argparse.ArgumentParser(prog="gcsplan", description=__doc__, parents=[common])
+    """The argparse tree; ``--quiet`` and ``--debug`` exist on the root parser only (see :func:`main`)."""
+    p = argparse.ArgumentParser(prog="gcsplan", description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--debug", action="store_true", help="show tracebacks on errors")
+    p.add_argument("-q", "--quiet", action="store_true", help="print nothing but errors")
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
-    sp = sub.add_parser("plan", parents=[common], help="plan a mission and write its outputs (no upload)")
-    sp.add_argument("mission", help="mission YAML file")
-    sp.add_argument("-o", "--output", help="output folder (default out/<mission name>/)")
-    sp.add_argument("--autopilot", choices=AUTOPILOTS, default="ardupilot", help="MAVLink encoding profile")
-    sp.add_argument("--no-figures", action="store_true", help="do not draw figures or the report")
-    sp.add_argument("--mode", choices=("paper", "optimize"),
-                    help="override planner.mode: the paper's method, or the improvement mode")
-    sp.set_defaults(func=_cmd_plan)
+    def command(name: str, help_text: str, func: Callable[[argparse.Namespace], int]) -> argparse.ArgumentParser:
+        sp = sub.add_parser(name, help=help_text, description=help_text, epilog=_GLOBAL_HELP)
+        sp.set_defaults(func=func)
+        return sp
 
-    sr = sub.add_parser("run", parents=[common],
-                        help="plan, verify, write every output, upload, read back and compare (the main job)")
-    sr.add_argument("mission", nargs="?", default="missions/paper-nfz.yaml",
-                    help="mission YAML file (default missions/paper-nfz.yaml)")
+    sp = command("plan", "plan a mission and write its outputs (no upload)", _cmd_plan)
+    sp.add_argument("mission", help="mission YAML file")
+    _add_plan_options(sp)
+
+    sr = command("run", "plan, verify, write every output, upload, read back and compare (the main job)", _cmd_run)
+    sr.add_argument("mission", nargs="?", default=None,
+                    help=f"mission YAML file (default: the packaged {DEFAULT_RUN_MISSION}, see `gcsplan missions`)")
     sr.add_argument("--connect", metavar="URL",
                     help="vehicle link, e.g. tcpout://127.0.0.1:5760 (ArduPilot SITL), udpin://0.0.0.0:14540 "
                          "(PX4 SITL), serial:///dev/ttyACM0:57600; default: the built-in simulated vehicle")
-    sr.add_argument("-o", "--output", help="output folder (default out/<mission name>/)")
-    sr.add_argument("--autopilot", choices=AUTOPILOTS, default="ardupilot", help="MAVLink encoding profile")
-    sr.add_argument("--no-figures", action="store_true", help="do not draw figures or the report")
-    sr.add_argument("--mode", choices=("paper", "optimize"),
-                    help="override planner.mode: the paper's method, or the improvement mode")
+    _add_plan_options(sr)
     _add_upload_options(sr)
-    sr.set_defaults(func=_cmd_run)
 
-    su = sub.add_parser("upload", parents=[common], help="upload a .plan, .waypoints or mission YAML to a vehicle")
+    su = command("upload", "upload a .plan, .waypoints or mission YAML to a vehicle", _cmd_upload)
     su.add_argument("file", help="mission.plan, mission.waypoints, or a mission YAML (planned first)")
     su.add_argument("--connect", metavar="URL", required=True,
                     help="vehicle link: tcpout://HOST:PORT, udpin://0.0.0.0:PORT, udpout://HOST:PORT, "
                          "serial:///dev/ttyACM0:57600")
-    su.add_argument("--autopilot", choices=AUTOPILOTS, default="ardupilot",
-                    help="encoding profile for a mission YAML (files carry their own)")
+    _add_profile_option(su, "encoding profile for a mission YAML (files carry their own)")
     _add_upload_options(su)
-    su.set_defaults(func=_cmd_upload)
 
-    ss = sub.add_parser("sim-vehicle", parents=[common],
-                        help="run the built-in simulated vehicle (accepts missions and fences) until Ctrl-C")
-    from gcsplan.simvehicle.vehicle import add_sim_vehicle_arguments
+    ss = command("sim-vehicle", "run the built-in simulated vehicle (accepts missions and fences) until Ctrl-C",
+                 _cmd_sim_vehicle)
+    _add_sim_vehicle_options(ss)
 
-    add_sim_vehicle_arguments(ss)
-    ss.set_defaults(func=_cmd_sim_vehicle)
-
-    sv = sub.add_parser("validate", parents=[common], help="check a mission file only")
+    sv = command("validate", "check a mission file only", _cmd_validate)
     sv.add_argument("mission", help="mission YAML file")
-    sv.set_defaults(func=_cmd_validate)
+
+    sm = command("missions", "list the example missions shipped with gcsplan, or copy them", _cmd_missions)
+    sm.add_argument("--copy", metavar="DIR", help="copy the example missions into DIR (created when missing)")
     return p
 
 
+def hoist_global_flags(argv: Sequence[str]) -> list[str]:
+    """``argv`` with the global flags moved in front of the command, so they count in either position.
+
+    Everything after a ``--`` is left alone.
+
+    Examples
+    --------
+    >>> hoist_global_flags(["plan", "m.yaml", "--quiet", "-o", "x"])
+    ['--quiet', 'plan', 'm.yaml', '-o', 'x']
+    """
+    args = list(argv)
+    end = args.index("--") if "--" in args else len(args)
+    flags = [a for a in args[:end] if a in GLOBAL_FLAGS]
+    return flags + [a for a in args[:end] if a not in GLOBAL_FLAGS] + args[end:]
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the ``gcsplan`` console script."""
+    """Entry point of the ``gcsplan`` console script.
+
+    Any exception reaching here becomes one line on stderr and exit 1 (``--debug`` re-raises it, with
+    its traceback); Ctrl-C is exit 130.
+    """
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args = parser.parse_args(hoist_global_flags(sys.argv[1:] if argv is None else argv))
     try:
         rc: int = args.func(args)
         return rc
-    except GcsplanError as exc:
-        if args.debug:
-            raise
-        print(f"error: {exc}", file=sys.stderr)
-        return 1
     except KeyboardInterrupt:
         print("error: interrupted", file=sys.stderr)
         return 130
+    except Exception as exc:
+        if args.debug:
+            raise
+        if isinstance(exc, GcsplanError):
+            print(f"error: {exc}", file=sys.stderr)
+        else:
+            text = " ".join(str(exc).split()) or "(no message)"
+            print(f"error: unexpected {type(exc).__name__}: {text} (run with --debug for the traceback)",
+                  file=sys.stderr)
+        return 1
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -1,24 +1,37 @@
-"""The one place that joins mission, local frame, planner and verifier (like OMPL's SimpleSetup)."""
+"""The one place that joins the stages: mission, local frame, planner, verifier, export and report.
+
+- :func:`plan` (like OMPL's SimpleSetup): project the mission, search, verify, measure; a
+  :class:`~gcsplan.result.PlanResult` whose failures are statuses, not exceptions.
+- :func:`plan_and_export`: everything ``gcsplan plan`` writes into one folder (``trajectory.json``,
+  the mission files, figures and ``report.md``), callable from Python.
+"""
 
 from __future__ import annotations
 
 import math
 import time
-from typing import Any
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from gcsplan.errors import GcsplanError
 from gcsplan.geo import LocalFrame
 from gcsplan.mission import Mission
 from gcsplan.planner.polygon_pack import ccw_vertices
-from gcsplan.planner.search import PlanningProblem, PlanStatus, SearchProgress, SearchResult, plan_path
+from gcsplan.planner.problem import PlanningProblem, PlanStatus, SearchProgress, SearchResult
+from gcsplan.planner.search import plan_path
 from gcsplan.planner.state_space import Pose2
 from gcsplan.result import PlanResult, problem_polygons
-from gcsplan.settings import PlannerConfig
+from gcsplan.settings import Autopilot, PlannerConfig
 from gcsplan.trajectory import Trajectory
 from gcsplan.units import heading_deg_to_yaw_rad
 from gcsplan.verify import VerificationReport, verify_trajectory
 from gcsplan.zones import CircleZone, PolygonZone
+
+if TYPE_CHECKING:
+    from gcsplan.export.files import ExportOutcome
 
 
 def local_frame(mission: Mission) -> LocalFrame:
@@ -159,3 +172,141 @@ def compute_metrics(
             "verified": report.ok,
         })
     return m
+
+
+@dataclass
+class PlanOutcome:
+    """What :func:`plan_and_export` produced.
+
+    Attributes
+    ----------
+    result : PlanResult
+        The plan, solved or failed (its metrics include the export's when a mission was exported).
+    written : list of Path
+        Every file (and the ``figures`` folder) written, in order: ``trajectory.json`` first.
+    export : ExportOutcome or None
+        The exported mission (``None`` when the plan failed or the export was refused).
+    removed : list of Path
+        Mission files of an earlier run deleted from the folder because this plan produced none.
+    error : GcsplanError or None
+        Why the mission export was refused (the trajectory is still written), else ``None``.
+    """
+
+    result: PlanResult
+    written: list[Path] = field(default_factory=list)
+    export: ExportOutcome | None = None
+    removed: list[Path] = field(default_factory=list)
+    error: GcsplanError | None = None
+
+    @property
+    def ok(self) -> bool:
+        """True when the plan is solved and its mission was exported (``gcsplan plan`` exits 0)."""
+        return self.result.solved and self.error is None
+
+
+def plan_and_export(
+    mission: Mission,
+    outdir: Path | str,
+    *,
+    autopilot: Autopilot | str = Autopilot.ARDUPILOT,
+    figures: bool = True,
+    progress: bool = False,
+) -> PlanOutcome:
+    """Plan, verify and write every output of ``gcsplan plan`` into ``outdir``.
+
+    ``trajectory.json`` is always written (with the failure status when the plan failed; its geometry
+    only when verified). A solved plan also gets ``mission.plan``, ``mission.waypoints`` and
+    ``trajectory.geojson`` (:func:`gcsplan.export.files.export_all`); a plan without a mission removes
+    those files of an earlier run instead. With ``figures``, ``figures/*.png`` and ``report.md`` follow.
+    Failures are reported on the outcome, not raised.
+
+    Parameters
+    ----------
+    mission : Mission
+        A loaded mission (:func:`gcsplan.mission.load_mission`).
+    outdir : Path or str
+        The output folder, created when missing.
+    autopilot : Autopilot or str
+        The MAVLink encoding profile: ``ardupilot`` (default), ``px4`` or ``generic``.
+    figures : bool
+        Draw the figures and write the report (``gcsplan plan --no-figures`` turns this off).
+    progress : bool
+        Show the search's progress on stderr when it runs long and stderr is a terminal.
+
+    Returns
+    -------
+    PlanOutcome
+        The plan, the files written and removed, the exported mission, and why an export was refused.
+
+    Raises
+    ------
+    ExportError
+        When a file cannot be written.
+    """
+    from gcsplan.export.atomic import dumps_json, write_atomic
+    from gcsplan.export.files import export_all
+    from gcsplan.export.trajectory_json import trajectory_document
+    from gcsplan.planner.search import warm_up
+    from gcsplan.report.progress import progress_enabled, run_with_search_progress
+    from gcsplan.units import length_scale
+
+    outdir = Path(outdir)
+    warm_up()  # load the compiled kernels in this thread, outside the measured planning time
+    result = run_with_search_progress(
+        lambda p: plan(mission, p),
+        enabled=progress_enabled(not progress),
+        scale=length_scale(mission.aircraft.min_turn_radius_m),
+        node_limit=mission.planner.node_limit,
+    )
+    outcome = PlanOutcome(result=result)
+    if result.solved:
+        try:
+            outcome.export = export_all(result, outdir, autopilot)
+        except GcsplanError as exc:  # refused as flown: the trajectory is still written, then we fail
+            outcome.error = exc
+    if outcome.export is not None:
+        result.metrics.update(outcome.export.metrics)
+    else:
+        outcome.removed = _remove_stale_exports(outdir)
+    doc = trajectory_document(result)
+    path = outdir / "trajectory.json"
+    write_atomic(path, dumps_json(doc))
+    outcome.written.append(path)
+    if outcome.export is not None:
+        outcome.written.extend(outcome.export.paths)
+    if figures:
+        outcome.written.extend(_write_figures_and_report(outcome, outdir, doc))
+    return outcome
+
+
+def _write_figures_and_report(outcome: PlanOutcome, outdir: Path, doc: dict[str, Any]) -> list[Path]:
+    """Figures and ``report.md`` of a plan; returns the report and (when drawn) the figures folder."""
+    from gcsplan.report.figures import draw_figures
+    from gcsplan.report.markdown import write_report
+
+    export = outcome.export
+    waypoints = flown = None
+    if export is not None:
+        waypoints = np.array([[w.lat_deg, w.lon_deg] for w in export.built.waypoints])
+        flown = export.built.report.flight.track_xy_m
+    figs = draw_figures(outcome.result, outdir, waypoints_latlon=waypoints, flown_xy_m=flown)
+    warnings = list(export.warnings) if export is not None else []
+    if outcome.error is not None:
+        warnings.append(f"mission export refused: {outcome.error}")
+    written = [write_report(outcome.result, outdir, figures=figs, document=doc, warnings=warnings)]
+    if figs:
+        written.append(outdir / "figures")
+    return written
+
+
+def _remove_stale_exports(outdir: Path) -> list[Path]:
+    """Delete mission files of an earlier run so they cannot be mistaken for this plan's."""
+    from gcsplan.export.files import FILES
+
+    removed = []
+    for name in FILES:
+        p = outdir / name
+        if p.exists():
+            p.unlink()
+            removed.append(p)
+    return removed

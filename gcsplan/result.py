@@ -8,7 +8,7 @@ from typing import Any
 from gcsplan.errors import NoPathFoundError
 from gcsplan.geo import LocalFrame
 from gcsplan.mission import Mission
-from gcsplan.planner.search import PlanningProblem, PlanStatus, SearchResult
+from gcsplan.planner.problem import PlanningProblem, PlanStatus, SearchResult
 from gcsplan.settings import PlannerConfig
 from gcsplan.trajectory import Trajectory
 from gcsplan.verify import VerificationReport

@@ -24,6 +24,8 @@ from typing import Any
 from pymavlink.dialects.v20 import common as mavlink2
 
 from gcsplan.mavlink.items import MISSION_TYPE_FENCE, MissionPackage, RawItem
+from gcsplan.settings import Autopilot
+from gcsplan.units import deg_to_deg_e7
 
 REPO = Path(__file__).resolve().parent.parent
 
@@ -60,15 +62,15 @@ def make_package(
     prepended at seq 0 (so ``len(items) == n_waypoints + 1``).
     """
     items: list[RawItem] = []
-    if profile == "ardupilot":
+    if profile == Autopilot.ARDUPILOT:
         items.append(
             RawItem(
                 seq=0,
                 frame=mavlink2.MAV_FRAME_GLOBAL,
                 command=mavlink2.MAV_CMD_NAV_WAYPOINT,
                 current=1,
-                x=round(HOME_LAT_DEG * 1e7),
-                y=round(HOME_LON_DEG * 1e7),
+                x=deg_to_deg_e7(HOME_LAT_DEG),
+                y=deg_to_deg_e7(HOME_LON_DEG),
                 z=HOME_ALT_M,
             )
         )
@@ -88,9 +90,9 @@ def make_package(
                     command=mavlink2.MAV_CMD_NAV_TAKEOFF,
                     current=1 if not items else 0,
                     param1=12.5,
-                    param4=0.0 if profile == "ardupilot" else math.nan,
-                    x=round((HOME_LAT_DEG + north / m_per_deg_lat) * 1e7),
-                    y=round((HOME_LON_DEG + east / m_per_deg_lon) * 1e7),
+                    param4=0.0 if profile == Autopilot.ARDUPILOT else math.nan,
+                    x=deg_to_deg_e7(HOME_LAT_DEG + north / m_per_deg_lat),
+                    y=deg_to_deg_e7(HOME_LON_DEG + east / m_per_deg_lon),
                     z=100.0,
                 )
             )
@@ -104,12 +106,12 @@ def make_package(
                 param2=0.0 if last else 30.0,
                 param3=-150.0 if last else pass_radius_m * (1 if k % 2 else -1) * (k % 3 != 0),
                 param4=math.nan if not last else 0.0,
-                x=round((HOME_LAT_DEG + north / m_per_deg_lat) * 1e7),
-                y=round((HOME_LON_DEG + east / m_per_deg_lon) * 1e7),
+                x=deg_to_deg_e7(HOME_LAT_DEG + north / m_per_deg_lat),
+                y=deg_to_deg_e7(HOME_LON_DEG + east / m_per_deg_lon),
                 z=120.0 + 0.37 * k,
             )
         )
-    if profile == "ardupilot":
+    if profile == Autopilot.ARDUPILOT:
         # ArduPilot NAV_WAYPOINT pass radius: never negative (formats.md §8.4).
         items = [
             it if it.command != mavlink2.MAV_CMD_NAV_WAYPOINT else _replace(it, param3=abs(it.param3)) for it in items
@@ -120,8 +122,8 @@ def make_package(
             frame=mavlink2.MAV_FRAME_GLOBAL,
             command=mavlink2.MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION,
             param1=250.0 + 10.5 * j,
-            x=round((HOME_LAT_DEG + 0.004 * (j + 1)) * 1e7),
-            y=round((HOME_LON_DEG - 0.003 * (j + 1)) * 1e7),
+            x=deg_to_deg_e7(HOME_LAT_DEG + 0.004 * (j + 1)),
+            y=deg_to_deg_e7(HOME_LON_DEG - 0.003 * (j + 1)),
             mission_type=MISSION_TYPE_FENCE,
         )
         for j in range(n_fence)

@@ -12,7 +12,7 @@ from pathlib import Path
 from gcsplan import dubins
 from gcsplan.mission import Mission, load_mission
 from gcsplan.pipeline import build_problem, verify
-from gcsplan.planner.search import PlanStatus, SearchResult
+from gcsplan.planner.problem import PlanStatus, SearchResult
 from gcsplan.planner.state_space import Segment
 from gcsplan.result import PlanResult
 from gcsplan.trajectory import Trajectory

@@ -15,7 +15,7 @@ import math
 
 import numpy as np
 
-from gcsplan.planner.search import PlanningProblem
+from gcsplan.planner.problem import PlanningProblem
 from gcsplan.planner.state_space import Pose2
 from gcsplan.units import wrap_to_pi
 from gcsplan.zones import CircleZone

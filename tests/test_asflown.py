@@ -11,32 +11,25 @@ import pytest
 
 from gcsplan.errors import VerificationError
 from gcsplan.geo import LocalFrame
-from gcsplan.mavlink.asflown import (
-    G_M_S2,
-    FlownLoiter,
-    FlownWaypoint,
-    TrackingModel,
-    check_legs,
-    circle_clearance_m,
-    distance_to_path,
-    simulate,
-)
+from gcsplan.mavlink.asflown import check_flight, check_legs, circle_clearance_m, distance_to_path
 from gcsplan.mavlink.build import build_mission
-from gcsplan.mavlink.profiles import get_profile
 from gcsplan.mavlink.resample import ResampleSettings, resample
+from gcsplan.mavlink.vehicle import FlownLoiter, FlownWaypoint, TrackingModel, default_tracking_model
 from gcsplan.mission import load_mission
 from gcsplan.mission.export_options import ExportOptions, VehicleOptions
 from gcsplan.pipeline import plan
 from gcsplan.planner.state_space import Pose2, Segment, propagate
 from gcsplan.trajectory import Trajectory
+from gcsplan.units import G_M_S2
 from gcsplan.zones import CircleZone
+from tests.export_golden import dubins_result
 from tests.helpers import write_mission
 
 FRAME = LocalFrame(47.0, 8.0)
 
 
 def model(r: float, v: float, rule: str = "ardupilot") -> TrackingModel:
-    return get_profile(rule).tracking_model(min_turn_radius_m=r, cruise_speed_m_s=v)
+    return default_tracking_model(rule, min_turn_radius_m=r, cruise_speed_m_s=v)
 
 
 def test_turn_radius_follows_the_bank_limit() -> None:
@@ -81,7 +74,7 @@ def test_loiter_annulus_clearance() -> None:
 def test_straight_flight_tracks_exactly_and_reaches_the_goal() -> None:
     traj = Trajectory([Segment(start=Pose2(0, 0, 0), curvature_1pm=0.0, length_m=3000.0)])
     wps = [FlownWaypoint(x_m=0, y_m=0), FlownWaypoint(x_m=3000, y_m=0, acceptance_m=1.0)]
-    fr = simulate(wps, start_xy_yaw=(0, 0, 0), model=model(150, 20), loiter=None, zones=[], trajectory=traj,
+    fr = check_flight(wps, start_xy_yaw=(0, 0, 0), model=model(150, 20), loiter=None, zones=[], trajectory=traj,
                   goal_xy_yaw=(3000, 0, 0))
     assert fr.reached_goal
     assert fr.max_cross_track_m < 1e-6
@@ -105,7 +98,7 @@ def test_simulation_is_scale_invariant() -> None:
         rs = resample(traj, FRAME, zones=[], margin_m=0.0, settings=st)
         wps = [FlownWaypoint(x_m=w.x_m, y_m=w.y_m, acceptance_m=1e-9 * r if w.role == "goal" else w.anticipation_m)
                for w in rs.waypoints]
-        fr = simulate(wps, start_xy_yaw=tuple(traj.start), model=m, loiter=None, zones=[], trajectory=traj,
+        fr = check_flight(wps, start_xy_yaw=tuple(traj.start), model=m, loiter=None, zones=[], trajectory=traj,
                       goal_xy_yaw=tuple(traj.end))
         assert fr.reached_goal
         ratios.append(fr.max_cross_track_m / r)
@@ -117,7 +110,7 @@ def test_loiter_is_captured_at_its_radius() -> None:
     r = 150.0
     traj = Trajectory([Segment(start=Pose2(0, 0, 0), curvature_1pm=0.0, length_m=500.0)])
     lo = FlownLoiter(x_m=500.0, y_m=r, radius_m=r, planned_radius_m=r, ccw=True)
-    fr = simulate([FlownWaypoint(x_m=0, y_m=0), FlownWaypoint(x_m=500, y_m=0, acceptance_m=1.0)],
+    fr = check_flight([FlownWaypoint(x_m=0, y_m=0), FlownWaypoint(x_m=500, y_m=0, acceptance_m=1.0)],
                   start_xy_yaw=(0, 0, 0), model=model(r, 20), loiter=lo, zones=[], trajectory=traj,
                   goal_xy_yaw=(500, 0, 0), loiter_turns=2.0)
     tail = fr.track_xy_m[fr.goal_index:]
@@ -164,6 +157,26 @@ def uav_result(tmp_path_factory: pytest.TempPathFactory):  # type: ignore[no-unt
     res = plan(load_mission(uav_mission(tmp_path_factory.mktemp("uav"))))
     assert res.solved
     return res
+
+
+@pytest.fixture(scope="module")
+def grazing_result(tmp_path_factory: pytest.TempPathFactory):  # type: ignore[no-untyped-def]
+    """A plan the simulated flight cannot fly without a repair (independent of the planner).
+
+    The path is the shortest Dubins path of the golden mission; the zone 'mast' stands outside its
+    first turn, 30.59 m (margin + 0.59 m) from the path, where the simulated ArduPlane without the
+    zone swings 1.17 m out of the turn: the planned path keeps the margin, the flight does not.
+    """
+    path = write_mission(tmp_path_factory.mktemp("graze"), {
+        "name": "graze",
+        "start": {"lat_deg": 47.3977, "lon_deg": 8.5456, "heading_deg": 90},
+        "goal": {"lat_deg": 47.4012, "lon_deg": 8.5530, "heading_deg": 10},
+        "altitude_m": 100,
+        "aircraft": {"min_turn_radius_m": 150, "cruise_speed_m_s": 20},
+        "safety_margin_m": 30,
+        "no_fly_zones": [{"name": "mast", "lat_deg": 47.3972398, "lon_deg": 8.547353, "radius_m": 60}],
+    })
+    return dubins_result(load_mission(path))  # verified: the planned path keeps the margin
 
 
 @pytest.fixture(scope="module")
@@ -215,14 +228,16 @@ def test_goal_must_be_reached(uav_result) -> None:  # type: ignore[no-untyped-de
         build_mission(uav_result, "px4", ExportOptions(goal_tolerance_m=1e-6))
 
 
-def test_repairs_move_waypoints_away_from_the_zone(uav_result) -> None:  # type: ignore[no-untyped-def]
+@pytest.mark.parametrize("profile", ["ardupilot", "generic"])
+def test_repairs_move_waypoints_away_from_the_zone(grazing_result, profile: str  # type: ignore[no-untyped-def]
+                                                    ) -> None:
     """Where the plan grazes the margin, repairs move waypoints away from the nearest zone, never towards."""
-    built = build_mission(uav_result, "ardupilot")
+    built = build_mission(grazing_result, profile)
     before = built.resampling.waypoints
     assert len(before) == len(built.waypoints)
-    if built.repairs == 0:
-        pytest.skip("no repair was needed for this plan")
-    zones = [(z.x_m, z.y_m) for z in uav_result.problem.zones]
+    assert built.repairs > 0
+    assert built.report.ok
+    zones = [(z.x_m, z.y_m) for z in grazing_result.problem.zones]
     moved_any = False
     for b, w in zip(before, built.waypoints, strict=True):
         moved = math.hypot(w.x_m - b.x_m, w.y_m - b.y_m)
@@ -236,4 +251,4 @@ def test_repairs_move_waypoints_away_from_the_zone(uav_result) -> None:  # type:
     assert moved_any
     # without repairs the same plan is refused: the repair was needed
     with pytest.raises(VerificationError):
-        build_mission(uav_result, "ardupilot", ExportOptions(max_repairs=0))
+        build_mission(grazing_result, profile, ExportOptions(max_repairs=0))

@@ -183,3 +183,105 @@ def test_mode_flag_overrides_the_mission_file(tmp_path: Path, paper_mission_path
     assert doc["status"] == "solved"
     assert doc["metrics"]["length_m"] <= 552_200.0  # shorter than OMPL BIT*'s best after 60 s
     assert doc["metrics"]["min_clearance_m"] > 5000.0
+
+
+@pytest.mark.parametrize("where", ["before", "after"])
+def test_quiet_counts_before_or_after_the_command(where: str, tmp_path: Path, capsys: pytest.CaptureFixture[str],
+                                                  paper_mission_path: Path):
+    cmd = ["plan", str(paper_mission_path), "-o", str(tmp_path / "o"), "--no-figures"]
+    assert main(["--quiet", *cmd] if where == "before" else [*cmd, "--quiet"]) == 0
+    assert capsys.readouterr().out == ""
+    assert (tmp_path / "o" / "trajectory.json").is_file()
+
+
+@pytest.mark.parametrize("where", ["before", "after"])
+def test_debug_counts_before_or_after_the_command(where: str, tmp_path: Path):
+    f = write_mission(tmp_path, small_mission(altitude_m=-1), "x.yaml")
+    cmd = ["validate", str(f)]
+    argv = ["--debug", *cmd] if where == "before" else [*cmd, "--debug"]
+    proc = subprocess.run([sys.executable, "-m", "gcsplan", *argv], capture_output=True, text=True, cwd=REPO)
+    assert proc.returncode != 0 and "Traceback" in proc.stderr
+
+
+def test_global_flags_are_defined_on_the_root_parser_only():
+    from gcsplan.cli import build_parser
+
+    parser = build_parser()
+    sub = next(a for a in parser._actions if a.dest == "command")
+    for name, sp in sub.choices.items():  # type: ignore[union-attr]
+        flags = {s for a in sp._actions for s in a.option_strings}
+        assert not flags & {"-q", "--quiet", "--debug"}, name
+
+
+@pytest.mark.parametrize(("argv", "flag", "value", "expected"), [
+    (["upload", "x.plan", "--connect", "udpout://127.0.0.1:9", "--timeout", "0"], "--timeout", "0", "> 0"),
+    (["upload", "x.plan", "--connect", "udpout://127.0.0.1:9", "--message-timeout", "nan"], "--message-timeout",
+     "nan", "> 0"),
+    (["run", "--timeout", "-1"], "--timeout", "-1", "> 0"),
+    (["run", "--retries", "-1"], "--retries", "-1", ">= 0"),
+    (["run", "--retries", "1.5"], "--retries", "1.5", ">= 0"),
+    (["sim-vehicle", "--connect", "udpin://127.0.0.1:9", "--home-lat-deg", "91"], "--home-lat-deg", "91",
+     "[-90, 90]"),
+    (["sim-vehicle", "--connect", "udpin://127.0.0.1:9", "--home-lon-deg", "-181"], "--home-lon-deg", "-181",
+     "[-180, 180]"),
+    (["sim-vehicle", "--connect", "udpin://127.0.0.1:9", "--home-alt-m", "inf"], "--home-alt-m", "inf", "finite"),
+])
+def test_numeric_flags_are_range_checked(argv: list[str], flag: str, value: str, expected: str,
+                                         capsys: pytest.CaptureFixture[str]):
+    with pytest.raises(SystemExit) as exc:
+        main(argv)
+    assert exc.value.code == 2
+    last = capsys.readouterr().err.strip().splitlines()[-1]
+    assert flag in last and value in last and expected in last, last
+    assert "Traceback" not in last
+
+
+def test_an_unexpected_exception_is_one_line_and_exit_1(monkeypatch: pytest.MonkeyPatch,
+                                                        capsys: pytest.CaptureFixture[str], paper_mission_path: Path):
+    import gcsplan.cli as cli
+
+    def broken(path: object) -> None:
+        raise ZeroDivisionError("float division by zero\nsecond line")
+
+    monkeypatch.setattr(cli, "load_mission", broken)
+    assert main(["validate", str(paper_mission_path)]) == 1
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "Traceback" not in err
+    assert err.startswith("error: unexpected ZeroDivisionError: float division by zero second line")
+    assert "--debug" in err
+    with pytest.raises(ZeroDivisionError):
+        main(["--debug", "validate", str(paper_mission_path)])
+
+
+def test_autopilot_and_mode_choices_are_the_enums():
+    from gcsplan.cli import build_parser
+    from gcsplan.settings import Autopilot, PlannerMode
+
+    args = build_parser().parse_args(["plan", "m.yaml", "--autopilot", "px4", "--mode", "optimize"])
+    assert args.autopilot is Autopilot.PX4 and args.mode is PlannerMode.OPTIMIZE
+    with pytest.raises(SystemExit):
+        build_parser().parse_args(["plan", "m.yaml", "--autopilot", "betaflight"])
+
+
+def test_missions_lists_the_packaged_examples(capsys: pytest.CaptureFixture[str]):
+    assert main(["missions"]) == 0
+    out = capsys.readouterr().out
+    for p in sorted((REPO / "missions").glob("*.yaml")):
+        assert p.name in out
+    assert "4 example missions" in out and "24 no-fly zones" in out
+
+
+def test_missions_copy_copies_them_and_never_overwrites_a_changed_file(tmp_path: Path,
+                                                                      capsys: pytest.CaptureFixture[str]):
+    dest = tmp_path / "my-missions"
+    assert main(["missions", "--copy", str(dest)]) == 0
+    names = sorted(p.name for p in (REPO / "missions").glob("*.yaml"))
+    assert sorted(p.name for p in dest.iterdir()) == names
+    for name in names:
+        assert (dest / name).read_bytes() == (REPO / "missions" / name).read_bytes()
+    assert main(["missions", "--copy", str(dest)]) == 0, "copying again over identical files is fine"
+    (dest / "paper-nfz.yaml").write_text("# mine\n")
+    capsys.readouterr()
+    assert main(["missions", "--copy", str(dest)]) == 1
+    assert "exists and differs" in capsys.readouterr().err
+    assert (dest / "paper-nfz.yaml").read_text() == "# mine\n"

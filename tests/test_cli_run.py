@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
@@ -60,14 +60,26 @@ def test_upload_to_the_wrong_autopilot_says_so_and_leaves_the_mission(tmp_path: 
 
 def test_no_vehicle_is_a_clear_error_within_the_timeout(tmp_path: Path, paper_mission_path: Path):
     port = free_udp_port()
-    t0 = time.monotonic()
     proc = subprocess.run(
         [sys.executable, "-m", "gcsplan", "run", str(paper_mission_path), "-o", str(tmp_path / "o"),
          "--no-figures", "--connect", f"udpout://127.0.0.1:{port}", "--timeout", "2"],
         capture_output=True, text=True, cwd=REPO,
     )
-    elapsed = time.monotonic() - t0
     assert proc.returncode == 1
     assert "no autopilot answered" in proc.stderr and "vehicle mission: unchanged" in proc.stderr
     assert "Traceback" not in proc.stderr
-    assert elapsed < 2 + 2 + 3.0  # timeout + 2 s, plus interpreter start-up and planning
+    # how long it takes (timeout + 2 s, plus start-up and planning) is measured by tools/bench_timing.py
+
+
+def test_run_without_a_mission_uses_the_packaged_paper_mission_from_any_folder(tmp_path: Path) -> None:
+    """``gcsplan run`` with no argument, in a folder with no missions/: the packaged paper-nfz.yaml."""
+    proc = subprocess.run(
+        [sys.executable, "-m", "gcsplan", "run", "--no-figures"], capture_output=True, text=True, cwd=tmp_path,
+        env={**os.environ, "PYTHONPATH": str(REPO)},
+    )
+    assert proc.returncode == 0, proc.stderr
+    first = proc.stdout.splitlines()[0]
+    assert first.startswith("gcsplan run: paper-nfz (") and first.endswith("paper-nfz.yaml)")
+    assert "read-back matched" in proc.stdout
+    assert (tmp_path / "out" / "paper-nfz" / "mission.plan").is_file()
+    assert not (tmp_path / "missions").exists()

@@ -30,12 +30,27 @@ def test_turn_in_place_needs_a_full_circle():
     q = dubins.shortest_path((0.0, 0.0, 0.0), (0.0, 0.0, math.pi / 2), r)
     # a quarter turn on the spot cannot be done in less than a full-circle-ish CCC / CSC path
     assert q.length_m > 2 * r
+    for turn in (math.pi / 6, math.pi / 2, 2.5, -math.pi / 2, -2.5):
+        q = dubins.shortest_path((0.0, 0.0, 0.0), (0.0, 0.0, turn), r)
+        assert q.length_m >= 2 * math.pi * r, f"turning {turn:.3f} rad on the spot takes at least a full circle"
+        # the shortest way is a CCC word whose middle arc is 2 pi - acos((6 + 2 cos turn) / 8) (d = 0)
+        assert q.word == ("LRL" if turn > 0 else "RLR")
+        middle = 2 * math.pi - math.acos((6.0 + 2.0 * math.cos(turn)) / 8.0)
+        assert q.lengths_m[1] == pytest.approx(r * middle)
+        assert q.length_m == pytest.approx(r * (abs(turn) + 2.0 * middle - 2 * math.pi))
 
 
 def test_close_poses_use_ccc_words():
     r = 100.0
     p = dubins.shortest_path((0.0, 0.0, 0.0), (20.0, 0.0, math.pi), r)
     assert p.word in ("RLR", "LRL") or p.length_m > math.pi * r
+    assert p.word in ("RLR", "LRL"), "poses closer than 4 r: a CCC word is the shortest"
+    csc = [q.length_m for q in dubins.all_paths((0.0, 0.0, 0.0), (20.0, 0.0, math.pi), r) if q.word[1] == "S"]
+    assert csc and p.length_m < min(csc)
+    # three arcs of radius r turning alternately, the middle one 2 pi - acos((6 - d^2 - 2) / 8) with d = 0.2
+    ks = [s.curvature_1pm * r for s in p.segments()]
+    assert ks == pytest.approx([1.0, -1.0, 1.0] if p.word == "LRL" else [-1.0, 1.0, -1.0])
+    assert p.lengths_m[1] == pytest.approx(r * (2 * math.pi - math.acos((6.0 - 0.2**2 - 2.0) / 8.0)))
 
 
 def test_radius_must_be_positive():

@@ -16,7 +16,7 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Circle
 
 from gcsplan import load_mission, plan
-from gcsplan.planner.search import PlanStatus
+from gcsplan.planner.problem import PlanStatus
 from gcsplan.report.figures import (
     FIGURE_NAMES,
     draw_figures,

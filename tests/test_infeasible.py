@@ -9,9 +9,10 @@ import numpy as np
 import pytest
 
 from gcsplan.pipeline import run_search
-from gcsplan.planner import _kernels_opt as _ko
+from gcsplan.planner import _kernels as _ko
 from gcsplan.planner.infeasible import prove_infeasible, separating_zones
-from gcsplan.planner.search import PlanningProblem, PlanStatus, plan_path
+from gcsplan.planner.problem import PlanningProblem, PlanStatus
+from gcsplan.planner.search import plan_path
 from gcsplan.planner.state_space import Pose2
 from gcsplan.settings import PlannerConfig
 from gcsplan.zones import CircleZone

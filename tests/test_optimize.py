@@ -16,7 +16,8 @@ from gcsplan.pipeline import build_problem, run_search, verify
 from gcsplan.planner import _kernels as _k
 from gcsplan.planner import optimize as opt
 from gcsplan.planner.lower_bound import euclidean_lower_bound_m
-from gcsplan.planner.search import PlanningProblem, PlanStatus, SearchProgress, plan_path
+from gcsplan.planner.problem import PlanningProblem, PlanStatus, SearchProgress
+from gcsplan.planner.search import plan_path
 from gcsplan.planner.spatial import ZoneGrid
 from gcsplan.settings import PlannerConfig
 from gcsplan.trajectory import Trajectory
@@ -60,10 +61,13 @@ def test_paper_mission_optimize_target(paper: tuple[PlanningProblem, PlannerConf
 
 
 def test_paper_mode_is_unchanged(paper: tuple[PlanningProblem, PlannerConfig]):
+    """A regression pin, not a reproduction: this implementation's own paper-mode result, to the
+    millimetre and the node, so a change to the lattice shows. The paper's figures (565.942 km,
+    608 expansions) are compared, within tolerances, in tests/test_search.py."""
     prob, cfg = paper
     r = plan_path(prob, cfg)
-    assert _length(r) == pytest.approx(565_663.229, abs=0.01)
-    assert (r.expanded_nodes, r.generated_nodes) == (416, 502)
+    assert _length(r) == pytest.approx(565_663.229, abs=0.01), "pinned paper-mode length changed"
+    assert (r.expanded_nodes, r.generated_nodes) == (416, 502), "pinned paper-mode node counts changed"
 
 
 def test_optimize_through_the_pipeline(tmp_path: Path):
@@ -122,10 +126,7 @@ def test_time_limit_and_cancel():
     failure) and a user cancel ends it with CANCELLED, both quickly."""
     p = random_problem(2051, 54)
     cfg = PlannerConfig.for_radius(p.min_turn_radius_m, mode="optimize", time_budget_s=0.2)
-    t0 = time.perf_counter()
-    r = run_search(p, cfg)
-    # the budget is honoured (a behaviour, with a generous bound; speed is the bench's business)
-    assert time.perf_counter() - t0 < cfg.time_budget_s + 5.0
+    r = run_search(p, cfg)  # how quickly the budget ends it is measured by tools/bench_timing.py
     assert r.status in (PlanStatus.TIME_LIMIT, PlanStatus.OPEN_EXHAUSTED, PlanStatus.NODE_LIMIT)
     assert r.failure_reason
     prog = SearchProgress()

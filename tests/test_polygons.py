@@ -14,14 +14,15 @@ from pymavlink.dialects.v20 import common as mavlink2
 from gcsplan import polygon_geometry as geom
 from gcsplan.errors import MissionFileError
 from gcsplan.export.qgc_plan import dumps_plan, plan_document
+from gcsplan.export.readers import load_package_file
 from gcsplan.export.wpl import dumps_wpl
 from gcsplan.mavlink.items import MISSION_TYPE_FENCE, MissionPackage, RawItem
 from gcsplan.mission import load_mission, parse_mission
-from gcsplan.planner import _kernels_poly as kp
+from gcsplan.planner import _kernels as kp
 from gcsplan.planner.polygon_pack import PackedPolygons
 from gcsplan.planner.state_space import Pose2, Segment, propagate_array
 from gcsplan.trajectory import Trajectory
-from gcsplan.upload.session import load_package_file, upload_package_sync
+from gcsplan.upload.session import upload_package_sync
 from gcsplan.verify import verify_trajectory
 from gcsplan.zones import PolygonZone
 

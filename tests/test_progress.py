@@ -6,7 +6,8 @@ import io
 import os
 import select
 import signal
-import threading
+import subprocess
+import sys
 import time
 from collections.abc import Iterator
 from pathlib import Path
@@ -15,7 +16,7 @@ import pytest
 
 from gcsplan import load_mission, plan
 from gcsplan.planner import _kernels as k
-from gcsplan.planner.search import PlanStatus, SearchProgress
+from gcsplan.planner.problem import PlanStatus, SearchProgress
 from gcsplan.report.markdown import length_scale
 from gcsplan.report.progress import (
     UploadProgress,
@@ -24,6 +25,8 @@ from gcsplan.report.progress import (
     search_progress,
 )
 from gcsplan.result import PlanResult
+
+REPO = Path(__file__).resolve().parent.parent
 
 
 class FakeTTY(io.StringIO):
@@ -140,16 +143,35 @@ def test_cancel_reaches_the_real_kernel(paper_mission_path: Path) -> None:
     assert 0 < r.metrics["expanded_nodes"] <= 64 + 1
 
 
+#: a process that runs a 30 s fake search under run_with_search_progress and prints what it returned
+CTRL_C_CHILD = """
+from gcsplan.report.progress import run_with_search_progress
+from tests.test_progress import fake_search
+
+work = fake_search(30.0, watch_cancel=True)
+
+def started(p):
+    print("started", flush=True)
+    return work(p)
+
+print(run_with_search_progress(started, enabled=False), flush=True)
+"""
+
+
 def test_ctrl_c_cancels_the_search_and_returns_its_result() -> None:
-    work = fake_search(30.0, watch_cancel=True)
-
-    def interrupted(p: SearchProgress) -> str:
-        threading.Timer(0.2, os.kill, (os.getpid(), signal.SIGINT)).start()
-        return work(p)
-
-    t0 = time.perf_counter()
-    assert run_with_search_progress(interrupted, enabled=False) == "cancelled"
-    assert time.perf_counter() - t0 < 5.0
+    """SIGINT goes to a child process (never to pytest itself); how fast it stops is tools/bench_timing.py's."""
+    child = subprocess.Popen([sys.executable, "-c", CTRL_C_CHILD], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                             text=True, cwd=REPO, env={**os.environ, "PYTHONPATH": str(REPO)})
+    try:
+        assert child.stdout is not None and child.stdout.readline() == "started\n"
+        time.sleep(0.2)  # let the main thread reach its wait loop, as a user's Ctrl-C would
+        child.send_signal(signal.SIGINT)
+        out, err = child.communicate(timeout=60)
+    finally:
+        child.kill()
+        child.wait()
+    assert child.returncode == 0, err
+    assert out == "cancelled\n", "the first Ctrl-C cancels the search, whose own result is returned"
 
 
 def test_errors_in_the_work_are_reraised() -> None:

@@ -14,7 +14,7 @@ from gcsplan import load_mission, plan
 from gcsplan.cli import main
 from gcsplan.export.atomic import dumps_json, write_atomic
 from gcsplan.export.trajectory_json import trajectory_document
-from gcsplan.planner.search import PlanStatus
+from gcsplan.planner.problem import PlanStatus
 from gcsplan.report.figures import draw_figures
 from gcsplan.report.markdown import length_scale, write_report
 from gcsplan.result import PlanResult
@@ -150,12 +150,19 @@ def test_clearance_close_to_the_margin_shows_enough_digits() -> None:
     assert length_scale(90_000.0).fmt_vs(5000.4, 5000.0) == "5.0004 km"
 
 
-def test_cli_report_matches_trajectory_json(paper_mission_path: Path, tmp_path: Path) -> None:
-    """End to end through ``gcsplan plan`` once the CLI writes the report (wired by the lead)."""
-    assert main(["plan", str(paper_mission_path), "-o", str(tmp_path), "-q"]) == 0
+@pytest.fixture(scope="module")
+def cli_plan_folder(paper_mission_path: Path, tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The folder ``gcsplan plan`` (figures on) wrote for the paper mission; it must hold report.md."""
+    out = tmp_path_factory.mktemp("cli-plan")
+    assert main(["plan", str(paper_mission_path), "-o", str(out), "-q"]) == 0
+    assert (out / "report.md").is_file(), "gcsplan plan must write report.md next to trajectory.json"
+    return out
+
+
+def test_cli_report_matches_trajectory_json(cli_plan_folder: Path) -> None:
+    """End to end through ``gcsplan plan``: the report's metrics are trajectory.json's."""
+    tmp_path = cli_plan_folder
     rep = tmp_path / "report.md"
-    if not rep.exists():
-        pytest.skip("gcsplan plan does not write report.md yet (cli wiring pending)")
     metrics = flatten(json.loads((tmp_path / "trajectory.json").read_text())["metrics"])
     rows = table_rows(rep.read_text(encoding="utf-8"), "Metrics")
     assert {k: v[2] for k, v in rows.items()} == metrics

@@ -1,4 +1,4 @@
-"""The paper's search: reproduction of section 4, failure codes, determinism, exact clearance."""
+"""The paper's search: section 4 reproduced within tolerances (plus labelled pins), failure codes, determinism."""
 
 from __future__ import annotations
 
@@ -13,7 +13,8 @@ import gcsplan
 from gcsplan.mission import load_mission
 from gcsplan.pipeline import build_problem, verify
 from gcsplan.planner import _kernels as kern
-from gcsplan.planner.search import PlanningProblem, PlanStatus, plan_path
+from gcsplan.planner.problem import PlanningProblem, PlanStatus
+from gcsplan.planner.search import plan_path
 from gcsplan.planner.state_space import Pose2
 from gcsplan.settings import PlannerConfig
 from gcsplan.trajectory import Trajectory
@@ -44,7 +45,8 @@ def test_paper_reproduction(paper_result: gcsplan.PlanResult):
     assert m["goal_position_error_m"] < 1e-3 and m["goal_yaw_error_rad"] < 1e-9
     # expansions of the same order as the paper's 608
     assert 100 < m["expanded_nodes"] < 3000
-    # B is about 527.4 km west and 102.3 km north of A
+    # regression pins of our Eq. 3 (the paper prints B 527.6 km W and 102.9 km N, rounded): B is
+    # 527.446 km west and 102.258 km north of A
     assert r.problem.goal.x_m == pytest.approx(-527_446, abs=2)
     assert r.problem.goal.y_m == pytest.approx(102_258, abs=2)
     assert m["straight_line_m"] == pytest.approx(537_500, rel=0.002)

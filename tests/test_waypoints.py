@@ -9,14 +9,8 @@ import numpy as np
 import pytest
 
 from gcsplan.geo import LocalFrame
-from gcsplan.mavlink.resample import (
-    MissionWaypoint,
-    ResampleSettings,
-    flat_map_leg_deviation_m,
-    merge_segments,
-    point_arc_distance,
-    resample,
-)
+from gcsplan.mavlink.legs import flat_map_leg_deviation_m, merge_segments, point_arc_distance
+from gcsplan.mavlink.resample import MissionWaypoint, ResampleSettings, resample
 from gcsplan.planner.state_space import Pose2, Segment, propagate
 from gcsplan.trajectory import Trajectory
 from gcsplan.zones import CircleZone
@@ -173,9 +167,11 @@ def test_pass_radius_sign_follows_the_mavlink_convention() -> None:
 def test_anticipation_is_the_tangent_point_distance() -> None:
     traj = chain(Pose2(0, 0, 0), [(0.0, 100), (1 / R, math.pi / 2 * R), (0.0, 100)])
     rs = resample(traj, FRAME, zones=[], margin_m=0.0, settings=settings(3.0, simplify=False))
-    for w in rs.waypoints:
-        if w.role == "arc":
-            assert w.anticipation_m == pytest.approx(R * math.tan(abs(w.turn_rad) / 2))
+    arc_vertices = [w for w in rs.waypoints if w.role == "arc"]
+    assert len(arc_vertices) >= 2  # a quarter turn at a 3 m tolerance needs several vertices
+    for w in arc_vertices:
+        assert w.anticipation_m == pytest.approx(R * math.tan(abs(w.turn_rad) / 2))
+        assert w.anticipation_m > 0.0
 
 
 def test_settings_are_validated() -> None:

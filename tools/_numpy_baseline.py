@@ -15,8 +15,8 @@ import math
 
 import numpy as np
 
-from gcsplan.planner.search import PlanningProblem
-from gcsplan.settings import PlannerConfig  # noqa: E402
+from gcsplan.planner.problem import PlanningProblem
+from gcsplan.settings import PlannerConfig
 
 TWO_PI = 2.0 * math.pi
 WORD_SIGNS = ((1, 0, 1), (-1, 0, -1), (1, 0, -1), (-1, 0, 1), (-1, 1, -1), (1, -1, 1))

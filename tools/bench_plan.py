@@ -60,9 +60,9 @@ sys.path.insert(0, str(ROOT / "tools"))
 from gcsplan.mission import load_mission  # noqa: E402
 from gcsplan.pipeline import build_problem, run_search, verify  # noqa: E402
 from gcsplan.planner import _kernels as _k  # noqa: E402
-from gcsplan.planner import _kernels_opt as _ko  # noqa: E402
+from gcsplan.planner import _kernels as _ko  # noqa: E402
 from gcsplan.planner.lower_bound import euclidean_lower_bound_m  # noqa: E402
-from gcsplan.planner.search import PlanningProblem, PlanStatus, SearchResult  # noqa: E402
+from gcsplan.planner.problem import PlanningProblem, PlanStatus, SearchResult  # noqa: E402
 from gcsplan.planner.spatial import ZoneGrid  # noqa: E402
 from gcsplan.settings import PlannerConfig  # noqa: E402
 from gcsplan.trajectory import Trajectory  # noqa: E402

@@ -24,12 +24,14 @@ sys.path.insert(0, str(REPO / "tests"))
 
 from _sim import LossyUdpRelay, make_package, vehicle_process  # noqa: E402
 
+from gcsplan.settings import Autopilot  # noqa: E402
 from gcsplan.upload.session import DEFAULT_MESSAGE_TIMEOUT_S, DEFAULT_RETRIES, upload_package_sync  # noqa: E402
+from gcsplan.upload.storage import mission_capacity  # noqa: E402
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--autopilot", choices=("ardupilot", "px4", "generic"), default="ardupilot")
+    parser.add_argument("--autopilot", choices=[a.value for a in Autopilot], default=Autopilot.ARDUPILOT.value)
     parser.add_argument("--sizes", default="80,600", help="flight items per mission, comma-separated")
     parser.add_argument("--repeat", type=int, default=1, help="runs per cell (median is shown)")
     parser.add_argument("--no-relay", action="store_true", help="only the direct loopback link")
@@ -37,13 +39,14 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     sizes = [int(s) for s in args.sizes.split(",") if s]
     links = ["loopback"] if args.no_relay else ["loopback", "relay 100 ms / 10 % loss"]
-    profile = "px4" if args.autopilot == "px4" else "ardupilot"
+    profile = Autopilot.PX4 if args.autopilot == Autopilot.PX4 else Autopilot.ARDUPILOT
+    px4_limit = mission_capacity(Autopilot.PX4)
 
     rows: list[tuple[str, int, int, float, float, float, int, int]] = []
     with tempfile.TemporaryDirectory() as tmp:
         for size in sizes:
-            if args.autopilot == "px4" and size > 500:
-                print(f"skipping {size} items: over PX4's 500-item limit", file=sys.stderr)
+            if args.autopilot == Autopilot.PX4 and px4_limit is not None and size > px4_limit:
+                print(f"skipping {size} items: over PX4's {px4_limit}-item limit", file=sys.stderr)
                 continue
             pkg = make_package(profile, size, n_fence=4)
             for link in links:

@@ -14,7 +14,7 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO))
 
-from gcsplan.mavlink.build import export_all  # noqa: E402
+from gcsplan.export.files import export_all  # noqa: E402
 from tests.export_golden import GOLDEN_DIR, GOLDEN_FILES, golden_result  # noqa: E402
 
 

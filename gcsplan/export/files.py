@@ -16,10 +16,12 @@ from gcsplan.export.atomic import write_atomic
 from gcsplan.export.geojson import dumps_geojson, geojson_document
 from gcsplan.export.qgc_plan import dumps_plan
 from gcsplan.export.wpl import dumps_wpl
-from gcsplan.mavlink.build import BuiltMission, _fmt, build_mission, export_options_of, polygons_of, zones_of
+from gcsplan.mavlink.build import BuiltMission, build_mission, export_options_of, polygons_of, zones_of
 from gcsplan.mavlink.items import MissionPackage
 from gcsplan.mission.export_options import ExportOptions
 from gcsplan.result import PlanResult
+from gcsplan.settings import Autopilot
+from gcsplan.units import format_length_m
 
 FILES = ("mission.plan", "mission.waypoints", "trajectory.geojson")
 
@@ -69,30 +71,34 @@ def export_rows(built: BuiltMission, items_by_profile: dict[str, int | None], ma
                 ) -> list[tuple[str, str]]:
     """Summary rows for ``gcsplan plan``."""
     rep = built.report
+
+    def fmt(value_m: float) -> str:
+        return format_length_m(value_m, scale_m)
+
     others = ", ".join(f"{k} {v if v is not None else 'fails'}" for k, v in items_by_profile.items())
     lo = built.loiter
     takeoff = ", take-off" if built.takeoff_end_xy_m is not None else ""
     rows = [
         ("mission", f"{built.item_count} items for {built.profile.name} ({len(built.waypoints)} waypoints{takeoff}, "
-                    f"final loiter {_fmt(lo.encoded.radius_m, scale_m)} {'ccw' if lo.ccw else 'cw'}); "
+                    f"final loiter {fmt(lo.encoded.radius_m)} {'ccw' if lo.ccw else 'cw'}); "
                     f"items per profile: {others}"),
-        ("resampling", f"cross-track tolerance {_fmt(built.tolerance_m, scale_m)}, flat-map tolerance "
-                       f"{_fmt(built.flat_map_tolerance_m, scale_m)}, {built.resampling.n_merged_segments} merged "
+        ("resampling", f"cross-track tolerance {fmt(built.tolerance_m)}, flat-map tolerance "
+                       f"{fmt(built.flat_map_tolerance_m)}, {built.resampling.n_merged_segments} merged "
                        f"segments"),
-        ("as flown", (f"legs min clearance {_fmt(rep.legs.min_clearance_m, scale_m)} "
-                      f"({rep.legs.min_clearance_zone}), simulated {_fmt(rep.flight.min_clearance_m, scale_m)} "
-                      f"({rep.flight.min_clearance_zone}); margin {_fmt(margin_m, scale_m)}")
+        ("as flown", (f"legs min clearance {fmt(rep.legs.min_clearance_m)} "
+                      f"({rep.legs.min_clearance_zone}), simulated {fmt(rep.flight.min_clearance_m)} "
+                      f"({rep.flight.min_clearance_zone}); margin {fmt(margin_m)}")
                      if rep.legs.min_clearance_zone else "no no-fly zones"),
-        ("tracking", f"max cross-track {_fmt(rep.flight.max_cross_track_m, scale_m)}, goal passed at "
-                     f"{_fmt(rep.flight.goal_miss_m, scale_m)} / {rep.flight.goal_heading_error_deg:.1f} deg"
-                     + (f"; {built.repairs} repair round(s), up to {_fmt(built.max_repair_shift_m, scale_m)}"
+        ("tracking", f"max cross-track {fmt(rep.flight.max_cross_track_m)}, goal passed at "
+                     f"{fmt(rep.flight.goal_miss_m)} / {rep.flight.goal_heading_error_deg:.1f} deg"
+                     + (f"; {built.repairs} repair round(s), up to {fmt(built.max_repair_shift_m)}"
                         if built.repairs else "")),
     ]
     rows += [("warning", w) for w in built.warnings]
     return rows
 
 
-def export_all(result: PlanResult, outdir: Path, autopilot: str = "ardupilot",
+def export_all(result: PlanResult, outdir: Path, autopilot: Autopilot | str = Autopilot.ARDUPILOT,
                options: ExportOptions | None = None, *, count_profiles: bool = True) -> ExportOutcome:
     """Build, verify and write ``mission.plan``, ``mission.waypoints`` and ``trajectory.geojson``.
 
@@ -102,7 +108,7 @@ def export_all(result: PlanResult, outdir: Path, autopilot: str = "ardupilot",
         A solved plan.
     outdir : Path
         Output folder (created if needed); files are written atomically.
-    autopilot : str
+    autopilot : Autopilot or str
         ``ardupilot`` (default), ``px4`` or ``generic``.
     options : ExportOptions, optional
         Default: the mission's ``export:`` block.
@@ -117,14 +123,14 @@ def export_all(result: PlanResult, outdir: Path, autopilot: str = "ardupilot",
     opts = options if options is not None else export_options_of(result.mission)
     built = build_mission(result, autopilot, opts)
     counts: dict[str, int | None] = {}
-    for name in ("ardupilot", "px4", "generic"):
-        if name == built.profile.name:
-            counts[name] = built.item_count
+    for profile in Autopilot:
+        if profile == built.profile.name:
+            counts[profile] = built.item_count
         elif count_profiles:
             try:
-                counts[name] = build_mission(result, name, opts).item_count
+                counts[profile] = build_mission(result, profile, opts).item_count
             except GcsplanError:
-                counts[name] = None
+                counts[profile] = None
     m = result.mission
     assert result.trajectory is not None
     pkg = built.package

@@ -31,7 +31,7 @@ from gcsplan.mavlink.definitions import command_name
 from gcsplan.mavlink.items import MissionPackage
 from gcsplan.mavlink.profiles import get_profile
 from gcsplan.trajectory import Trajectory
-from gcsplan.units import FloatArray
+from gcsplan.units import FloatArray, deg_e7_to_deg
 from gcsplan.zones import CircleZone, PolygonZone
 
 CIRCLE_VERTICES = 128
@@ -108,7 +108,7 @@ def geojson_document(
         else:
             kind = "waypoint"
         feats.append(_feature(
-            {"type": "Point", "coordinates": _pos(it.y / 1e7, it.x / 1e7)},
+            {"type": "Point", "coordinates": _pos(deg_e7_to_deg(it.y), deg_e7_to_deg(it.x))},
             kind=kind, seq=it.seq, command=it.command, command_name=command_name(it.command), frame=it.frame,
             param1=_p(it.param1), param2=_p(it.param2), param3=_p(it.param3), param4=_p(it.param4),
             alt_m=_p(it.z),

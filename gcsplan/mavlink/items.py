@@ -10,11 +10,15 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from gcsplan.settings import Autopilot
+from gcsplan.units import deg_e7_to_deg
+
 MISSION_TYPE_MISSION = 0
 MISSION_TYPE_FENCE = 1
 MISSION_TYPE_RALLY = 2
 
-PROFILES = ("ardupilot", "px4", "generic")
+#: the profile names as text, in :class:`~gcsplan.settings.Autopilot` order
+PROFILES: tuple[str, ...] = tuple(a.value for a in Autopilot)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -38,12 +42,12 @@ class RawItem:
     @property
     def lat_deg(self) -> float:
         """Latitude in degrees (from the degE7 integer)."""
-        return self.x / 1e7
+        return deg_e7_to_deg(self.x)
 
     @property
     def lon_deg(self) -> float:
         """Longitude in degrees (from the degE7 integer)."""
-        return self.y / 1e7
+        return deg_e7_to_deg(self.y)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

@@ -42,22 +42,15 @@ import math
 from dataclasses import dataclass
 
 from gcsplan.errors import ExportError
-from gcsplan.mavlink.asflown import TrackingModel
 from gcsplan.mavlink.definitions import (
     MAV_AUTOPILOT_ARDUPILOTMEGA,
     MAV_AUTOPILOT_GENERIC,
     MAV_AUTOPILOT_PX4,
     MAV_FRAME_GLOBAL_RELATIVE_ALT,
 )
+from gcsplan.mavlink.legs import FlatMap
 from gcsplan.planner.state_space import Pose2
-from gcsplan.units import G_M_S2
-
-#: default tracking model, as fractions of the minimum turn radius R and of R / V (see README)
-L1_PER_RADIUS = 0.25
-WP_RADIUS_PER_RADIUS = 0.6
-VEHICLE_TURN_RADIUS_PER_RADIUS = 0.8
-ROLL_TIME_CONSTANT_PER_RADIUS_TIME = 0.05
-L1_DAMPING = 0.75
+from gcsplan.settings import Autopilot
 
 #: ArduPlane stores NAV_WAYPOINT param2/param3 in one byte each
 ARDUPILOT_BYTE_MAX_M = 255
@@ -98,13 +91,13 @@ class FinalLoiter:
 class AutopilotProfile:
     """Encoding rules of one autopilot family (see the module docstring)."""
 
-    name: str
+    name: Autopilot
     firmware_type: int
     has_home_item: bool
     max_items: int
     waypoint_frame: int
     hint_limit_m: float
-    flat_map: str
+    flat_map: FlatMap
     description: str
 
     # ---------------------------------------------------------------- NAV_WAYPOINT parameters
@@ -115,10 +108,10 @@ class AutopilotProfile:
 
         ``acceptance_m`` (from the mission file) overrides the anticipation hint when given.
         """
-        if self.name == "ardupilot":
+        if self.name == Autopilot.ARDUPILOT:
             want = anticipation_m if acceptance_m is None else acceptance_m
             return 0.0, float(self.ardupilot_acceptance(want)), 0.0, 0.0
-        if self.name == "px4":
+        if self.name == Autopilot.PX4:
             return 0.0, 0.0, 0.0, math.nan
         want = anticipation_m if acceptance_m is None else acceptance_m
         return 0.0, round(max(0.0, want), 2), round(pass_radius_m, 2), math.nan
@@ -150,7 +143,7 @@ class AutopilotProfile:
         if not (math.isfinite(radius_m) and radius_m > 0):
             raise ExportError(f"loiter radius must be > 0, got {radius_m}")
         sign = -1.0 if ccw else 1.0
-        if self.name != "ardupilot":
+        if self.name != Autopilot.ARDUPILOT:
             stored = math.ceil(round(radius_m * 100.0, 6)) / 100.0
             rounded = abs(stored - radius_m) > 1e-9
             return EncodedRadius(param=sign * stored, radius_m=stored, requested_m=radius_m,
@@ -194,64 +187,28 @@ class AutopilotProfile:
         y = goal.y_m + side * r * math.cos(goal.yaw_rad)
         return FinalLoiter(x_m=x, y_m=y, planned_radius_m=r, encoded=enc, ccw=ccw)
 
-    # ---------------------------------------------------------------- vehicle model
 
-    def tracking_model(
-        self,
-        *,
-        min_turn_radius_m: float,
-        cruise_speed_m_s: float,
-        l1_distance_m: float | None = None,
-        wp_radius_m: float | None = None,
-        acceptance_radius_m: float | None = None,
-        bank_limit_deg: float | None = None,
-        roll_time_constant_s: float | None = None,
-    ) -> TrackingModel:
-        """The simulated vehicle: defaults scale with the aircraft (fractions of R_min and R_min/V).
-
-        L1 = R/4, ArduPlane WP_RADIUS = 0.6 R, PX4/generic acceptance radius = L1 (PX4 switches at
-        its L1/NPFG distance), bank limit so that V²/(g tan φ) = 0.8 R, roll time constant
-        0.05 R/V.
-        """
-        r = min_turn_radius_m
-        v = cruise_speed_m_s
-        l1 = L1_PER_RADIUS * r if l1_distance_m is None else l1_distance_m
-        bank = (math.degrees(math.atan(v * v / (G_M_S2 * VEHICLE_TURN_RADIUS_PER_RADIUS * r)))
-                if bank_limit_deg is None else bank_limit_deg)
-        return TrackingModel(
-            rule=self.name,
-            speed_m_s=v,
-            l1_distance_m=l1,
-            l1_damping=L1_DAMPING,
-            wp_radius_m=WP_RADIUS_PER_RADIUS * r if wp_radius_m is None else wp_radius_m,
-            acceptance_radius_m=l1 if acceptance_radius_m is None else acceptance_radius_m,
-            bank_limit_deg=bank,
-            roll_time_constant_s=(ROLL_TIME_CONSTANT_PER_RADIUS_TIME * r / v
-                                  if roll_time_constant_s is None else roll_time_constant_s),
-        )
-
-
-PROFILES: dict[str, AutopilotProfile] = {
-    "ardupilot": AutopilotProfile(
-        name="ardupilot", firmware_type=MAV_AUTOPILOT_ARDUPILOTMEGA, has_home_item=True, max_items=655,
+PROFILES: dict[Autopilot, AutopilotProfile] = {
+    Autopilot.ARDUPILOT: AutopilotProfile(
+        name=Autopilot.ARDUPILOT, firmware_type=MAV_AUTOPILOT_ARDUPILOTMEGA, has_home_item=True, max_items=655,
         waypoint_frame=MAV_FRAME_GLOBAL_RELATIVE_ALT, hint_limit_m=float(ARDUPILOT_BYTE_MAX_M),
-        flat_map="ardupilot", description="ArduPlane (item 0 = home, 655 items incl. home)",
+        flat_map=FlatMap.ARDUPILOT, description="ArduPlane (item 0 = home, 655 items incl. home)",
     ),
-    "px4": AutopilotProfile(
-        name="px4", firmware_type=MAV_AUTOPILOT_PX4, has_home_item=False, max_items=500,
-        waypoint_frame=MAV_FRAME_GLOBAL_RELATIVE_ALT, hint_limit_m=0.0, flat_map="plane",
+    Autopilot.PX4: AutopilotProfile(
+        name=Autopilot.PX4, firmware_type=MAV_AUTOPILOT_PX4, has_home_item=False, max_items=500,
+        waypoint_frame=MAV_FRAME_GLOBAL_RELATIVE_ALT, hint_limit_m=0.0, flat_map=FlatMap.PLANE,
         description="PX4 fixed wing (no home item, 500 items)",
     ),
-    "generic": AutopilotProfile(
-        name="generic", firmware_type=MAV_AUTOPILOT_GENERIC, has_home_item=False, max_items=0,
-        waypoint_frame=MAV_FRAME_GLOBAL_RELATIVE_ALT, hint_limit_m=math.inf, flat_map="ardupilot",
+    Autopilot.GENERIC: AutopilotProfile(
+        name=Autopilot.GENERIC, firmware_type=MAV_AUTOPILOT_GENERIC, has_home_item=False, max_items=0,
+        waypoint_frame=MAV_FRAME_GLOBAL_RELATIVE_ALT, hint_limit_m=math.inf, flat_map=FlatMap.ARDUPILOT,
         description="MAVLink spec semantics (signed pass radius, acceptance radius honoured)",
     ),
 }
 
 
-def get_profile(name: str) -> AutopilotProfile:
-    """The profile called ``name`` (``ardupilot``, ``px4``, ``generic``).
+def get_profile(name: Autopilot | str) -> AutopilotProfile:
+    """The profile called ``name`` (an :class:`~gcsplan.settings.Autopilot` or its text).
 
     Raises
     ------
@@ -259,6 +216,6 @@ def get_profile(name: str) -> AutopilotProfile:
         For an unknown name.
     """
     try:
-        return PROFILES[name]
-    except KeyError:
+        return PROFILES[Autopilot(name)]
+    except (KeyError, ValueError):
         raise ExportError(f"unknown autopilot profile {name!r}; expected one of {', '.join(PROFILES)}") from None

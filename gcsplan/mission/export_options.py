@@ -38,7 +38,7 @@ LOITER_DIRECTIONS = ("auto", "cw", "ccw")
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class VehicleOptions:
-    """Overrides of the simulated autopilot; None = derived from the aircraft (profiles.py)."""
+    """Overrides of the simulated autopilot; None = derived from the aircraft (:mod:`gcsplan.mavlink.vehicle`)."""
 
     l1_distance_m: float | None = None
     wp_radius_m: float | None = None

@@ -20,7 +20,7 @@ from gcsplan import polygon_geometry as polygon
 from gcsplan.errors import MissionFileError
 from gcsplan.errors import show_value as _show
 from gcsplan.mission.export_options import ExportOptions, parse_export_options
-from gcsplan.settings import PlannerConfig
+from gcsplan.settings import PlannerConfig, PlannerMode
 
 HEADING_REFERENCES = ("true", "grid")
 
@@ -164,8 +164,6 @@ def _join(path: str, key: str) -> str:
     return f"{path}.{key}" if path else key
 
 
-
-
 TOP_KEYS = {
     "name", "description", "heading_reference", "start", "goal", "altitude_m", "aircraft",
     "safety_margin_m", "no_fly_zones", "planner", "earth_radius_m", "export",
@@ -198,7 +196,35 @@ def parse_mission(data: object, source: str) -> Mission:
     margin = rd.number(top["safety_margin_m"], "safety_margin_m", ge=0.0)
     earth = rd.number(top.get("earth_radius_m", 6_371_000.0), "earth_radius_m", ge=6.0e6, le=6.5e6)
 
-    raw_zones = top.get("no_fly_zones", [])
+    zones, polygons = _zones(rd, top.get("no_fly_zones", []))
+    config, overrides = _planner(rd, top.get("planner", {}), aircraft.min_turn_radius_m)
+
+    raw_export = top.get("export", {})
+    if raw_export is None:
+        raw_export = {}
+    export = parse_export_options(raw_export, source)
+
+    return Mission(
+        name=name,
+        source=source,
+        heading_reference=ref,
+        start=start,
+        goal=goal,
+        altitude_m=altitude_m,
+        aircraft=aircraft,
+        safety_margin_m=margin,
+        zones=tuple(zones),
+        polygons=tuple(polygons),
+        planner=config,
+        planner_overrides=tuple(sorted(overrides.items())),
+        earth_radius_m=earth,
+        description=description,
+        export=export,
+    )
+
+
+def _zones(rd: _Reader, raw_zones: object) -> tuple[list[NoFlyZone], list[NoFlyPolygon]]:
+    """The ``no_fly_zones`` list: circles and polygons, names unique across both."""
     if raw_zones is None:
         raw_zones = []
     if not isinstance(raw_zones, list):
@@ -229,8 +255,11 @@ def parse_mission(data: object, source: str) -> Mission:
                 radius_m=rd.number(zm["radius_m"], f"{p}.radius_m", gt=0.0),
             )
         )
+    return zones, polygons
 
-    raw_planner = top.get("planner", {})
+
+def _planner(rd: _Reader, raw_planner: object, min_turn_radius_m: float) -> tuple[PlannerConfig, dict[str, Any]]:
+    """The ``planner`` block: paper defaults for the aircraft, with the file's overrides checked."""
     if raw_planner is None:
         raw_planner = {}
     pm = rd.mapping(raw_planner, "planner", set(PLANNER_KEYS), set())
@@ -245,37 +274,15 @@ def parse_mission(data: object, source: str) -> Mission:
         elif kind is int:
             overrides[key] = rd.integer(v, p, ge=1)
         elif kind is str:
-            overrides[key] = rd.string(v, p, ("paper", "optimize"))
+            overrides[key] = rd.string(v, p, tuple(m.value for m in PlannerMode))
         else:
             if not isinstance(v, list) or not v:
                 raise rd.fail(p, f"must be a non-empty list of numbers, got {_show(v)}")
             overrides[key] = tuple(rd.number(x, f"{p}[{j}]", ge=-1.0, le=1.0) for j, x in enumerate(v))
-    config = PlannerConfig.for_radius(aircraft.min_turn_radius_m, **overrides)
-    for fld, value, reason in config.problems(aircraft.min_turn_radius_m):
+    config = PlannerConfig.for_radius(min_turn_radius_m, **overrides)
+    for fld, value, reason in config.problems(min_turn_radius_m):
         raise rd.fail(f"planner.{fld}", f"{reason}, got {_show(value)}")
-
-    raw_export = top.get("export", {})
-    if raw_export is None:
-        raw_export = {}
-    export = parse_export_options(raw_export, source)
-
-    return Mission(
-        name=name,
-        source=source,
-        heading_reference=ref,
-        start=start,
-        goal=goal,
-        altitude_m=altitude_m,
-        aircraft=aircraft,
-        safety_margin_m=margin,
-        zones=tuple(zones),
-        polygons=tuple(polygons),
-        planner=config,
-        planner_overrides=tuple(sorted(overrides.items())),
-        earth_radius_m=earth,
-        description=description,
-        export=export,
-    )
+    return config, overrides
 
 
 def _polygon_vertices(rd: _Reader, value: object, path: str) -> tuple[tuple[float, float], ...]:

@@ -21,18 +21,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import numpy as np
 
 from gcsplan.planner import _kernels as _k
-from gcsplan.planner import _kernels_opt as _ko
 from gcsplan.planner.lower_bound import shortest_path_around_circles
+from gcsplan.planner.problem import PlanningProblem
 from gcsplan.planner.state_space import Pose2
 from gcsplan.units import FloatArray, wrap_to_pi
-
-if TYPE_CHECKING:
-    from gcsplan.planner.search import PlanningProblem
 
 #: arc-length step of the trap scan, as a fraction of R_min
 TRAP_STEP_PER_RADIUS = 1.0 / 32.0
@@ -54,10 +50,10 @@ def trap_length(pose: Pose2, radius_m: float, zx: FloatArray, zy: FloatArray, zr
     most 1/``radius_m``) is inside one of the discs (zx, zy, zr), and the discs used; (-1, []) if
     there is none (scanned every R/32 up to pi R)."""
     used = np.zeros(zx.size, dtype=np.bool_)
-    u = _ko.trap_length(float(pose.x_m), float(pose.y_m), float(pose.yaw_rad), float(radius_m),
-                        np.ascontiguousarray(zx, dtype=np.float64), np.ascontiguousarray(zy, dtype=np.float64),
-                        np.ascontiguousarray(zr, dtype=np.float64), float(max_length_m),
-                        TRAP_STEP_PER_RADIUS * radius_m, used)
+    u = _k.trap_length(float(pose.x_m), float(pose.y_m), float(pose.yaw_rad), float(radius_m),
+                       np.ascontiguousarray(zx, dtype=np.float64), np.ascontiguousarray(zy, dtype=np.float64),
+                       np.ascontiguousarray(zr, dtype=np.float64), float(max_length_m),
+                       TRAP_STEP_PER_RADIUS * radius_m, used)
     return float(u), np.flatnonzero(used).astype(np.float64)
 
 

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from gcsplan.planner import _kernels_opt as _ko
+from gcsplan.planner import _kernels as _k
 from gcsplan.planner.spatial import ZoneGrid
 from gcsplan.units import FloatArray
 
@@ -53,7 +53,7 @@ class TangentGraph:
 
     def distances_from(self, node: int) -> tuple[FloatArray, IntArray]:
         """Shortest distances (metres, inf where unreachable) and predecessors from ``node``."""
-        return _ko.dijkstra(self.n_nodes, self.edge_u, self.edge_v, self.edge_m, int(node))
+        return _k.dijkstra(self.n_nodes, self.edge_u, self.edge_v, self.edge_m, int(node))
 
 
 def _tolerance(points: Sequence[tuple[float, float]], grid: ZoneGrid) -> float:
@@ -68,9 +68,7 @@ def build_tangent_graph(points: Sequence[tuple[float, float]], grid: ZoneGrid) -
     px = np.array([p[0] for p in points], dtype=np.float64)
     py = np.array([p[1] for p in points], dtype=np.float64)
     tol = _tolerance(points, grid)
-    nx, ny, nc, na, eu, ev, ew, cs, cn = _ko.tangent_graph(
-        px, py, grid.zx, grid.zy, grid.zr, grid.meta, grid.starts, grid.items, grid.stamp, tol
-    )
+    nx, ny, nc, na, eu, ev, ew, cs, cn = _k.tangent_graph(px, py, grid.kernel_scene(), tol)
     return TangentGraph(
         n_points=len(points), node_x_m=nx, node_y_m=ny, node_circle=nc, node_angle_rad=na,
         edge_u=eu, edge_v=ev, edge_m=ew, circle_starts=cs, circle_nodes=cn,
@@ -162,7 +160,7 @@ class GoalDistanceBound:
 
     The tangent graph of the goal is searched once (Dijkstra from the goal); a query then takes the
     direct segment when it is free, else the best tangent to a circle whose segment is free,
-    continued along that circle to the next graph node (see ``_kernels_opt.goal_bound_query``).
+    continued along that circle to the next graph node (see ``_kernels.tangent.goal_bound_query``).
     Exact for most points and never above the true distance, so it is an admissible heuristic.
     """
 
@@ -178,19 +176,13 @@ class GoalDistanceBound:
         self._ty = np.empty(n2)
         self._tc = np.empty(n2)
 
-    def kernel_args(self) -> tuple[FloatArray, FloatArray, IntArray, IntArray, float, FloatArray, FloatArray,
-                                   FloatArray, FloatArray]:
-        """(dist, node_angle, circle_starts, circle_nodes, tol, 4 scratch arrays) for the kernels."""
+    def kernel_bound(self) -> _k.GoalBound:
+        """The kernels' :class:`~gcsplan.planner._kernels.scene.GoalBound` (distances and scratch)."""
         g = self.graph
-        return (self.dist_m, g.node_angle_rad, g.circle_starts, g.circle_nodes, self.tol_m,
-                self._vals, self._tx, self._ty, self._tc)
+        return _k.GoalBound(self.dist_m, g.node_angle_rad, g.circle_starts, g.circle_nodes, self.tol_m,
+                            self._vals, self._tx, self._ty, self._tc, True)
 
     def distance_m(self, x_m: float, y_m: float) -> float:
         """The lower bound at (x_m, y_m), metres."""
-        g = self.grid
-        gr = self.graph
-        return float(_ko.goal_bound_query(
-            float(x_m), float(y_m), self.goal_xy[0], self.goal_xy[1], self.dist_m, gr.node_angle_rad,
-            gr.circle_starts, gr.circle_nodes, g.zx, g.zy, g.zr, g.meta, g.starts, g.items, g.stamp,
-            self.tol_m, self._vals, self._tx, self._ty, self._tc,
-        ))
+        return float(_k.goal_bound_query(float(x_m), float(y_m), self.goal_xy[0], self.goal_xy[1],
+                                         self.kernel_bound(), self.grid.kernel_scene()))

@@ -37,21 +37,15 @@ from dataclasses import dataclass
 import numpy as np
 
 from gcsplan.planner import _kernels as _k
-from gcsplan.planner import _kernels_opt as _ko
+from gcsplan.planner.budget import Budget as _Budget
+from gcsplan.planner.budget import Channel as _Channel
 from gcsplan.planner.dubins import WORDS, DubinsPath
-from gcsplan.planner.lower_bound import GoalDistanceBound
-from gcsplan.planner.search import (
-    PlanningProblem,
-    PlanStatus,
-    SearchProgress,
-    SearchResult,
-    SearchTrace,
-    initial_failure,
-    plan_path,
-)
+from gcsplan.planner.lower_bound import GoalDistanceBound, shortest_path_around_circles
+from gcsplan.planner.problem import PlanningProblem, PlanStatus, SearchProgress, SearchResult, SearchTrace
+from gcsplan.planner.search import chain_segments, initial_failure, lattice, plan_path
 from gcsplan.planner.spatial import ZoneGrid
 from gcsplan.planner.state_space import Pose2, Segment
-from gcsplan.settings import PlannerConfig
+from gcsplan.settings import PlannerConfig, PlannerMode
 from gcsplan.units import FloatArray
 
 #: zones are inflated by this fraction of R_min in the improvement mode's checks (0.09 m at 90 km)
@@ -102,123 +96,13 @@ class _Scene:
         padded = ZoneGrid.build(zx, zy, zr + pad, bounds, cell_m=cell, polygons=problem.packed_polygons(pad))
         return cls(problem=problem, config=config, region=region, grid=grid, padded=padded, radius_m=r)
 
-    def kernel_zones(self, padded: bool = True) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray,
-                                                          FloatArray, np.ndarray, np.ndarray, np.ndarray]:
-        """(zx, zy, zr, region, meta, starts, items, stamp) for the ``_kernels_opt`` functions."""
-        g = self.padded if padded else self.grid
-        return (g.zx, g.zy, g.zr, self.region, g.meta, g.starts, g.items, g.stamp)
-
-
-class _Channel:
-    """Stop flags and counters of one kernel call: ``progress`` (the layout of
-    :class:`SearchProgress`, its cancel slot doubling as the stop flag of the paper's kernel) and
-    ``control`` (the stop flag of the improvement mode's kernels), raised at ``end``."""
-
-    def __init__(self, end: float) -> None:
-        self.end = end
-        self.progress = np.zeros(_k.PR_SIZE)
-        self.control = np.zeros(_ko.CT_SIZE)
-
-    def stop(self) -> None:
-        self.progress[_k.PR_CANCEL] = 1.0
-        self.control[_ko.CT_STOP] = 1.0
-
-    def stopped(self) -> bool:
-        """True once the deadline passed or the caller cancelled."""
-        if time.perf_counter() >= self.end:
-            self.stop()
-        return bool(self.control[_ko.CT_STOP] != 0.0)
-
-
-class _Budget:
-    """Deadlines and cancellation for concurrent kernel calls, mirrored to the caller's progress.
-
-    A helper thread (the kernels release the GIL) raises each channel's stop flags at its deadline
-    or when the caller cancels, and copies the summed counters to the caller's progress array.
-    """
-
-    def __init__(self, user: SearchProgress | None, t0: float, total_s: float) -> None:
-        self.user = user
-        self.t0 = t0
-        self.total_s = total_s
-        self.channels: list[_Channel] = []
-        self._lock = threading.Lock()
-        self._done = threading.Event()
-        self._thread = threading.Thread(target=self._run, name="gcsplan-budget", daemon=True)
-
-    def __enter__(self) -> _Budget:
-        self._thread.start()
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self._done.set()
-        self._thread.join()
-        self._mirror()
-
-    @property
-    def cancelled(self) -> bool:
-        """True when the caller asked to stop."""
-        return self.user is not None and self.user.array[_k.PR_CANCEL] != 0.0
-
-    def channel(self, share: float) -> _Channel:
-        """A new channel whose deadline is ``share`` of the budget after the start."""
-        ch = _Channel(self.t0 + share * self.total_s)
-        with self._lock:
-            self.channels.append(ch)
-        if self.cancelled:
-            ch.stop()
-        return ch
-
-    def _mirror(self) -> None:
-        if self.user is None:
-            return
-        a = self.user.array
-        with self._lock:
-            chans = list(self.channels)
-        a[_k.PR_EXPANDED] = sum(c.progress[_k.PR_EXPANDED] for c in chans)
-        a[_k.PR_GENERATED] = sum(c.progress[_k.PR_GENERATED] for c in chans)
-        if chans:
-            a[_k.PR_OPEN] = chans[-1].progress[_k.PR_OPEN]
-            a[_k.PR_BEST_F] = chans[-1].progress[_k.PR_BEST_F]
-
-    def _run(self) -> None:
-        while not self._done.wait(0.001):
-            now = time.perf_counter()
-            cancel = self.cancelled
-            with self._lock:
-                chans = list(self.channels)
-            for c in chans:
-                if cancel or now >= c.end:
-                    c.stop()
-            self._mirror()
+    def kernel_scene(self, padded: bool = True) -> _k.Scene:
+        """The kernels' scene of the padded (default) or exact zones, in the search region."""
+        return (self.padded if padded else self.grid).kernel_scene(self.region)
 
 
 # ----------------------------------------------------------------------------------------------
 # searches
-
-
-def _chain_segments(
-    nx: FloatArray, ny: FloatArray, nyaw: FloatArray, npar: np.ndarray, nprim: np.ndarray,
-    final: int, word: int, params: FloatArray, curv: FloatArray, prim_len: float, radius: float,
-) -> list[Segment]:
-    chain = []
-    n = int(final)
-    while npar[n] >= 0:
-        chain.append(n)
-        n = int(npar[n])
-    chain.reverse()
-    segs = [
-        Segment(
-            start=Pose2(float(nx[int(npar[c])]), float(ny[int(npar[c])]), float(nyaw[int(npar[c])])),
-            curvature_1pm=float(curv[nprim[c]]), length_m=prim_len, source="search",
-        )
-        for c in chain
-    ]
-    last = Pose2(float(nx[final]), float(ny[final]), float(nyaw[final]))
-    dpath = DubinsPath(last, WORDS[int(word)], (params[0] * radius, params[1] * radius, params[2] * radius),
-                       radius)
-    segs.extend(dpath.segments("dubins"))
-    return segs
 
 
 @dataclass
@@ -283,24 +167,15 @@ def _anytime_search(scene: _Scene, channel: _Channel, run: _Run, bound: GoalDist
     p = scene.problem
     c = scene.config
     r = scene.radius_m
-    curv = np.array(extremes_first(c.curvature_fractions), dtype=np.float64) / r
-    zx, zy, zr, region, gm, gs, gi, stamp = scene.kernel_zones()
+    lat = lattice(p, c, extremes_first(c.curvature_fractions))
     if bound is not None:
-        hd, ha, hcs, hcn, htol, hv, htx, hty, htc = bound.kernel_args()
-        use_geo = True
+        kb = bound.kernel_bound()
     else:
-        hd = ha = hv = htx = hty = htc = np.zeros(1)
-        hcs = np.zeros(len(p.zones) + 1, dtype=np.int64)
-        hcn = np.zeros(1, dtype=np.int64)
-        htol = 0.0
-        use_geo = False
-    out = _ko.anytime_search(
-        np.array(p.start, dtype=np.float64), np.array(p.goal, dtype=np.float64), r, c.primitive_length_m,
-        curv, c.cell_m, c.n_headings, region, zx, zy, zr, gm, gs, gi, stamp,
-        hd, ha, hcs, hcn, htol, hv, htx, hty, htc, use_geo,
-        anytime_weights(c.heuristic_weight), c.connect_distance_m, c.node_limit, c.g_tolerance_m,
-        channel.progress, channel.control, incumbent, MAX_SOLUTIONS,
-    )
+        z = np.zeros(1)
+        kb = _k.GoalBound(z, z, np.zeros(len(p.zones) + 1, dtype=np.int64), np.zeros(1, dtype=np.int64), 0.0,
+                          z, z, z, z, False)
+    out = _k.anytime_search(lat, scene.kernel_scene(), kb, anytime_weights(c.heuristic_weight), channel.progress,
+                            channel.control, incumbent, MAX_SOLUTIONS)
     (status, n_sol, sol_node, sol_word, sol_params, sol_cost, _sol_w,
      nx, ny, nyaw, _ng, npar, nprim, expanded, generated, open_end, _passes) = out
     run.expanded += int(expanded)
@@ -310,8 +185,8 @@ def _anytime_search(scene: _Scene, channel: _Channel, run: _Run, bound: GoalDist
     # best solutions first
     order = np.argsort(sol_cost[:n_sol])
     for i in order:
-        segs = _chain_segments(nx, ny, nyaw, npar, nprim, int(sol_node[i]), int(sol_word[i]), sol_params[i],
-                               curv, c.primitive_length_m, r)
+        segs = chain_segments(nx, ny, nyaw, npar, nprim, int(sol_node[i]), int(sol_word[i]), sol_params[i],
+                              lat.curvatures, c.primitive_length_m, r)
         run.candidates.append((segs, WORDS[int(sol_word[i])]))
 
 
@@ -328,7 +203,7 @@ def _assemble(scene: _Scene, vias: FloatArray, fixed: np.ndarray, originals: dic
               list[Segment]]) -> list[Segment] | None:
     """Segments of a via chain: kept original links, else the shortest free Dubins word, each link
     starting where the previous one really ends. None if a link cannot be built."""
-    zx, zy, zr, region, gm, gs, gi, stamp = scene.kernel_zones()
+    ks = scene.kernel_scene()
     r = scene.radius_m
     work = np.empty((6, 3))
     out: list[Segment] = []
@@ -343,8 +218,8 @@ def _assemble(scene: _Scene, vias: FloatArray, fixed: np.ndarray, originals: dic
             pose = segs[-1].end
             continue
         b = vias[k + 1]
-        wd, _ = _ko.dubins_free_best(pose.x_m, pose.y_m, pose.yaw_rad, float(b[0]), float(b[1]), float(b[2]),
-                                     r, zx, zy, zr, region, gm, gs, gi, stamp, work, math.inf)
+        wd, _ = _k.dubins_free_best(pose.x_m, pose.y_m, pose.yaw_rad, float(b[0]), float(b[1]), float(b[2]),
+                                    r, ks, work, math.inf)
         if wd < 0:
             return None
         dp = DubinsPath(pose, WORDS[int(wd)], (work[wd, 0] * r, work[wd, 1] * r, work[wd, 2] * r), r)
@@ -359,10 +234,10 @@ def _assemble(scene: _Scene, vias: FloatArray, fixed: np.ndarray, originals: dic
 def _valid(scene: _Scene, segments: list[Segment]) -> bool:
     """Every segment exactly outside the (unpadded) inflated zones and inside the region, and the
     chain ends on the goal pose."""
-    zx, zy, zr, region, gm, gs, gi, stamp = scene.kernel_zones(padded=False)
+    ks = scene.kernel_scene(padded=False)
     for s in segments:
         x, y, yaw = s.start
-        if not _k.seg_free_grid(x, y, yaw, s.curvature_1pm, s.length_m, zx, zy, zr, region, gm, gs, gi, stamp):
+        if not _k.seg_free(x, y, yaw, s.curvature_1pm, s.length_m, ks):
             return False
     end = segments[-1].end
     g = scene.problem.goal
@@ -373,21 +248,17 @@ def _valid(scene: _Scene, segments: list[Segment]) -> bool:
 
 def _refine(scene: _Scene, vias: FloatArray, fixed_len: FloatArray, channel: _Channel,
             max_evals: int) -> tuple[FloatArray, float, np.ndarray]:
-    zx, zy, zr, region, gm, gs, gi, stamp = scene.kernel_zones()
     r = scene.radius_m
-    v, total, _evals, fx = _ko.refine_vias(
-        vias, fixed_len, r, zx, zy, zr, region, gm, gs, gi, stamp, 0.25 * r, 1e-7 * r, max_evals,
-        channel.control,
-    )
+    v, total, _evals, fx = _k.refine_vias(vias, fixed_len, r, scene.kernel_scene(), 0.25 * r, 1e-7 * r, max_evals,
+                                          channel.control)
     return v, float(total), fx
 
 
 def _midpoints(scene: _Scene, vias: FloatArray, fixed_len: FloatArray) -> tuple[FloatArray, FloatArray]:
     """The chain with one more via in the middle of every long Dubins link (same total length: a
     piece of a shortest Dubins path is the shortest Dubins path between its ends)."""
-    zx, zy, zr, region, gm, gs, gi, stamp = scene.kernel_zones()
     r = scene.radius_m
-    words, params, lens = _ko.chain_words(vias, r, zx, zy, zr, region, gm, gs, gi, stamp)
+    words, params, lens = _k.chain_words(vias, r, scene.kernel_scene())
     rows: list[FloatArray] = [vias[0]]
     flen: list[float] = []
     for k in range(vias.shape[0] - 1):
@@ -416,9 +287,9 @@ def post_optimize(scene: _Scene, segments: list[Segment], channel: _Channel, ins
     """A path no longer than ``segments``, from the same start to the same goal pose.
 
     The junctions of the input (the ends of its segments) become via poses;
-    :func:`_kernels_opt.shortcut_dp` keeps the shortest chain of exact free Dubins shortcuts between
+    :func:`_kernels.shortcut.shortcut_dp` keeps the shortest chain of exact free Dubins shortcuts between
     them (a shortest Dubins path is never longer than the piece of path it replaces),
-    :func:`_kernels_opt.refine_vias` then moves, turns and deletes the remaining vias (pattern
+    :func:`_kernels.shortcut.refine_vias` then moves, turns and deletes the remaining vias (pattern
     search), and new vias are inserted in the middle of long links for another round. The input is
     returned unchanged unless something strictly shorter and exactly clear is found.
     """
@@ -430,9 +301,8 @@ def post_optimize(scene: _Scene, segments: list[Segment], channel: _Channel, ins
     orig_len = np.array([sum(s.length_m for s in lk) for lk in links], dtype=np.float64)
     # original links by their start pose (vias next to a kept original link never move)
     originals = {(float(poses[i, 0]), float(poses[i, 1]), float(poses[i, 2])): links[i] for i in range(len(links))}
-    zx, zy, zr, region, gm, gs, gi, stamp = scene.kernel_zones()
     r = scene.radius_m
-    idx, kinds, _total = _ko.shortcut_dp(poses, orig_len, r, zx, zy, zr, region, gm, gs, gi, stamp, 1_000_000)
+    idx, kinds, _total = _k.shortcut_dp(poses, orig_len, r, scene.kernel_scene(), 1_000_000)
     vias = poses[idx]
     fixed_len = np.array([orig_len[idx[k]] if kinds[k] < 0 else math.nan for k in range(kinds.size)])
     best = _assemble(scene, vias, ~np.isnan(fixed_len), originals)
@@ -465,8 +335,6 @@ def _seed_from_lower_bound(scene: _Scene, bound: GoalDistanceBound | None) -> li
     if bound is None:
         return None
     p = scene.problem
-    from gcsplan.planner.lower_bound import shortest_path_around_circles
-
     zx, zy, zr = scene.grid.zx, scene.grid.zy, scene.grid.zr
     path = shortest_path_around_circles(p.start[:2], p.goal[:2], np.c_[zx, zy], zr, grid=scene.grid)
     if not path.reachable:
@@ -594,13 +462,13 @@ def _failure(run: _Run, cancelled: bool, config: PlannerConfig) -> tuple[PlanSta
     if cancelled:
         return PlanStatus.CANCELLED, f"the search was stopped after {run.expanded} expansions"
     stopped = run.paper_status in (None, PlanStatus.CANCELLED) or run.anytime_status in (
-        None, _ko.AS_STOPPED, _ko.AS_CANCELLED)
+        None, _k.AS_STOPPED, _k.AS_CANCELLED)
     if stopped:
         return PlanStatus.TIME_LIMIT, (
             f"no path found within planner.time_budget_s = {config.time_budget_s:g} s ({run.expanded} "
             f"expansions); raise the budget, or the scene may have no solution"
         )
-    if run.paper_status is PlanStatus.NODE_LIMIT or run.anytime_status == _ko.AS_NODE_LIMIT:
+    if run.paper_status is PlanStatus.NODE_LIMIT or run.anytime_status == _k.AS_NODE_LIMIT:
         return PlanStatus.NODE_LIMIT, (
             f"node limit reached: planner.node_limit = {config.node_limit} nodes generated without a "
             f"collision-free Dubins connection"
@@ -628,7 +496,7 @@ def warm_up() -> None:
              CircleZone(name="b", x_m=700.0, y_m=-40.0, radius_m=50.0))
     prob = PlanningProblem(start=Pose2(0.0, 0.0, 0.0), goal=Pose2(1100.0, 0.0, 0.0), zones=zones, margin_m=5.0,
                            min_turn_radius_m=100.0)
-    cfg = PlannerConfig.for_radius(100.0, mode="optimize", time_budget_s=60.0)
+    cfg = PlannerConfig.for_radius(100.0, mode=PlannerMode.OPTIMIZE, time_budget_s=60.0)
     _warm = True
     plan_optimized(prob, cfg)
     initial_failure(dataclasses.replace(prob, start=Pose2(300.0, 30.0, 0.0)), cfg)

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from gcsplan.planner import _kernels_poly as _kp
+from gcsplan.planner import _kernels as _k
 from gcsplan.units import FloatArray
 from gcsplan.zones import PolygonZone
 
@@ -27,7 +27,7 @@ def ccw_vertices(vertices_m: Sequence[tuple[float, float]]) -> tuple[tuple[float
 
 @dataclass(frozen=True, slots=True)
 class PackedPolygons:
-    """Flat edge arrays (CSR by polygon) for :mod:`gcsplan.planner._kernels_poly`."""
+    """Flat edge arrays (CSR by polygon) for :mod:`gcsplan.planner._kernels.polygon`."""
 
     ex0: FloatArray
     ey0: FloatArray
@@ -62,7 +62,7 @@ class PackedPolygons:
                    np.array(start, dtype=np.int64), len(polygons), float(margin_m), box.reshape(-1))
 
     def meta_tail(self) -> FloatArray:
-        """The floats appended to a zone grid's meta array (layout in ``_kernels_poly.grid_poly_free``);
+        """The floats appended to a zone grid's meta array (layout in ``_kernels.polygon.grid_poly_free``);
         empty without polygons, so a circle-only grid is unchanged."""
         if self.count == 0:
             return np.zeros(0)
@@ -79,25 +79,23 @@ class PackedPolygons:
         """Index of a polygon the point is inside of or within the margin of, else -1."""
         if self.count == 0:
             return -1
-        return int(_kp.point_is_free_poly(x_m, y_m, self.ex0, self.ey0, self.ex1, self.ey1, self.start, self.count,
-                                          self.margin_m))
+        return int(_k.point_is_free_poly(x_m, y_m, self.ex0, self.ey0, self.ex1, self.ey1, self.start, self.count,
+                                         self.margin_m))
 
     def boundary_distance(self, index: int, x_m: float, y_m: float) -> float:
         """Distance from a point to polygon ``index``'s boundary."""
         lo, hi = int(self.start[index]), int(self.start[index + 1])
-        return min(_kp.point_edge_distance(x_m, y_m, float(self.ex0[i]), float(self.ey0[i]), float(self.ex1[i]),
-                                           float(self.ey1[i])) for i in range(lo, hi))
+        return min(_k.point_edge_distance(x_m, y_m, float(self.ex0[i]), float(self.ey0[i]), float(self.ex1[i]),
+                                          float(self.ey1[i])) for i in range(lo, hi))
 
     def segment_is_free(self, x_m: float, y_m: float, yaw_rad: float, curvature_1pm: float, length_m: float
                         ) -> bool:
         """The compiled test for one segment (bounding box from its end points and arc extremes)."""
         if self.count == 0:
             return True
-        from gcsplan.planner._kernels import segment_bbox
-
-        bx0, bx1, by0, by1 = segment_bbox(x_m, y_m, yaw_rad, curvature_1pm, length_m)
-        return bool(_kp.segment_is_free_poly(x_m, y_m, yaw_rad, curvature_1pm, length_m, *self.kernel_args(),
-                                             bx0, bx1, by0, by1))
+        bx0, bx1, by0, by1 = _k.segment_bbox(x_m, y_m, yaw_rad, curvature_1pm, length_m)
+        return bool(_k.segment_is_free_poly(x_m, y_m, yaw_rad, curvature_1pm, length_m, *self.kernel_args(),
+                                            bx0, bx1, by0, by1))
 
 
 def empty_packed() -> PackedPolygons:

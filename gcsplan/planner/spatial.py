@@ -2,7 +2,7 @@
 
 Built once per problem; the compiled kernels take its arrays (CSR lists per cell) and test only the
 zones listed in the cells a segment can touch, so a check costs about the same with 5 zones or 500.
-The answers are identical to a loop over every zone (see :mod:`gcsplan.planner._kernels_opt`).
+The answers are identical to a loop over every zone (see :mod:`gcsplan.planner._kernels.collision`).
 """
 
 from __future__ import annotations
@@ -21,6 +21,8 @@ IntArray = npt.NDArray[np.int64]
 
 #: at most this many cells, whatever the scene
 MAX_CELLS = 262_144
+
+_UNBOUNDED = np.array([-math.inf, math.inf, -math.inf, math.inf])
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -77,8 +79,14 @@ class ZoneGrid:
         return cls(zx=zx, zy=zy, zr=zr, meta=meta, starts=starts, items=items, stamp=stamp)
 
     def kernel_index(self) -> tuple[FloatArray, IntArray, IntArray, IntArray]:
-        """``(meta, starts, items, stamp)``, the index arguments of the kernels."""
+        """``(meta, starts, items, stamp)``, the index arguments of the kernels that take arrays one by one."""
         return (self.meta, self.starts, self.items, self.stamp)
+
+    def kernel_scene(self, region: FloatArray | None = None) -> _k.Scene:
+        """The kernels' :class:`~gcsplan.planner._kernels.scene.Scene` of these circles in ``region``
+        ([xmin, xmax, ymin, ymax]; unbounded by default, for the kernels that do not test it)."""
+        reg = _UNBOUNDED if region is None else np.ascontiguousarray(region, dtype=np.float64)
+        return _k.Scene(self.zx, self.zy, self.zr, reg, self.meta, self.starts, self.items, self.stamp)
 
     @property
     def n_zones(self) -> int:

@@ -14,13 +14,13 @@ import json
 import math
 import os
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from gcsplan.export.atomic import write_atomic
 from gcsplan.export.trajectory_json import trajectory_document
 from gcsplan.result import PlanResult
+from gcsplan.units import LengthScale, length_scale
 
 __all__ = [
     "FIGURE_CAPTIONS",
@@ -32,9 +32,6 @@ __all__ = [
     "write_report",
 ]
 
-#: aircraft whose minimum turn radius is at least this are shown in kilometres (else metres)
-KM_THRESHOLD_M = 10_000.0
-
 #: captions of the figures drawn by :mod:`gcsplan.report.figures`, by file stem
 FIGURE_CAPTIONS: dict[str, str] = {
     "fig1_trajectory_local": "Figure 1: trajectory in the local east/north frame",
@@ -43,63 +40,6 @@ FIGURE_CAPTIONS: dict[str, str] = {
     "fig4_heading_curvature": "Figure 4: heading and normalised curvature along the track",
     "fig5_search": "Figure 5: the A* search (expanded nodes, costs and OPEN size)",
 }
-
-
-@dataclass(frozen=True, slots=True)
-class LengthScale:
-    """How lengths are displayed: ``unit`` (``"km"`` or ``"m"``) and ``factor_m`` metres per unit.
-
-    Examples
-    --------
-    >>> s = length_scale(90_000.0)
-    >>> s.unit, s.fmt(565_663.2)
-    ('km', '565.663 km')
-    >>> length_scale(150.0).fmt(1234.56)
-    '1234.6 m'
-    """
-
-    unit: str
-    factor_m: float
-    digits: int
-
-    def to_unit(self, value_m: float) -> float:
-        """A length in metres expressed in :attr:`unit`."""
-        return value_m / self.factor_m
-
-    def fmt(self, value_m: float | None, digits: int | None = None) -> str:
-        """A length in metres as text in :attr:`unit`, e.g. ``"5.056 km"``; ``"n/a"`` for None or inf."""
-        if value_m is None or not math.isfinite(value_m):
-            return "n/a"
-        d = self.digits if digits is None else digits
-        return f"{value_m / self.factor_m:.{d}f} {self.unit}"
-
-    def fmt_vs(self, value_m: float | None, reference_m: float) -> str:
-        """Like :meth:`fmt`, with extra digits until the text differs from ``reference_m``'s.
-
-        A clearance of 50.0004 m against a 50 m margin reads ``"50.0004 m"``, not ``"50.0 m"``.
-
-        >>> length_scale(150.0).fmt_vs(50.0004, 50.0)
-        '50.0004 m'
-        """
-        if value_m is None or not (math.isfinite(value_m) and math.isfinite(reference_m)):
-            return self.fmt(value_m)
-        for d in range(self.digits, self.digits + 7):
-            if round(value_m / self.factor_m, d) != round(reference_m / self.factor_m, d):
-                return self.fmt(value_m, d)
-        return self.fmt(value_m, self.digits + 6)
-
-
-def length_scale(min_turn_radius_m: float) -> LengthScale:
-    """The display scale for an aircraft: km when ``min_turn_radius_m`` >= 10 km, else metres.
-
-    Parameters
-    ----------
-    min_turn_radius_m : float
-        Minimum turn radius of the aircraft in metres, > 0.
-    """
-    if min_turn_radius_m >= KM_THRESHOLD_M:
-        return LengthScale("km", 1000.0, 3)
-    return LengthScale("m", 1.0, 1)
 
 
 # --- value formatting -------------------------------------------------------------------------

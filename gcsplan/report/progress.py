@@ -32,8 +32,8 @@ import time
 from collections.abc import Callable, Iterator
 from typing import TextIO, TypeVar
 
-from gcsplan.planner.search import SearchProgress
-from gcsplan.report.markdown import LengthScale
+from gcsplan.planner.problem import SearchProgress
+from gcsplan.units import LengthScale
 
 __all__ = [
     "ProgressLine",

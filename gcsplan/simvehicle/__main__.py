@@ -2,6 +2,6 @@
 
 import sys
 
-from gcsplan.simvehicle.vehicle import main
+from gcsplan.simvehicle.cli import main
 
 sys.exit(main())

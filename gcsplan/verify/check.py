@@ -15,18 +15,12 @@ import numpy as np
 
 from gcsplan import polygon_geometry as _poly
 from gcsplan.trajectory import Trajectory
-from gcsplan.units import FloatArray
+from gcsplan.units import FloatArray, wrap_to_pi
 from gcsplan.zones import CircleZone, PolygonZone
 
 POSITION_TOL_M = 1e-3
 YAW_TOL_RAD = 1e-6
 CURVATURE_REL_TOL = 1e-9
-
-
-
-
-
-
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -49,10 +43,6 @@ class VerificationReport:
     goal_position_error_m: float = 0.0
     goal_yaw_error_rad: float = 0.0
     sampled_min_clearance_m: float = math.inf
-
-
-def _wrap(a: float) -> float:
-    return (a + math.pi) % (2 * math.pi) - math.pi
 
 
 def _end(x: float, y: float, yaw: float, k: float, length: float) -> tuple[float, float, float]:
@@ -97,6 +87,116 @@ def _closest(x: float, y: float, yaw: float, k: float, length: float, cx: FloatA
 _OCTANTS = ("N", "NE", "E", "SE", "S", "SW", "W", "NW")
 
 
+def _octant(east_m: float, north_m: float) -> str:
+    """The compass octant ("N", "NE", ...) of a direction given by its east and north components."""
+    ang = math.degrees(math.atan2(east_m, north_m)) % 360.0
+    return _OCTANTS[int(((ang + 22.5) % 360.0) // 45.0)]
+
+
+@dataclass(slots=True)
+class _Continuity:
+    """Gaps between consecutive segments, the largest curvature and the pose the path ends in."""
+
+    max_gap_m: float = 0.0
+    max_yaw_gap_rad: float = 0.0
+    max_abs_curvature_1pm: float = 0.0
+    end: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+
+def _continuity(trajectory: Trajectory, min_turn_radius_m: float, pos_tol: float, problems: list[str]
+                ) -> _Continuity:
+    """Continuity and curvature, recomputed with the chord formula."""
+    segs = trajectory.segments
+    out = _Continuity()
+    klim = 1.0 / min_turn_radius_m
+    yaw_run = segs[0].start.yaw_rad
+    px, py, pyaw = segs[0].start
+    for i, sg in enumerate(segs):
+        x, y, yaw = sg.start
+        k = sg.curvature_1pm
+        out.max_abs_curvature_1pm = max(out.max_abs_curvature_1pm, abs(k))
+        if abs(k) > klim * (1.0 + CURVATURE_REL_TOL):
+            problems.append(f"segment {i}: |curvature| {abs(k):.6g} 1/m exceeds 1/R_min = {klim:.6g} 1/m")
+        if not sg.length_m > 0:
+            problems.append(f"segment {i}: length_m {sg.length_m} is not > 0")
+        if i:
+            gap = math.hypot(x - px, y - py)
+            ygap = abs(wrap_to_pi(yaw - pyaw))
+            out.max_gap_m = max(out.max_gap_m, gap)
+            out.max_yaw_gap_rad = max(out.max_yaw_gap_rad, ygap)
+            if gap > pos_tol:
+                problems.append(f"segment {i}: starts {gap:.6g} m from the end of segment {i - 1}")
+            if ygap > YAW_TOL_RAD:
+                problems.append(f"segment {i}: yaw jumps by {math.degrees(ygap):.6g} deg")
+        px, py, pyaw = _end(x, y, yaw, k, sg.length_m)
+        yaw_run = pyaw
+    out.end = (px, py, yaw_run)
+    return out
+
+
+@dataclass(slots=True)
+class _Clearances:
+    """Per zone (circles, then polygons, by name): the least clearance, where, and on which side."""
+
+    zone_min: dict[str, float]
+    zone_at: dict[str, float]
+    sides: dict[str, str]
+
+
+def _circle_clearances(trajectory: Trajectory, zones: Sequence[CircleZone], cx: FloatArray, cy: FloatArray,
+                       rr: FloatArray) -> _Clearances:
+    """Exact clearance of the path to each circle, from the closed-form closest points."""
+    names = [z.name for z in zones]
+    best = np.full(len(zones), math.inf)
+    best_at = np.zeros(len(zones))
+    best_xy = np.zeros((len(zones), 2))
+    s_base = 0.0
+    for sg in trajectory.segments:
+        if len(zones) == 0:
+            break
+        x, y, yaw = sg.start
+        d, s = _closest(x, y, yaw, sg.curvature_1pm, sg.length_m, cx, cy)
+        clr = d - rr
+        better = clr < best
+        if better.any():
+            best[better] = clr[better]
+            best_at[better] = s_base + s[better]
+        s_base += sg.length_m
+    out = _Clearances(zone_min={n: float(v) for n, v in zip(names, best, strict=True)},
+                      zone_at={n: float(v) for n, v in zip(names, best_at, strict=True)}, sides={})
+    if len(zones):
+        pts = trajectory.sample_at(best_at)
+        best_xy = pts[:, 1:3]
+    for i, n in enumerate(names):
+        out.sides[n] = _octant(best_xy[i, 0] - cx[i], best_xy[i, 1] - cy[i])
+    return out
+
+
+def _polygon_clearances(trajectory: Trajectory, polygons: Sequence[PolygonZone], pverts: Sequence[FloatArray],
+                        samples: FloatArray, out: _Clearances) -> None:
+    """Exact boundary distance of the path to each polygon (containment makes it negative), into ``out``."""
+    for p, verts in zip(polygons, pverts, strict=True):
+        pbest, pat = math.inf, 0.0
+        s_base = 0.0
+        for sg in trajectory.segments:
+            x, y, yaw = sg.start
+            pd, ps = _poly.segment_polygon_clearance(x, y, yaw, sg.curvature_1pm, sg.length_m, verts)
+            if pd < pbest:
+                pbest, pat = pd, s_base + ps
+            s_base += sg.length_m
+        if pbest <= 0.0:
+            # the path meets or enters the polygon: report how deep it goes (dense samples)
+            sd = _poly.point_signed_distance(verts, samples[:, 1], samples[:, 2])
+            k = int(np.argmin(sd))
+            if float(sd[k]) < pbest:
+                pbest, pat = float(sd[k]), float(samples[k, 0])
+        out.zone_min[p.name] = pbest
+        out.zone_at[p.name] = pat
+        q = trajectory.sample_at(np.array([pat]))[0]
+        _, near = _poly.point_boundary_distance(verts, np.array([q[1]]), np.array([q[2]]))
+        out.sides[p.name] = _octant(q[1] - near[0, 0], q[2] - near[0, 1])
+
+
 def verify_trajectory(
     trajectory: Trajectory,
     *,
@@ -129,39 +229,14 @@ def verify_trajectory(
     segs = trajectory.segments
     scale = max(1.0, max(abs(v) for v in (*start[:2], *goal[:2])))
     pos_tol = POSITION_TOL_M * max(1.0, scale / 1e5)
-
-    # continuity and curvature, recomputed with the chord formula
-    max_gap = 0.0
-    max_yaw_gap = 0.0
-    kmax = 0.0
-    klim = 1.0 / min_turn_radius_m
-    yaw_run = segs[0].start.yaw_rad
-    px, py, pyaw = segs[0].start
-    for i, sg in enumerate(segs):
-        x, y, yaw = sg.start
-        k = sg.curvature_1pm
-        kmax = max(kmax, abs(k))
-        if abs(k) > klim * (1.0 + CURVATURE_REL_TOL):
-            problems.append(f"segment {i}: |curvature| {abs(k):.6g} 1/m exceeds 1/R_min = {klim:.6g} 1/m")
-        if not sg.length_m > 0:
-            problems.append(f"segment {i}: length_m {sg.length_m} is not > 0")
-        if i:
-            gap = math.hypot(x - px, y - py)
-            ygap = abs(_wrap(yaw - pyaw))
-            max_gap = max(max_gap, gap)
-            max_yaw_gap = max(max_yaw_gap, ygap)
-            if gap > pos_tol:
-                problems.append(f"segment {i}: starts {gap:.6g} m from the end of segment {i - 1}")
-            if ygap > YAW_TOL_RAD:
-                problems.append(f"segment {i}: yaw jumps by {math.degrees(ygap):.6g} deg")
-        px, py, pyaw = _end(x, y, yaw, k, sg.length_m)
-        yaw_run = pyaw
+    cont = _continuity(trajectory, min_turn_radius_m, pos_tol, problems)
+    px, py, yaw_run = cont.end
 
     s0 = segs[0].start
     e_start = math.hypot(s0.x_m - start[0], s0.y_m - start[1])
-    y_start = abs(_wrap(s0.yaw_rad - start[2]))
+    y_start = abs(wrap_to_pi(s0.yaw_rad - start[2]))
     e_goal = math.hypot(px - goal[0], py - goal[1])
-    y_goal = abs(_wrap(yaw_run - goal[2]))
+    y_goal = abs(wrap_to_pi(yaw_run - goal[2]))
     if e_start > pos_tol or y_start > YAW_TOL_RAD:
         problems.append(f"start pose missed by {e_start:.6g} m / {math.degrees(y_start):.6g} deg")
     if e_goal > pos_tol or y_goal > YAW_TOL_RAD:
@@ -172,55 +247,12 @@ def verify_trajectory(
     cx = np.array([z.x_m for z in zones], dtype=np.float64)
     cy = np.array([z.y_m for z in zones], dtype=np.float64)
     rr = np.array([z.radius_m for z in zones], dtype=np.float64)
-    best = np.full(len(zones), math.inf)
-    best_at = np.zeros(len(zones))
-    best_xy = np.zeros((len(zones), 2))
-    s_base = 0.0
-    for sg in segs:
-        if len(zones) == 0:
-            break
-        x, y, yaw = sg.start
-        d, s = _closest(x, y, yaw, sg.curvature_1pm, sg.length_m, cx, cy)
-        clr = d - rr
-        better = clr < best
-        if better.any():
-            best[better] = clr[better]
-            best_at[better] = s_base + s[better]
-        s_base += sg.length_m
-    zone_min = {n: float(v) for n, v in zip(names, best, strict=True)}
-    zone_at = {n: float(v) for n, v in zip(names, best_at, strict=True)}
-    if len(zones):
-        pts = trajectory.sample_at(best_at)
-        best_xy = pts[:, 1:3]
-    sides = {}
-    for i, n in enumerate(names):
-        ang = math.degrees(math.atan2(best_xy[i, 0] - cx[i], best_xy[i, 1] - cy[i])) % 360.0
-        sides[n] = _OCTANTS[int(((ang + 22.5) % 360.0) // 45.0)]
-    # polygons: exact boundary distance per segment; containment makes it negative
+    clear = _circle_clearances(trajectory, zones, cx, cy, rr)
     step = sample_step_m if sample_step_m is not None else min_turn_radius_m / 200.0
     samples = trajectory.sample(step)
     pverts = [_poly.counter_clockwise(_poly.as_vertices(p.vertices_m)) for p in polygons]
-    for p, verts in zip(polygons, pverts, strict=True):
-        pbest, pat = math.inf, 0.0
-        s_base = 0.0
-        for sg in segs:
-            x, y, yaw = sg.start
-            pd, ps = _poly.segment_polygon_clearance(x, y, yaw, sg.curvature_1pm, sg.length_m, verts)
-            if pd < pbest:
-                pbest, pat = pd, s_base + ps
-            s_base += sg.length_m
-        if pbest <= 0.0:
-            # the path meets or enters the polygon: report how deep it goes (dense samples)
-            sd = _poly.point_signed_distance(verts, samples[:, 1], samples[:, 2])
-            k = int(np.argmin(sd))
-            if float(sd[k]) < pbest:
-                pbest, pat = float(sd[k]), float(samples[k, 0])
-        zone_min[p.name] = pbest
-        zone_at[p.name] = pat
-        q = trajectory.sample_at(np.array([pat]))[0]
-        _, near = _poly.point_boundary_distance(verts, np.array([q[1]]), np.array([q[2]]))
-        ang = math.degrees(math.atan2(q[1] - near[0, 0], q[2] - near[0, 1])) % 360.0
-        sides[p.name] = _OCTANTS[int(((ang + 22.5) % 360.0) // 45.0)]
+    _polygon_clearances(trajectory, polygons, pverts, samples, clear)
+    zone_min, zone_at = clear.zone_min, clear.zone_at
     all_names = [*names, *(p.name for p in polygons)]
     if all_names:
         min_zone = min(all_names, key=lambda n: zone_min[n])
@@ -259,10 +291,10 @@ def verify_trajectory(
         min_clearance_zone=min_zone,
         zone_min_clearance_m=zone_min,
         zone_min_clearance_at_m=zone_at,
-        zone_pass_side=sides,
-        max_abs_curvature_1pm=kmax,
-        max_position_gap_m=max_gap,
-        max_yaw_gap_rad=max_yaw_gap,
+        zone_pass_side=clear.sides,
+        max_abs_curvature_1pm=cont.max_abs_curvature_1pm,
+        max_position_gap_m=cont.max_gap_m,
+        max_yaw_gap_rad=cont.max_yaw_gap_rad,
         start_position_error_m=e_start,
         start_yaw_error_rad=y_start,
         goal_position_error_m=e_goal,

@@ -1,4 +1,4 @@
-"""Compiled kernels for polygonal no-fly zones (numba, nopython): exact segment/edge distances.
+"""Kernels for polygonal no-fly zones (numba, nopython): exact segment/edge distances.
 
 Pure functions on floats and arrays. Polygons are passed as flat edge arrays ``ex0, ey0, ex1, ey1``
 (edge i from (ex0[i], ey0[i]) to (ex1[i], ey1[i])), grouped by polygon in CSR form: the edges of
@@ -21,12 +21,10 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
 
-TWO_PI = 2.0 * math.pi
-
-jit = numba.njit(cache=True, fastmath=False, nogil=True)
+from gcsplan.planner._kernels._cache import jit
+from gcsplan.planner._kernels.geometry import TWO_PI
 
 
 @jit
@@ -137,6 +135,16 @@ def point_in_polygon(px: float, py: float, ex0: np.ndarray, ey0: np.ndarray, ex1
 
 
 @jit
+def _arc_frame(x: float, y: float, yaw: float, k: float, length: float
+               ) -> tuple[float, float, float, float, float, float]:
+    """Centre, radius, direction (+1 left, -1 right), start angle and sweep of an arc (k != 0)."""
+    r = 1.0 / k
+    cx = x - r * math.sin(yaw)
+    cy = y + r * math.cos(yaw)
+    return cx, cy, abs(r), (1.0 if k > 0.0 else -1.0), math.atan2(y - cy, x - cx), abs(k) * length
+
+
+@jit
 def segment_polygon_distance(x: float, y: float, yaw: float, k: float, length: float,
                              ex0: np.ndarray, ey0: np.ndarray, ex1: np.ndarray, ey1: np.ndarray,
                              e_lo: int, e_hi: int) -> float:
@@ -148,13 +156,7 @@ def segment_polygon_distance(x: float, y: float, yaw: float, k: float, length: f
         for i in range(e_lo, e_hi):
             d = min(d, line_edge_distance(x, y, bx, by, ex0[i], ey0[i], ex1[i], ey1[i]))
         return d
-    r = 1.0 / k
-    cx = x - r * math.sin(yaw)
-    cy = y + r * math.cos(yaw)
-    rad = abs(r)
-    side = 1.0 if k > 0.0 else -1.0
-    a0 = math.atan2(y - cy, x - cx)
-    sweep = abs(k) * length
+    cx, cy, rad, side, a0, sweep = _arc_frame(x, y, yaw, k, length)
     for i in range(e_lo, e_hi):
         d = min(d, arc_edge_distance(cx, cy, rad, a0, side, sweep, ex0[i], ey0[i], ex1[i], ey1[i]))
     return d
@@ -171,13 +173,7 @@ def segment_is_free_poly(
     boundary and does not lie inside one. (bx0, bx1, by0, by1) is the segment's bounding box; a
     polygon whose margin-grown box misses it is skipped, and so is each edge whose grown box does."""
     if abs(k) >= 1e-12:
-        r = 1.0 / k
-        cx = x - r * math.sin(yaw)
-        cy = y + r * math.cos(yaw)
-        rad = abs(r)
-        side = 1.0 if k > 0.0 else -1.0
-        a0 = math.atan2(y - cy, x - cx)
-        sweep = abs(k) * length
+        cx, cy, rad, side, a0, sweep = _arc_frame(x, y, yaw, k, length)
     else:
         cx = 0.0
         cy = 0.0

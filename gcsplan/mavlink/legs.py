@@ -1,0 +1,194 @@
+"""Geometry of legs and segments shared by the resampler and the as-flown checks.
+
+Exact distances in the local plane: points to a segment (line or arc), a straight leg to circles and
+polygons, points to every zone; the merged segment list both sides measure against; and the
+distance between ArduPilot's flat-map straight leg and the local-plane chord (formats.md §5.1).
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+from gcsplan import polygon_geometry as _poly
+from gcsplan.geo import LocalFrame
+from gcsplan.planner.state_space import STRAIGHT_EPS_1PM, Segment
+from gcsplan.units import FloatArray
+from gcsplan.zones import CircleZone, PolygonZone
+
+#: relative curvature difference below which consecutive segments are merged
+MERGE_REL_TOL = 1e-9
+#: metres per 1e-7 degree in ArduPilot's Location::get_distance_NE (LOCATION_SCALING_FACTOR)
+ARDUPILOT_SCALING_M_PER_E7 = 0.011131884502145034
+
+
+class FlatMap(enum.StrEnum):
+    """Where an autopilot's straight leg runs: ArduPilot's flat-earth N/E map or the local plane (PX4)."""
+
+    ARDUPILOT = "ardupilot"
+    PLANE = "plane"
+
+
+def merge_segments(segments: Sequence[Segment]) -> tuple[Segment, ...]:
+    """Join consecutive segments of equal curvature (the search emits many equal primitives).
+
+    The merged segment keeps the first one's start pose and ``source``; its length is the sum.
+
+    >>> from gcsplan.planner.state_space import Pose2
+    >>> a = Segment(start=Pose2(0.0, 0.0, 0.0), curvature_1pm=0.0, length_m=10.0)
+    >>> b = Segment(start=Pose2(10.0, 0.0, 0.0), curvature_1pm=0.0, length_m=5.0)
+    >>> [s.length_m for s in merge_segments([a, b])]
+    [15.0]
+    """
+    out: list[Segment] = []
+    for seg in segments:
+        if out:
+            prev = out[-1]
+            k0, k1 = prev.curvature_1pm, seg.curvature_1pm
+            same = abs(k0 - k1) <= MERGE_REL_TOL * max(abs(k0), abs(k1)) or (
+                abs(k0) < STRAIGHT_EPS_1PM and abs(k1) < STRAIGHT_EPS_1PM
+            )
+            if same:
+                out[-1] = Segment(start=prev.start, curvature_1pm=prev.curvature_1pm,
+                                  length_m=prev.length_m + seg.length_m, source=prev.source)
+                continue
+        out.append(seg)
+    return tuple(out)
+
+
+def zone_arrays(zones: Sequence[CircleZone]) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Centres and radii of circular zones as three float arrays ``(x, y, radius)``."""
+    zx = np.array([z.x_m for z in zones], dtype=np.float64)
+    zy = np.array([z.y_m for z in zones], dtype=np.float64)
+    zr = np.array([z.radius_m for z in zones], dtype=np.float64)
+    return zx, zy, zr
+
+
+def polygon_vertices(polygons: Sequence[PolygonZone]) -> list[FloatArray]:
+    """Each polygon's (n, 2) vertices, counter-clockwise."""
+    return [_poly.counter_clockwise(p.array) for p in polygons]
+
+
+def arc_center(seg: Segment) -> tuple[float, float]:
+    """Centre of an arc segment's turning circle."""
+    r = 1.0 / seg.curvature_1pm
+    x, y, yaw = seg.start
+    return (x - r * math.sin(yaw), y + r * math.cos(yaw))
+
+
+def point_arc_distance(seg: Segment, px: FloatArray, py: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Exact distance from points to a segment (line or arc) and the outward-radial cosine.
+
+    Returns ``(distance, c)`` where for an arc ``c`` is the cosine between the outward radial
+    direction at the closest point and the direction from the point to that closest point,
+    i.e. ``c > 0`` means the point lies inwards (towards the centre) of the arc; for lines
+    ``c`` is 0.
+    """
+    x, y, yaw = seg.start
+    length = seg.length_m
+    if seg.is_straight:
+        ux, uy = math.cos(yaw), math.sin(yaw)
+        t = np.clip((px - x) * ux + (py - y) * uy, 0.0, length)
+        d = np.hypot(px - (x + t * ux), py - (y + t * uy))
+        return d, np.zeros_like(d)
+    k = seg.curvature_1pm
+    r = 1.0 / abs(k)
+    side = 1.0 if k > 0 else -1.0
+    cx, cy = arc_center(seg)
+    a0 = math.atan2(y - cy, x - cx)
+    ang = np.arctan2(py - cy, px - cx)
+    travel = np.mod(side * (ang - a0), 2 * math.pi)
+    sweep = abs(k) * length
+    on_arc = travel <= sweep
+    dc = np.hypot(px - cx, py - cy)
+    # ends
+    a1 = a0 + side * sweep
+    ex0, ey0 = cx + r * math.cos(a0), cy + r * math.sin(a0)
+    ex1, ey1 = cx + r * math.cos(a1), cy + r * math.sin(a1)
+    d0 = np.hypot(px - ex0, py - ey0)
+    d1 = np.hypot(px - ex1, py - ey1)
+    d_end = np.minimum(d0, d1)
+    d_arc = np.abs(dc - r)
+    use_arc = on_arc & (d_arc <= d_end)
+    dist = np.where(use_arc, d_arc, d_end)
+    # closest point and outward radial there
+    qx = np.where(use_arc, cx + r * np.cos(ang), np.where(d0 <= d1, ex0, ex1))
+    qy = np.where(use_arc, cy + r * np.sin(ang), np.where(d0 <= d1, ey0, ey1))
+    rx, ry = (qx - cx) / r, (qy - cy) / r
+    with np.errstate(invalid="ignore", divide="ignore"):
+        c = np.where(dist > 0, ((px - qx) * rx + (py - qy) * ry) / np.where(dist > 0, dist, 1.0), 0.0)
+    # c is the cosine between the outward radial and the direction to the point: flip it so that
+    # a positive value means "the point lies inwards"
+    return dist, -c
+
+
+def segment_distance(ax: float, ay: float, bx: float, by: float, px: FloatArray, py: FloatArray) -> FloatArray:
+    """Exact distance from points to the straight leg A→B (its end points included)."""
+    ux, uy = bx - ax, by - ay
+    ll = ux * ux + uy * uy
+    if ll == 0.0:
+        return np.asarray(np.hypot(px - ax, py - ay), dtype=np.float64)
+    t = np.clip(((px - ax) * ux + (py - ay) * uy) / ll, 0.0, 1.0)
+    return np.asarray(np.hypot(px - (ax + t * ux), py - (ay + t * uy)), dtype=np.float64)
+
+
+def leg_polygon_clearance(ax: float, ay: float, bx: float, by: float, vertices: FloatArray) -> float:
+    """Exact clearance of the straight leg A→B to a polygon (<= 0 when it meets or lies inside it)."""
+    d, _ = _poly.line_polygon_distance(ax, ay, bx, by, vertices)
+    if d > 0 and bool(_poly.points_inside(vertices, np.array([ax]), np.array([ay]))[0]):
+        return -d
+    return d
+
+
+def leg_clearances(ax: float, ay: float, bx: float, by: float, zx: FloatArray, zy: FloatArray, zr: FloatArray,
+                   pverts: Sequence[FloatArray]) -> FloatArray:
+    """Clearance of the straight leg A→B to each circle, then each polygon (exact)."""
+    return np.concatenate([
+        segment_distance(ax, ay, bx, by, zx, zy) - zr,
+        np.array([leg_polygon_clearance(ax, ay, bx, by, v) for v in pverts], dtype=np.float64),
+    ])
+
+
+def point_clearances(px: FloatArray, py: FloatArray, zx: FloatArray, zy: FloatArray, zr: FloatArray,
+                     pverts: Sequence[FloatArray]) -> FloatArray:
+    """(N, Z + P) clearance of points to each circle, then each polygon (negative inside)."""
+    cols = [np.hypot(px[:, None] - zx[None, :], py[:, None] - zy[None, :]) - zr[None, :]]
+    cols += [_poly.point_signed_distance(v, px, py)[:, None] for v in pverts]
+    return np.concatenate(cols, axis=1)
+
+
+def point_clearances_m(px: FloatArray, py: FloatArray, zones: Sequence[CircleZone],
+                       polygons: Sequence[PolygonZone] = ()) -> FloatArray:
+    """(N, Z + P) clearance of points to each zone, then each polygon (negative inside)."""
+    return point_clearances(px, py, *zone_arrays(zones), polygon_vertices(polygons))
+
+
+def flat_map_leg_deviation_m(
+    frame: LocalFrame, ax_m: float, ay_m: float, bx_m: float, by_m: float, *, n: int = 33
+) -> float:
+    """Largest distance between ArduPilot's flat-map straight leg A→B and the local-plane chord.
+
+    ArduPilot tracks the set of points P with ``get_distance_NE(A, P) ∥ get_distance_NE(A, B)``,
+    where ``get_distance_NE`` scales longitude differences by ``cos`` of the mean latitude of its
+    two arguments (``Location::get_distance_NE``). The leg is sampled at ``n`` points.
+    """
+    lat, lon = frame.to_geodetic(np.array([ax_m, bx_m]), np.array([ay_m, by_m]))
+    lat_a, lat_b = float(lat[0]), float(lat[1])
+    lon_a, lon_b = float(lon[0]), float(lon[1])
+    dlon = (lon_b - lon_a + 180.0) % 360.0 - 180.0
+    t = np.linspace(0.0, 1.0, n)
+    lat_p = lat_a + t * (lat_b - lat_a)
+    scale_b = math.cos(math.radians(0.5 * (lat_a + lat_b)))
+    scale_p = np.maximum(np.cos(np.radians(0.5 * (lat_a + lat_p))), 0.01)
+    lon_p = lon_a + t * dlon * scale_b / scale_p
+    px, py = frame.to_local(lat_deg=lat_p, lon_deg=lon_p)
+    ux, uy = bx_m - ax_m, by_m - ay_m
+    length = math.hypot(ux, uy)
+    if length == 0.0:
+        return 0.0
+    ux, uy = ux / length, uy / length
+    d = np.abs((px - ax_m) * uy - (py - ay_m) * ux)
+    return float(d.max())

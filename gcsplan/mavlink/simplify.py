@@ -1,0 +1,175 @@
+"""Greedy removal of resampled vertices the flown-path model does not need (wiggly primitive chains).
+
+A vertex goes when the leg that replaces it and the modelled corners at its neighbours
+(:func:`gcsplan.mavlink.corners.corner_model`) stay within the cross-track tolerance of the planned
+path and keep their share of every zone's slack; the cheapest removal goes first.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from gcsplan.mavlink.corners import ResampleSettings, corner_model
+from gcsplan.mavlink.legs import leg_clearances, point_clearances, polygon_vertices, segment_distance, zone_arrays
+from gcsplan.trajectory import Trajectory
+from gcsplan.units import FloatArray, wrap_to_pi
+from gcsplan.zones import CircleZone, PolygonZone
+
+Vertex = tuple[float, float, str, float, float, float]
+"""A resampled vertex on its way to a waypoint: x, y, role, s, curvature, radius."""
+
+
+@dataclass(frozen=True, slots=True)
+class PathSamples:
+    """The planned path sampled at arc length ``s``: positions and the slack beyond the margin."""
+
+    s: FloatArray
+    x: FloatArray
+    y: FloatArray
+    slack: FloatArray  # (N, Z): clearance beyond the margin per zone
+
+
+def path_samples(trajectory: Trajectory, zones: Sequence[CircleZone], margin_m: float, step_m: float,
+                 polygons: Sequence[PolygonZone] = ()) -> PathSamples:
+    """Samples of ``trajectory`` every ``step_m`` with their slack to every zone, then every polygon."""
+    smp = trajectory.sample(step_m)
+    x, y = smp[:, 1], smp[:, 2]
+    slack = point_clearances(x, y, *zone_arrays(zones), polygon_vertices(polygons)) - margin_m
+    return PathSamples(smp[:, 0].copy(), x.copy(), y.copy(), np.maximum(slack, 0.0))
+
+
+class Simplifier:
+    """Greedy removal of polygon vertices while the flown-path model stays within tolerance."""
+
+    def __init__(self, pts: list[Vertex], samples: PathSamples, zones: Sequence[CircleZone],
+                 margin_m: float, settings: ResampleSettings, polygons: Sequence[PolygonZone] = ()) -> None:
+        self.pts = pts
+        self.smp = samples
+        self.settings = settings
+        self.margin = margin_m
+        self.zx, self.zy, self.zr = zone_arrays(zones)
+        self.pverts = polygon_vertices(polygons)
+        self.n_obstacles = len(zones) + len(polygons)
+        n = len(pts)
+        self.prev = list(range(-1, n - 1))
+        self.next = [*range(1, n), -1]
+        self.alive = [True] * n
+        # the deviation each side may take: what the placement already allowed, and never more
+        # than (slack_fraction) of the local slack
+        self.keep = 1.0 - settings.slack_fraction
+        self.tol = settings.tolerance_m
+        self.step = float(np.median(np.diff(samples.s))) if samples.s.shape[0] > 1 else 0.0
+
+    def _section(self, s0: float, s1: float) -> slice:
+        lo = int(np.searchsorted(self.smp.s, min(s0, s1), side="left"))
+        hi = int(np.searchsorted(self.smp.s, max(s0, s1), side="right"))
+        return slice(max(0, lo - 1), min(self.smp.s.shape[0], hi + 1))
+
+    def _points_ok(self, px: FloatArray, py: FloatArray, sec: slice) -> bool:
+        """Points of the modelled flown path: near the planned path and clear of zones."""
+        sx, sy = self.smp.x[sec], self.smp.y[sec]
+        if sx.shape[0] == 0:
+            return True
+        d = np.hypot(px[:, None] - sx[None, :], py[:, None] - sy[None, :]).min(axis=1)
+        if float(d.max()) > self.tol + 0.5 * self.step:
+            return False
+        if self.n_obstacles:
+            need = self.margin + self.keep * self.smp.slack[sec].min(axis=0)
+            clr = point_clearances(px, py, self.zx, self.zy, self.zr, self.pverts)
+            if bool((clr < need[None, :]).any()):
+                return False
+        return True
+
+    def _corner_points(self, a: int, b: int, c: int) -> tuple[FloatArray, FloatArray]:
+        """Modelled apex and overshoot points of the corner at b (legs a→b→c)."""
+        pa, pb, pc = self.pts[a], self.pts[b], self.pts[c]
+        h0 = math.atan2(pb[1] - pa[1], pb[0] - pa[0])
+        h1 = math.atan2(pc[1] - pb[1], pc[0] - pb[0])
+        turn = wrap_to_pi(h1 - h0)
+        if abs(turn) < 1e-12:
+            return np.array([pb[0]]), np.array([pb[1]])
+        radius = pb[5] if pb[5] > 0 else self.settings.vehicle_turn_radius_m
+        cut, over = corner_model(turn, radius, self.settings)
+        side = 1.0 if turn > 0 else -1.0
+        bis = h0 + 0.5 * turn + side * 0.5 * math.pi  # inward bisector
+        xs = [pb[0] + cut * math.cos(bis)]
+        ys = [pb[1] + cut * math.sin(bis)]
+        if over > 0:
+            on = h1 - side * 0.5 * math.pi  # outward normal of the next leg
+            xs.append(pb[0] + over * math.cos(on))
+            ys.append(pb[1] + over * math.sin(on))
+        return np.array(xs), np.array(ys)
+
+    def cost(self, j: int) -> float | None:
+        """Deviation added by removing vertex j, or None when the removal is not allowed."""
+        a, b = self.prev[j], self.next[j]
+        if a < 0 or b < 0 or self.pts[j][2] in ("start", "goal"):
+            return None
+        pa, pb = self.pts[a], self.pts[b]
+        if math.hypot(pb[0] - pa[0], pb[1] - pa[1]) < self.settings.min_leg_m:
+            return None
+        sec = self._section(pa[3], pb[3])
+        sx, sy = self.smp.x[sec], self.smp.y[sec]
+        dev = float(segment_distance(pa[0], pa[1], pb[0], pb[1], sx, sy).max()) if sx.shape[0] else 0.0
+        if dev > self.tol:
+            return None
+        t = np.linspace(0.0, 1.0, 9)
+        lx = pa[0] + t * (pb[0] - pa[0])
+        ly = pa[1] + t * (pb[1] - pa[1])
+        if not self._points_ok(lx, ly, sec):
+            return None
+        if self.n_obstacles:
+            need = self.margin + self.keep * self.smp.slack[sec].min(axis=0)
+            clr = leg_clearances(pa[0], pa[1], pb[0], pb[1], self.zx, self.zy, self.zr, self.pverts)
+            if bool((clr < need).any()):
+                return None
+        # the corners at a and b change
+        self.alive[j] = False
+        self.next[a], self.prev[b] = b, a
+        try:
+            for u in (a, b):
+                pu, nu = self.prev[u], self.next[u]
+                if pu < 0 or nu < 0:
+                    continue
+                cx, cy = self._corner_points(pu, u, nu)
+                if not self._points_ok(cx, cy, self._section(self.pts[pu][3], self.pts[nu][3])):
+                    return None
+        finally:
+            self.alive[j] = True
+            self.next[a], self.prev[b] = j, j
+        return dev
+
+    def run(self) -> list[Vertex]:
+        """The vertices that remain, in order (start and goal always stay)."""
+        heap: list[tuple[float, int, int]] = []
+        version = [0] * len(self.pts)
+        for j in range(len(self.pts)):
+            c = self.cost(j)
+            if c is not None:
+                heapq.heappush(heap, (c, j, 0))
+        while heap:
+            c, j, ver = heapq.heappop(heap)
+            if not self.alive[j] or ver != version[j]:
+                continue
+            now = self.cost(j)
+            if now is None:
+                continue
+            if now > c + 1e-12:
+                heapq.heappush(heap, (now, j, ver))
+                continue
+            a, b = self.prev[j], self.next[j]
+            self.alive[j] = False
+            self.next[a], self.prev[b] = b, a
+            for u in (self.prev[a], a, b, self.next[b]):
+                if u >= 0 and self.alive[u]:
+                    version[u] += 1
+                    cu = self.cost(u)
+                    if cu is not None:
+                        heapq.heappush(heap, (cu, u, version[u]))
+        return [p for p, ok in zip(self.pts, self.alive, strict=True) if ok]
+

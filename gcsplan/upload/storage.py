@@ -1,0 +1,342 @@
+"""How autopilots store mission items: the one storage model of gcsplan.
+
+A vehicle does not keep every field of a MISSION_ITEM_INT as it was sent. ArduPilot packs items
+into a few bytes (AP_Mission), PX4 into its navigator ``mission_item``; both read back something
+else than what was uploaded. This module says what, field by field, and is used twice:
+
+* the read-back comparison (:mod:`gcsplan.upload.readback`) asks :func:`field_rule` whether a
+  difference is one the vehicle's storage explains (:attr:`FieldRule.tolerates`);
+* the simulated vehicle (:mod:`gcsplan.simvehicle`) stores items through :func:`stored_item`,
+  which applies :attr:`FieldRule.store` to every field.
+
+Each :class:`FieldRule` keeps both halves side by side: ``store`` is the exact model (what the
+simulated vehicle returns), ``tolerates`` the read-back check, which accepts every value ``store``
+produces and, where the firmware may differ in detail, a little more (e.g. any value within the
+last whole metre, not only the floor).
+
+The ArduPilot rules follow what ArduPlane SITL was observed to store (formats.md §0) and AP_Mission
+(§4.2); the PX4 rules are inferred from its source (§4.3), not observed. :func:`model_differences`
+checks the model against recorded (sent, stored) pairs of a real vehicle.
+
+Storage names are the profile names (:class:`gcsplan.settings.Autopilot`): ``generic`` stores
+every field bit-exactly (after the wire's float32).
+"""
+
+from __future__ import annotations
+
+import math
+import struct
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, fields, replace
+from types import MappingProxyType
+
+from pymavlink.dialects.v20 import common as _mavlink
+
+from gcsplan.mavlink.frames import frame_without_int
+from gcsplan.mavlink.items import RawItem
+from gcsplan.mavlink.profiles import get_profile
+from gcsplan.settings import Autopilot
+
+__all__ = [
+    "ALTITUDE_TOLERANCE_M",
+    "FIELD_RULES",
+    "FieldRule",
+    "altitude_cm",
+    "altitude_cm_tolerates",
+    "f32",
+    "field_rule",
+    "home_in_item0",
+    "latlon_tolerance_deg_e7",
+    "mission_capacity",
+    "model_differences",
+    "reports_frame_without_int",
+    "same_f32",
+    "stored_item",
+    "stores_altitude_cm",
+]
+
+_WAYPOINT = _mavlink.MAV_CMD_NAV_WAYPOINT
+_LOITER_UNLIM = _mavlink.MAV_CMD_NAV_LOITER_UNLIM
+_LOITER_TURNS = _mavlink.MAV_CMD_NAV_LOITER_TURNS
+_LOITER_TIME = _mavlink.MAV_CMD_NAV_LOITER_TIME
+_LOITER_TO_ALT = _mavlink.MAV_CMD_NAV_LOITER_TO_ALT
+_TAKEOFF = _mavlink.MAV_CMD_NAV_TAKEOFF
+
+#: ArduPilot keeps altitudes in whole centimetres (Location.alt is int32 cm); the read-back
+#: allows one centimetre and a little float32 slack.
+ALTITUDE_TOLERANCE_M = 0.0101
+
+
+# --------------------------------------------------------------------------------------
+# The wire's float32
+# --------------------------------------------------------------------------------------
+
+
+def f32(value: float) -> float:
+    """Round a float to the float32 the MAVLink wire carries.
+
+    >>> f32(0.1)
+    0.10000000149011612
+    """
+    return float(struct.unpack("<f", struct.pack("<f", value))[0])
+
+
+def same_f32(sent: float, received: float) -> bool:
+    """True when both are the same float32 (two NaNs count as the same)."""
+    a, b = f32(sent), f32(received)
+    return (math.isnan(a) and math.isnan(b)) or a == b
+
+
+# --------------------------------------------------------------------------------------
+# What the vehicle keeps of one value (the exact model)
+# --------------------------------------------------------------------------------------
+
+
+def _zero(_value: float) -> float:
+    return 0.0
+
+
+def _kept(value: float) -> float:
+    return value
+
+
+def _store_whole_m_0_255(value: float) -> float:
+    """ArduPlane NAV_WAYPOINT p2/p3: float → uint16 (negative wraps, read back 255), ≤ 255."""
+    if value < 0:
+        return 255.0
+    return float(min(255, int(value)))
+
+
+def _store_signed_whole_m(value: float) -> float:
+    """Loiter radii: sign kept, whole metres (uint16 magnitude)."""
+    return math.copysign(float(min(65535, int(abs(value)))), value)
+
+
+def _store_loiter_turns_radius(value: float) -> float:
+    """LOITER_TURNS radius: sign kept, whole metres ≤ 255, above that multiples of 10 ≤ 2550."""
+    magnitude = abs(value)
+    stored = float(int(magnitude)) if magnitude <= 255 else float(min(2550, int(magnitude / 10) * 10))
+    return math.copysign(stored, value) if stored else 0.0
+
+
+def _store_loiter_turns(value: float) -> float:
+    """LOITER_TURNS turns: a fraction below one is kept, otherwise whole turns ≤ 255."""
+    return value if value < 1 else float(min(255, int(value)))
+
+
+def _store_takeoff_pitch(value: float) -> float:
+    """NAV_TAKEOFF minimum pitch: uint16 whole degrees."""
+    return float(min(65535, int(value))) if value >= 0 else 0.0
+
+
+def altitude_cm(z: float) -> float:
+    """An altitude as ArduPilot keeps it: float32, truncated to whole centimetres.
+
+    >>> altitude_cm(120.377)
+    120.37
+    """
+    return int(f32(z) * 100.0) / 100.0
+
+
+# --------------------------------------------------------------------------------------
+# What the read-back accepts (sent, received) → bool
+# --------------------------------------------------------------------------------------
+
+_Check = Callable[[float, float], bool]
+
+
+def _whole_m_0_255(sent: float, received: float) -> bool:
+    if not math.isfinite(sent):
+        return False
+    if sent < 0:
+        return received == 255.0
+    return 0.0 <= min(sent, 255.0) - received < 1.0
+
+
+def _signed_whole_m(sent: float, received: float) -> bool:
+    if not math.isfinite(sent):
+        return False
+    if abs(sent) < 1.0:
+        return received == 0.0 or math.copysign(1.0, received) == math.copysign(1.0, sent)
+    return math.copysign(1.0, received) == math.copysign(1.0, sent) and 0.0 <= abs(sent) - abs(received) < 1.0
+
+
+def _loiter_turns_radius(sent: float, received: float) -> bool:
+    magnitude = abs(sent)
+    if magnitude <= 255.0:
+        return _signed_whole_m(sent, received)
+    if math.copysign(1.0, received) != math.copysign(1.0, sent):
+        return False
+    return 0.0 <= min(magnitude, 2559.0) - abs(received) < 10.0
+
+
+def _loiter_turns(sent: float, received: float) -> bool:
+    if sent < 1.0:
+        return same_f32(sent, received)
+    return 0.0 <= min(sent, 255.0) - received < 1.0
+
+
+def _whole_unsigned(sent: float, received: float) -> bool:
+    return math.isfinite(sent) and sent >= 0 and 0.0 <= sent - received < 1.0
+
+
+def _same_sign(sent: float, received: float) -> bool:
+    return received == 0.0 or math.copysign(1.0, received) == math.copysign(1.0, sent)
+
+
+def _ignored(_sent: float, _received: float) -> bool:
+    return True
+
+
+def _within_1e3(sent: float, received: float) -> bool:
+    return (math.isnan(sent) and math.isnan(received)) or abs(sent - received) <= 1e-3
+
+
+def altitude_cm_tolerates(sent: float, received: float) -> bool:
+    """Read-back check of an ArduPilot altitude (:func:`altitude_cm`)."""
+    return abs(f32(sent) - received) <= ALTITUDE_TOLERANCE_M
+
+
+# --------------------------------------------------------------------------------------
+# The rules
+# --------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True, slots=True)
+class FieldRule:
+    """How one autopilot stores one parameter of one command.
+
+    ``store(sent)`` is what the vehicle reads back; ``tolerates(sent, received)`` is the
+    read-back check (``None``: the field must come back exactly, although the vehicle changes
+    it; a read-back then reports the difference). ``description`` is the note a read-back
+    prints when it tolerated a difference.
+    """
+
+    description: str
+    store: Callable[[float], float]
+    tolerates: _Check | None
+
+
+_AP = Autopilot.ARDUPILOT
+_PX4 = Autopilot.PX4
+
+#: (storage, command, "param1".."param4") → rule; a field without a rule is stored as sent.
+FIELD_RULES: Mapping[tuple[Autopilot, int, str], FieldRule] = MappingProxyType(
+    {
+        # formats.md §0 (observed on ArduPlane SITL) and §4.2 (AP_Mission storage).
+        (_AP, _WAYPOINT, "param1"): FieldRule("ArduPilot does not store NAV_WAYPOINT param1 (hold)", _zero, _ignored),
+        (_AP, _WAYPOINT, "param2"): FieldRule(
+            "ArduPilot stores NAV_WAYPOINT param2 as whole metres 0–255", _store_whole_m_0_255, _whole_m_0_255
+        ),
+        (_AP, _WAYPOINT, "param3"): FieldRule(
+            "ArduPilot stores NAV_WAYPOINT param3 as whole metres 0–255 (negative → 255)",
+            _store_whole_m_0_255,
+            _whole_m_0_255,
+        ),
+        (_AP, _WAYPOINT, "param4"): FieldRule("ArduPilot does not store NAV_WAYPOINT param4 (yaw)", _zero, _ignored),
+        (_AP, _LOITER_TURNS, "param1"): FieldRule(
+            "ArduPilot stores LOITER_TURNS turns as a whole number ≤ 255", _store_loiter_turns, _loiter_turns
+        ),
+        (_AP, _LOITER_TURNS, "param3"): FieldRule(
+            "ArduPilot stores LOITER_TURNS radius in whole metres ≤ 255 m, above that in 10 m steps",
+            _store_loiter_turns_radius,
+            _loiter_turns_radius,
+        ),
+        (_AP, _LOITER_UNLIM, "param3"): FieldRule(
+            "ArduPilot stores loiter radii in whole metres", _store_signed_whole_m, _signed_whole_m
+        ),
+        (_AP, _LOITER_TO_ALT, "param2"): FieldRule(
+            "ArduPilot stores loiter radii in whole metres", _store_signed_whole_m, _signed_whole_m
+        ),
+        (_AP, _LOITER_TIME, "param3"): FieldRule(
+            "ArduPilot stores only the direction of a LOITER_TIME radius (it flies WP_LOITER_RAD)", _kept, _same_sign
+        ),
+        (_AP, _TAKEOFF, "param1"): FieldRule(
+            "ArduPilot stores NAV_TAKEOFF pitch in whole degrees", _store_takeoff_pitch, _whole_unsigned
+        ),
+        (_AP, _TAKEOFF, "param2"): FieldRule("ArduPilot does not store NAV_TAKEOFF param2", _zero, None),
+        (_AP, _TAKEOFF, "param3"): FieldRule("ArduPilot does not store NAV_TAKEOFF param3", _zero, None),
+        (_AP, _TAKEOFF, "param4"): FieldRule("ArduPilot does not store NAV_TAKEOFF param4 (yaw)", _zero, _ignored),
+        # PX4 navigator mission_item (formats.md §4.3; inferred from source, not observed).
+        (_PX4, _WAYPOINT, "param3"): FieldRule("PX4 does not store NAV_WAYPOINT param3", _zero, _ignored),
+        (_PX4, _WAYPOINT, "param4"): FieldRule("PX4 stores yaw in radians (degree round trip)", _kept, _within_1e3),
+        (_PX4, _TAKEOFF, "param4"): FieldRule("PX4 stores yaw in radians (degree round trip)", _kept, _within_1e3),
+    }
+)
+
+_PARAMS = ("param1", "param2", "param3", "param4")
+
+
+def field_rule(storage: str, command: int, name: str) -> FieldRule | None:
+    """The storage rule of parameter ``name`` of ``command``, or None (stored as sent)."""
+    return FIELD_RULES.get((Autopilot(storage), command, name))
+
+
+def home_in_item0(storage: str) -> bool:
+    """True when the vehicle replaces mission item 0 by its home (ArduPilot)."""
+    return storage == Autopilot.ARDUPILOT
+
+
+def stores_altitude_cm(storage: str) -> bool:
+    """True when the vehicle keeps altitudes in whole centimetres (ArduPilot)."""
+    return storage == Autopilot.ARDUPILOT
+
+
+def reports_frame_without_int(storage: str) -> bool:
+    """True when the vehicle reports ``MAV_FRAME_*_INT`` frames without ``_INT`` (ArduPilot).
+
+    A read-back tolerates that for every storage: common.xml makes them synonyms.
+    """
+    return storage == Autopilot.ARDUPILOT
+
+
+def latlon_tolerance_deg_e7(storage: str) -> int:
+    """How far latitude/longitude may come back, in degE7 (PX4 stores double degrees: ±1)."""
+    return 1 if storage == Autopilot.PX4 else 0
+
+
+def mission_capacity(storage: str) -> int | None:
+    """Mission items the vehicle holds (ArduPilot: home included); None when unlimited."""
+    return get_profile(storage).max_items or None
+
+
+def stored_item(storage: str, item: RawItem) -> RawItem:
+    """What the vehicle reads back for an accepted mission item (not item 0 of ArduPilot).
+
+    ArduPilot: frames without ``_INT``, altitudes in centimetres (except in MAV_FRAME_MISSION)
+    and the parameter rules of :data:`FIELD_RULES`; PX4: its parameter rules; generic: as sent.
+    The caller has checked that the vehicle accepts the item (finite parameters where needed).
+
+    >>> wp = RawItem(seq=1, frame=6, command=16, param2=12.7, param3=-3.0, z=50.004)
+    >>> back = stored_item("ardupilot", wp)
+    >>> back.frame, back.param2, back.param3, back.z
+    (3, 12.0, 255.0, 50.0)
+    """
+    autopilot = Autopilot(storage)
+    frame = frame_without_int(item.frame) if reports_frame_without_int(autopilot) else item.frame
+    z = item.z
+    if stores_altitude_cm(autopilot) and item.frame != _mavlink.MAV_FRAME_MISSION:
+        z = altitude_cm(item.z)
+    p1, p2, p3, p4 = (_stored_param(autopilot, item.command, name, getattr(item, name)) for name in _PARAMS)
+    return replace(item, frame=frame, z=z, param1=p1, param2=p2, param3=p3, param4=p4)
+
+
+def _stored_param(storage: Autopilot, command: int, name: str, value: float) -> float:
+    rule = FIELD_RULES.get((storage, command, name))
+    return value if rule is None else rule.store(value)
+
+
+def model_differences(storage: str, sent: RawItem, stored: RawItem) -> list[str]:
+    """Where :func:`stored_item` disagrees with what a real vehicle stored for ``sent``.
+
+    For tests that feed recorded (sent, read back) pairs; an empty list means the model
+    predicts the recorded item field by field (floats compared as float32).
+    """
+    model = stored_item(storage, sent)
+    out: list[str] = []
+    for f in fields(RawItem):
+        want, got = getattr(model, f.name), getattr(stored, f.name)
+        same = same_f32(want, got) if isinstance(want, float) else want == got
+        if not same:
+            out.append(f"{f.name}: sent {getattr(sent, f.name)!r}, model {want!r}, vehicle {got!r}")
+    return out
