@@ -1,4 +1,4 @@
-"""Command line: ``gcsplan run | plan | validate | upload | sim-vehicle | missions``.
+"""Command line: ``gcsplan run | plan | validate | upload | fly | sim-vehicle | missions``.
 
 A thin layer over :mod:`gcsplan.pipeline`: argparse, exit codes and printing. Exit codes: 0 success,
 1 handled error (one line on stderr), 2 usage error. The global options ``--quiet`` and ``--debug``
@@ -28,6 +28,7 @@ from gcsplan.units import KM_THRESHOLD_M, format_length_m
 if TYPE_CHECKING:
     from gcsplan.mavlink.items import MissionPackage
     from gcsplan.upload.report import UploadReport
+    from gcsplan.wind import Wind
 
 #: the options every command takes; defined on the root parser only, accepted after the command too
 GLOBAL_FLAGS = ("-q", "--quiet", "--debug")
@@ -57,6 +58,11 @@ def plan_summary(result: PlanResult) -> list[tuple[str, str]]:
             f"{fmt_length(m['length_m'], r)} (straight line {fmt_length(m['straight_line_m'], r)}, "
             f"ratio {m['length_over_straight']:.4f})",
         ))
+        if "wind_speed_m_s" in m:
+            from gcsplan.report.wind_section import wind_summary
+            from gcsplan.units import length_scale
+
+            rows.append(("wind", wind_summary(m, length_scale(r, metre_digits=2), r) or ""))
         rows.append((
             "min clearance",
             f"{fmt_length(m['min_clearance_m'], r)} to {m['min_clearance_zone']} at "
@@ -108,6 +114,12 @@ def packaged_missions() -> list[Path]:
     return sorted(folder.glob("*.yaml"))
 
 
+def packaged_mission_files() -> list[Path]:
+    """The packaged missions and the zone files they read (``zones_from``), sorted by name."""
+    folder = Path(str(resources.files("gcsplan").joinpath("missions")))
+    return sorted(p for p in folder.iterdir() if p.suffix in (".yaml", ".geojson", ".txt"))
+
+
 # --- commands ---------------------------------------------------------------------------------
 
 
@@ -119,22 +131,41 @@ def _cmd_validate(args: argparse.Namespace) -> int:
         + (f" and {len(mission.polygons)} polygons" if mission.polygons else "") + ", "
         + f"R_min {mission.aircraft.min_turn_radius_m:g} m, primitive {c.primitive_length_m:g} m, "
         f"cell {c.cell_m:g} m, mode {c.mode}"
+        + (f", wind {mission.wind.label()} (planning radius {mission.planning_radius_m:g} m)" if mission.wind else "")
     )
     return 0
 
 
 def _plan_command(args: argparse.Namespace) -> tuple[Mission, PlanOutcome, list[tuple[str, str]]]:
     """The part `plan` and `run` share: load, plan, write, and the summary rows."""
-    mission = load_mission(args.mission)
+    from gcsplan import plan_repair as pr
+    from gcsplan.mission.qgc_repair import RepairOptions
+
+    options = RepairOptions(**{k: getattr(args, k) for k in RepairOptions.__dataclass_fields__})
+    inp = pr.load_mission_input(args.mission, zones=args.zones or (), options=options)
+    mission = inp.mission
+    if args.wind is not None:
+        from gcsplan.mission.wind import with_wind
+
+        mission = with_wind(mission, args.wind)
     if args.mode is not None and args.mode != mission.planner.mode:
         mission = dataclasses.replace(mission, planner=dataclasses.replace(mission.planner, mode=args.mode))
     outdir = Path(args.output) if args.output else default_outdir(mission)
     outcome = plan_and_export(mission, outdir, autopilot=args.autopilot, figures=not args.no_figures,
-                              progress=not args.quiet)
-    return mission, outcome, outcome_rows(outcome)
+                              progress=not args.quiet, notes=inp.notes, count_profiles=args.count_profiles)
+    rows = outcome_rows(outcome)
+    r = mission.aircraft.min_turn_radius_m
+    rows[-1:-1] = pr.input_rows(inp, outcome.result.metrics.get("route_legs"), lambda v: fmt_length(v, r))
+    if inp.route is not None and outcome.export is not None:
+        plan_path = outdir / "mission.plan"
+        rows[-1:-1] = pr.repaired_rows(plan_path, pr.carry_plan_extras(plan_path, inp.route, mission))
+    return mission, outcome, rows
 
 
 def _cmd_plan(args: argparse.Namespace) -> int:
+    if len(args.mission) > 1 or Path(args.mission[0]).is_dir() or args.jobs is not None:
+        return _cmd_plan_batch(args)
+    args.mission = args.mission[0]
     mission, outcome, rows = _plan_command(args)
     if not args.quiet:
         print_rows(f"gcsplan plan: {mission.name} ({args.mission})", rows)
@@ -144,6 +175,30 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         return 1
     if outcome.error is not None:
         print(f"error: {mission.name}: the mission was not exported: {outcome.error}", file=sys.stderr)
+        return 1
+    return 0
+
+
+def _cmd_plan_batch(args: argparse.Namespace) -> int:
+    """``gcsplan plan A.yaml B.yaml DIR … [-j N]``: every mission into its own folder, one summary table."""
+    import time
+
+    from gcsplan.batch import BatchJob, check_outdirs, default_jobs, failed, mission_paths, run_batch, summary_lines
+
+    t0 = time.perf_counter()
+    jobs = [BatchJob(mission=str(p), output_root=args.output or "out", autopilot=args.autopilot, mode=args.mode,
+                     figures=not args.no_figures, wind=args.wind) for p in mission_paths(args.mission)]
+    check_outdirs(jobs)
+    n = min(args.jobs or default_jobs(), len(jobs))
+    results = run_batch(jobs, n)
+    bad = failed(results)
+    if not args.quiet:
+        print(f"gcsplan plan: {len(jobs)} missions, {len(jobs) - len(bad)} written, {len(bad)} failed "
+              f"({n} process{'es' if n > 1 else ''}, {time.perf_counter() - t0:.2f} s)")
+        print("\n".join(summary_lines(results)))
+    if bad:
+        print(f"error: {len(bad)} of {len(jobs)} missions failed: "
+              + ", ".join(f"{r.name} ({r.mission}: {r.status})" for r in bad), file=sys.stderr)
         return 1
     return 0
 
@@ -266,6 +321,17 @@ def _packaged_mission(name: str) -> Path:
     raise GcsplanError(f"the packaged mission {name} is missing from this installation of gcsplan")
 
 
+def _cmd_fly(args: argparse.Namespace) -> int:
+    from gcsplan.fly import FlyOptions, fly_source
+
+    options = FlyOptions(sitl=args.sitl, speedup=args.speedup, instance=args.instance, progress=not args.quiet,
+                         wind=args.wind)
+    outcome = fly_source(args.file, outdir=args.output, options=options)
+    if not args.quiet:
+        print_rows(f"gcsplan fly: {args.file}", outcome.rows())
+    return 0
+
+
 def _cmd_missions(args: argparse.Namespace) -> int:
     paths = packaged_missions()
     if args.copy is None:
@@ -277,6 +343,7 @@ def _cmd_missions(args: argparse.Namespace) -> int:
                 print(f"  {p.name.ljust(width)}  {load_mission(p).description}")
         return 0
     dest = Path(args.copy)
+    paths = packaged_mission_files()
     clashes = [dest / p.name for p in paths if (dest / p.name).exists()
                and (dest / p.name).read_bytes() != p.read_bytes()]
     if clashes:
@@ -320,6 +387,18 @@ COUNT = _number(int, "a whole number >= 0", lambda v: v >= 0)
 LATITUDE = _number(float, "a latitude in degrees in [-90, 90]", lambda v: -90.0 <= v <= 90.0)
 LONGITUDE = _number(float, "a longitude in degrees in [-180, 180]", lambda v: -180.0 <= v <= 180.0)
 METRES = _number(float, "a finite number of metres", lambda v: True)
+POSITIVE_METRES = _number(float, "a number of metres > 0", lambda v: v > 0.0)
+HEADING = _number(float, "a compass heading in degrees in [0, 360)", lambda v: 0.0 <= v < 360.0)
+
+
+def WIND(text: str) -> Wind:  # noqa: N802 - an argparse type, named like the others
+    """``--wind SPEED@FROM`` (:func:`gcsplan.wind.parse_wind`); a bad value is a usage error."""
+    from gcsplan.wind import parse_wind
+
+    try:
+        return parse_wind(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
 
 
 def _choice_of(kind: type[enum.StrEnum]) -> Callable[[str], enum.StrEnum | str]:
@@ -343,8 +422,27 @@ def _add_plan_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("-o", "--output", help="output folder (default out/<mission name>/)")
     _add_profile_option(p, "MAVLink encoding profile")
     p.add_argument("--no-figures", action="store_true", help="do not draw figures or the report")
+    p.add_argument("--count-profiles", action="store_true",
+                   help="also build the other MAVLink profiles to report their item counts (slower)")
     p.add_argument("--mode", type=_choice_of(PlannerMode), choices=list(PlannerMode),
                    help="override planner.mode: the paper's method, or the improvement mode")
+    p.add_argument("--zones", action="append", metavar="FILE",
+                   help="more no-fly zones from a GeoJSON, KML/KMZ, OpenAir or QGC .plan file (repeatable)")
+    p.add_argument("--wind", type=WIND, metavar="SPEED@FROM",
+                   help="a steady wind, m/s @ compass degrees true it blows from (e.g. 10@270); overrides the "
+                        "mission's wind:, 0@0 plans in still air")
+    g = p.add_argument_group("repairing a QGroundControl .plan (MISSION is a .plan)")
+    g.add_argument("--min-turn-radius-m", dest="min_turn_radius_m", type=POSITIVE_METRES, metavar="R",
+                   help="the aircraft's minimum turn radius (required for a .plan)")
+    g.add_argument("--safety-margin-m", dest="safety_margin_m", type=_number(float, "metres >= 0", lambda v: v >= 0),
+                   metavar="M", help="the distance to keep from every zone (required for a .plan)")
+    g.add_argument("--cruise-speed-m-s", dest="cruise_speed_m_s",
+                   type=_number(float, "a speed in m/s > 0", lambda v: v > 0), metavar="V",
+                   help="cruise speed (default: the plan's cruiseSpeed)")
+    g.add_argument("--start-heading-deg", dest="start_heading_deg", type=HEADING, metavar="H",
+                   help="true heading at the start (default: the bearing of the first leg)")
+    g.add_argument("--goal-heading-deg", dest="goal_heading_deg", type=HEADING, metavar="H",
+                   help="true heading at the goal (default: the bearing of the last leg)")
 
 
 def _add_upload_options(p: argparse.ArgumentParser) -> None:
@@ -374,8 +472,15 @@ def _add_sim_vehicle_options(p: argparse.ArgumentParser) -> None:
 _GLOBAL_HELP = "global options: -q/--quiet and --debug may stand before or after the command"
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The argparse tree; ``--quiet`` and ``--debug`` exist on the root parser only (see :func:`main`)."""
+def build_parser(command_name: str | None = None) -> argparse.ArgumentParser:
+    """The argparse tree; ``--quiet`` and ``--debug`` exist on the root parser only (see :func:`main`).
+
+    With ``command_name``, the options that import the upload and vehicle modules are defined only
+    for that command (so ``gcsplan validate`` does not load MAVSDK, pymavlink or asyncio).
+    """
+
+    def full(name: str) -> bool:
+        return command_name is None or command_name == name
     p = argparse.ArgumentParser(prog="gcsplan", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--debug", action="store_true", help="show tracebacks on errors")
@@ -387,9 +492,14 @@ def build_parser() -> argparse.ArgumentParser:
         sp.set_defaults(func=func)
         return sp
 
-    sp = command("plan", "plan a mission and write its outputs (no upload)", _cmd_plan)
-    sp.add_argument("mission", help="mission YAML file")
+    sp = command("plan", "plan missions and write their outputs (no upload); several or a folder: a batch",
+                 _cmd_plan)
+    sp.add_argument("mission", nargs="+",
+                    help="mission YAML file(s) or folder(s) of them; with several, each goes to <output>/<name>/ "
+                         "(-o names the parent folder, default out/)")
     _add_plan_options(sp)
+    sp.add_argument("-j", "--jobs", type=_number(int, "a whole number >= 1", lambda v: v >= 1), metavar="N",
+                    help="plan a batch on N processes (default: one per core)")
 
     sr = command("run", "plan, verify, write every output, upload, read back and compare (the main job)", _cmd_run)
     sr.add_argument("mission", nargs="?", default=None,
@@ -398,7 +508,8 @@ def build_parser() -> argparse.ArgumentParser:
                     help="vehicle link, e.g. tcpout://127.0.0.1:5760 (ArduPilot SITL), udpin://0.0.0.0:14540 "
                          "(PX4 SITL), serial:///dev/ttyACM0:57600; default: the built-in simulated vehicle")
     _add_plan_options(sr)
-    _add_upload_options(sr)
+    if full("run"):
+        _add_upload_options(sr)
 
     su = command("upload", "upload a .plan, .waypoints or mission YAML to a vehicle", _cmd_upload)
     su.add_argument("file", help="mission.plan, mission.waypoints, or a mission YAML (planned first)")
@@ -406,11 +517,28 @@ def build_parser() -> argparse.ArgumentParser:
                     help="vehicle link: tcpout://HOST:PORT, udpin://0.0.0.0:PORT, udpout://HOST:PORT, "
                          "serial:///dev/ttyACM0:57600")
     _add_profile_option(su, "encoding profile for a mission YAML (files carry their own)")
-    _add_upload_options(su)
+    if full("upload"):
+        _add_upload_options(su)
 
     ss = command("sim-vehicle", "run the built-in simulated vehicle (accepts missions and fences) until Ctrl-C",
                  _cmd_sim_vehicle)
-    _add_sim_vehicle_options(ss)
+    if full("sim-vehicle"):
+        _add_sim_vehicle_options(ss)
+
+    sf = command("fly", "fly a mission in ArduPlane SITL and score the flight against the plan", _cmd_fly)
+    sf.add_argument("file", help="mission YAML (planned and exported first), mission.plan or mission.waypoints")
+    sf.add_argument("--sitl", metavar="PATH", help="the arduplane binary (default $GCSPLAN_ARDUPLANE, else "
+                                                   "../shared/sitl/bin/arduplane)")
+    sf.add_argument("--speedup", type=_number(float, "a speed-up in (0, 100]", lambda v: 0 < v <= 100), default=10.0,
+                    metavar="N", help="simulation speed-up (default 10)")
+    sf.add_argument("--instance", type=COUNT, metavar="N", help="SITL instance, TCP port 5760+10N (default: the "
+                                                                 "first free)")
+    sf.add_argument("-o", "--output", help="output folder (default out/<mission name>/, or the file's folder)")
+    sf.add_argument("--wind", type=WIND, metavar="SPEED@FROM",
+                    help="SITL's steady wind, m/s @ compass degrees true it blows from (e.g. 10@270); a YAML "
+                         "mission is planned in it (overrides its wind:)")
+    sf.add_argument("--autopilot", choices=[Autopilot.ARDUPILOT.value], default=Autopilot.ARDUPILOT.value,
+                    help="the autopilot flown (ArduPlane SITL: ardupilot)")
 
     sv = command("validate", "check a mission file only", _cmd_validate)
     sv.add_argument("mission", help="mission YAML file")
@@ -442,8 +570,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     Any exception reaching here becomes one line on stderr and exit 1 (``--debug`` re-raises it, with
     its traceback); Ctrl-C is exit 130.
     """
-    parser = build_parser()
-    args = parser.parse_args(hoist_global_flags(sys.argv[1:] if argv is None else argv))
+    argv = hoist_global_flags(sys.argv[1:] if argv is None else argv)
+    words = [a for a in argv if not a.startswith("-")]
+    parser = build_parser(words[0] if words else None)
+    args = parser.parse_args(argv)
     try:
         rc: int = args.func(args)
         return rc

@@ -8,8 +8,10 @@
 
 from __future__ import annotations
 
+import functools
 import math
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -28,6 +30,7 @@ from gcsplan.settings import Autopilot, PlannerConfig
 from gcsplan.trajectory import Trajectory
 from gcsplan.units import heading_deg_to_yaw_rad
 from gcsplan.verify import VerificationReport, verify_trajectory
+from gcsplan.wind_plan import apply_wind
 from gcsplan.zones import CircleZone, PolygonZone
 
 if TYPE_CHECKING:
@@ -35,8 +38,14 @@ if TYPE_CHECKING:
 
 
 def local_frame(mission: Mission) -> LocalFrame:
-    """The azimuthal equidistant frame centred on the mission start."""
-    return LocalFrame(mission.start.lat_deg, mission.start.lon_deg, mission.earth_radius_m)
+    """The azimuthal equidistant frame centred on the mission start (shared by plans of the same origin)."""
+    return _frame_at(mission.start.lat_deg, mission.start.lon_deg, mission.earth_radius_m)
+
+
+@functools.lru_cache(maxsize=32)
+def _frame_at(lat_deg: float, lon_deg: float, earth_radius_m: float) -> LocalFrame:
+    """A frame is immutable and building its pyproj transformers costs ~1 ms: re-planning reuses it."""
+    return LocalFrame(lat_deg, lon_deg, earth_radius_m)
 
 
 def heading_to_yaw_rad(mission: Mission, frame: LocalFrame, *, lat_deg: float, lon_deg: float, heading_deg: float
@@ -70,7 +79,7 @@ def build_problem(mission: Mission, frame: LocalFrame | None = None) -> tuple[Lo
             name=poly.name, vertices_m=ccw_vertices([(float(a), float(b)) for a, b in zip(pe, pn, strict=True)])))
     problem = PlanningProblem(
         start=start, goal=goal, zones=zones, margin_m=mission.safety_margin_m,
-        min_turn_radius_m=mission.aircraft.min_turn_radius_m, polygons=tuple(polygons),
+        min_turn_radius_m=mission.planning_radius_m, polygons=tuple(polygons),  # in wind: R_g (gcsplan.wind)
     )
     return frame, problem
 
@@ -104,9 +113,17 @@ def plan(mission: Mission, progress: SearchProgress | None = None) -> PlanResult
     """Plan, verify and measure a mission. Failures are statuses on the result, not exceptions.
 
     ``progress`` (optional) is shared with the running search so another thread can display it.
+    A mission with ``via`` points is planned leg by leg (:func:`gcsplan.route.plan_route`).
     """
+    if mission.via:
+        from gcsplan.route import plan_route
+
+        return apply_wind(plan_route(mission, progress))
+    from gcsplan.mavlink.replan import climbout_problem
+
     t0 = time.perf_counter()
     frame, problem = build_problem(mission)
+    problem = climbout_problem(mission, problem)  # export.takeoff: plan from the end of the climb-out
     config = mission.planner
     search = run_search(problem, config, progress)
     trajectory: Trajectory | None = None
@@ -126,11 +143,11 @@ def plan(mission: Mission, progress: SearchProgress | None = None) -> PlanResult
     metrics = compute_metrics(mission, problem, config, search, trajectory, report)
     metrics["verify_time_s"] = verify_time
     metrics["total_time_s"] = time.perf_counter() - t0
-    return PlanResult(
+    return apply_wind(PlanResult(
         mission=mission, frame=frame, problem=problem, config=config, status=status, failure_reason=reason,
         search=search, trajectory=trajectory if status is PlanStatus.SOLVED else None,
         verification=report, metrics=metrics,
-    )
+    ))
 
 
 def compute_metrics(
@@ -211,6 +228,8 @@ def plan_and_export(
     autopilot: Autopilot | str = Autopilot.ARDUPILOT,
     figures: bool = True,
     progress: bool = False,
+    notes: Sequence[str] = (),
+    count_profiles: bool = False,
 ) -> PlanOutcome:
     """Plan, verify and write every output of ``gcsplan plan`` into ``outdir``.
 
@@ -232,6 +251,11 @@ def plan_and_export(
         Draw the figures and write the report (``gcsplan plan --no-figures`` turns this off).
     progress : bool
         Show the search's progress on stderr when it runs long and stderr is a terminal.
+    notes : sequence of str
+        Extra lines for the report's warnings (e.g. what a repaired QGC plan could not carry over).
+    count_profiles : bool
+        Also build the other profiles to count their items (``gcsplan plan --count-profiles``; each is
+        a whole build, so it is off by default and ``mission_items_by_profile`` holds ``autopilot`` only).
 
     Returns
     -------
@@ -243,9 +267,10 @@ def plan_and_export(
     ExportError
         When a file cannot be written.
     """
-    from gcsplan.export.atomic import dumps_json, write_atomic
-    from gcsplan.export.files import export_all
-    from gcsplan.export.trajectory_json import trajectory_document
+    from gcsplan.export.atomic import write_atomic
+    from gcsplan.export.files import export_as_flown
+    from gcsplan.export.trajectory_json import dumps_trajectory_document, trajectory_document
+    from gcsplan.mavlink.replan import AsFlownInfeasibleError, as_flown_infeasible
     from gcsplan.planner.search import warm_up
     from gcsplan.report.progress import progress_enabled, run_with_search_progress
     from gcsplan.units import length_scale
@@ -261,8 +286,10 @@ def plan_and_export(
     outcome = PlanOutcome(result=result)
     if result.solved:
         try:
-            outcome.export = export_all(result, outdir, autopilot)
-        except GcsplanError as exc:  # refused as flown: the trajectory is still written, then we fail
+            outcome.export = export_as_flown(result, outdir, autopilot, plan, count_profiles=count_profiles)
+        except AsFlownInfeasibleError as exc:  # no mission keeps the margin as flown: a planning outcome
+            result = outcome.result = as_flown_infeasible(result, exc)
+        except GcsplanError as exc:  # refused at export: the trajectory is still written, then we fail
             outcome.error = exc
     if outcome.export is not None:
         result.metrics.update(outcome.export.metrics)
@@ -270,16 +297,17 @@ def plan_and_export(
         outcome.removed = _remove_stale_exports(outdir)
     doc = trajectory_document(result)
     path = outdir / "trajectory.json"
-    write_atomic(path, dumps_json(doc))
+    write_atomic(path, dumps_trajectory_document(doc))
     outcome.written.append(path)
     if outcome.export is not None:
         outcome.written.extend(outcome.export.paths)
     if figures:
-        outcome.written.extend(_write_figures_and_report(outcome, outdir, doc))
+        outcome.written.extend(_write_figures_and_report(outcome, outdir, doc, notes))
     return outcome
 
 
-def _write_figures_and_report(outcome: PlanOutcome, outdir: Path, doc: dict[str, Any]) -> list[Path]:
+def _write_figures_and_report(outcome: PlanOutcome, outdir: Path, doc: dict[str, Any], notes: Sequence[str] = ()
+                              ) -> list[Path]:
     """Figures and ``report.md`` of a plan; returns the report and (when drawn) the figures folder."""
     from gcsplan.report.figures import draw_figures
     from gcsplan.report.markdown import write_report
@@ -293,6 +321,7 @@ def _write_figures_and_report(outcome: PlanOutcome, outdir: Path, doc: dict[str,
     warnings = list(export.warnings) if export is not None else []
     if outcome.error is not None:
         warnings.append(f"mission export refused: {outcome.error}")
+    warnings += notes
     written = [write_report(outcome.result, outdir, figures=figs, document=doc, warnings=warnings)]
     if figs:
         written.append(outdir / "figures")

@@ -12,9 +12,10 @@ import pytest
 from gcsplan.errors import VerificationError
 from gcsplan.geo import LocalFrame
 from gcsplan.mavlink.asflown import check_flight, check_legs, circle_clearance_m, distance_to_path
-from gcsplan.mavlink.build import build_mission
+from gcsplan.mavlink.build import AsFlownInfeasibleError, build_mission
+from gcsplan.mavlink.construct import LOITER_OUTSIDE_PER_RADIUS
 from gcsplan.mavlink.resample import ResampleSettings, resample
-from gcsplan.mavlink.vehicle import FlownLoiter, FlownWaypoint, TrackingModel, default_tracking_model
+from gcsplan.mavlink.vehicle import K_TURN, FlownLoiter, FlownWaypoint, TrackingModel, default_tracking_model
 from gcsplan.mission import load_mission
 from gcsplan.mission.export_options import ExportOptions, VehicleOptions
 from gcsplan.pipeline import plan
@@ -32,24 +33,36 @@ def model(r: float, v: float, rule: str = "ardupilot") -> TrackingModel:
     return default_tracking_model(rule, min_turn_radius_m=r, cruise_speed_m_s=v)
 
 
-def test_turn_radius_follows_the_bank_limit() -> None:
-    m = model(150.0, 20.0)
-    assert m.turn_radius_m == pytest.approx(20.0**2 / (G_M_S2 * math.tan(math.radians(m.bank_limit_deg))))
-    assert m.turn_radius_m == pytest.approx(0.8 * 150.0)
+def test_default_vehicle_is_the_sitl_plane_or_its_similar_copy() -> None:
+    m = model(150.0, 22.0)
+    # what the shared SITL reports, and the calibrated ground speed / turn factor
+    assert (m.l1_period_s, m.l1_damping, m.wp_radius_m, m.roll_limit_deg, m.roll_time_constant_s) == (
+        15.0, 0.75, 50.0, 65.0, 0.25)
+    assert m.speed_m_s == pytest.approx(23.11)
+    assert m.l1_distance_m == pytest.approx(0.75 * 15.0 * 23.11 / math.pi)
+    assert m.turn_radius_m == pytest.approx(23.11**2 / (K_TURN * G_M_S2 * math.tan(math.radians(65.0))))
+    assert not m.scaled_from_reference
     paper = model(90_000.0, 1870.0)
-    assert paper.turn_radius_m == pytest.approx(72_000.0)
-    assert 70.0 < paper.bank_limit_deg < 85.0
+    assert paper.scaled_from_reference
+    s_l = 90_000.0 / 150.0
+    s_t = (90_000.0 / 1870.0) / (150.0 / 23.11)
+    assert paper.l1_distance_m == pytest.approx(s_l * TrackingModel().l1_distance_m, rel=1e-12)
+    assert paper.l1_period_s == pytest.approx(15.0 * s_t)
+    assert paper.roll_limit_deg == 65.0 and paper.k_turn == K_TURN
+    # the lateral-acceleration limit scales with V^2/R: the R_min turn needs the same share of it
+    assert paper.turn_radius_m / 90_000.0 == pytest.approx(TrackingModel().turn_radius_m / 150.0, rel=1e-9)
 
 
 def test_switching_rules() -> None:
     ap = model(150.0, 20.0, "ardupilot")
-    # ArduPlane: param2 wins; else min(WP_RADIUS, L1) scaled by turn angle / 90 deg
+    # ArduPlane: param2 wins; else min(WP_RADIUS * EAS2TAS^2, L1) scaled by turn angle / 90 deg
     assert ap.switch_distance_m(0.3, 17.0) == 17.0
-    d90 = min(ap.wp_radius_m, ap.l1_distance_m)
+    d90 = min(ap.wp_radius_m * ap.eas2tas_sq, ap.l1_distance_m)
+    assert d90 == pytest.approx(50.0 * 1.053)
     assert ap.switch_distance_m(math.radians(45), 0.0) == pytest.approx(d90 / 2)
     assert ap.switch_distance_m(math.radians(135), 0.0) == pytest.approx(d90)
     px4 = model(150.0, 20.0, "px4")
-    assert px4.switch_distance_m(0.1, 99.0) == px4.acceptance_radius_m  # item value ignored
+    assert px4.switch_distance_m(0.1, 99.0) == px4.l1_distance_m  # item value ignored, L1 by default
     gen = model(150.0, 20.0, "generic")
     assert gen.switch_distance_m(0.1, 12.5) == 12.5
 
@@ -77,13 +90,15 @@ def test_straight_flight_tracks_exactly_and_reaches_the_goal() -> None:
     fr = check_flight(wps, start_xy_yaw=(0, 0, 0), model=model(150, 20), loiter=None, zones=[], trajectory=traj,
                   goal_xy_yaw=(3000, 0, 0))
     assert fr.reached_goal
-    assert fr.max_cross_track_m < 1e-6
+    # on the line all the way; navigation runs at 10 Hz, so the goal is switched up to one navigation period
+    # (2.1 m) late, beyond the end of the path: that overshoot is the only distance from the path
+    assert fr.max_cross_track_m < 0.1 * model(150, 20).speed_m_s * 0.1
     # switched at the 1 m acceptance radius, within one step
     assert fr.goal_miss_m <= 1.0 + 20.0 * fr.time_step_s
 
 
 def test_simulation_is_scale_invariant() -> None:
-    """Same geometry at 150 m and 90 km, speeds scaled by sqrt(k): same deviation relative to R."""
+    """The similar aircraft (TrackingModel.scaled) at 150 m and 90 km flies the same track relative to R."""
     ratios = []
     for r, v in ((150.0, 20.0), (90_000.0, 20.0 * math.sqrt(600.0))):
         pose = Pose2(0, 0, 0)
@@ -92,7 +107,7 @@ def test_simulation_is_scale_invariant() -> None:
             segs.append(Segment(start=pose, curvature_1pm=k, length_m=length))
             pose = propagate(pose, k, length)
         traj = Trajectory(segs)
-        m = model(r, v)
+        m = TrackingModel().scaled(r, v)
         st = ResampleSettings(tolerance_m=0.01 * r, flat_map_tolerance_m=0.01 * r,
                               vehicle_turn_radius_m=m.turn_radius_m, flat_map="plane")
         rs = resample(traj, FRAME, zones=[], margin_m=0.0, settings=st)
@@ -102,8 +117,10 @@ def test_simulation_is_scale_invariant() -> None:
                       goal_xy_yaw=tuple(traj.end))
         assert fr.reached_goal
         ratios.append(fr.max_cross_track_m / r)
-    assert ratios[0] == pytest.approx(ratios[1], rel=1e-3)
-    assert ratios[0] < 0.05
+    assert ratios[0] == pytest.approx(ratios[1], rel=1e-6)
+    # the calibrated ArduPlane (L1 83 m for a 150 m turn) lags the raw resampled list by ~0.12 R on these
+    # reversals; pre-compensation corrects that where a zone is near
+    assert ratios[0] < 0.15
 
 
 def test_loiter_is_captured_at_its_radius() -> None:
@@ -114,8 +131,12 @@ def test_loiter_is_captured_at_its_radius() -> None:
                   start_xy_yaw=(0, 0, 0), model=model(r, 20), loiter=lo, zones=[], trajectory=traj,
                   goal_xy_yaw=(500, 0, 0), loiter_turns=2.0)
     tail = fr.track_xy_m[fr.goal_index:]
-    rr = np.hypot(tail[:, 0] - 500.0, tail[:, 1] - r)
-    assert float(np.abs(rr - r).max()) < 0.02 * r
+    second = tail[tail.shape[0] // 2:]  # the second turn: captured
+    rr = np.hypot(second[:, 0] - 500.0, second[:, 1] - r)
+    # ArduPlane flies the stored radius times EAS2TAS^2 (loiter_radius()) plus the PD offset; the loiter
+    # checks assume the annulus [R, R EAS2TAS^2 + 0.06 R] (SITL: 158 m mean for 150 m)
+    assert float(rr.min()) >= r
+    assert float(rr.max()) <= r * model(r, 20).eas2tas_sq + LOITER_OUTSIDE_PER_RADIUS * r
     # counter-clockwise: the angle about the centre increases
     ang = np.unwrap(np.arctan2(tail[:, 1] - r, tail[:, 0] - 500.0))
     assert ang[-1] - ang[0] > 3.5 * math.pi
@@ -193,7 +214,7 @@ def test_uav_mission_is_safe_as_flown(uav_result, profile: str) -> None:  # type
     rep = built.report
     assert rep.ok, rep.problems
     assert rep.legs.min_clearance_m > margin
-    assert rep.flight.min_clearance_m > margin
+    assert rep.flight.min_clearance_m >= margin + built.buffer_m
     assert rep.flight.reached_goal and rep.flight.goal_miss_m <= 15.0
     assert built.item_count <= (built.profile.max_items or 10**9)
     # fewer items than the planner's segments
@@ -205,8 +226,10 @@ def test_paper_mission_is_safe_as_flown(paper_result, profile: str) -> None:  # 
     built = build_mission(paper_result, profile)
     rep = built.report
     assert rep.ok, rep.problems
-    assert rep.legs.min_clearance_m > 5000.0
-    assert rep.flight.min_clearance_m > 5000.0
+    # the verdict is the flight (the legs are reported: the aircraft turns well before a chord's end)
+    assert math.isfinite(rep.legs.min_clearance_m)
+    assert rep.flight.min_clearance_m >= 5000.0 + built.buffer_m
+    assert built.buffer_m == pytest.approx(2.0 * 90_000.0 / 150.0)
     assert built.item_count < 100
     if profile == "ardupilot":
         assert any("65530" in w for w in built.warnings)  # 90 km loiter does not fit ArduPilot
@@ -217,7 +240,7 @@ def test_paper_mission_is_safe_as_flown(paper_result, profile: str) -> None:  # 
 def test_unsafe_mission_is_refused(uav_result) -> None:  # type: ignore[no-untyped-def]
     """A sluggish vehicle (long L1, late switching) and no repairs: the export is refused."""
     opts = ExportOptions(max_repairs=0, vehicle=VehicleOptions(l1_distance_m=140.0, wp_radius_m=5.0))
-    with pytest.raises(VerificationError, match="not safe as flown") as err:
+    with pytest.raises(AsFlownInfeasibleError, match="cannot keep the margin as flown") as err:
         build_mission(uav_result, "ardupilot", opts)
     assert "margin" in str(err.value)
 
@@ -247,8 +270,22 @@ def test_repairs_move_waypoints_away_from_the_zone(grazing_result, profile: str 
         assert b.role not in ("start", "goal")
         near = min(zones, key=lambda z: math.hypot(b.x_m - z[0], b.y_m - z[1]))
         assert math.hypot(w.x_m - near[0], w.y_m - near[1]) > math.hypot(b.x_m - near[0], b.y_m - near[1])
-        assert moved <= 3.0 * built.tolerance_m
+        assert moved <= 0.3 * grazing_result.mission.aircraft.min_turn_radius_m  # PrecompSettings.max_shift
     assert moved_any
-    # without repairs the same plan is refused: the repair was needed
-    with pytest.raises(VerificationError):
+    # without pre-compensation the same plan is refused: it was needed
+    with pytest.raises(AsFlownInfeasibleError):
         build_mission(grazing_result, profile, ExportOptions(max_repairs=0))
+
+
+def test_simulate_mission_predicts_the_exported_flight(uav_result) -> None:  # type: ignore[no-untyped-def]
+    """The public prediction from the package (as `gcsplan fly` uses it) is the flight the export judged."""
+    from gcsplan.mavlink.flight_record import simulate_mission
+
+    built = build_mission(uav_result, "ardupilot")
+    s = uav_result.problem.start
+    pred = simulate_mission(built.package, frame=uav_result.frame, start_xy_yaw=(s.x_m, s.y_m, s.yaw_rad),
+                            vehicle=built.model)
+    judged = built.report.flight.track_xy_m
+    n = min(judged.shape[0], pred.track_xy_m.shape[0])
+    assert n > 1000
+    assert np.abs(pred.track_xy_m[:n] - judged[:n]).max() < 1e-9

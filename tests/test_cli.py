@@ -69,7 +69,7 @@ def test_plan_prints_a_summary_and_writes_trajectory(tmp_path: Path, capsys: pyt
                  "time"):
         assert word in text
     doc = json.loads((out / "trajectory.json").read_text())
-    assert doc["schema"] == "gcsplan.trajectory/1"
+    assert doc["schema"] == "gcsplan.trajectory/2"
     assert doc["status"] == "solved"
     assert doc["frame"] == {"projection": "aeqd", "origin_lat_deg": 36.82, "origin_lon_deg": 93.7,
                             "earth_radius_m": 6371000.0}
@@ -89,8 +89,13 @@ def test_plan_prints_a_summary_and_writes_trajectory(tmp_path: Path, capsys: pyt
     assert m["polyline_length_m"] <= m["length_m"] + 1e-6
     assert m["flight_time_s"] == pytest.approx(m["length_m"] / 1870.0)
     assert min(s["clearance_m"] for s in smp) >= m["min_clearance_m"] - 1e-6
-    assert len(doc["search"]["expanded"]) == m["expanded_nodes"]
-    assert set(doc["search"]["expanded"][0]) == {"x_m", "y_m", "yaw_rad", "g_m", "h_m", "f_m", "open_size"}
+    trace = doc["search"]["expanded"]
+    assert set(trace) == {"x_m", "y_m", "yaw_rad", "g_m", "h_m", "f_m", "open_size"}
+    assert {len(v) for v in trace.values()} == {m["expanded_nodes"]}, "one column entry per expansion"
+    assert trace["f_m"][0] == pytest.approx(trace["g_m"][0] + 1.25 * trace["h_m"][0], abs=2e-3)
+    lines = [ln.strip() for ln in (out / "trajectory.json").read_text().splitlines()]
+    column = [ln for ln in lines if ln.startswith('"open_size": [')]
+    assert len(column) == 1 and column[0].rstrip(",").endswith("]"), "each trace column is written on one line"
 
 
 def test_outputs_are_deterministic(tmp_path: Path, paper_mission_path: Path):
@@ -268,15 +273,15 @@ def test_missions_lists_the_packaged_examples(capsys: pytest.CaptureFixture[str]
     out = capsys.readouterr().out
     for p in sorted((REPO / "missions").glob("*.yaml")):
         assert p.name in out
-    assert "4 example missions" in out and "24 no-fly zones" in out
+    assert "5 example missions" in out and "24 no-fly zones" in out
 
 
 def test_missions_copy_copies_them_and_never_overwrites_a_changed_file(tmp_path: Path,
                                                                       capsys: pytest.CaptureFixture[str]):
     dest = tmp_path / "my-missions"
     assert main(["missions", "--copy", str(dest)]) == 0
-    names = sorted(p.name for p in (REPO / "missions").glob("*.yaml"))
-    assert sorted(p.name for p in dest.iterdir()) == names
+    names = sorted(p.name for p in (REPO / "missions").iterdir() if p.suffix in (".yaml", ".geojson", ".txt"))
+    assert sorted(p.name for p in dest.iterdir()) == names, "the missions and the zone files they read"
     for name in names:
         assert (dest / name).read_bytes() == (REPO / "missions" / name).read_bytes()
     assert main(["missions", "--copy", str(dest)]) == 0, "copying again over identical files is fine"

@@ -51,14 +51,16 @@ def test_layout_names_nothing_that_is_gone() -> None:
 
 def test_packaged_missions_are_the_missions_folder() -> None:
     """gcsplan/missions/ ships missions/ as package data: the same files, byte for byte."""
-    source = {p.name: p.read_bytes() for p in (REPO / "missions").glob("*.yaml")}
-    packaged = {p.name: p.read_bytes() for p in (PACKAGE / "missions").glob("*.yaml")}
+    kinds = ("*.yaml", "*.geojson", "*.txt")  # missions and the zone files they read (zones_from)
+    source = {p.name: p.read_bytes() for k in kinds for p in (REPO / "missions").glob(k)}
+    packaged = {p.name: p.read_bytes() for k in kinds for p in (PACKAGE / "missions").glob(k)}
     assert source, "missions/ holds the example missions"
-    assert sorted(packaged) == sorted(source), "copy missions/*.yaml to gcsplan/missions/"
+    assert sorted(packaged) == sorted(source), "copy missions/* to gcsplan/missions/"
     for name, data in source.items():
         assert packaged[name] == data, f"gcsplan/missions/{name} differs from missions/{name}: copy it again"
 
 
 def test_packaged_missions_are_package_data() -> None:
     text = (REPO / "pyproject.toml").read_text(encoding="utf-8")
-    assert re.search(r'^gcsplan = \[[^\]]*"missions/\*\.yaml"', text, re.MULTILINE)
+    for kind in ("yaml", "geojson", "txt"):
+        assert re.search(rf'^gcsplan = \[[^\]]*"missions/\*\.{kind}"', text, re.MULTILINE), kind

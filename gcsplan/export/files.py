@@ -7,7 +7,8 @@ counts the items the other profiles need, writes ``mission.plan``, ``mission.way
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from collections.abc import Callable
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -18,6 +19,8 @@ from gcsplan.export.qgc_plan import dumps_plan
 from gcsplan.export.wpl import dumps_wpl
 from gcsplan.mavlink.build import BuiltMission, build_mission, export_options_of, polygons_of, zones_of
 from gcsplan.mavlink.items import MissionPackage
+from gcsplan.mavlink.replan import export_with_replans
+from gcsplan.mission import Mission
 from gcsplan.mission.export_options import ExportOptions
 from gcsplan.result import PlanResult
 from gcsplan.settings import Autopilot
@@ -62,6 +65,10 @@ def export_metrics(built: BuiltMission, items_by_profile: dict[str, int | None])
         "asflown_goal_heading_error_deg": rep.flight.goal_heading_error_deg,
         "asflown_repairs": built.repairs,
         "asflown_max_repair_shift_m": built.max_repair_shift_m,
+        "asflown_buffer_m": built.buffer_m,
+        "asflown_unmodified_min_clearance_m": built.baseline_min_clearance_m,
+        "exported_length_m": built.exported_length_m,
+        "asflown_length_m": built.asflown_length_m,
         "final_loiter_radius_m": built.loiter.encoded.radius_m,
         "final_loiter_direction": "ccw" if built.loiter.ccw else "cw",
     }
@@ -76,6 +83,8 @@ def export_rows(built: BuiltMission, items_by_profile: dict[str, int | None], ma
         return format_length_m(value_m, scale_m)
 
     others = ", ".join(f"{k} {v if v is not None else 'fails'}" for k, v in items_by_profile.items())
+    if len(items_by_profile) < len(Autopilot):
+        others += " (the other profiles: --count-profiles)"
     lo = built.loiter
     takeoff = ", take-off" if built.takeoff_end_xy_m is not None else ""
     rows = [
@@ -91,9 +100,11 @@ def export_rows(built: BuiltMission, items_by_profile: dict[str, int | None], ma
                      if rep.legs.min_clearance_zone else "no no-fly zones"),
         ("tracking", f"max cross-track {fmt(rep.flight.max_cross_track_m)}, goal passed at "
                      f"{fmt(rep.flight.goal_miss_m)} / {rep.flight.goal_heading_error_deg:.1f} deg"
-                     + (f"; {built.repairs} repair round(s), up to {fmt(built.max_repair_shift_m)}"
-                        if built.repairs else "")),
+                     + (f"; {built.repairs} pre-compensation round(s), waypoints moved up to "
+                        f"{fmt(built.max_repair_shift_m)}" if built.repairs else "")),
     ]
+    rows.append(("exported", f"length {fmt(built.exported_length_m)} (waypoints), as flown "
+                           f"{fmt(built.asflown_length_m)} (simulated)"))
     rows += [("warning", w) for w in built.warnings]
     return rows
 
@@ -113,7 +124,8 @@ def export_all(result: PlanResult, outdir: Path, autopilot: Autopilot | str = Au
     options : ExportOptions, optional
         Default: the mission's ``export:`` block.
     count_profiles : bool
-        Also build (and verify) the other profiles to report their item counts.
+        Also build (and verify) the other profiles to report their item counts (each is a whole build:
+        resampling and as-flown construction). Without, ``items_by_profile`` holds only ``autopilot``.
 
     Raises
     ------
@@ -155,3 +167,34 @@ def export_all(result: PlanResult, outdir: Path, autopilot: Autopilot | str = Au
         rows=tuple(export_rows(built, counts, m.safety_margin_m, scale)),
         metrics=export_metrics(built, counts), items_by_profile=counts,
     )
+
+
+def export_as_flown(result: PlanResult, outdir: Path, autopilot: Autopilot | str,
+                    plan_fn: Callable[[Mission], PlanResult], *, count_profiles: bool = False) -> ExportOutcome:
+    """:func:`export_all`, re-planning with more clearance where the flight needs it (:mod:`gcsplan.mavlink.replan`).
+
+    The metrics gain ``asflown_replans`` and ``asflown_replan_inflation_m`` (and, after a re-plan,
+    ``exported_path_length_m``: the length of the path the exported mission follows); the planned trajectory
+    of ``result`` is what ``trajectory.json`` keeps. ``count_profiles`` as :func:`export_all` (off here:
+    ``gcsplan plan --count-profiles`` turns it on).
+
+    Raises
+    ------
+    AsFlownInfeasibleError
+        When no re-plan keeps the margin as flown.
+    ExportError
+        As :func:`export_all`.
+    """
+    out, how = export_with_replans(
+        result, lambda r: export_all(r, outdir, autopilot, count_profiles=count_profiles), plan_fn)
+    metrics = dict(out.metrics)
+    metrics["asflown_replans"] = how.replans
+    metrics["asflown_replan_inflation_m"] = dict(sorted(how.inflation_m.items()))
+    rows = list(out.rows)
+    warnings = list(out.warnings)
+    if how.replans:
+        assert how.result.trajectory is not None
+        metrics["exported_path_length_m"] = how.result.trajectory.length_m
+        warnings.append(how.note())
+        rows.append(("warning", how.note()))
+    return replace(out, metrics=metrics, rows=tuple(rows), warnings=tuple(warnings))

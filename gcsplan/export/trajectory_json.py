@@ -2,10 +2,17 @@
 
 Geometry is rounded to fixed precision (1e-6 m, 1e-12 rad, 1e-10 deg) so the same plan gives the
 same bytes; measured times appear only in fields ending in ``_time_s``.
+
+The search trace (``search.expanded``) is columnar since ``gcsplan.trajectory/2``: one array per
+field (``x_m``, ``y_m``, ``yaw_rad``, ``g_m``, ``h_m``, ``f_m``, ``open_size``), element ``i`` of every
+array describing the ``i``-th recorded expansion, each array written on one line
+(:func:`dumps_trajectory_document`). Version 1 wrote one object per expansion, about 1.1 M JSON
+values for a 32 000-node search.
 """
 
 from __future__ import annotations
 
+import json
 import math
 from collections.abc import Mapping
 from typing import Any
@@ -13,12 +20,19 @@ from typing import Any
 import numpy as np
 
 from gcsplan import polygon_geometry as _poly
+from gcsplan.export.atomic import dumps_json
 from gcsplan.result import PlanResult, problem_polygons
 from gcsplan.units import yaw_rad_to_heading_deg, yaw_rad_to_heading_deg_array
 
-SCHEMA = "gcsplan.trajectory/1"
+SCHEMA = "gcsplan.trajectory/2"
 #: the largest number of expansion records written to trajectory.json (evenly strided beyond)
 MAX_TRACE_RECORDS = 100_000
+#: the columns of the search trace and their decimals (None: whole numbers)
+TRACE_COLUMNS: dict[str, int | None] = {
+    "x_m": 3, "y_m": 3, "yaw_rad": 9, "g_m": 3, "h_m": 3, "f_m": 3, "open_size": None,
+}
+#: stands in for the trace columns while the rest of the document is encoded (a NUL cannot occur in JSON text)
+_COLUMN_MARK = "\x00trace-column:"
 
 
 def _r(x: float, nd: int) -> float:
@@ -62,6 +76,11 @@ def trajectory_document(result: PlanResult) -> dict[str, Any]:
                  "vertices_m": [[_r(x, 6), _r(y, 6)] for x, y in pp.vertices_m]}
                 for p, pp in zip(m.polygons, problem_polygons(result.problem), strict=True)
             ]} if m.polygons else {}),
+            **({"via": [{"lat_deg": v.lat_deg, "lon_deg": v.lon_deg, "heading_deg": v.heading_deg,
+                         "pass_within_m": v.pass_within_m} for v in m.via]} if m.via else {}),
+            **({"zones_from": [{"source": z.source, "format": z.format.value, "zones": list(z.names),
+                                "left_out": [{"name": o.name, "reason": o.reason} for o in z.left_out],
+                                "notes": list(z.notes)} for z in m.zone_files]} if m.zone_files else {}),
         },
         "frame": {
             "projection": "aeqd",
@@ -145,22 +164,66 @@ def _config_dict(result: PlanResult) -> dict[str, Any]:
     return {name: getattr(c, name) for name in c.__dataclass_fields__}
 
 
+def _trace_column(values: np.ndarray[Any, Any], decimals: int | None) -> list[Any]:
+    """One trace column as a list: rounded floats (no ``-0.0``, non-finite as None) or whole numbers."""
+    if decimals is None:
+        return np.asarray(values, dtype=np.int64).tolist()  # type: ignore[no-any-return]
+    a = np.round(np.asarray(values, dtype=np.float64), decimals) + 0.0
+    out: list[Any] = a.tolist()
+    if not bool(np.isfinite(a).all()):
+        out = [v if math.isfinite(v) else None for v in out]
+    return out
+
+
 def _search_doc(result: PlanResult) -> dict[str, Any]:
     t = result.search.trace
     n = int(t.x_m.shape[0])
     stride = max(1, math.ceil(n / MAX_TRACE_RECORDS))
-    idx = range(0, n, stride)
     return {
         "expanded_nodes": n,
         "stride": stride,
         "dubins_word": result.search.dubins_word,
         "zones_involved": list(result.search.zones_involved),
-        "expanded": [
-            {
-                "x_m": _r(t.x_m[i], 3), "y_m": _r(t.y_m[i], 3), "yaw_rad": _r(t.yaw_rad[i], 9),
-                "g_m": _r(t.g_m[i], 3), "h_m": _r(t.h_m[i], 3), "f_m": _r(t.f_m[i], 3),
-                "open_size": int(t.open_size[i]),
-            }
-            for i in idx
-        ],
+        "expanded": {name: _trace_column(getattr(t, name)[::stride], nd) for name, nd in TRACE_COLUMNS.items()},
     }
+
+
+def _rows_text(rows: list[Any], indent: int) -> str:
+    """A list of flat objects (numbers, strings without braces, None), one compact object per line."""
+    if not rows:
+        return "[]"
+    pad = " " * indent
+    body = json.dumps(rows, sort_keys=True, separators=(",", ":"), allow_nan=False)[1:-1]
+    return "[\n" + pad + "  " + body.replace("},{", "},\n" + pad + "  {") + "\n" + pad + "]"
+
+
+def dumps_trajectory_document(doc: Mapping[str, Any]) -> str:
+    """The text of ``trajectory.json``: :func:`~gcsplan.export.atomic.dumps_json`, big arrays compact.
+
+    Deterministic like ``dumps_json`` (sorted keys, two-space indent), except that each array of
+    ``search.expanded`` is written on one line and ``samples`` one compact object (sorted keys) per
+    line: the same JSON values, written by the C encoder instead of the indenting pure-Python one.
+    """
+    search = doc.get("search")
+    columns: Mapping[str, Any] = {}
+    if isinstance(search, Mapping) and isinstance(search.get("expanded"), Mapping):
+        columns = search["expanded"]
+    samples = doc.get("samples")
+    rows = samples if isinstance(samples, list) and all(isinstance(r, Mapping) for r in samples) else None
+    if any("{" in v or "}" in v for r in rows or () for v in r.values() if isinstance(v, str)):
+        rows = None  # a brace inside a string would break the row split
+    marked: dict[str, Any] = dict(doc)
+    if columns:
+        marked["search"] = {**search, "expanded": {k: _COLUMN_MARK + k for k in columns}}  # type: ignore[dict-item]
+    if rows is not None:
+        marked["samples"] = _COLUMN_MARK + "samples"
+    text = dumps_json(marked)
+    parts = [(json.dumps(_COLUMN_MARK + k), json.dumps(v, separators=(",", ":"), allow_nan=False))
+             for k, v in columns.items()]
+    if rows is not None:
+        parts.append((json.dumps(_COLUMN_MARK + "samples"), _rows_text(rows, 2)))
+    if any(text.count(mark) != 1 for mark, _ in parts):  # a name holding the mark itself: write it plainly
+        return dumps_json(doc)
+    for mark, value in parts:
+        text = text.replace(mark, value, 1)
+    return text

@@ -10,11 +10,13 @@ the local plane), the autopilot's switching rule and a tracking model, and check
    centred at home, which is the local frame, so there is nothing to subtract), and compared with
    true radius + margin. The final loiter circle is checked the same way (exact circle-circle
    distance, for both the planned and the encoded radius).
-2. **Closed-loop flight** (:func:`check_flight`): the simulated vehicle
-   (:mod:`gcsplan.mavlink.vehicle`, a :class:`~gcsplan.mavlink.vehicle.TrackingModel` flown by
+2. **Closed-loop flight** (:func:`check_flight`): the simulated vehicle (the ArduPlane model calibrated
+   against SITL, :mod:`gcsplan.mavlink.vehicle`, a :class:`~gcsplan.mavlink.vehicle.TrackingModel` flown by
    :func:`~gcsplan.mavlink.vehicle.simulate`) flies the list from the start pose, then the final
    loiter. Its minimum clearance, its largest cross-track deviation from the planned trajectory and
-   how close it passes the goal pose are reported.
+   how close it passes the goal pose are reported. The flight is the verdict
+   (:func:`gcsplan.mavlink.construct.judge`); the straight legs are reported, not judged (the aircraft
+   does not fly the chords).
 """
 
 from __future__ import annotations
@@ -164,8 +166,9 @@ def check_flight(
     trajectory: Trajectory,
     goal_xy_yaw: tuple[float, float, float],
     loiter_turns: float = 1.0,
-    max_time_factor: float = 3.0,
+    max_time_factor: float = 1.6,
     polygons: Sequence[PolygonZone] = (),
+    goal_waypoint: int | None = None,
 ) -> FlightReport:
     """Fly the waypoint list with :func:`gcsplan.mavlink.vehicle.simulate` and measure the flight.
 
@@ -175,7 +178,7 @@ def check_flight(
     """
     flight = simulate(waypoints, start_xy_yaw=start_xy_yaw, model=model, loiter=loiter,
                       path_length_m=trajectory.length_m, loiter_turns=loiter_turns,
-                      max_time_factor=max_time_factor)
+                      max_time_factor=max_time_factor, goal_waypoint=goal_waypoint)
     return _flight_report(flight.track_xy_m, flight.active_index, flight.goal_index, flight.time_step_s, zones,
                           trajectory, goal_xy_yaw, loiter, model.speed_m_s, polygons)
 

@@ -1,41 +1,50 @@
-"""Turn a verified plan into a MAVLink mission that is safe as flown.
+"""Turn a verified plan into a MAVLink mission that keeps the margin as flown.
 
-:func:`build_mission` resamples the trajectory (:mod:`gcsplan.mavlink.resample`), chooses the final
-loiter, and hands the waypoints to the as-flown loop (:mod:`gcsplan.mavlink.repair`), which encodes
-them for one autopilot profile (:mod:`gcsplan.mavlink.encode`, :mod:`gcsplan.mavlink.profiles`),
-decodes what was encoded back into the local plane and verifies *that* as flown
-(:mod:`gcsplan.mavlink.asflown`, with the vehicle of :mod:`gcsplan.mavlink.vehicle`): straight legs
-and a closed-loop simulated flight must keep the margin, and the flight must pass the goal pose.
-Waypoints the simulated flight passes too close to a zone are moved away and checked again, a
-bounded number of times; a mission that still fails raises :class:`~gcsplan.errors.VerificationError`.
+:func:`build_mission` resamples the trajectory (:mod:`gcsplan.mavlink.resample`), sets up the vehicle
+(:mod:`gcsplan.mavlink.vehicle`, the ArduPlane model calibrated against SITL) and hands the waypoints to the
+construction (:mod:`gcsplan.mavlink.construct`): the waypoints are pre-compensated until the simulated
+flight of what the vehicle will store keeps ``margin + buffer``, the closing loiter is placed where its
+flown circle keeps it too. A mission that cannot keep it raises
+:class:`~gcsplan.mavlink.construct.AsFlownInfeasibleError` naming the zones (the pipeline re-plans around
+them, :mod:`gcsplan.mavlink.replan`).
 """
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from typing import Any
 
-from gcsplan.errors import ExportError, VerificationError
+from gcsplan.errors import ExportError
 from gcsplan.mavlink.asflown import circle_clearance_m
+from gcsplan.mavlink.construct import (
+    AsFlownInfeasibleError,
+    AsFlownReport,
+    ConstructInputs,
+    construct,
+    default_buffer_m,
+    loiter_candidates,
+)
 from gcsplan.mavlink.encode import MissionEncoder
 from gcsplan.mavlink.items import MissionPackage
 from gcsplan.mavlink.legs import merge_segments
 from gcsplan.mavlink.profiles import AutopilotProfile, FinalLoiter, get_profile
-from gcsplan.mavlink.repair import AsFlownReport, fly_and_repair
 from gcsplan.mavlink.resample import MissionWaypoint, ResampleSettings, Resampling, resample
-from gcsplan.mavlink.vehicle import TrackingModel, default_tracking_model
+from gcsplan.mavlink.vehicle import TrackingModel, course_for_heading, default_tracking_model
 from gcsplan.mission import Mission
 from gcsplan.mission.export_options import ExportOptions, parse_export_options
 from gcsplan.planner.state_space import Pose2
 from gcsplan.result import PlanResult, problem_polygons
 from gcsplan.settings import Autopilot
 from gcsplan.units import format_length_m
+from gcsplan.wind_plan import grid_wind
 from gcsplan.zones import CircleZone, PolygonZone
 
 __all__ = [
     "ARDUPILOT_FENCE_CIRCLES",
+    "AsFlownInfeasibleError",
     "AsFlownReport",
     "BuiltMission",
     "build_mission",
@@ -65,6 +74,25 @@ class BuiltMission:
     repairs: int
     max_repair_shift_m: float
     warnings: tuple[str, ...]
+    buffer_m: float = 0.0
+    baseline_min_clearance_m: float = float("nan")
+    loiter_entry_xy_m: tuple[float, float] | None = None
+
+    @property
+    def exported_length_m(self) -> float:
+        """Length of the exported waypoint polyline from the start (or take-off end) to the goal waypoint."""
+        pts = [w for w in self.waypoints if w.role != "loiter_entry"]
+        start = [self.takeoff_end_xy_m] if self.takeoff_end_xy_m is not None and pts and pts[0].role != "start" else []
+        xy = [*start, *((w.x_m, w.y_m) for w in pts)]
+        return sum(math.dist(a, b) for a, b in itertools.pairwise(xy))
+
+    @property
+    def asflown_length_m(self) -> float:
+        """Length of the simulated flight up to the goal."""
+        fl = self.report.flight
+        end = fl.goal_index if fl.reached_goal else fl.track_xy_m.shape[0]
+        seg = fl.track_xy_m[1:end] - fl.track_xy_m[: max(0, end - 1)]
+        return float(math.fsum(math.hypot(float(dx), float(dy)) for dx, dy in seg))
 
     @property
     def item_count(self) -> int:
@@ -145,20 +173,28 @@ def _choose_loiter(result: PlanResult, profile: AutopilotProfile, options: Expor
     return chosen, warnings
 
 
-def _vehicle(result: PlanResult, profile: AutopilotProfile, opts: ExportOptions) -> TrackingModel:
+def vehicle_model(result: PlanResult, profile: AutopilotProfile, opts: ExportOptions) -> TrackingModel:
     """The simulated vehicle for ``profile``; refused when it could not fly the plan's turns."""
     m = result.mission
     r_min = m.aircraft.min_turn_radius_m
     veh = opts.vehicle
-    model = default_tracking_model(
-        profile.name, min_turn_radius_m=r_min, cruise_speed_m_s=m.aircraft.cruise_speed_m_s,
-        l1_distance_m=veh.l1_distance_m, wp_radius_m=veh.wp_radius_m, acceptance_radius_m=veh.acceptance_radius_m,
-        bank_limit_deg=veh.bank_limit_deg, roll_time_constant_s=veh.roll_time_constant_s,
-    )
+    over = veh.overrides()
+    v_air = m.aircraft.cruise_speed_m_s
+    sim = None if veh.similarity == "auto" else veh.similarity == "on"
+    try:
+        model = default_tracking_model(profile.name, min_turn_radius_m=r_min, cruise_speed_m_s=v_air,
+                                       ground_speed_m_s=veh.ground_speed_m_s, similarity=sim, **over)
+        if veh.l1_distance_m is not None:
+            model = replace(model, l1_period_s=math.pi * veh.l1_distance_m / (model.l1_damping * model.speed_m_s))
+        gw = grid_wind(m, result.frame)
+        if gw is not None and gw.speed_m_s > 0.0:
+            model = model.in_wind(gw.east_m_s, gw.north_m_s)
+    except ValueError as exc:
+        raise ExportError(f"{m.source}: export.vehicle: {exc}") from None
     if model.turn_radius_m > r_min * (1 + 1e-9):
         raise ExportError(
-            f"{m.source}: export.vehicle.bank_limit_deg ({model.bank_limit_deg:g} deg) gives a turn radius of "
-            f"{model.turn_radius_m:.1f} m at {m.aircraft.cruise_speed_m_s:g} m/s, more than "
+            f"{m.source}: export.vehicle.roll_limit_deg ({model.roll_limit_deg:g} deg) gives a turn radius of "
+            f"{model.turn_radius_m:.1f} m at {model.speed_m_s:g} m/s, more than "
             f"aircraft.min_turn_radius_m ({r_min:g} m): the aircraft could not fly the plan"
         )
     return model
@@ -184,18 +220,30 @@ def _resample_settings(profile: AutopilotProfile, opts: ExportOptions, model: Tr
         tolerance_m=tol, flat_map_tolerance_m=flat, slack_fraction=opts.slack_fraction,
         vehicle_turn_radius_m=model.turn_radius_m, switch_model=vehicle_switch,
         hint_limit_m=profile.hint_limit_m if fixed_acc is None else 0.0,
-        min_leg_m=model.acceptance_radius_m if profile.name == Autopilot.PX4 else 0.0, flat_map=profile.flat_map,
+        min_leg_m=model.vehicle_acceptance_m if profile.name == Autopilot.PX4 else 0.0, flat_map=profile.flat_map,
     )
 
 
-def _takeoff(result: PlanResult, opts: ExportOptions, wps: list[MissionWaypoint], warnings: list[str]
+def _takeoff(result: PlanResult, opts: ExportOptions, wps: list[MissionWaypoint], warnings: list[str],
+             model: TrackingModel
              ) -> tuple[list[MissionWaypoint], tuple[float, float] | None, tuple[float, float, float]]:
-    """(waypoints, climb-out end, where the simulated flight starts); waypoints under the climb-out go."""
+    """(waypoints, climb-out end, where the simulated flight starts).
+
+    When the plan starts at the end of the climb-out (:func:`gcsplan.mavlink.replan.climbout_start`: the
+    pipeline plans from there with ``export.takeoff``), NAV_TAKEOFF ends at the plan's start and every
+    waypoint is kept. A plan that starts on the runway drops the waypoints under the climb-out instead.
+
+    In wind NAV_TAKEOFF holds the runway heading, not the track: the climb drifts with the wind for the
+    climb time (climb-out length / airspeed), so the simulated flight starts at the drifted climb end on
+    the course of that heading in the wind (``model``'s wind; still air: the planned climb end).
+    """
     m = result.mission
     start = result.problem.start
     if not opts.takeoff:
         return wps, None, (start.x_m, start.y_m, start.yaw_rad)
     climb = m.altitude_m / math.tan(math.radians(opts.takeoff_climb_angle_deg))
+    if math.hypot(start.x_m, start.y_m) > 1e-6 * m.aircraft.min_turn_radius_m:
+        return wps, (start.x_m, start.y_m), (start.x_m, start.y_m, start.yaw_rad)
     takeoff_end = (start.x_m + climb * math.cos(start.yaw_rad), start.y_m + climb * math.sin(start.yaw_rad))
     kept = [w for w in wps if w.role != "start" and w.s_m > climb]
     if len(kept) < len(wps) - 1:
@@ -203,7 +251,11 @@ def _takeoff(result: PlanResult, opts: ExportOptions, wps: list[MissionWaypoint]
             f"take-off: the climb-out ({format_length_m(climb, m.aircraft.min_turn_radius_m)} straight along the "
             f"start heading) covers {len(wps) - 1 - len(kept)} waypoint(s) of the planned path; they are dropped"
         )
-    return kept, takeoff_end, (takeoff_end[0], takeoff_end[1], start.yaw_rad)
+    if model.wind_speed_m_s == 0.0:
+        return kept, takeoff_end, (takeoff_end[0], takeoff_end[1], start.yaw_rad)
+    t_climb = climb / model.speed_m_s
+    drifted = (takeoff_end[0] + model.wind_east_m_s * t_climb, takeoff_end[1] + model.wind_north_m_s * t_climb)
+    return kept, takeoff_end, (drifted[0], drifted[1], course_for_heading(model, start.yaw_rad))
 
 
 def _profile_warnings(result: PlanResult, profile: AutopilotProfile, opts: ExportOptions,
@@ -230,15 +282,16 @@ def _profile_warnings(result: PlanResult, profile: AutopilotProfile, opts: Expor
 
 def build_mission(result: PlanResult, autopilot: Autopilot | str = Autopilot.ARDUPILOT,
                   options: ExportOptions | None = None) -> BuiltMission:
-    """Resample, encode for ``autopilot`` and verify as flown (see the module docstring).
+    """Resample, encode for ``autopilot`` and construct the mission so that it keeps the margin as flown.
 
     Raises
     ------
     ExportError
         When the plan is not solved, an option does not fit the aircraft, or the mission does not fit
         the vehicle's storage.
-    VerificationError
-        When the mission is not safe as flown after the allowed repairs.
+    AsFlownInfeasibleError
+        (a :class:`~gcsplan.errors.VerificationError`) when the simulated flight cannot keep the margin plus
+        buffer; it names the zones and their deficits.
     """
     if result.trajectory is None or not result.solved:
         raise ExportError(f"{result.mission.name}: nothing to export: the plan is {result.status.value}")
@@ -248,7 +301,7 @@ def build_mission(result: PlanResult, autopilot: Autopilot | str = Autopilot.ARD
     r_min = m.aircraft.min_turn_radius_m
     zones = zones_of(result)
     polys = polygons_of(result)
-    model = _vehicle(result, profile, opts)
+    model = vehicle_model(result, profile, opts)
     tol = opts.tolerance_m(r_min, m.safety_margin_m)
     flat = opts.flat_tolerance_m(tol)
     fixed_acc = _fixed_acceptance(profile, opts)
@@ -257,26 +310,53 @@ def build_mission(result: PlanResult, autopilot: Autopilot | str = Autopilot.ARD
                   polygons=polys)
     warnings = list(rs.warnings)
     loiter, lw = _choose_loiter(result, profile, opts, zones)
-    warnings += lw
-    wps, takeoff_end, sim_start = _takeoff(result, opts, list(rs.waypoints), warnings)
+    wps, takeoff_end, sim_start = _takeoff(result, opts, list(rs.waypoints), warnings, model)
     if not wps:
         raise ExportError(f"{m.name}: no waypoint is left after the take-off climb-out")
     warnings += _profile_warnings(result, profile, opts, wps, fixed_acc)
+    if model.scaled_from_reference:
+        warnings.append(f"vehicle model: the ArduPlane SITL plane scaled by dynamic similarity to R_min "
+                        f"{format_length_m(r_min, r_min)} at {model.speed_m_s:g} m/s ({model.describe()})")
     encoder = MissionEncoder(result=result, profile=profile, options=opts, loiter=loiter, takeoff_end_xy_m=takeoff_end)
-    out = fly_and_repair(encoder, wps, model=model, zones=zones, polygons=polys, sim_start=sim_start, tolerance_m=tol)
-    if out.repairs:
+    buffer = opts.asflown_buffer_m if opts.asflown_buffer_m is not None else default_buffer_m(r_min)
+    radius = r_min if opts.final_loiter_radius_m is None else opts.final_loiter_radius_m
+    clearance = m.safety_margin_m + buffer
+    cands = loiter_candidates(loiter, encoder, goal=result.problem.goal, radius_m=radius, zones=zones, polygons=polys,
+                              clearance_m=clearance, model=model, r_min=r_min)
+    ci = ConstructInputs(
+        encoder=encoder, waypoints=tuple(wps), model=model, zones=zones, polygons=polys, sim_start=sim_start,
+        clearance_m=clearance, max_rounds=opts.max_repairs,
+        goal_tol_m=opts.goal_tolerance_m if opts.goal_tolerance_m is not None else 0.1 * r_min,
+        goal_required=opts.goal_tolerance_m is not None,
+    )
+    out = construct(ci, cands)
+    if out.loiter != loiter or out.loiter_entry_xy_m is not None:
+        warnings += _moved_loiter_warnings(out.loiter, out.loiter_entry_xy_m, r_min)
+    else:
+        warnings += lw
+    if out.rounds:
         warnings.append(
-            f"as flown: {out.repairs} repair round(s) moved waypoints up to {format_length_m(out.max_shift_m, r_min)} "
-            f"away from zones the simulated flight came too close to"
+            f"as flown: {out.rounds} pre-compensation round(s) moved waypoints up to "
+            f"{format_length_m(out.max_shift_m, r_min)} so that the simulated flight keeps the margin + "
+            f"{format_length_m(buffer, r_min)}"
         )
-    if not out.report.ok:
-        raise VerificationError(
-            f"{m.name}: the {profile.name} mission is not safe as flown: " + "; ".join(out.report.problems)
-            + f" (after {out.repairs} repair round(s)); plan with more clearance or change export options"
-        )
+    warnings += list(out.report.notes)
     return BuiltMission(
         profile=profile, package=replace(out.package, warnings=tuple(warnings)), resampling=rs,
-        waypoints=out.waypoints, loiter=loiter, takeoff_end_xy_m=takeoff_end, model=model, report=out.report,
-        tolerance_m=tol, flat_map_tolerance_m=flat, repairs=out.repairs, max_repair_shift_m=out.max_shift_m,
-        warnings=tuple(warnings),
+        waypoints=out.waypoints, loiter=out.loiter, takeoff_end_xy_m=takeoff_end, model=model, report=out.report,
+        tolerance_m=tol, flat_map_tolerance_m=flat, repairs=out.rounds, max_repair_shift_m=out.max_shift_m,
+        warnings=tuple(warnings), buffer_m=buffer, baseline_min_clearance_m=out.baseline_min_clearance_m,
+        loiter_entry_xy_m=out.loiter_entry_xy_m,
     )
+
+
+def _moved_loiter_warnings(loiter: FinalLoiter, entry: tuple[float, float] | None, r_min: float) -> list[str]:
+    out = []
+    if entry is not None:
+        out.append("final loiter: the circle tangent at the goal does not keep the margin as flown; it follows a "
+                   "straight run along the goal heading (an extra waypoint)")
+    out.append(f"final loiter turns {'counter-clockwise' if loiter.ccw else 'clockwise'} "
+               f"({format_length_m(loiter.encoded.radius_m, r_min)})")
+    if loiter.encoded.warning:
+        out.append(loiter.encoded.warning)
+    return out

@@ -12,8 +12,7 @@ import math
 from collections.abc import Mapping
 from types import MappingProxyType
 
-from pymavlink.dialects.v20 import common as _mavlink
-
+from gcsplan.mavlink import definitions as _mavlink
 from gcsplan.units import deg_to_deg_e7
 
 __all__ = ["FRAME_WITHOUT_INT", "GLOBAL_FRAMES", "frame_without_int", "item_xy"]

@@ -23,6 +23,9 @@ from gcsplan.zones import CircleZone, PolygonZone
 Vertex = tuple[float, float, str, float, float, float]
 """A resampled vertex on its way to a waypoint: x, y, role, s, curvature, radius."""
 
+#: where a replacing leg is checked, as fractions of its length
+_LEG_FRACTIONS = np.linspace(0.0, 1.0, 9)
+
 
 @dataclass(frozen=True, slots=True)
 class PathSamples:
@@ -64,6 +67,15 @@ class Simplifier:
         self.keep = 1.0 - settings.slack_fraction
         self.tol = settings.tolerance_m
         self.step = float(np.median(np.diff(samples.s))) if samples.s.shape[0] > 1 else 0.0
+        self._need: dict[tuple[int, int], FloatArray] = {}
+
+    def _need_of(self, sec: slice) -> FloatArray:
+        """The clearance each obstacle must keep over a section: the margin and its share of the slack."""
+        key = (sec.start, sec.stop)
+        need = self._need.get(key)
+        if need is None:
+            need = self._need[key] = self.margin + self.keep * self.smp.slack[sec].min(axis=0)
+        return need
 
     def _section(self, s0: float, s1: float) -> slice:
         lo = int(np.searchsorted(self.smp.s, min(s0, s1), side="left"))
@@ -79,7 +91,7 @@ class Simplifier:
         if float(d.max()) > self.tol + 0.5 * self.step:
             return False
         if self.n_obstacles:
-            need = self.margin + self.keep * self.smp.slack[sec].min(axis=0)
+            need = self._need_of(sec)
             clr = point_clearances(px, py, self.zx, self.zy, self.zr, self.pverts)
             if bool((clr < need[None, :]).any()):
                 return False
@@ -118,13 +130,13 @@ class Simplifier:
         dev = float(segment_distance(pa[0], pa[1], pb[0], pb[1], sx, sy).max()) if sx.shape[0] else 0.0
         if dev > self.tol:
             return None
-        t = np.linspace(0.0, 1.0, 9)
+        t = _LEG_FRACTIONS
         lx = pa[0] + t * (pb[0] - pa[0])
         ly = pa[1] + t * (pb[1] - pa[1])
         if not self._points_ok(lx, ly, sec):
             return None
         if self.n_obstacles:
-            need = self.margin + self.keep * self.smp.slack[sec].min(axis=0)
+            need = self._need_of(sec)
             clr = leg_clearances(pa[0], pa[1], pb[0], pb[1], self.zx, self.zy, self.zr, self.pverts)
             if bool((clr < need).any()):
                 return None
@@ -156,12 +168,8 @@ class Simplifier:
             c, j, ver = heapq.heappop(heap)
             if not self.alive[j] or ver != version[j]:
                 continue
-            now = self.cost(j)
-            if now is None:
-                continue
-            if now > c + 1e-12:
-                heapq.heappush(heap, (now, j, ver))
-                continue
+            # the entry is current: every removal that could change cost(j) bumped version[j], so
+            # cost(j) is still c (a pure function of j's neighbourhood) and j goes
             a, b = self.prev[j], self.next[j]
             self.alive[j] = False
             self.next[a], self.prev[b] = b, a

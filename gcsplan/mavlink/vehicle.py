@@ -1,111 +1,239 @@
-"""The simulated vehicle: its parameters (:class:`TrackingModel`), their defaults, and :func:`simulate`.
+"""The simulated vehicle: ArduPlane's AUTO mode calibrated against the real firmware (ArduPlane SITL).
 
 This is the one seam for the vehicle model. Everything the as-flown checks
-(:mod:`gcsplan.mavlink.asflown`) and the resampler's switching rule need from the aircraft goes
-through a :class:`TrackingModel`; :func:`simulate` flies a waypoint list with it and returns the
-raw track. A model calibrated against another vehicle (ArduPlane SITL, say) replaces this module's
-dataclass fields, :func:`default_tracking_model` and :func:`simulate`, and nothing else.
+(:mod:`gcsplan.mavlink.asflown`), the pre-compensation (:mod:`gcsplan.mavlink.precompensate`) and the
+resampler's switching rule need from the aircraft goes through a :class:`TrackingModel`;
+:func:`simulate` flies a waypoint list with it (numba kernel :func:`gcsplan.mavlink._tracking_kernels.fly_kernel`).
 
-The model: a fixed-wing aircraft at cruise speed with bank-limited turns (turn radius >=
-V²/(g tan φ_max)) and a first-order roll response, steered by ArduPlane's L1 law on the current
-leg (lateral acceleration 4ζ²V²/L1 · sin η, capture angle limited to 45°) and the profile's
-switching rule, then the final loiter (ArduPlane's loiter law).
+The model (ArduPilot sources: ``AP_L1_Control.cpp``, ``ArduPlane/commands_logic.cpp``, ``AP_RollController.cpp``):
 
-Everything scales with the aircraft: the time step is a fixed fraction of the time to fly
-min(turn radius, L1), and the default lengths are fractions of the minimum turn radius R (see
-:func:`default_tracking_model`), so the 150 m UAV and the paper's 90 km aircraft are simulated alike.
+- **L1 waypoint law** ``update_waypoint``: L1 = ζ·T·V/π, lateral acceleration 4ζ²V²/L1·sin η, 45° capture
+  angle, the NAVL1_XTRACK_I integrator (|η1| < 5°, clipped to 0.1 rad), the "behind A" and "3 s past B"
+  branches and ``_prevent_indecision``; navigation at 10 Hz.
+- **Loiter** ``update_loiter``: capture vs PD circle law with centripetal feed-forward; the radius flown is
+  the stored radius × EAS2TAS² (NAVL1_LIM_BANK = 0).
+- **Switching** ``verify_nav_wp``: ArduPlane takes param2 if > 0, else
+  ``min(WP_RADIUS·EAS2TAS², L1)·min(1, turn/90°)``; PX4 the vehicle's acceptance radius (item values ignored);
+  generic param2 if > 0 else the vehicle's acceptance radius. Every rule also switches past the finish line.
+- **Bank**: demanded bank atan(a/g) limited to ROLL_LIMIT_DEG; rate demand (φ_d − φ)/RLL2SRV_TCONST limited
+  to RLL2SRV_RMAX, then a first-order rate-loop lag (calibrated 0.05 s); integrated at 50 Hz.
+- **Kinematics**: course rate = k_turn·g·tan φ / V at constant ground speed V (k_turn calibrated 0.746: the
+  SITL plane turns at about 75 % of the coordinated-turn rate for its bank).
+- **Wind** (``wind_east_m_s``, ``wind_north_m_s``): V is the true airspeed and the course above the air
+  heading; the ground velocity is V·u(ψ) + W, and L1 = ζ·T·|v_g|/π, η, the lateral acceleration K|v_g|²/L1,
+  the "past B" rule, the loiter law and the switching distance all use the ground velocity (as
+  ``AP_L1_Control`` does with ``groundspeed_vector()``). Nothing was refitted for wind: against SITL in 5–10
+  m/s winds the track RMS is 0.19–0.30 m (/tmp/sitlwork/wind/WIND.md). Still air is bit-identical.
+
+Calibration (``tools/calibrate_tracking.py`` against ``tests/fixtures/sitl_flights``): RATE_LAG_S = 0.05 s,
+K_TURN = 0.746, EAS2TAS² = 1.053 and the ground speed 23.11 m/s at AIRSPEED_CRUISE 22 m/s (factor 1.0505);
+flown-vs-simulated track RMS 0.23–0.42 m on 14 mission flights, minimum clearance error −0.69…+0.12 m.
+
+**Aircraft the SITL defaults cannot describe** (the turn at R_min would need more than half the bank
+authority, e.g. the paper's 1870 m/s with R_min 90 km) fly the *dynamically similar* SITL plane
+(:meth:`TrackingModel.scaled`): lengths × sL = R/150 m, times × sT = (R/V)/(150 m/23.11 m/s), rates ÷ sT,
+gravity × sL/sT², so bank angles, damping and k_turn keep their values.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields, replace
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
+from gcsplan.mavlink._tracking_kernels import KIND_LOITER, KIND_WP, fly_kernel
 from gcsplan.settings import Autopilot
-from gcsplan.units import G_M_S2, FloatArray, wrap_to_pi
+from gcsplan.units import G_M_S2, FloatArray
 
-#: simulation steps per length scale min(vehicle turn radius, L1) of flight (results change by
-#: < 1e-4 of that scale between 100 and 400 steps)
-STEPS_PER_RADIUS = 100.0
-#: ArduPlane's capture-angle limit on the cross-track term (45 deg, as sin)
-SIN_NU1_MAX = math.sqrt(0.5)
+#: calibrated against ArduPlane SITL (tools/calibrate_tracking.py): first-order rate-loop lag
+RATE_LAG_S = 0.05
+#: calibrated: course rate / (g tan(roll) / V)
+K_TURN = 0.746
+#: calibrated: EAS2TAS of the SITL at its ~520 m AMSL field (EAS2TAS² = 1.053)
+SITL_EAS2TAS = math.sqrt(1.053)
+#: measured: SITL ground speed / AIRSPEED_CRUISE at zero wind (23.11 m/s at 22 m/s)
+GROUND_SPEED_PER_AIRSPEED = 23.11 / 22.0
+#: the reference aircraft of the similarity law: the SITL plane flying R_min 150 m at 23.11 m/s
+REFERENCE_RADIUS_M = 150.0
+REFERENCE_GROUND_SPEED_M_S = 23.11
+#: an aircraft whose R_min turn needs more than this share of the SITL bank authority flies the similar plane
+SIMILARITY_THRESHOLD = 0.5
+#: ArduPlane's navigation period (10 Hz) and the attitude step (50 Hz, SCHED_LOOP_RATE)
+NAV_PERIOD_S = 0.1
+STEP_S = 0.02
+#: AP_L1_Control: "more than 3 s of flight past B: fly to B"
+PAST_B_S = 3.0
 
-#: default tracking model, as fractions of the minimum turn radius R and of R / V (see README)
-L1_PER_RADIUS = 0.25
-WP_RADIUS_PER_RADIUS = 0.6
-VEHICLE_TURN_RADIUS_PER_RADIUS = 0.8
-ROLL_TIME_CONSTANT_PER_RADIUS_TIME = 0.05
-L1_DAMPING = 0.75
+_RULES = {Autopilot.ARDUPILOT: 0, Autopilot.PX4: 1, Autopilot.GENERIC: 2}
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class TrackingModel:
-    """How the simulated autopilot follows legs and when it switches to the next one.
+    """The vehicle's parameters (defaults: what the shared ArduPlane SITL reports, and the calibration).
 
     Parameters
     ----------
     rule : Autopilot
-        ``"ardupilot"``: a waypoint is reached within its param2 acceptance radius if > 0, else
-        within ``min(wp_radius_m, l1_distance_m)`` scaled by ``min(1, turn/90°)``
-        (``AP_L1_Control::turn_distance``), or past the finish line through it.
-        ``"px4"``: within ``acceptance_radius_m`` (the vehicle's, item values are ignored by
-        fixed-wing PX4) or past the finish line. ``"generic"``: within param2 if > 0 else
-        ``acceptance_radius_m``, or past the finish line.
+        The switching rule (see the module docstring).
     speed_m_s : float
-        Ground speed (cruise, no wind), > 0.
-    l1_distance_m : float
-        L1 distance, > 0.
-    l1_damping : float
-        ζ of the L1 law, > 0.
-    wp_radius_m : float
-        ArduPlane WP_RADIUS, >= 0.
+        True airspeed, > 0 (constant; in still air also the ground speed).
+    wind_east_m_s, wind_north_m_s : float
+        A steady wind: the velocity of the air mass in the local plane (where it blows to), slower than
+        ``speed_m_s``. The heading then turns in the air and the ground velocity adds the wind; ArduPlane's
+        L1 law, its "past B" rule and its switching distance use the ground velocity (module doc).
+    l1_period_s, l1_damping, l1_xtrack_i : float
+        NAVL1_PERIOD (15), NAVL1_DAMPING (0.75), NAVL1_XTRACK_I (0.02).
+    wp_radius_m, wp_loiter_radius_m : float
+        WP_RADIUS (50), WP_LOITER_RAD (80).
+    eas2tas : float
+        Scales WP_RADIUS and loiter radii by its square (ArduPlane ``loiter_radius()``).
+    roll_limit_deg, roll_time_constant_s, roll_rate_max_deg_s : float
+        ROLL_LIMIT_DEG (65), RLL2SRV_TCONST (0.25), RLL2SRV_RMAX (90).
     acceptance_radius_m : float
-        PX4 / generic vehicle acceptance radius, >= 0.
-    bank_limit_deg : float
-        Largest bank angle, in (0, 90).
-    roll_time_constant_s : float
-        First-order lag from commanded to achieved lateral acceleration, >= 0.
+        PX4 / generic vehicle acceptance radius; 0 = the L1 distance.
+    rate_lag_s, k_turn : float
+        Calibrated (:data:`RATE_LAG_S`, :data:`K_TURN`).
+    nav_period_s, step_s, past_b_s, gravity_m_s2 : float
+        Navigation period, integration step, the "past B" time and the gravity of the bank law (all four
+        change only under the similarity law).
     """
 
-    rule: Autopilot
-    speed_m_s: float
-    l1_distance_m: float
-    l1_damping: float = L1_DAMPING
-    wp_radius_m: float = 0.0
+    rule: Autopilot = Autopilot.ARDUPILOT
+    speed_m_s: float = REFERENCE_GROUND_SPEED_M_S
+    l1_period_s: float = 15.0
+    l1_damping: float = 0.75
+    l1_xtrack_i: float = 0.02
+    wp_radius_m: float = 50.0
+    wp_loiter_radius_m: float = 80.0
+    eas2tas: float = SITL_EAS2TAS
+    roll_limit_deg: float = 65.0
+    roll_time_constant_s: float = 0.25
+    roll_rate_max_deg_s: float = 90.0
     acceptance_radius_m: float = 0.0
-    bank_limit_deg: float
-    roll_time_constant_s: float = 0.0
+    rate_lag_s: float = RATE_LAG_S
+    k_turn: float = K_TURN
+    nav_period_s: float = NAV_PERIOD_S
+    step_s: float = STEP_S
+    past_b_s: float = PAST_B_S
+    gravity_m_s2: float = G_M_S2
+    scaled_from_reference: bool = False
+    wind_east_m_s: float = 0.0
+    wind_north_m_s: float = 0.0
 
     def __post_init__(self) -> None:
         if self.rule not in Autopilot.__members__.values():
             raise ValueError(f"rule must be ardupilot, px4 or generic, got {self.rule!r}")
         object.__setattr__(self, "rule", Autopilot(self.rule))
-        for name in ("speed_m_s", "l1_distance_m", "l1_damping"):
+        for name in ("speed_m_s", "l1_period_s", "l1_damping", "roll_time_constant_s", "step_s", "nav_period_s",
+                     "k_turn", "gravity_m_s2", "eas2tas"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
                 raise ValueError(f"{name} must be > 0, got {v}")
-        if not 0.0 < self.bank_limit_deg < 90.0:
-            raise ValueError(f"bank_limit_deg must be in (0, 90), got {self.bank_limit_deg}")
+        if not 0.0 < self.roll_limit_deg < 90.0:
+            raise ValueError(f"roll_limit_deg must be in (0, 90), got {self.roll_limit_deg}")
+        if not (math.isfinite(self.wind_speed_m_s) and self.wind_speed_m_s < self.speed_m_s):
+            raise ValueError(f"the wind ({self.wind_speed_m_s:g} m/s) must be slower than the airspeed "
+                             f"({self.speed_m_s:g} m/s)")
+
+    @property
+    def wind_speed_m_s(self) -> float:
+        """Speed of the steady wind (0 in still air)."""
+        return math.hypot(self.wind_east_m_s, self.wind_north_m_s)
+
+    @property
+    def min_ground_speed_m_s(self) -> float:
+        """The slowest ground speed over all courses: airspeed minus wind speed."""
+        return self.speed_m_s - self.wind_speed_m_s
+
+    def in_wind(self, east_m_s: float, north_m_s: float) -> TrackingModel:
+        """The same vehicle in a steady wind (air-mass velocity in the local plane, m/s)."""
+        return replace(self, wind_east_m_s=east_m_s + 0.0, wind_north_m_s=north_m_s + 0.0)
+
+    @property
+    def l1_distance_m(self) -> float:
+        """ArduPlane's L1 distance ζ·T·V/π."""
+        return self.l1_damping * self.l1_period_s * self.speed_m_s / math.pi
+
+    @property
+    def eas2tas_sq(self) -> float:
+        """EAS2TAS², the factor on WP_RADIUS and the loiter radius."""
+        return self.eas2tas * self.eas2tas
 
     @property
     def turn_radius_m(self) -> float:
-        """The tightest turn: V² / (g tan φ_max)."""
-        return self.speed_m_s**2 / (G_M_S2 * math.tan(math.radians(self.bank_limit_deg)))
+        """The tightest steady turn: V² / (k_turn g tan φ_max)."""
+        return self.speed_m_s**2 / (self.k_turn * self.gravity_m_s2 * math.tan(math.radians(self.roll_limit_deg)))
+
+    @property
+    def vehicle_acceptance_m(self) -> float:
+        """PX4 / generic acceptance radius in force (the L1 distance when not set)."""
+        return self.acceptance_radius_m if self.acceptance_radius_m > 0 else self.l1_distance_m
 
     def switch_distance_m(self, turn_rad: float, item_acceptance_m: float = 0.0) -> float:
         """Distance before a waypoint at which the vehicle moves on to the next leg."""
         if self.rule == Autopilot.ARDUPILOT:
             if item_acceptance_m > 0:
                 return item_acceptance_m
-            d90 = min(self.wp_radius_m, self.l1_distance_m)
+            d90 = min(self.wp_radius_m * self.eas2tas_sq, self.l1_distance_m)
             return d90 * min(1.0, abs(turn_rad) / (0.5 * math.pi))
         if self.rule == Autopilot.PX4:
-            return self.acceptance_radius_m
-        return item_acceptance_m if item_acceptance_m > 0 else self.acceptance_radius_m
+            return self.vehicle_acceptance_m
+        return item_acceptance_m if item_acceptance_m > 0 else self.vehicle_acceptance_m
+
+    def kernel_vector(self) -> FloatArray:
+        """The parameter vector of :func:`~gcsplan.mavlink._tracking_kernels.fly_kernel`, in its order."""
+        return np.array([
+            self.speed_m_s, self.l1_period_s, self.l1_damping, self.l1_xtrack_i, self.wp_radius_m,
+            self.wp_loiter_radius_m, self.eas2tas_sq, self.roll_limit_deg, self.roll_time_constant_s,
+            self.roll_rate_max_deg_s, self.rate_lag_s, self.k_turn, self.nav_period_s, self.step_s, 0.0,
+            float(_RULES[self.rule]), self.vehicle_acceptance_m, self.gravity_m_s2, self.past_b_s,
+            self.wind_north_m_s, self.wind_east_m_s,
+        ], dtype=np.float64)
+
+    def scaled(self, min_turn_radius_m: float, speed_m_s: float) -> TrackingModel:
+        """The dynamically similar aircraft flying R_min ``min_turn_radius_m`` at ``speed_m_s`` (module doc).
+
+        ``self`` is the reference aircraft at R_min :data:`REFERENCE_RADIUS_M`; EAS2TAS becomes 1 (the given
+        speed is the true speed).
+        """
+        s_l = min_turn_radius_m / REFERENCE_RADIUS_M
+        s_t = (min_turn_radius_m / speed_m_s) / (REFERENCE_RADIUS_M / self.speed_m_s)
+        return replace(
+            self, speed_m_s=speed_m_s, l1_period_s=self.l1_period_s * s_t, l1_xtrack_i=self.l1_xtrack_i / s_t,
+            wp_radius_m=self.wp_radius_m * s_l, wp_loiter_radius_m=self.wp_loiter_radius_m * s_l, eas2tas=1.0,
+            roll_time_constant_s=self.roll_time_constant_s * s_t, roll_rate_max_deg_s=self.roll_rate_max_deg_s / s_t,
+            acceptance_radius_m=self.acceptance_radius_m * s_l, rate_lag_s=self.rate_lag_s * s_t,
+            nav_period_s=self.nav_period_s * s_t, step_s=self.step_s * s_t, past_b_s=self.past_b_s * s_t,
+            gravity_m_s2=self.gravity_m_s2 * s_l / (s_t * s_t), scaled_from_reference=True,
+        )
+
+    def describe(self) -> str:
+        """One line for reports: the parameters that shape the flight."""
+        text = (f"L1 period {self.l1_period_s:.3g} s, damping {self.l1_damping:g} (L1 {self.l1_distance_m:.4g} m), "
+                f"WP_RADIUS {self.wp_radius_m:.4g} m, roll limit {self.roll_limit_deg:g} deg, roll time constant "
+                f"{self.roll_time_constant_s:.3g} s, ground speed {self.speed_m_s:.4g} m/s")
+        if self.wind_speed_m_s > 0.0:
+            text = text.replace("ground speed", "airspeed") + (
+                f", wind {self.wind_east_m_s:.3g} m/s east, {self.wind_north_m_s:.3g} m/s north")
+        if self.scaled_from_reference:
+            text += " (dynamically similar to the SITL plane)"
+        return text
+
+
+#: export.vehicle keys (mission file) -> TrackingModel fields
+VEHICLE_FIELDS = ("l1_period_s", "l1_damping", "l1_xtrack_i", "wp_radius_m", "wp_loiter_radius_m",
+                  "roll_limit_deg", "roll_time_constant_s", "roll_rate_max_deg_s", "eas2tas", "acceptance_radius_m")
+
+
+def needs_similarity(min_turn_radius_m: float, speed_m_s: float, reference: TrackingModel) -> bool:
+    """True when an R_min turn at ``speed_m_s`` needs more than half the reference's bank authority."""
+    need = speed_m_s**2 / min_turn_radius_m
+    have = reference.k_turn * reference.gravity_m_s2 * math.tan(math.radians(reference.roll_limit_deg))
+    return need > SIMILARITY_THRESHOLD * have
 
 
 def default_tracking_model(
@@ -113,38 +241,35 @@ def default_tracking_model(
     *,
     min_turn_radius_m: float,
     cruise_speed_m_s: float,
-    l1_distance_m: float | None = None,
-    wp_radius_m: float | None = None,
-    acceptance_radius_m: float | None = None,
-    bank_limit_deg: float | None = None,
-    roll_time_constant_s: float | None = None,
+    ground_speed_m_s: float | None = None,
+    similarity: bool | None = None,
+    **overrides: float,
 ) -> TrackingModel:
-    """The simulated vehicle for ``rule``: defaults scale with the aircraft (fractions of R_min and R_min/V).
+    """The simulated vehicle for ``rule`` and an aircraft: the SITL plane, or its similar copy.
 
-    L1 = R/4, ArduPlane WP_RADIUS = 0.6 R, PX4/generic acceptance radius = L1 (PX4 switches at
-    its L1/NPFG distance), bank limit so that V²/(g tan φ) = 0.8 R, roll time constant
-    0.05 R/V. A value given overrides its default.
+    ``overrides`` are :data:`VEHICLE_FIELDS` values (``export.vehicle``); ``ground_speed_m_s`` defaults to
+    ``cruise_speed_m_s × GROUND_SPEED_PER_AIRSPEED`` for the SITL plane. ``similarity`` None = decide with
+    :func:`needs_similarity`; with similarity the overrides describe the reference aircraft at 150 m.
 
-    >>> m = default_tracking_model("px4", min_turn_radius_m=150.0, cruise_speed_m_s=20.0)
-    >>> m.rule, m.l1_distance_m, m.acceptance_radius_m, round(m.turn_radius_m, 9)
-    (<Autopilot.PX4: 'px4'>, 37.5, 37.5, 120.0)
+    >>> m = default_tracking_model("ardupilot", min_turn_radius_m=150.0, cruise_speed_m_s=22.0)
+    >>> round(m.speed_m_s, 2), round(m.l1_distance_m, 1), m.scaled_from_reference
+    (23.11, 82.8, False)
+    >>> p = default_tracking_model("px4", min_turn_radius_m=90_000.0, cruise_speed_m_s=1870.0)
+    >>> round(p.l1_distance_m), p.scaled_from_reference
+    (49654, True)
     """
-    r = min_turn_radius_m
-    v = cruise_speed_m_s
-    l1 = L1_PER_RADIUS * r if l1_distance_m is None else l1_distance_m
-    bank = (math.degrees(math.atan(v * v / (G_M_S2 * VEHICLE_TURN_RADIUS_PER_RADIUS * r)))
-            if bank_limit_deg is None else bank_limit_deg)
-    return TrackingModel(
-        rule=Autopilot(rule),
-        speed_m_s=v,
-        l1_distance_m=l1,
-        l1_damping=L1_DAMPING,
-        wp_radius_m=WP_RADIUS_PER_RADIUS * r if wp_radius_m is None else wp_radius_m,
-        acceptance_radius_m=l1 if acceptance_radius_m is None else acceptance_radius_m,
-        bank_limit_deg=bank,
-        roll_time_constant_s=(ROLL_TIME_CONSTANT_PER_RADIUS_TIME * r / v
-                              if roll_time_constant_s is None else roll_time_constant_s),
-    )
+    unknown = set(overrides) - set(VEHICLE_FIELDS)
+    if unknown:
+        raise ValueError(f"unknown vehicle parameter(s): {', '.join(sorted(unknown))}")
+    values: dict[str, Any] = {k: float(v) for k, v in overrides.items()}
+    base = TrackingModel(rule=Autopilot(rule), **values)
+    if similarity is None:
+        similarity = needs_similarity(min_turn_radius_m, cruise_speed_m_s, base)
+    if similarity:
+        ref = replace(base, speed_m_s=REFERENCE_GROUND_SPEED_M_S)
+        return ref.scaled(min_turn_radius_m, ground_speed_m_s or cruise_speed_m_s)
+    v = ground_speed_m_s if ground_speed_m_s is not None else cruise_speed_m_s * GROUND_SPEED_PER_AIRSPEED
+    return replace(base, speed_m_s=v)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -169,86 +294,32 @@ class FlownLoiter:
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class SimulatedFlight:
-    """The raw track of :func:`simulate`.
+    """The raw track of :func:`simulate` (local east/north metres, ENU yaw).
 
-    ``track_xy_m`` (n, 2) are the positions after each step, ``active_index`` the waypoint flown to
-    at each step (``len(waypoints)`` in the loiter), ``goal_index`` the step at which the last
-    waypoint was passed (-1 when it was not) and ``time_step_s`` the step.
+    ``track_xy_m`` (n, 2) are the positions after each step, ``yaw_rad`` and ``roll_deg`` the course and bank
+    there, ``active_index`` the waypoint flown to at each step (``len(waypoints)`` in the loiter),
+    ``goal_index`` the step at which the goal waypoint was passed (-1 when it was not) and ``time_step_s``
+    the step.
     """
 
     track_xy_m: FloatArray = field(repr=False)
     active_index: npt.NDArray[np.int64] = field(repr=False)
     goal_index: int
     time_step_s: float
+    yaw_rad: FloatArray = field(repr=False, default_factory=lambda: np.zeros(0))
+    roll_deg: FloatArray = field(repr=False, default_factory=lambda: np.zeros(0))
 
+    @property
+    def time_s(self) -> FloatArray:
+        """Time of each track point since the start."""
+        return np.arange(1, self.track_xy_m.shape[0] + 1, dtype=np.float64) * self.time_step_s
 
-def _turn_angle(wps: Sequence[FlownWaypoint], i: int) -> float:
-    """Heading change at waypoint i (90 deg when no next leg exists, like ArduPlane's default)."""
-    if i <= 0 or i + 1 >= len(wps):
-        return 0.5 * math.pi
-    h0 = math.atan2(wps[i].y_m - wps[i - 1].y_m, wps[i].x_m - wps[i - 1].x_m)
-    h1 = math.atan2(wps[i + 1].y_m - wps[i].y_m, wps[i + 1].x_m - wps[i].x_m)
-    return abs(wrap_to_pi(h1 - h0))
-
-
-def _leg_accel(x: float, y: float, vx: float, vy: float, prev_x: float, prev_y: float, b: FlownWaypoint,
-               v: float, l1: float, k_l1: float) -> float:
-    """ArduPlane's AP_L1_Control::update_waypoint on the leg prev → b in ENU (positive = left)."""
-    bx, by = b.x_m, b.y_m
-    abx, aby = bx - prev_x, by - prev_y
-    ab = math.hypot(abx, aby)
-    ux, uy = abx / ab, aby / ab
-    ax_, ay_ = x - prev_x, y - prev_y
-    dist_a = math.hypot(ax_, ay_)
-    along = ax_ * ux + ay_ * uy
-    if dist_a > l1 and along < -SIN_NU1_MAX * dist_a:
-        # well behind A: fly to A first (AP_L1_Control::update_waypoint)
-        tx, ty = -ax_, -ay_
-        nu = math.atan2(vx * ty - vy * tx, vx * tx + vy * ty)
-    elif along > ab + 3.0 * v:
-        # beyond B by more than 3 s of travel: fly to B
-        tx, ty = bx - x, by - y
-        nu = math.atan2(vx * ty - vy * tx, vx * tx + vy * ty)
-    else:
-        xtrack = ux * ay_ - uy * ax_  # + = left of the leg
-        s1 = max(-SIN_NU1_MAX, min(SIN_NU1_MAX, -xtrack / l1))
-        nu1 = math.asin(s1)  # turn back towards the leg
-        nu2 = math.atan2(ux * vy - uy * vx, ux * vx + uy * vy)  # velocity left of leg: +
-        nu = nu1 - nu2
-    nu = max(-0.5 * math.pi, min(0.5 * math.pi, nu))
-    return k_l1 * v * v / l1 * math.sin(nu)
-
-
-def _loiter_accel(x: float, y: float, vx: float, vy: float, lo: FlownLoiter, v: float, l1: float,
-                  k_l1: float, zeta: float) -> float:
-    """ArduPlane's AP_L1_Control::update_loiter in ENU (positive = left)."""
-    direction = 1.0 if lo.ccw else -1.0  # + = counter-clockwise = left turns
-    omega = 2.0 * math.pi / (l1 * math.pi / (zeta * v))  # L1 = zeta * period * v / pi
-    kx = omega * omega
-    kv = 2.0 * zeta * omega
-    rx, ry = x - lo.x_m, y - lo.y_m
-    dist = math.hypot(rx, ry)
-    if dist < 1e-9:
-        rx, ry, dist = 1.0, 0.0, 1.0
-    ux, uy = rx / dist, ry / dist
-    # capture: L1 towards the centre
-    xtrack_vel_cap = ux * vy - uy * vx  # velocity component to the left of the outward radial
-    ltrack_vel_cap = -(vx * ux + vy * uy)  # towards the centre
-    nu = math.atan2(xtrack_vel_cap, ltrack_vel_cap)
-    nu = max(-0.5 * math.pi, min(0.5 * math.pi, nu))
-    a_cap = k_l1 * v * v / l1 * math.sin(nu)  # turn so that the velocity points at the centre
-    # circle tracking: PD on the radius error plus centripetal feed-forward
-    xtrack_err = dist - lo.radius_m
-    xtrack_vel = -ltrack_vel_cap  # outward speed
-    pd = xtrack_err * kx + xtrack_vel * kv
-    vel_tangent = xtrack_vel_cap * direction
-    if ltrack_vel_cap < 0.0 and vel_tangent < 0.0:
-        pd = max(pd, 0.0)
-    ctr = vel_tangent * vel_tangent / max(0.5 * lo.radius_m, lo.radius_m + xtrack_err)
-    a_circ = direction * (pd + ctr)
-    if xtrack_err > 0.0 and direction * a_cap < direction * a_circ:
-        return a_cap
-    return a_circ
+    @property
+    def length_m(self) -> float:
+        """Length of the mission part of the track (up to the goal)."""
+        end = self.goal_index if self.goal_index >= 0 else self.track_xy_m.shape[0]
+        seg = np.diff(self.track_xy_m[:end], axis=0)
+        return float(np.hypot(seg[:, 0], seg[:, 1]).sum())
 
 
 def simulate(
@@ -259,88 +330,89 @@ def simulate(
     loiter: FlownLoiter | None,
     path_length_m: float,
     loiter_turns: float = 1.0,
-    max_time_factor: float = 3.0,
+    max_time_factor: float = 1.6,
+    goal_waypoint: int | None = None,
+    crosstrack_first_leg: bool = True,
+    duration_s: float | None = None,
+    prev_xy_m: tuple[float, float] | None = None,
+    start_roll_deg: float = 0.0,
 ) -> SimulatedFlight:
     """Fly the waypoint list from ``start_xy_yaw`` and then ``loiter_turns`` of the loiter.
 
-    The aircraft starts heading for waypoint 0 with the current position as the previous
-    waypoint (as ArduPlane does for the first leg). The time step is the time to fly
-    ``min(turn radius, L1) / STEPS_PER_RADIUS``; the flight stops after ``max_time_factor`` times
-    the time to fly ``path_length_m`` and the loiter, plus ten turn radii.
+    The first leg runs from the start position to waypoint 0 (cross-tracked, as a leg after a waypoint;
+    ``crosstrack_first_leg=False`` is the leg after NAV_TAKEOFF, flown from the current position). The
+    flight lasts ``max_time_factor`` times the time to fly ``path_length_m`` plus the loiter and 20 L1
+    periods (or ``duration_s``), and ends after ``loiter_turns`` turns about the loiter centre.
+    ``goal_waypoint`` (default: the last) is the waypoint whose passing ends the mission part.
+    ``prev_xy_m`` (default: the start position) is the start of the first leg and ``start_roll_deg`` the
+    bank at the start (positive right): a flight picked up mid-mission, as from a recorded SITL state.
     """
-    v = model.speed_m_s
-    r_turn = model.turn_radius_m
-    a_max = v * v / r_turn
-    l1 = model.l1_distance_m
-    k_l1 = 4.0 * model.l1_damping**2
-    ref_len = min(r_turn, l1)
-    dt = ref_len / (STEPS_PER_RADIUS * v)
-    tau = model.roll_time_constant_s
-    alpha = 1.0 if tau <= 0 else 1.0 - math.exp(-dt / tau)
-    loiter_len = 2 * math.pi * loiter.radius_m * loiter_turns if loiter is not None else 0.0
-    t_max = max_time_factor * (path_length_m + loiter_len) / v + 10 * r_turn / v
-    n_max = int(t_max / dt) + 2
+    v = model.speed_m_s if model.wind_speed_m_s == 0.0 else model.min_ground_speed_m_s
+    n_wp = len(waypoints)
+    kinds = [KIND_WP] * n_wp
+    xs = [w.x_m for w in waypoints]
+    ys = [w.y_m for w in waypoints]
+    p2 = [w.acceptance_m for w in waypoints]
+    rad = [0.0] * n_wp
+    ldir = [1.0] * n_wp
+    r_flown = 0.0
+    if loiter is not None:
+        kinds.append(KIND_LOITER)
+        xs.append(loiter.x_m)
+        ys.append(loiter.y_m)
+        p2.append(0.0)
+        rad.append(loiter.radius_m)
+        ldir.append(-1.0 if loiter.ccw else 1.0)
+        r_flown = loiter.radius_m * model.eas2tas_sq
+    if duration_s is None:
+        t_loiter = (2 * math.pi * r_flown * loiter_turns + 4.0 * r_flown) / v
+        duration_s = max_time_factor * path_length_m / v + t_loiter + 20.0 * model.l1_period_s
+    x0, y0, yaw0 = start_xy_yaw
+    px, py = prev_xy_m if prev_xy_m is not None else (x0, y0)
+    chi0 = 0.5 * math.pi - yaw0 if model.wind_speed_m_s == 0.0 else heading_for_course(model, yaw0)
+    _, n_arr, e_arr, _, r_arr, _, act, course = fly_kernel(
+        np.array(kinds, dtype=np.int64), np.array(ys, dtype=np.float64), np.array(xs, dtype=np.float64),
+        np.array(p2, dtype=np.float64), np.array(rad, dtype=np.float64), np.array(ldir, dtype=np.float64),
+        0, float(py), float(px), bool(crosstrack_first_leg), float(y0), float(x0), chi0,
+        math.radians(start_roll_deg),
+        model.kernel_vector(), float(duration_s))
+    gw = n_wp - 1 if goal_waypoint is None else goal_waypoint
+    passed = np.nonzero(act > gw)[0]
+    goal_index = int(passed[0]) if passed.size else -1
+    end = act.shape[0]
+    if loiter is not None:
+        in_loiter = np.nonzero(act >= n_wp)[0]
+        if in_loiter.size:
+            k0 = int(in_loiter[0])
+            ang = np.unwrap(np.arctan2(n_arr[k0:] - loiter.y_m, e_arr[k0:] - loiter.x_m))
+            done = np.nonzero(np.abs(ang - ang[0]) >= 2 * math.pi * loiter_turns)[0]
+            if done.size:
+                end = k0 + int(done[0]) + 1
+    elif goal_index >= 0:
+        end = goal_index + 1
+    track = np.column_stack([e_arr[:end], n_arr[:end]])
+    return SimulatedFlight(track_xy_m=track, active_index=act[:end].copy(), goal_index=goal_index,
+                           time_step_s=model.step_s, yaw_rad=0.5 * math.pi - course[:end],
+                           roll_deg=np.degrees(r_arr[:end]))
 
-    x, y, psi = start_xy_yaw
-    a_lat = 0.0
-    xs = np.empty(n_max)
-    ys = np.empty(n_max)
-    act = np.empty(n_max, dtype=np.int64)
-    nwp = len(waypoints)
-    prev_x, prev_y = x, y
-    i = 0  # index of the waypoint being flown to
-    step = 0
-    goal_index = -1
-    in_loiter = False
-    loiter_angle = 0.0
-    last_angle = 0.0
-    # cache leg data
-    acc = [w.acceptance_m for w in waypoints]
-    turns = [_turn_angle(waypoints, j) for j in range(nwp)]
-    while step < n_max:
-        # ---- navigation: switching
-        if not in_loiter:
-            while i < nwp:
-                bx, by = waypoints[i].x_m, waypoints[i].y_m
-                dist = math.hypot(bx - x, by - y)
-                abx, aby = bx - prev_x, by - prev_y
-                ab = math.hypot(abx, aby)
-                past = ab > 0 and ((x - bx) * abx + (y - by) * aby) >= 0.0
-                if dist <= model.switch_distance_m(turns[i], acc[i]) or past or ab == 0.0:
-                    prev_x, prev_y = bx, by
-                    i += 1
-                    if i == nwp:
-                        goal_index = step
-                    continue
-                break
-            if i >= nwp:
-                if loiter is None:
-                    break
-                in_loiter = True
-                last_angle = math.atan2(y - loiter.y_m, x - loiter.x_m)
-        vx, vy = v * math.cos(psi), v * math.sin(psi)
-        # ---- guidance: lateral acceleration, positive = left (ENU)
-        if not in_loiter:
-            a_cmd = _leg_accel(x, y, vx, vy, prev_x, prev_y, waypoints[i], v, l1, k_l1)
-        else:
-            assert loiter is not None
-            a_cmd = _loiter_accel(x, y, vx, vy, loiter, v, l1, k_l1, model.l1_damping)
-            ang = math.atan2(y - loiter.y_m, x - loiter.x_m)
-            loiter_angle += abs(wrap_to_pi(ang - last_angle))
-            last_angle = ang
-            if loiter_angle >= 2 * math.pi * loiter_turns:
-                break
-        a_cmd = max(-a_max, min(a_max, a_cmd))
-        a_lat += alpha * (a_cmd - a_lat)
-        # ---- kinematics (midpoint heading)
-        dpsi = a_lat / v * dt
-        pm = psi + 0.5 * dpsi
-        x += v * math.cos(pm) * dt
-        y += v * math.sin(pm) * dt
-        psi += dpsi
-        xs[step] = x
-        ys[step] = y
-        act[step] = i
-        step += 1
-    track = np.column_stack([xs[:step], ys[:step]])
-    return SimulatedFlight(track_xy_m=track, active_index=act[:step].copy(), goal_index=goal_index, time_step_s=dt)
+
+def heading_for_course(model: TrackingModel, yaw_rad: float) -> float:
+    """The air heading (rad, clockwise from north, as the kernel's) whose ground velocity has ENU course ``yaw_rad``.
+
+    The crab angle: sin(ψ − χ) = −w⊥ / V_a, with w⊥ the wind across the course (to the right of it).
+    """
+    chi = 0.5 * math.pi - yaw_rad
+    w_perp = -model.wind_north_m_s * math.sin(chi) + model.wind_east_m_s * math.cos(chi)
+    return chi + math.asin(max(-1.0, min(1.0, -w_perp / model.speed_m_s)))
+
+
+def course_for_heading(model: TrackingModel, heading_yaw_rad: float) -> float:
+    """ENU ground course of the aircraft holding the ENU air heading ``heading_yaw_rad`` in the model's wind."""
+    v = model.speed_m_s
+    return math.atan2(v * math.sin(heading_yaw_rad) + model.wind_north_m_s,
+                      v * math.cos(heading_yaw_rad) + model.wind_east_m_s)
+
+
+def model_fields() -> tuple[str, ...]:
+    """Names of the :class:`TrackingModel` fields (for documentation and the fixtures' parameter check)."""
+    return tuple(f.name for f in fields(TrackingModel))

@@ -15,12 +15,26 @@ mission file::
       final_loiter_direction: auto     # auto | cw | ccw
       home_altitude_amsl_m: 488        # plannedHomePosition altitude
       goal_tolerance_m: 15             # simulated flight must pass this close to the goal
-      vehicle:                         # the simulated autopilot (defaults scale with R_min)
-        l1_distance_m: 40
-        wp_radius_m: 90
-        acceptance_radius_m: 40
-        bank_limit_deg: 35
-        roll_time_constant_s: 0.5
+      asflown_buffer_m: 2              # kept beyond the margin in the simulation (default 2 m × R_min / 150 m)
+      vehicle:                         # the simulated ArduPlane (defaults: what the shared SITL reports)
+        l1_period_s: 15                # NAVL1_PERIOD
+        l1_damping: 0.75               # NAVL1_DAMPING
+        l1_xtrack_i: 0.02              # NAVL1_XTRACK_I
+        wp_radius_m: 50                # WP_RADIUS
+        wp_loiter_radius_m: 80         # WP_LOITER_RAD
+        roll_limit_deg: 65             # ROLL_LIMIT_DEG (alias: bank_limit_deg)
+        roll_time_constant_s: 0.25     # RLL2SRV_TCONST
+        roll_rate_max_deg_s: 90        # RLL2SRV_RMAX
+        eas2tas: 1.026                 # WP_RADIUS and loiter radii scale with its square
+        ground_speed_m_s: 23.11        # default: aircraft.cruise_speed_m_s × 1.0505 (measured in SITL)
+        acceptance_radius_m: 0         # PX4 NAV_ACC_RAD / generic default (0: the L1 distance)
+        l1_distance_m: 83              # instead of l1_period_s: sets NAVL1_PERIOD = π·L1/(ζ·V)
+        similarity: auto               # auto | on | off: fly the dynamically similar SITL plane
+
+The model constants calibrated against ArduPlane SITL (rate-loop lag 0.05 s, k_turn 0.746) are in
+:mod:`gcsplan.mavlink.vehicle`. ``similarity: auto`` scales the SITL plane to aircraft whose R_min turn needs
+more than half its bank authority (the paper's 1870 m/s, R_min 90 km): lengths × R/150 m, times ×
+(R/V)/(150 m / 23.11 m/s); ``export.vehicle`` values then describe the reference plane at 150 m.
 """
 
 from __future__ import annotations
@@ -38,13 +52,27 @@ LOITER_DIRECTIONS = ("auto", "cw", "ccw")
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class VehicleOptions:
-    """Overrides of the simulated autopilot; None = derived from the aircraft (:mod:`gcsplan.mavlink.vehicle`)."""
+    """Parameters of the simulated autopilot; None = the SITL default (:mod:`gcsplan.mavlink.vehicle`)."""
 
-    l1_distance_m: float | None = None
+    l1_period_s: float | None = None
+    l1_damping: float | None = None
+    l1_xtrack_i: float | None = None
     wp_radius_m: float | None = None
-    acceptance_radius_m: float | None = None
-    bank_limit_deg: float | None = None
+    wp_loiter_radius_m: float | None = None
+    roll_limit_deg: float | None = None
     roll_time_constant_s: float | None = None
+    roll_rate_max_deg_s: float | None = None
+    eas2tas: float | None = None
+    ground_speed_m_s: float | None = None
+    acceptance_radius_m: float | None = None
+    l1_distance_m: float | None = None
+    similarity: str = "auto"
+
+    def overrides(self) -> dict[str, float]:
+        """The SITL parameters given (``l1_distance_m``, ``ground_speed_m_s`` and ``similarity`` excluded)."""
+        keys = ("l1_period_s", "l1_damping", "l1_xtrack_i", "wp_radius_m", "wp_loiter_radius_m", "roll_limit_deg",
+                "roll_time_constant_s", "roll_rate_max_deg_s", "eas2tas", "acceptance_radius_m")
+        return {k: float(getattr(self, k)) for k in keys if getattr(self, k) is not None}
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -81,7 +109,10 @@ class ExportOptions:
     goal_heading_tolerance_deg : float
         Largest heading error when passing the goal, (0, 180].
     max_repairs : int
-        Rounds of moving waypoints away from a zone the simulated flight dipped towards, >= 0.
+        Rounds of waypoint pre-compensation (one simulated flight each), >= 0.
+    asflown_buffer_m : float or None
+        Clearance kept beyond the margin in the simulated flight. Default ``2 m × R_min / 150 m`` (3× the
+        largest model error measured against SITL, scaled with the aircraft).
     vehicle : VehicleOptions
         The simulated autopilot.
     """
@@ -98,7 +129,8 @@ class ExportOptions:
     home_altitude_amsl_m: float = 0.0
     goal_tolerance_m: float | None = None
     goal_heading_tolerance_deg: float = 15.0
-    max_repairs: int = 8
+    max_repairs: int = 40
+    asflown_buffer_m: float | None = None
     vehicle: VehicleOptions = VehicleOptions()
 
     def tolerance_m(self, min_turn_radius_m: float, margin_m: float) -> float:
@@ -127,14 +159,24 @@ _FLOAT_FIELDS: dict[str, tuple[str, float | None, float | None, bool]] = {
     "home_altitude_amsl_m": ("range", -500.0, 10_000.0, False),
     "goal_tolerance_m": ("gt", 0.0, None, True),
     "goal_heading_tolerance_deg": ("gt_le", 0.0, 180.0, False),
+    "asflown_buffer_m": ("ge", 0.0, None, True),
 }
 _VEHICLE_FIELDS: dict[str, tuple[str, float | None, float | None]] = {
-    "l1_distance_m": ("gt", 0.0, None),
+    "l1_period_s": ("gt", 0.0, None),
+    "l1_damping": ("gt", 0.0, None),
+    "l1_xtrack_i": ("ge", 0.0, None),
     "wp_radius_m": ("ge", 0.0, None),
-    "acceptance_radius_m": ("ge", 0.0, None),
+    "wp_loiter_radius_m": ("gt", 0.0, None),
+    "roll_limit_deg": ("gt_lt", 0.0, 90.0),
     "bank_limit_deg": ("gt_lt", 0.0, 90.0),
-    "roll_time_constant_s": ("ge", 0.0, None),
+    "roll_time_constant_s": ("gt", 0.0, None),
+    "roll_rate_max_deg_s": ("gt", 0.0, None),
+    "eas2tas": ("gt", 0.0, None),
+    "ground_speed_m_s": ("gt", 0.0, None),
+    "acceptance_radius_m": ("ge", 0.0, None),
+    "l1_distance_m": ("gt", 0.0, None),
 }
+SIMILARITY_CHOICES = ("auto", "on", "off")
 _OTHER_FIELDS = ("takeoff", "final_loiter_direction", "max_repairs", "vehicle")
 
 
@@ -226,16 +268,26 @@ def parse_export_options(raw: Mapping[str, Any], source: str) -> ExportOptions:
             vb = {}
         if not isinstance(vb, Mapping):
             raise MissionFileError(f"{source}: export.vehicle must be a mapping, got {_show(vb)}")
-        vv: dict[str, float | None] = {}
+        vv: dict[str, Any] = {}
         for key in vb:
-            if not isinstance(key, str) or key not in _VEHICLE_FIELDS:
+            if not isinstance(key, str) or (key not in _VEHICLE_FIELDS and key != "similarity"):
                 raise MissionFileError(
                     f"{source}: export.vehicle.{key} is not a known key "
-                    f"(expected one of: {', '.join(sorted(_VEHICLE_FIELDS))})"
+                    f"(expected one of: {', '.join(sorted([*_VEHICLE_FIELDS, 'similarity']))})"
                 )
         for name, (kind, lo, hi) in _VEHICLE_FIELDS.items():
             if name in vb:
                 vv[name] = None if vb[name] is None else _number(
                     vb[name], f"{source}: export.vehicle.{name}", kind, lo, hi)
+        if "bank_limit_deg" in vv:
+            vv["roll_limit_deg"] = vv.pop("bank_limit_deg")
+        if "similarity" in vb:
+            sim = vb["similarity"]
+            if isinstance(sim, bool):
+                sim = "on" if sim else "off"
+            if sim not in SIMILARITY_CHOICES:
+                raise MissionFileError(f"{source}: export.vehicle.similarity must be one of "
+                                       f"{', '.join(SIMILARITY_CHOICES)}, got {_show(vb['similarity'])}")
+            vv["similarity"] = sim
         values["vehicle"] = VehicleOptions(**vv)
     return ExportOptions(**values)

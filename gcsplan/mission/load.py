@@ -11,7 +11,7 @@ import os
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import yaml
@@ -20,7 +20,13 @@ from gcsplan import polygon_geometry as polygon
 from gcsplan.errors import MissionFileError
 from gcsplan.errors import show_value as _show
 from gcsplan.mission.export_options import ExportOptions, parse_export_options
+from gcsplan.mission.route import ViaPoint, parse_via, read_mission_zone_files, zone_altitude_band_m
+from gcsplan.mission.wind import parse_wind_block
 from gcsplan.settings import PlannerConfig, PlannerMode
+from gcsplan.wind import Wind, planning_radius_m
+
+if TYPE_CHECKING:
+    from gcsplan.mission.zone_files import ZoneFileResult
 
 HEADING_REFERENCES = ("true", "grid")
 
@@ -95,6 +101,19 @@ class Mission:
     earth_radius_m: float = 6_371_000.0
     description: str = ""
     export: ExportOptions = field(default_factory=ExportOptions)
+    #: route points between start and goal, in order (``via:``; :mod:`gcsplan.mission.route`)
+    via: tuple[ViaPoint, ...] = ()
+    #: the zone files read (``zones_from:``, ``--zones``); their zones are in ``zones`` and ``polygons``
+    zone_files: tuple[ZoneFileResult, ...] = ()
+    #: altitudes (m AMSL) flown from home to cruise, for zones with altitude bands
+    zone_band_m: tuple[float, float] | None = None
+    #: one steady wind over the whole mission (``wind:`` or ``--wind``; :mod:`gcsplan.mission.wind`), None: none
+    wind: Wind | None = None
+
+    @property
+    def planning_radius_m(self) -> float:
+        """The radius the planner uses: R_min, or in wind the conservative ground radius (:mod:`gcsplan.wind`)."""
+        return planning_radius_m(self.aircraft.min_turn_radius_m, self.aircraft.cruise_speed_m_s, self.wind)
 
 
 class _Reader:
@@ -166,7 +185,7 @@ def _join(path: str, key: str) -> str:
 
 TOP_KEYS = {
     "name", "description", "heading_reference", "start", "goal", "altitude_m", "aircraft",
-    "safety_margin_m", "no_fly_zones", "planner", "earth_radius_m", "export",
+    "safety_margin_m", "no_fly_zones", "planner", "earth_radius_m", "export", "via", "zones_from", "wind",
 }
 TOP_REQUIRED = {"start", "goal", "altitude_m", "aircraft", "safety_margin_m"}
 
@@ -197,12 +216,21 @@ def parse_mission(data: object, source: str) -> Mission:
     earth = rd.number(top.get("earth_radius_m", 6_371_000.0), "earth_radius_m", ge=6.0e6, le=6.5e6)
 
     zones, polygons = _zones(rd, top.get("no_fly_zones", []))
-    config, overrides = _planner(rd, top.get("planner", {}), aircraft.min_turn_radius_m)
+    wind = parse_wind_block(rd, top.get("wind"), aircraft.cruise_speed_m_s)
+    config, overrides = _planner(rd, top.get("planner", {}),
+                                 planning_radius_m(aircraft.min_turn_radius_m, aircraft.cruise_speed_m_s, wind))
 
     raw_export = top.get("export", {})
     if raw_export is None:
         raw_export = {}
     export = parse_export_options(raw_export, source)
+    via = parse_via(rd, top.get("via"))
+    home_known = isinstance(raw_export, Mapping) and "home_altitude_amsl_m" in raw_export
+    band = zone_altitude_band_m(altitude_m, export.home_altitude_amsl_m if home_known else None)
+    zone_files = read_mission_zone_files(rd, top.get("zones_from"), base_dir=Path(source).parent, band_m=band,
+                                         taken_names=[z.name for z in zones] + [p.name for p in polygons])
+    zones += [z for r in zone_files for z in r.circles]
+    polygons += [p for r in zone_files for p in r.polygons]
 
     return Mission(
         name=name,
@@ -220,6 +248,10 @@ def parse_mission(data: object, source: str) -> Mission:
         earth_radius_m=earth,
         description=description,
         export=export,
+        via=via,
+        zone_files=zone_files,
+        zone_band_m=band,
+        wind=wind,
     )
 
 
@@ -323,6 +355,16 @@ def _polygon_vertices(rd: _Reader, value: object, path: str) -> tuple[tuple[floa
     return tuple(verts)
 
 
+def read_text_file(path: str | os.PathLike[str], encoding: str = "utf-8") -> str:
+    """The text of an input file; :class:`MissionFileError` naming it when it is missing or unreadable."""
+    try:
+        return Path(path).read_text(encoding=encoding)
+    except FileNotFoundError:
+        raise MissionFileError(f"{path}: no such file") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise MissionFileError(f"{path}: cannot read: {exc}") from None
+
+
 def load_mission(path: str | os.PathLike[str]) -> Mission:
     """Read and validate a mission YAML file.
 
@@ -332,12 +374,7 @@ def load_mission(path: str | os.PathLike[str]) -> Mission:
         When the file cannot be read or parsed, or any field is invalid.
     """
     source = str(path)
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise MissionFileError(f"{source}: no such file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise MissionFileError(f"{source}: cannot read: {exc}") from None
+    text = read_text_file(path)
     try:
         data = yaml.safe_load(text)
     except yaml.YAMLError as exc:

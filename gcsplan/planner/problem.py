@@ -32,6 +32,8 @@ class PlanStatus(enum.StrEnum):
     INFEASIBLE = "infeasible"
     VERIFICATION_FAILED = "verification_failed"
     CANCELLED = "cancelled"
+    #: a path exists, but no mission keeps the margin as the vehicle flies it (a gap narrower than it needs)
+    INFEASIBLE_AS_FLOWN = "infeasible_as_flown"
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class PlanningProblem:

@@ -19,6 +19,8 @@ from typing import Any
 
 from gcsplan.export.atomic import write_atomic
 from gcsplan.export.trajectory_json import trajectory_document
+from gcsplan.report.route_section import ROUTE_METRICS, route_section, zone_files_section
+from gcsplan.report.wind_section import wind_section
 from gcsplan.result import PlanResult
 from gcsplan.units import LengthScale, length_scale
 
@@ -47,10 +49,13 @@ FIGURE_CAPTIONS: dict[str, str] = {
 #: readable labels of the trajectory.json metrics, in table order
 _METRIC_LABELS: tuple[tuple[str, str], ...] = (
     ("length_m", "trajectory length (exact)"),
+    ("exported_length_m", "exported mission length (waypoints, as-flown safe)"),
+    ("asflown_length_m", "simulated as-flown length (calibrated ArduPlane model)"),
+    ("exported_path_length_m", "length of the re-planned path the exported mission follows"),
     ("polyline_length_m", "polyline length of the output samples (Eq. 27)"),
     ("straight_line_m", "straight line start to goal"),
     ("length_over_straight", "length / straight line"),
-    ("flight_time_s", "flight time at cruise speed"),
+    ("flight_time_s", "flight time at cruise speed (over the ground in the wind, when one is given)"),
     ("search_length_m", "length of the A* primitive chain"),
     ("dubins_length_m", "length of the Dubins connection"),
     ("dubins_word", "Dubins word"),
@@ -355,8 +360,11 @@ def render_report(
     lines += ["", "## Metrics", "",
               "Values in readable units; the last column is the exact value under that key in the "
               "`metrics` block of `trajectory.json`.", ""]
-    lines += _table(["quantity", "value", "key", "trajectory.json"], _metrics_rows(metrics, scale))
+    lines += _table(["quantity", "value", "key", "trajectory.json"],
+                    _metrics_rows(metrics, scale, skip=ROUTE_METRICS))
     lines += _zone_section(metrics, result, scale)
+    lines += wind_section(result, metrics, scale)
+    lines += route_section(result, metrics, scale) + zone_files_section(result)
     if extra_metrics:
         clean = {str(k): _plain(v) for k, v in extra_metrics.items()}
         lines += ["", "## Export and as-flown check", ""]

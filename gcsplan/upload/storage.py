@@ -124,18 +124,27 @@ def _store_loiter_turns(value: float) -> float:
     return value if value < 1 else float(min(255, int(value)))
 
 
+def _store_direction(value: float) -> float:
+    """LOITER_TIME radius: only its sign is kept, read back as ±1 (0 stays 0)."""
+    return math.copysign(1.0, value) if value else 0.0
+
+
 def _store_takeoff_pitch(value: float) -> float:
     """NAV_TAKEOFF minimum pitch: uint16 whole degrees."""
     return float(min(65535, int(value))) if value >= 0 else 0.0
 
 
 def altitude_cm(z: float) -> float:
-    """An altitude as ArduPilot keeps it: float32, truncated to whole centimetres.
+    """An altitude as ArduPilot keeps it and sends it back: ``int(z * 100.0f)`` cm, read back as ``alt * 0.01f``.
 
-    >>> altitude_cm(120.377)
-    120.37
+    Both products are float32 (AP_Mission keeps ``Location.alt`` as int32 cm). Recorded on ArduPlane
+    SITL (tests/fixtures/sitl_storage/): 100.377 comes back as 100.3699951171875 and 120.74 as
+    120.73999786376953 (the float32 product 12074.0, not the truncated 12073.99...).
+
+    >>> altitude_cm(120.377), altitude_cm(120.74)
+    (120.3699951171875, 120.73999786376953)
     """
-    return int(f32(z) * 100.0) / 100.0
+    return f32(f32(float(int(f32(f32(z) * 100.0)))) * f32(0.01))
 
 
 # --------------------------------------------------------------------------------------
@@ -249,7 +258,11 @@ FIELD_RULES: Mapping[tuple[Autopilot, int, str], FieldRule] = MappingProxyType(
             "ArduPilot stores loiter radii in whole metres", _store_signed_whole_m, _signed_whole_m
         ),
         (_AP, _LOITER_TIME, "param3"): FieldRule(
-            "ArduPilot stores only the direction of a LOITER_TIME radius (it flies WP_LOITER_RAD)", _kept, _same_sign
+            "ArduPilot stores only the direction of a LOITER_TIME radius (it flies WP_LOITER_RAD)", _store_direction,
+            _same_sign,
+        ),
+        (_AP, _LOITER_TO_ALT, "param1"): FieldRule(
+            "ArduPilot does not store LOITER_TO_ALT param1 (heading required)", _zero, _ignored
         ),
         (_AP, _TAKEOFF, "param1"): FieldRule(
             "ArduPilot stores NAV_TAKEOFF pitch in whole degrees", _store_takeoff_pitch, _whole_unsigned

@@ -12,7 +12,23 @@ detects the format and dispatches; :mod:`._common` checks each zone; :mod:`.arcs
 hold the OpenAir geometry and altitude rules.
 """
 
+from typing import TYPE_CHECKING, Any
+
 from gcsplan.mission.zone_files._common import LeftOutZone, ZoneFileResult, ZoneFormat
-from gcsplan.mission.zone_files.read import detect_format, read_zone_file, read_zone_files
+
+if TYPE_CHECKING:
+    from gcsplan.mission.zone_files.read import detect_format, read_zone_file, read_zone_files
+
+#: the readers load on first use: :mod:`.read` imports fastkml and lxml (~40 ms), which a mission
+#: without zone files (and ``altitude``'s constants, imported by every mission) does not need
+_READERS = ("detect_format", "read_zone_file", "read_zone_files")
+
+
+def __getattr__(name: str) -> Any:
+    if name in _READERS:
+        from gcsplan.mission.zone_files import read
+
+        return getattr(read, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 __all__ = ["LeftOutZone", "ZoneFileResult", "ZoneFormat", "detect_format", "read_zone_file", "read_zone_files"]

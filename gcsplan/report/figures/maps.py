@@ -35,9 +35,22 @@ from gcsplan.report.figures.common import (
     status_title,
     waypoints_local,
 )
+from gcsplan.report.figures.wind_arrow import draw_wind_arrow
 from gcsplan.report.markdown import format_value, label_for
 from gcsplan.result import PlanResult, problem_polygons
 from gcsplan.units import FloatArray, LengthScale, length_scale
+
+#: colour of the route's via points
+VIA_COLOR = "#e7298a"
+
+
+def via_local(result: PlanResult) -> FloatArray:
+    """The mission's via points in the local plane, shape (N, 2) (N = 0 without via points)."""
+    via = result.mission.via
+    if not via:
+        return np.zeros((0, 2))
+    e, n = result.frame.to_local(lat_deg=np.array([v.lat_deg for v in via]), lon_deg=np.array([v.lon_deg for v in via]))
+    return np.column_stack([np.atleast_1d(e), np.atleast_1d(n)])
 
 # --- drawing primitives -----------------------------------------------------------------------
 
@@ -152,6 +165,24 @@ class MapDraw:
         self.handles.append(Line2D([], [], ls="none", marker="o", mfc="white", mec=WAYPOINT_COLOR,
                                    label=f"mission waypoints ({xy.shape[0]})"))
 
+    def via_points(self) -> None:
+        """The route's via points (``via:``), numbered, with the circle of ``pass_within_m`` when given."""
+        via = self.result.mission.via
+        if not via:
+            return
+        xy_m = via_local(self.result)
+        xy = self.xy(xy_m)
+        for i, v in enumerate(via):
+            if v.pass_within_m > 0:
+                ring = self.xy(self._circle(float(xy_m[i, 0]), float(xy_m[i, 1]), v.pass_within_m))
+                self.ax.plot(ring[:, 0], ring[:, 1], color=VIA_COLOR, lw=0.9, ls=":", zorder=7)
+            self.ax.annotate(f"V{i + 1}", xy=(xy[i, 0], xy[i, 1]), xytext=(6, 6), textcoords="offset points",
+                             fontsize=10, fontweight="bold", color=VIA_COLOR, zorder=9)
+        self.ax.plot(xy[:, 0], xy[:, 1], ls="none", marker="*", ms=12, color=VIA_COLOR, mec="white", mew=0.8,
+                     zorder=9, gid="via")
+        self.handles.append(Line2D([], [], ls="none", marker="*", ms=11, color=VIA_COLOR,
+                                   label=f"via points ({len(via)})"))
+
     def flown(self, flown_m: FloatArray | None) -> None:
         """The simulated as-flown track."""
         if flown_m is None:
@@ -247,6 +278,7 @@ class _MapLayers:
     def extent(self) -> tuple[tuple[float, float, float, float], float]:
         """Map limits (m) and heading-arrow length, as :func:`map_extent`; a failed plan adds its nodes."""
         extras = [e for e in (self.waypoints_m, self.flown_m) if e is not None] + [r.xy_m for r in self.rejected]
+        extras.append(via_local(self.result))
         if self.result.trajectory is None and self.result.search.trace.x_m.size:
             t = self.result.search.trace
             extras.append(np.column_stack([t.x_m, t.y_m]))
@@ -261,8 +293,10 @@ class _MapLayers:
         md.path(self.rejected, color=ZONE_EDGE, label="trajectory rejected by the verifier", lw=1.6)
         md.flown(self.flown_m)
         md.waypoints(self.waypoints_m)
+        md.via_points()
         md.min_clearance()
         md.endpoints(arrow_m)
+        draw_wind_arrow(md.ax, self.result.metrics, geo=md.geo)
 
 
 def figure_local(

@@ -1,0 +1,367 @@
+"""``gcsplan fly``: fly a mission in ArduPlane SITL, score the flight and write it beside the plan.
+
+:func:`fly_source` takes a mission YAML (planned and exported first, with :func:`plan_and_export`)
+or a ``.plan`` / ``.waypoints`` file, and:
+
+1. takes off as a real aircraft must. A YAML mission is planned from where the climb-out ends
+   (:func:`climbout_mission`: the start moved ``altitude / tan(takeoff_climb_angle_deg)`` along the
+   start heading), so the straight climb-out is part of the path and the aircraft joins the first
+   leg on heading, without looping back; home and the NAV_TAKEOFF are at the original start. A file
+   without a NAV_TAKEOFF gets one at its home (:func:`gcsplan.sitl.run.with_takeoff`);
+2. flies it (:func:`gcsplan.sitl.run.fly_package`: SITL with home at the mission start, upload and
+   read-back of mission and fence through :mod:`gcsplan.upload`, AUTO, the track recorded until the
+   closing loiter has been flown a while; SITL stopped by pid on every exit path);
+3. scores it (:mod:`gcsplan.sitl.score`) beside the predicted flight, and writes ``sitl_flight.json``
+   (items sent and stored, parameters, the 5 Hz track, the score), the flown track as a feature of
+   ``trajectory.geojson``, ``figures/sitl_flight.png`` and a section of ``report.md``.
+
+Progress goes to stderr. Wind (issue 13): ``FlyOptions.wind`` (``--wind SPEED@FROM``, else a YAML mission's
+own ``wind:``) sets SITL's steady wind through an extra ``.parm`` file in the output folder
+(:mod:`gcsplan.sitl.wind`); a YAML mission is planned and exported in that wind (it overrides the file's),
+and the predicted flight is the tracking model in that wind.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+from collections.abc import Callable
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from gcsplan.errors import GcsplanError
+from gcsplan.export.atomic import dumps_json, write_atomic
+from gcsplan.geo import LocalFrame
+from gcsplan.mavlink.definitions import MAV_CMD_NAV_WAYPOINT
+from gcsplan.mavlink.items import MissionPackage
+from gcsplan.mission import GeoPose, Mission, load_mission
+from gcsplan.pipeline import heading_to_yaw_rad, local_frame, plan_and_export
+from gcsplan.settings import Autopilot
+from gcsplan.sitl.process import find_binary, free_instance
+from gcsplan.sitl.run import FlightRun, fly_package, has_takeoff, with_takeoff
+from gcsplan.sitl.score import FlightScore, score_flight
+from gcsplan.units import FloatArray, format_length_m
+from gcsplan.wind import Wind
+from gcsplan.zones import CircleZone, PolygonZone
+
+__all__ = ["FlyOptions", "FlyOutcome", "climbout_mission", "fly_source"]
+
+#: MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION, MAV_CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION
+_FENCE_CIRCLE, _FENCE_VERTEX = 5004, 5002
+FLIGHT_FILE = "sitl_flight.json"
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class FlyOptions:
+    """How to fly: the binary (None: :func:`find_binary`), speed-up, instance (None: the first free)."""
+
+    sitl: str | None = None
+    speedup: float = 10.0
+    instance: int | None = None
+    extra_defaults: tuple[str, ...] = ()
+    progress: bool = True
+    wind: Wind | None = None
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Scene:
+    """What the flight is scored against, in one local plane."""
+
+    frame: LocalFrame
+    package: MissionPackage
+    zones: tuple[CircleZone, ...]
+    polygons: tuple[PolygonZone, ...]
+    margin_m: float
+    min_turn_radius_m: float
+    planned_xy_m: FloatArray
+    goal_xy_yaw: tuple[float, float, float] | None
+    predicted_xy_m: FloatArray | None
+    predicted_dt_s: float
+    predicted_goal_index: int
+    heading_deg: float
+    notes: tuple[str, ...] = ()
+    wind: Wind | None = None
+    start_xy_m: tuple[float, float] = (0.0, 0.0)
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class FlyOutcome:
+    """A flight, its score and the files written."""
+
+    scene: Scene
+    run: FlightRun
+    score: FlightScore
+    written: tuple[Path, ...]
+
+    def rows(self) -> list[tuple[str, str]]:
+        """Summary rows: the run, then quantity: predicted | flown."""
+        r = self.run
+        out = [("vehicle", f"ArduPlane SITL instance {r.instance}, speed-up {r.speedup:g}, "
+                           f"{r.track.t_s.shape[0]} samples over {self.score.duration_s:.0f} s simulated "
+                           f"({r.track.wall_time_s:.0f} s wall)"),
+               ("upload", f"{len(r.package.items)} mission + {len(r.package.fence)} fence items, read back: "
+                          f"{len(r.stored_mission)} + {len(r.stored_fence)} stored "
+                          f"({r.upload.mission_readback.summary()})"),
+               ("wind", self.scene.wind.label() + " (SITL SIM_WIND_SPD/DIR, no turbulence)"
+                if self.scene.wind is not None else "none"),
+               ("", "predicted | flown")]
+        out += [(q, f"{p} | {f}") for q, p, f in self.score.rows()]
+        if math.isfinite(self.score.rms_from_predicted_m):
+            out.append(("flown vs predicted", f"RMS {self.score.rms_from_predicted_m:.2f} m, "
+                                              f"max {self.score.max_from_predicted_m:.2f} m"))
+        out.append(("wrote", ", ".join(str(p) for p in self.written)))
+        return out
+
+
+def _say(enabled: bool) -> Callable[[str], None]:
+    def say(text: str) -> None:
+        if enabled:
+            print(f"gcsplan fly: {text}", file=sys.stderr, flush=True)
+    return say
+
+
+def climbout_mission(mission: Mission) -> tuple[Mission, float]:
+    """The mission planned from where its straight climb-out along the start heading ends, and that length.
+
+    The start pose keeps its local yaw (a true heading is converted at the new point); the export
+    sends no take-off of its own (``gcsplan fly`` adds it at the original start).
+    """
+    from gcsplan.mavlink.build import export_options_of
+
+    opts = export_options_of(mission)
+    climb_m = mission.altitude_m / math.tan(math.radians(opts.takeoff_climb_angle_deg))
+    frame = local_frame(mission)
+    s = mission.start
+    yaw = heading_to_yaw_rad(mission, frame, lat_deg=s.lat_deg, lon_deg=s.lon_deg, heading_deg=s.heading_deg)
+    lat, lon = (float(v) for v in frame.to_geodetic(climb_m * math.cos(yaw), climb_m * math.sin(yaw)))
+    hdg = s.heading_deg
+    if mission.heading_reference != "grid":
+        for _ in range(3):
+            hdg += math.degrees(yaw - frame.true_heading_to_grid_yaw_rad(lat_deg=lat, lon_deg=lon, heading_deg=hdg))
+    moved = replace(mission, start=GeoPose(lat_deg=lat, lon_deg=lon, heading_deg=hdg % 360.0),
+                    export=replace(opts, takeoff=False))
+    return moved, climb_m
+
+
+def _scene_from_yaml(path: Path, outdir: Path | None, say: Callable[[str], None], wind: Wind | None
+                     ) -> tuple[Scene, Path]:
+    mission = load_mission(path)
+    if wind is not None:
+        from gcsplan.mission.wind import with_wind
+
+        mission = with_wind(mission, wind)
+    moved, climb_m = climbout_mission(mission)
+    out = outdir if outdir is not None else Path("out") / mission.name
+    say(f"planning {mission.name} from the climb-out end ({climb_m:.0f} m along the start heading) into {out}")
+    outcome = plan_and_export(moved, out, autopilot=Autopilot.ARDUPILOT, figures=True, progress=True)
+    if not outcome.result.solved:
+        raise GcsplanError(f"{mission.name}: {outcome.result.status.value}: {outcome.result.failure_reason}; "
+                           "nothing was flown")
+    if outcome.export is None:
+        raise GcsplanError(f"{mission.name}: the mission was not exported: {outcome.error}; nothing was flown")
+    result, built = outcome.result, outcome.export.built
+    opts = moved.export
+    pkg = with_takeoff(built.package, home_lat_deg=mission.start.lat_deg, home_lon_deg=mission.start.lon_deg,
+                       altitude_m=mission.altitude_m, pitch_deg=opts.takeoff_pitch_deg)
+    frame = result.frame
+    home = np.array(frame.to_local(lat_deg=mission.start.lat_deg, lon_deg=mission.start.lon_deg), dtype=float)
+    assert result.trajectory is not None
+    samples = result.trajectory.sample(mission.aircraft.min_turn_radius_m / 100.0)[:, 1:3]
+    goal = result.problem.goal
+    flight = built.report.flight
+    scene = Scene(
+        frame=frame, package=pkg, zones=tuple(result.problem.zones), polygons=_polygons(result),
+        margin_m=mission.safety_margin_m, min_turn_radius_m=mission.aircraft.min_turn_radius_m,
+        planned_xy_m=np.vstack([home[None, :], samples]), goal_xy_yaw=(goal.x_m, goal.y_m, goal.yaw_rad),
+        predicted_xy_m=flight.track_xy_m, predicted_dt_s=flight.time_step_s, predicted_goal_index=flight.goal_index,
+        heading_deg=mission.start.heading_deg, wind=mission.wind,
+        start_xy_m=(float(samples[0, 0]), float(samples[0, 1])),
+        notes=(f"planned from the climb-out end, {climb_m:.0f} m along the start heading; the climb-out is part "
+               "of the planned path",
+               *((f"wind {mission.wind.label()}: planned at R_g {mission.planning_radius_m:.1f} m, exported with the "
+                  "tracking model in that wind; the climb-out (NAV_TAKEOFF holds the heading) drifts with the wind "
+                  "and is not in the prediction",) if mission.wind is not None else ())),
+    )
+    return scene, out
+
+
+def _polygons(result: Any) -> tuple[PolygonZone, ...]:
+    from gcsplan.mavlink.build import polygons_of
+
+    return tuple(polygons_of(result))
+
+
+def _fence_zones(pkg: MissionPackage, frame: LocalFrame) -> tuple[tuple[CircleZone, ...], tuple[PolygonZone, ...]]:
+    circles: list[CircleZone] = []
+    polys: list[PolygonZone] = []
+    verts: list[tuple[float, float]] = []
+    for it in pkg.fence:
+        e, n = (float(v) for v in frame.to_local(lat_deg=it.lat_deg, lon_deg=it.lon_deg))
+        if it.command == _FENCE_CIRCLE:
+            circles.append(CircleZone(name=f"fence{it.seq}", x_m=e, y_m=n, radius_m=float(it.param1)))
+        elif it.command == _FENCE_VERTEX:
+            verts.append((e, n))
+            if len(verts) == int(it.param1):
+                area = sum(a[0] * b[1] - b[0] * a[1] for a, b in zip(verts, verts[1:] + verts[:1], strict=True))
+                polys.append(PolygonZone(name=f"fence{it.seq}", vertices_m=tuple(verts if area > 0 else verts[::-1])))
+                verts = []
+    return tuple(circles), tuple(polys)
+
+
+def _scene_from_file(path: Path, outdir: Path | None, say: Callable[[str], None], wind: Wind | None
+                     ) -> tuple[Scene, Path]:
+    from gcsplan.export.readers import load_package_file
+    from gcsplan.sitl.predict import predict_track
+
+    pkg = load_package_file(path)
+    if pkg.profile != Autopilot.ARDUPILOT:
+        raise GcsplanError(f"{path}: encoded for {pkg.profile}; ArduPlane SITL flies ardupilot missions "
+                           "(plan it again with --autopilot ardupilot)")
+    out = outdir if outdir is not None else path.parent
+    frame = LocalFrame(pkg.home_lat_deg, pkg.home_lon_deg)
+    wps = [it for it in pkg.items[1:] if it.command == MAV_CMD_NAV_WAYPOINT]
+    if not wps:
+        raise GcsplanError(f"{path}: no NAV_WAYPOINT to fly")
+    xy = np.array([frame.to_local(lat_deg=w.lat_deg, lon_deg=w.lon_deg) for w in wps], dtype=float)
+    yaw = math.atan2(xy[0, 1], xy[0, 0]) if np.hypot(*xy[0]) > 1.0 else 0.0
+    heading = (90.0 - math.degrees(yaw)) % 360.0
+    notes = [f"flown from {path}"]
+    margin, radius = _sidecar(path, notes)
+    if not has_takeoff(pkg):
+        alt = wps[0].z
+        pkg = with_takeoff(pkg, home_lat_deg=pkg.home_lat_deg, home_lon_deg=pkg.home_lon_deg, altitude_m=alt)
+        notes.append(f"the file has no NAV_TAKEOFF: one to {alt:g} m was inserted at home")
+    zones, polys = _fence_zones(pkg, frame)
+    radius = radius or next((abs(it.param3) for it in reversed(pkg.items) if it.command == 17 and it.param3), 150.0)
+    climb = np.array([[0.0, 0.0]]) if np.hypot(*xy[0]) > 1.0 else np.zeros((0, 2))
+    last = math.atan2(xy[-1, 1] - xy[-2, 1], xy[-1, 0] - xy[-2, 0]) if len(xy) > 1 else yaw
+    pred, dt, goal_index = predict_track(pkg.items, frame, start_xy_yaw=(0.0, 0.0, yaw), min_turn_radius_m=radius,
+                                         cruise_speed_m_s=pkg.cruise_speed_m_s or 22.0, wind=wind)
+    if wind is not None:
+        notes.append(f"wind {wind.label()}: predicted with the tracking model in that wind")
+    scene = Scene(frame=frame, package=pkg, zones=zones, polygons=polys, margin_m=margin, min_turn_radius_m=radius,
+                  planned_xy_m=np.vstack([climb, xy]), goal_xy_yaw=(float(xy[-1, 0]), float(xy[-1, 1]), last),
+                  predicted_xy_m=pred, predicted_dt_s=dt, predicted_goal_index=goal_index,
+                  heading_deg=heading, notes=tuple(notes), wind=wind)
+    say(f"{path}: {len(pkg.items)} mission items, {len(pkg.fence)} fence items, margin {margin:g} m")
+    return scene, out
+
+
+def _sidecar(path: Path, notes: list[str]) -> tuple[float, float | None]:
+    """(margin, R_min) from a ``trajectory.json`` next to the file (gcsplan's output folder), else (0, None)."""
+    side = path.parent / "trajectory.json"
+    try:
+        m = json.loads(side.read_text(encoding="utf-8"))["mission"]
+        margin, radius = float(m["safety_margin_m"]), float(m["min_turn_radius_m"])
+    except (OSError, ValueError, KeyError, TypeError):
+        notes.append("no trajectory.json beside the file: the margin is taken as 0 (clearance to the fence)")
+        return 0.0, None
+    notes.append(f"margin {margin:g} m and R_min {radius:g} m from {side}")
+    return margin, radius
+
+
+def _track_local(scene: Scene, run: FlightRun) -> FloatArray:
+    e, n = scene.frame.to_local(lat_deg=run.track.lat_deg, lon_deg=run.track.lon_deg)
+    return np.column_stack([e, n])
+
+
+def fly_source(path: str | Path, *, outdir: str | Path | None = None, options: FlyOptions = FlyOptions()
+               ) -> FlyOutcome:
+    """Plan (YAML) or read (``.plan`` / ``.waypoints``) a mission, fly it in SITL, score it and write the results.
+
+    Raises
+    ------
+    GcsplanError
+        Bad input, a plan without a mission, or any SITL failure (:class:`~gcsplan.sitl.process.SitlError`,
+        :class:`~gcsplan.errors.UploadError`), as one line.
+    """
+    say = _say(options.progress)
+    binary = find_binary(options.sitl)
+    src = Path(path)
+    out = Path(outdir) if outdir is not None else None
+    if src.suffix.lower() in (".yaml", ".yml"):
+        scene, out = _scene_from_yaml(src, out, say, options.wind)
+    else:
+        scene, out = _scene_from_file(src, out, say, options.wind)
+    extra = options.extra_defaults
+    if scene.wind is not None:
+        from gcsplan.sitl.wind import write_wind_parm
+
+        extra = (*extra, str(write_wind_parm(out, scene.wind)))
+        say(f"SITL wind {scene.wind.label()}")
+    instance = options.instance if options.instance is not None else free_instance()
+    run = fly_package(scene.package, binary=binary, instance=instance, speedup=options.speedup,
+                      home_heading_deg=scene.heading_deg, extra_defaults=extra, progress=say)
+    xy = _track_local(scene, run)
+    from gcsplan.mavlink.definitions import MAV_CMD_NAV_TAKEOFF
+
+    takeoff_seq = next(it.seq for it in scene.package.items if it.command == MAV_CMD_NAV_TAKEOFF)
+    # the mission part: from the first planned waypoint reached (the climb-out joined) to the closing loiter
+    mask = (run.track.seq > takeoff_seq + 1) & (run.track.seq < len(scene.package.items) - 1)
+    score = score_flight(xy, run.track.t_s, zones=scene.zones, polygons=scene.polygons, margin_m=scene.margin_m,
+                         planned_xy_m=scene.planned_xy_m, mission_mask=mask if mask.any() else None,
+                         goal_xy_yaw=scene.goal_xy_yaw, predicted_xy_m=scene.predicted_xy_m,
+                         predicted_dt_s=scene.predicted_dt_s, predicted_goal_index=scene.predicted_goal_index,
+                         scale_m=scene.min_turn_radius_m)
+    written = _write_outputs(out, scene, run, score, xy)
+    return FlyOutcome(scene=scene, run=run, score=score, written=tuple(written))
+
+
+def _closest(scene: Scene, xy: FloatArray) -> tuple[float, float] | None:
+    from gcsplan.mavlink.legs import point_clearances_m
+
+    if not (scene.zones or scene.polygons) or not xy.shape[0]:
+        return None
+    k = int(np.argmin(point_clearances_m(xy[:, 0], xy[:, 1], scene.zones, scene.polygons).min(axis=1)))
+    return float(xy[k, 0]), float(xy[k, 1])
+
+
+def _wind_document(scene: Scene, run: FlightRun, xy: FloatArray) -> dict[str, Any]:
+    """The wind flown and the flight time from the climb-out end to the goal, predicted and flown."""
+    from gcsplan.sitl.wind import goal_pass_time_s
+
+    if scene.goal_xy_yaw is None:
+        return {"wind": None}
+    goal = scene.goal_xy_yaw[:2]
+    out: dict[str, Any] = {"wind": None if scene.wind is None else
+                           {"speed_m_s": scene.wind.speed_m_s, "from_deg": scene.wind.from_deg}}
+    out["flown_goal_time_s"] = goal_pass_time_s(xy, run.track.t_s, scene.start_xy_m, goal)
+    if scene.predicted_xy_m is not None and scene.predicted_xy_m.shape[0]:
+        n = scene.predicted_xy_m.shape[0]
+        t = np.arange(1, n + 1, dtype=np.float64) * scene.predicted_dt_s
+        out["predicted_goal_time_s"] = goal_pass_time_s(scene.predicted_xy_m, t, scene.start_xy_m, goal)
+    return out
+
+
+def _write_outputs(out: Path, scene: Scene, run: FlightRun, score: FlightScore, xy: FloatArray) -> list[Path]:
+    from gcsplan.report.figures.flown import write_flown_figure
+    from gcsplan.report.flight import append_flight_section, flight_section
+    from gcsplan.sitl.record import flight_document, flown_feature, merge_feature
+
+    out.mkdir(parents=True, exist_ok=True)
+    written = [out / FLIGHT_FILE]
+    write_atomic(written[0], dumps_json({**flight_document(run, score), **_wind_document(scene, run, xy)}))
+    geo = out / "trajectory.geojson"
+    write_atomic(geo, merge_feature(geo, flown_feature(run, score)))
+    written.append(geo)
+    fmt = format_length_m
+    fig = write_flown_figure(
+        out, planned_xy_m=scene.planned_xy_m, predicted_xy_m=scene.predicted_xy_m, flown_xy_m=xy,
+        zones=scene.zones, polygons=scene.polygons, margin_m=scene.margin_m, min_turn_radius_m=scene.min_turn_radius_m,
+        closest_xy_m=_closest(scene, xy),
+        title=(f"{scene.package.name}: flown min clearance {fmt(score.flown.min_clearance_m, scene.min_turn_radius_m)}"
+               f" ({score.flown.min_clearance_zone}), margin {fmt(scene.margin_m, scene.min_turn_radius_m)}"),
+    )
+    written.append(fig)
+    facts = [("autopilot", f"ArduPlane SITL (instance {run.instance}, speed-up {run.speedup:g})"),
+             ("parameters", ", ".join(f"{k} {v:g}" for k, v in run.params.items())),
+             ("mission", f"{len(run.package.items)} items sent, {len(run.stored_mission)} stored; fence "
+                         f"{len(run.package.fence)} sent, {len(run.stored_fence)} stored"),
+             ("flight", f"{score.duration_s:.0f} s simulated, {run.track.wall_time_s:.0f} s wall")]
+    lines = flight_section(score, facts=facts, figure=fig, outdir=out, notes=scene.notes)
+    written.append(append_flight_section(out / "report.md", lines, title=scene.package.name))
+    return written

@@ -1,0 +1,306 @@
+"""Missions that keep the margin as flown, by construction: pre-compensate, encode, decode, fly, judge.
+
+:func:`construct` takes the resampled waypoints of one profile, chooses the closing loiter
+(:func:`loiter_candidates`), moves the waypoints until the calibrated simulated flight keeps
+``margin + buffer`` (:func:`gcsplan.mavlink.precompensate.precompensate`), encodes them as the vehicle will
+store them, decodes that and flies it again: the verdict (:func:`judge`). A mission whose flight cannot keep
+the clearance raises :class:`AsFlownInfeasibleError` naming the zones and the deficits; the pipeline then
+re-plans with more clearance around exactly those zones (:mod:`gcsplan.mavlink.replan`).
+
+The buffer beyond the margin is 2 m at R_min 150 m (about 3x the largest error of the model against SITL,
+0.69 m) and scales with R_min (:func:`default_buffer_m`).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from gcsplan import polygon_geometry as _poly
+from gcsplan.errors import ExportError, VerificationError
+from gcsplan.mavlink.asflown import FlightReport, LegReport, check_flight, check_legs, circle_clearance_m
+from gcsplan.mavlink.encode import MissionEncoder, geodetic
+from gcsplan.mavlink.items import MissionPackage
+from gcsplan.mavlink.legs import segment_distance
+from gcsplan.mavlink.precompensate import PathSamples, PrecompResult, PrecompSettings, Squeeze, precompensate
+from gcsplan.mavlink.profiles import FinalLoiter
+from gcsplan.mavlink.resample import MissionWaypoint
+from gcsplan.mavlink.vehicle import TrackingModel
+from gcsplan.planner.state_space import Pose2
+from gcsplan.units import FloatArray, format_length_m
+from gcsplan.zones import CircleZone, PolygonZone
+
+#: the buffer at the SITL plane's R_min (150 m); scaled with R_min
+BUFFER_AT_REFERENCE_M = 2.0
+REFERENCE_RADIUS_M = 150.0
+#: straight runs (times R_min) before a closing loiter that is not clear tangent at the goal
+LOITER_RUNS_PER_RADIUS = (0.0, 0.5, 1.0, 2.0, 3.0, 4.0, 6.0)
+#: the flown loiter annulus reaches this far (times R_min) beyond R·EAS2TAS² (PD offset measured in SITL)
+LOITER_OUTSIDE_PER_RADIUS = 0.06
+#: path sampling of the pre-compensation band, times R_min
+PATH_STEP_PER_RADIUS = 0.01
+
+
+def default_buffer_m(min_turn_radius_m: float) -> float:
+    """2 m for the 150 m SITL plane, scaled with R_min for similar aircraft."""
+    return BUFFER_AT_REFERENCE_M * min_turn_radius_m / REFERENCE_RADIUS_M
+
+
+class AsFlownInfeasibleError(VerificationError):
+    """The simulated flight cannot keep the clearance: ``zones`` maps zone names to deficits (m).
+
+    ``gaps`` are sentences about gaps between two zones narrower than the aircraft needs.
+    """
+
+    def __init__(self, message: str, *, zones: dict[str, float], gaps: tuple[str, ...] = ()) -> None:
+        super().__init__(message)
+        self.zones = zones
+        self.gaps = gaps
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class AsFlownReport:
+    """Both as-flown checks and the verdict (``ok`` when ``problems`` is empty; ``notes`` do not refuse)."""
+
+    legs: LegReport
+    flight: FlightReport
+    margin_m: float
+    clearance_m: float
+    ok: bool
+    problems: tuple[str, ...]
+    notes: tuple[str, ...] = ()
+
+
+def judge(legs: LegReport, flight: FlightReport, *, margin_m: float, clearance_m: float, scale_m: float,
+          goal_tol_m: float, heading_tol_deg: float, goal_required: bool) -> AsFlownReport:
+    """The verdict: the simulated flight (mission and loiter) keeps ``clearance_m`` and reaches the goal.
+
+    Missing the goal pose refuses only when ``goal_required`` (the mission file sets a goal tolerance), else
+    it is a note. The straight legs are reported, not judged: the aircraft does not fly the chords.
+    """
+    def fmt(v: float) -> str:
+        return format_length_m(v, scale_m)
+
+    problems: list[str] = []
+    notes: list[str] = []
+    if not flight.min_clearance_m >= clearance_m:
+        x, y = flight.min_clearance_xy_m
+        problems.append(
+            f"simulated flight: passes {fmt(flight.min_clearance_m)} from zone '{flight.min_clearance_zone}' at "
+            f"local ({x:.1f}, {y:.1f}) m, less than the margin {fmt(margin_m)} + buffer {fmt(clearance_m - margin_m)}"
+        )
+    if not flight.reached_goal:
+        problems.append(f"simulated flight: did not reach the last waypoint within {flight.duration_s:.0f} s")
+    else:
+        goal: list[str] = []
+        if not flight.goal_miss_m <= goal_tol_m:
+            goal.append(f"simulated flight: passes the goal {fmt(flight.goal_miss_m)} away (allowed {fmt(goal_tol_m)})")
+        if not flight.goal_heading_error_deg <= heading_tol_deg:
+            goal.append(f"simulated flight: heading at the goal is {flight.goal_heading_error_deg:.1f} deg off "
+                        f"(allowed {heading_tol_deg:g} deg)")
+        (problems if goal_required else notes).extend(goal)
+    return AsFlownReport(legs=legs, flight=flight, margin_m=margin_m, clearance_m=clearance_m, ok=not problems,
+                         problems=tuple(problems), notes=tuple(notes))
+
+
+def loiter_candidates(first: FinalLoiter, encoder: MissionEncoder, *, goal: Pose2, radius_m: float,
+                      zones: Sequence[CircleZone], polygons: Sequence[PolygonZone], clearance_m: float,
+                      model: TrackingModel, r_min: float) -> list[tuple[FinalLoiter, tuple[float, float] | None]]:
+    """Closing loiters whose flown annulus keeps the clearance, preferred first.
+
+    Tangent at the goal in either direction (``first``'s direction first); else after a straight run of
+    :data:`LOITER_RUNS_PER_RADIUS` R_min along the goal heading (an entry waypoint there; the run itself must
+    keep the clearance). The annulus checked is [R_stored, R_stored·EAS2TAS² + 0.06 R]; the flight decides.
+    """
+    prof = encoder.profile
+    out: list[tuple[FinalLoiter, tuple[float, float] | None]] = []
+    zx = np.array([z.x_m for z in zones])
+    zy = np.array([z.y_m for z in zones])
+    zr = np.array([z.radius_m for z in zones])
+    for run in LOITER_RUNS_PER_RADIUS:
+        ex, ey = goal.x_m + run * r_min * math.cos(goal.yaw_rad), goal.y_m + run * r_min * math.sin(goal.yaw_rad)
+        run_clr = float((segment_distance(goal.x_m, goal.y_m, ex, ey, zx, zy) - zr).min()) if zx.size else math.inf
+        if run > 0 and run_clr < clearance_m:
+            break
+        for ccw in (first.ccw, not first.ccw):
+            lo = prof.final_loiter(Pose2(ex, ey, goal.yaw_rad), radius_m=radius_m, ccw=ccw)
+            r_lo = min(lo.encoded.radius_m, lo.planned_radius_m)
+            r_hi = (max(lo.encoded.radius_m, lo.planned_radius_m) * model.eas2tas_sq
+                    + LOITER_OUTSIDE_PER_RADIUS * r_min)
+            if zones or polygons:
+                clr = circle_clearance_m(lo.x_m, lo.y_m, r_lo, r_hi, zones, polygons)
+                if float(clr.min()) < clearance_m:
+                    continue
+            out.append((lo, None if run == 0 else (ex, ey)))
+    if not out:
+        out.append((first, None))
+    return out
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Constructed:
+    """A constructed mission: what is sent, the waypoints, the loiter, the verdict and how it was reached."""
+
+    package: MissionPackage
+    waypoints: tuple[MissionWaypoint, ...]
+    loiter: FinalLoiter
+    report: AsFlownReport
+    rounds: int
+    max_shift_m: float
+    baseline_min_clearance_m: float
+    loiter_entry_xy_m: tuple[float, float] | None
+    precomp: PrecompResult = field(repr=False)
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class ConstructInputs:
+    """What :func:`construct` works on (everything fixed while waypoints move)."""
+
+    encoder: MissionEncoder
+    waypoints: tuple[MissionWaypoint, ...]
+    model: TrackingModel
+    zones: tuple[CircleZone, ...]
+    polygons: tuple[PolygonZone, ...]
+    sim_start: tuple[float, float, float]
+    clearance_m: float
+    max_rounds: int
+    goal_tol_m: float
+    goal_required: bool
+
+
+def _arrays(zones: Sequence[CircleZone]) -> FloatArray:
+    return np.array([(z.x_m, z.y_m, z.radius_m) for z in zones], dtype=np.float64).reshape(-1, 3)
+
+
+def _encoded(enc: MissionEncoder, wps: Sequence[MissionWaypoint]) -> MissionPackage:
+    pkg = enc.encode(wps)
+    prof = enc.profile
+    if prof.max_items and len(pkg.items) > prof.max_items:
+        raise ExportError(
+            f"{enc.result.mission.name}: {len(pkg.items)} mission items do not fit {prof.name} ({prof.max_items} "
+            f"items{' incl. home' if prof.has_home_item else ''}); raise export.cross_track_tolerance_m"
+        )
+    return pkg
+
+
+def _attempt(ci: ConstructInputs, enc: MissionEncoder, wps: list[MissionWaypoint], path: PathSamples,
+             goal_wp: int) -> tuple[PrecompResult, list[MissionWaypoint]]:
+    result = enc.result
+    _, flown, fl_loiter = enc.decode(_encoded(enc, wps))
+    p2 = np.array([w.acceptance_m for w in flown])
+    xy = np.array([(w.x_m, w.y_m) for w in flown]).reshape(-1, 2)
+    movable = np.array([w.role not in ("start", "goal", "loiter_entry") for w in wps])
+    station = np.array([w.s_m for w in wps])
+    g = result.problem.goal
+    r_min = result.mission.aircraft.min_turn_radius_m
+    pr = precompensate(xy, p2, movable, station, path, _arrays(ci.zones), clearance_m=ci.clearance_m, model=ci.model,
+                       loiter=fl_loiter, start_xy_yaw=ci.sim_start, goal_xy_yaw=(g.x_m, g.y_m, g.yaw_rad),
+                       min_turn_radius_m=r_min, goal_waypoint=goal_wp,
+                       polygons=[_poly.counter_clockwise(p.array) for p in ci.polygons],
+                       settings=PrecompSettings(max_rounds=ci.max_rounds,
+                                                goal_tolerance_per_radius=ci.goal_tol_m / r_min))
+    moved: list[MissionWaypoint] = []
+    for w, f, (x, y) in zip(wps, flown, pr.wp_xy, strict=True):
+        if x == f.x_m and y == f.y_m:
+            moved.append(w)
+        else:
+            lat, lon = geodetic(result, float(x), float(y))
+            moved.append(replace(w, x_m=float(x), y_m=float(y), lat_deg=lat, lon_deg=lon))
+    return pr, moved
+
+
+def _verdict(ci: ConstructInputs, enc: MissionEncoder, wps: Sequence[MissionWaypoint], goal_wp: int
+             ) -> tuple[MissionPackage, AsFlownReport]:
+    """Encode, decode what the vehicle stores, fly that and judge it."""
+    result = enc.result
+    m = result.mission
+    assert result.trajectory is not None
+    pkg = _encoded(enc, wps)
+    prefix, flown, fl_loiter = enc.decode(pkg)
+    legs = check_legs(flown, frame=result.frame, zones=ci.zones, flat_map=enc.profile.flat_map, loiter=fl_loiter,
+                      prefix_xy_m=prefix, polygons=ci.polygons)
+    g = result.problem.goal
+    flight = check_flight(flown, start_xy_yaw=ci.sim_start, model=ci.model, loiter=fl_loiter, zones=ci.zones,
+                          trajectory=result.trajectory, goal_xy_yaw=(g.x_m, g.y_m, g.yaw_rad), polygons=ci.polygons,
+                          goal_waypoint=goal_wp)
+    rep = judge(legs, flight, margin_m=m.safety_margin_m, clearance_m=ci.clearance_m,
+                scale_m=m.aircraft.min_turn_radius_m, goal_tol_m=ci.goal_tol_m,
+                heading_tol_deg=enc.options.goal_heading_tolerance_deg, goal_required=ci.goal_required)
+    return pkg, rep
+
+
+def construct(ci: ConstructInputs, candidates: Sequence[tuple[FinalLoiter, tuple[float, float] | None]]) -> Constructed:
+    """Pre-compensate for each loiter candidate until one keeps the clearance (module docstring).
+
+    Raises
+    ------
+    AsFlownInfeasibleError
+        When no attempt keeps the clearance as flown.
+    ExportError
+        When the mission does not fit the profile's item storage.
+    """
+    result = ci.encoder.result
+    traj = result.trajectory
+    assert traj is not None
+    r_min = result.mission.aircraft.min_turn_radius_m
+    path = PathSamples.from_poses(traj.sample(PATH_STEP_PER_RADIUS * r_min))
+    goal_wp = len(ci.waypoints) - 1
+    g = result.problem.goal
+    best: Constructed | None = None
+    for loiter, entry in candidates:
+        enc = replace(ci.encoder, loiter=loiter)
+        wps = list(ci.waypoints)
+        if entry is not None:
+            lat, lon = geodetic(result, *entry)
+            wps.append(MissionWaypoint(x_m=entry[0], y_m=entry[1], lat_deg=lat, lon_deg=lon, role="loiter_entry",
+                                       s_m=traj.length_m + math.hypot(entry[0] - g.x_m, entry[1] - g.y_m)))
+        pr, moved = _attempt(ci, enc, wps, path, goal_wp)
+        pkg, rep = _verdict(ci, enc, moved, goal_wp)
+        got = Constructed(package=pkg, waypoints=tuple(moved), loiter=loiter, report=rep, rounds=pr.rounds,
+                          max_shift_m=pr.max_shift_m, baseline_min_clearance_m=pr.baseline_min_clearance_m,
+                          loiter_entry_xy_m=entry,
+                          precomp=pr)
+        if best is None or rep.ok:
+            best = got
+        if rep.ok or not pr.ok:
+            break  # done, or the mission part itself fails: another loiter does not help
+    assert best is not None
+    if best.report.ok:
+        return best
+    raise _infeasible(ci, best)
+
+
+def _infeasible(ci: ConstructInputs, c: Constructed) -> AsFlownInfeasibleError:
+    """The refusal with the zones involved (deficit + buffer each) and the too-narrow gaps named."""
+    result = ci.encoder.result
+    m = result.mission
+    r_min = m.aircraft.min_turn_radius_m
+    names = [z.name for z in ci.zones] + [p.name for p in ci.polygons]
+    zones: dict[str, float] = {}
+    for _, j, deficit in c.precomp.stuck:
+        zones[names[j]] = max(zones.get(names[j], 0.0), deficit)
+    fl = c.report.flight
+    if fl.min_clearance_zone and fl.min_clearance_m < ci.clearance_m:
+        zones[fl.min_clearance_zone] = max(zones.get(fl.min_clearance_zone, 0.0), ci.clearance_m - fl.min_clearance_m)
+    gaps: list[str] = []
+    for sq in c.precomp.squeeze:
+        if sq.zone_a < 0 or sq.zone_b < 0:
+            continue
+        for j in (sq.zone_a, sq.zone_b):
+            zones[names[j]] = max(zones.get(names[j], 0.0), 0.5 * sq.deficit_m)
+        gaps.append(_gap_text(sq, names, ci.clearance_m, r_min))
+    what = "; ".join(c.report.problems)
+    if gaps:
+        what += "; " + "; ".join(gaps)
+    return AsFlownInfeasibleError(
+        f"{m.name}: the {ci.encoder.profile.name} mission cannot keep the margin as flown: {what}", zones=zones,
+        gaps=tuple(gaps))
+
+
+def _gap_text(sq: Squeeze, names: Sequence[str], clearance_m: float, r_min: float) -> str:
+    return (f"the gap between {names[sq.zone_a]} and {names[sq.zone_b]} at "
+            f"{format_length_m(sq.s_m, r_min)} along the path is {format_length_m(sq.deficit_m, r_min)} narrower "
+            f"than the {format_length_m(2 * clearance_m, r_min)} the aircraft needs")

@@ -1,0 +1,210 @@
+"""Recorded ArduPlane SITL flights (``gcsplan.sitlflight/1`` files) and their comparison with the model.
+
+A record holds the mission items as sent and as read back from the vehicle, the firmware parameters it
+reported, home, and the flown track (time, position, velocity, roll, MISSION_CURRENT). :func:`load_record`
+reads one into the local plane (AEQD at ``origin_lat_lon_deg``); :func:`replay` flies the read-back items
+with a :class:`~gcsplan.mavlink.vehicle.TrackingModel` from the recorded state at the *join* (the first
+planned waypoint reached, i.e. after take-off and climb), and :func:`compare` gives the flown-vs-simulated
+track distance and both minimum clearances. ``tests/test_tracking_model.py`` and
+``tools/calibrate_tracking.py`` use it. :func:`simulate_mission` predicts the flight of an exported
+mission (a :class:`~gcsplan.mavlink.items.MissionPackage`) or of local waypoints.
+"""
+
+from __future__ import annotations
+
+import itertools
+import json
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from gcsplan.geo import LocalFrame
+from gcsplan.mavlink.definitions import MAV_CMD_NAV_LOITER_UNLIM, MAV_CMD_NAV_TAKEOFF, MAV_CMD_NAV_WAYPOINT
+from gcsplan.mavlink.items import MissionPackage
+from gcsplan.mavlink.precompensate import clearances
+from gcsplan.mavlink.vehicle import FlownLoiter, FlownWaypoint, SimulatedFlight, TrackingModel, simulate
+from gcsplan.units import FloatArray
+
+FORMAT = "gcsplan.sitlflight/1"
+#: firmware parameter name -> TrackingModel field
+SITL_PARAMETERS = {
+    "NAVL1_PERIOD": "l1_period_s", "NAVL1_DAMPING": "l1_damping", "NAVL1_XTRACK_I": "l1_xtrack_i",
+    "WP_RADIUS": "wp_radius_m", "WP_LOITER_RAD": "wp_loiter_radius_m", "ROLL_LIMIT_DEG": "roll_limit_deg",
+    "RLL2SRV_TCONST": "roll_time_constant_s", "RLL2SRV_RMAX": "roll_rate_max_deg_s",
+}
+#: the simulated track is compared every this many steps (0.1 s: chord error < 5 mm on a 150 m turn)
+SIM_DECIMATION = 5
+#: items before the mission proper: home, NAV_TAKEOFF
+FIRST_MISSION_ITEM = 2
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class FlightRecord:
+    """One recorded flight in the local plane (east/north metres)."""
+
+    name: str
+    frame: LocalFrame
+    params: dict[str, float]
+    waypoints: tuple[FlownWaypoint, ...]
+    loiter: FlownLoiter | None
+    t_s: FloatArray = field(repr=False)
+    x_m: FloatArray = field(repr=False)
+    y_m: FloatArray = field(repr=False)
+    vx_m_s: FloatArray = field(repr=False)
+    vy_m_s: FloatArray = field(repr=False)
+    roll_deg: FloatArray = field(repr=False)
+    mission_current: FloatArray = field(repr=False)
+    zones: FloatArray = field(repr=False)  # (N, 3) east, north, radius
+    margin_m: float
+    raw: dict[str, Any] = field(repr=False, compare=False)
+
+    @property
+    def join_index(self) -> int:
+        """The first sample flying to the second planned waypoint (the first one has been reached)."""
+        k = np.nonzero(self.mission_current >= FIRST_MISSION_ITEM + 1)[0]
+        return int(k[0]) if k.size else 0
+
+    def model(self, base: TrackingModel | None = None) -> TrackingModel:
+        """``base`` (default: the calibrated defaults) with the firmware parameters the vehicle reported."""
+        b = base if base is not None else TrackingModel()
+        vals: dict[str, Any] = {f: float(self.params[p]) for p, f in SITL_PARAMETERS.items() if p in self.params}
+        return replace(b, **vals)
+
+
+def load_record(path: Path | str) -> FlightRecord:
+    """Read a ``gcsplan.sitlflight/1`` file."""
+    raw = json.loads(Path(path).read_text(encoding="utf-8"))
+    if raw.get("format") != FORMAT:
+        raise ValueError(f"{path}: format must be {FORMAT!r}, got {raw.get('format')!r}")
+    lat0, lon0 = raw["origin_lat_lon_deg"]
+    frame = LocalFrame(float(lat0), float(lon0))
+    wps: list[FlownWaypoint] = []
+    loiter: FlownLoiter | None = None
+    for it in raw["items_readback"][FIRST_MISSION_ITEM:]:
+        x, y = frame.to_local(lat_deg=float(it["lat"]), lon_deg=float(it["lon"]))
+        if it["command"] == MAV_CMD_NAV_WAYPOINT:
+            wps.append(FlownWaypoint(x_m=float(x), y_m=float(y), acceptance_m=float(it["param2"])))
+        elif it["command"] == MAV_CMD_NAV_LOITER_UNLIM:
+            r = abs(float(it["param3"]))
+            loiter = FlownLoiter(x_m=float(x), y_m=float(y), radius_m=r, planned_radius_m=r,
+                                 ccw=float(it["param3"]) < 0)
+    tr = raw["track"]
+    tx, ty = frame.to_local(lat_deg=np.array(tr["lat"]), lon_deg=np.array(tr["lon"]))
+    zones: list[tuple[float, float, float]] = []
+    margin = 0.0
+    mission = raw.get("meta", {}).get("mission_yaml")
+    if mission:
+        for z in mission.get("no_fly_zones", []):
+            zx, zy = frame.to_local(lat_deg=float(z["lat_deg"]), lon_deg=float(z["lon_deg"]))
+            zones.append((float(zx), float(zy), float(z["radius_m"])))
+        margin = float(mission.get("safety_margin_m", 0.0))
+    return FlightRecord(
+        name=str(raw["name"]), frame=frame, params={k: float(v) for k, v in raw["params"].items()},
+        waypoints=tuple(wps), loiter=loiter, t_s=np.array(tr["t"], dtype=np.float64), x_m=tx, y_m=ty,
+        vx_m_s=np.array(tr["ve"], dtype=np.float64), vy_m_s=np.array(tr["vn"], dtype=np.float64),
+        roll_deg=np.array(tr["roll_deg"], dtype=np.float64), mission_current=np.array(tr["mc"], dtype=np.float64),
+        zones=np.array(zones, dtype=np.float64).reshape(-1, 3), margin_m=margin, raw=raw,
+    )
+
+
+def replay(rec: FlightRecord, model: TrackingModel) -> SimulatedFlight:
+    """Fly the read-back items with ``model`` from the recorded state at the join, as long as the record."""
+    k = rec.join_index
+    active = int(rec.mission_current[k]) - FIRST_MISSION_ITEM
+    prev = rec.waypoints[active - 1]
+    yaw = math.atan2(float(rec.vy_m_s[k]), float(rec.vx_m_s[k]))
+    return simulate(list(rec.waypoints[active:]), start_xy_yaw=(float(rec.x_m[k]), float(rec.y_m[k]), yaw),
+                    model=model, loiter=rec.loiter, path_length_m=0.0, loiter_turns=1e9,
+                    duration_s=float(rec.t_s[-1] - rec.t_s[k]), prev_xy_m=(prev.x_m, prev.y_m),
+                    start_roll_deg=float(rec.roll_deg[k]))
+
+
+def distance_to_polyline(px: FloatArray, py: FloatArray, line: FloatArray, chunk: int = 256) -> FloatArray:
+    """Distance of each point to the polyline ``line`` (M, 2) (exact, over all its segments)."""
+    ax, ay = line[:-1, 0], line[:-1, 1]
+    ux, uy = line[1:, 0] - ax, line[1:, 1] - ay
+    ll = np.maximum(ux * ux + uy * uy, 1e-12)
+    out = np.empty(px.shape[0])
+    for i in range(0, px.shape[0], chunk):
+        x = px[i:i + chunk, None]
+        y = py[i:i + chunk, None]
+        t = np.clip(((x - ax) * ux + (y - ay) * uy) / ll, 0.0, 1.0)
+        out[i:i + chunk] = np.hypot(x - ax - t * ux, y - ay - t * uy).min(axis=1)
+    return out
+
+
+def min_clearance(x: FloatArray, y: FloatArray, zones: FloatArray) -> float:
+    """Smallest distance of the points to a zone boundary (negative inside); inf without zones."""
+    return clearances(x, y, zones)[0]
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Comparison:
+    """Flown vs simulated after the join: track distance (RMS, max) and the minimum clearances."""
+
+    rms_m: float
+    max_m: float
+    flown_min_clearance_m: float
+    simulated_min_clearance_m: float
+
+    @property
+    def clearance_error_m(self) -> float:
+        """Simulated minus flown minimum clearance."""
+        return self.simulated_min_clearance_m - self.flown_min_clearance_m
+
+
+def compare(rec: FlightRecord, model: TrackingModel) -> Comparison:
+    """Replay the record with ``model`` and compare (distance of each flown point to the simulated track)."""
+    sim = replay(rec, model)
+    k = rec.join_index
+    fx, fy = rec.x_m[k:], rec.y_m[k:]
+    d = distance_to_polyline(fx, fy, sim.track_xy_m[::SIM_DECIMATION])
+    return Comparison(
+        rms_m=float(np.sqrt(np.mean(d * d))), max_m=float(d.max()),
+        flown_min_clearance_m=min_clearance(fx, fy, rec.zones),
+        simulated_min_clearance_m=min_clearance(sim.track_xy_m[:, 0], sim.track_xy_m[:, 1], rec.zones),
+    )
+
+
+def simulate_mission(
+    mission: MissionPackage | Sequence[FlownWaypoint],
+    *,
+    start_xy_yaw: tuple[float, float, float],
+    vehicle: TrackingModel,
+    frame: LocalFrame | None = None,
+    loiter: FlownLoiter | None = None,
+    loiter_turns: float = 1.0,
+) -> SimulatedFlight:
+    """Predict the flight of a mission with the calibrated vehicle; the track in local east/north metres.
+
+    ``mission`` is a :class:`~gcsplan.mavlink.items.MissionPackage` (``frame`` required: the plan's local
+    frame; home and NAV_TAKEOFF are skipped, a NAV_TAKEOFF makes the first leg the un-cross-tracked one
+    after take-off, param2 is ignored for PX4, the LOITER_UNLIM is the loiter) or waypoints already in the
+    local plane (with ``loiter``). ``start_xy_yaw`` is where the prediction starts (e.g. the climb-out end).
+    """
+    after_takeoff = False
+    if isinstance(mission, MissionPackage):
+        if frame is None:
+            raise ValueError("simulate_mission: a MissionPackage needs the local frame")
+        wps: list[FlownWaypoint] = []
+        items = mission.items[1:] if mission.profile == "ardupilot" else mission.items
+        for it in items:
+            x, y = frame.to_local(lat_deg=it.lat_deg, lon_deg=it.lon_deg)
+            if it.command == MAV_CMD_NAV_TAKEOFF:
+                after_takeoff = True
+            elif it.command == MAV_CMD_NAV_WAYPOINT:
+                acc = 0.0 if mission.profile == "px4" else float(it.param2)
+                wps.append(FlownWaypoint(x_m=float(x), y_m=float(y), acceptance_m=acc))
+            elif it.command == MAV_CMD_NAV_LOITER_UNLIM:
+                r = abs(float(it.param3))
+                loiter = FlownLoiter(x_m=float(x), y_m=float(y), radius_m=r, planned_radius_m=r, ccw=it.param3 < 0)
+    else:
+        wps = list(mission)
+    pts = [start_xy_yaw[:2], *((w.x_m, w.y_m) for w in wps)]
+    length = sum(math.dist(a, b) for a, b in itertools.pairwise(pts))
+    return simulate(wps, start_xy_yaw=start_xy_yaw, model=vehicle, loiter=loiter, path_length_m=length,
+                    loiter_turns=loiter_turns, crosstrack_first_leg=not after_takeoff)

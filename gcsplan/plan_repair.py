@@ -1,0 +1,191 @@
+"""What ``gcsplan plan``/``run`` read and add around the pipeline: ``--zones``, and repairing a QGC ``.plan``.
+
+- :func:`load_mission_input`: a mission YAML (:func:`~gcsplan.mission.load_mission`) or a QGroundControl
+  ``.plan`` read as a route to repair (:func:`~gcsplan.mission.qgc_repair.mission_from_plan`), plus the
+  zones of ``--zones`` files.
+- :func:`original_route_findings`: what was wrong with the plan's own route, leg by leg and turn by
+  turn (legs that cross a zone or its margin, turns tighter than the aircraft can fly), for the report.
+- :func:`carry_plan_extras`: the repaired ``mission.plan`` gets the input's ``geoFence`` and
+  ``rallyPoints`` back (QGC opens it with the same fence and rally points), followed by exclusion
+  fences for the zones of ``--zones``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from gcsplan import polygon_geometry as _poly
+from gcsplan.errors import MissionFileError
+from gcsplan.mission import Mission, load_mission
+from gcsplan.mission.qgc_repair import PlanRoute, RepairOptions, mission_from_plan
+from gcsplan.mission.route import add_zone_files
+from gcsplan.pipeline import build_problem
+from gcsplan.planner.problem import PlanningProblem
+
+_FLAGS = {"min_turn_radius_m": "--min-turn-radius-m", "safety_margin_m": "--safety-margin-m",
+          "cruise_speed_m_s": "--cruise-speed-m-s", "start_heading_deg": "--start-heading-deg",
+          "goal_heading_deg": "--goal-heading-deg"}
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class MissionInput:
+    """The mission to plan, and the QGC route it repairs (None for a mission YAML)."""
+
+    mission: Mission
+    route: PlanRoute | None = None
+
+    @property
+    def notes(self) -> tuple[str, ...]:
+        """Lines for the report and summary: what a repaired plan could not carry over, and its findings."""
+        if self.route is None:
+            return ()
+        return self.route.not_placed + self.route.notes + original_route_findings(self.route)
+
+
+def is_qgc_plan(path: str | os.PathLike[str]) -> bool:
+    """True for a ``.plan`` file name (a QGroundControl plan)."""
+    return Path(path).suffix.lower() == ".plan"
+
+
+def load_mission_input(path: str | os.PathLike[str], *, zones: Sequence[str | os.PathLike[str]] = (),
+                       options: RepairOptions | None = None) -> MissionInput:
+    """The mission of ``gcsplan plan PATH [--zones FILE ...]`` (a ``.plan`` is read as a route to repair).
+
+    Raises
+    ------
+    MissionFileError
+        When a file is invalid, a ``.plan`` lacks a required option, or a ``.plan`` option is given
+        with a mission YAML (which carries those values itself).
+    """
+    opts = options or RepairOptions()
+    if is_qgc_plan(path):
+        route = mission_from_plan(path, opts)
+        return MissionInput(mission=add_zone_files(route.mission, zones), route=route)
+    given = [flag for name, flag in _FLAGS.items() if getattr(opts, name) is not None]
+    if given:
+        raise MissionFileError(f"{path}: {given[0]} applies to a QGroundControl .plan only; a mission file sets "
+                               f"its aircraft, margin and headings itself")
+    return MissionInput(mission=add_zone_files(load_mission(path), zones))
+
+
+def _segment_clearance_m(problem: PlanningProblem, a: tuple[float, float], b: tuple[float, float]
+                         ) -> tuple[float, str]:
+    """Smallest distance from the straight leg a-b to a zone boundary (negative inside) and the zone."""
+    best, name = math.inf, ""
+    ax, ay = a
+    dx, dy = b[0] - ax, b[1] - ay
+    ll = dx * dx + dy * dy
+    for z in problem.zones:
+        t = 0.0 if ll == 0 else min(1.0, max(0.0, ((z.x_m - ax) * dx + (z.y_m - ay) * dy) / ll))
+        d = math.hypot(ax + t * dx - z.x_m, ay + t * dy - z.y_m) - z.radius_m
+        if d < best:
+            best, name = d, z.name
+    if problem.polygons:
+        n = max(2, math.ceil(math.sqrt(ll) / max(problem.margin_m / 4.0, problem.min_turn_radius_m / 50.0)) + 1)
+        u = np.linspace(0.0, 1.0, n)
+        for p in problem.polygons:
+            d = float(_poly.point_signed_distance(_poly.counter_clockwise(p.array), ax + u * dx, ay + u * dy).min())
+            if d < best:
+                best, name = d, p.name
+    return best, name
+
+
+def original_route_findings(route: PlanRoute) -> tuple[str, ...]:
+    """The input route's problems: straight legs crossing a zone or its margin, turns too tight to fly.
+
+    A turn through the angle ``a`` at a waypoint flown on the minimum turn radius ``R`` starts
+    ``R tan(a/2)`` before the waypoint; it is too tight when that is more than half of a neighbouring leg.
+    """
+    frame, problem = build_problem(route.mission)
+    e, n = frame.to_local(lat_deg=np.array([it.lat_deg for it in route.items]),
+                          lon_deg=np.array([it.lon_deg for it in route.items]))
+    pts = [(float(x), float(y)) for x, y in zip(np.atleast_1d(e), np.atleast_1d(n), strict=True)]
+    margin, r = problem.margin_m, problem.min_turn_radius_m
+    out: list[str] = []
+    for i in range(len(pts) - 1):
+        clr, zone = _segment_clearance_m(problem, pts[i], pts[i + 1])
+        if clr <= margin:
+            what = "crosses" if clr < 0 else "comes within the margin of"
+            out.append(f"original route: leg {i + 1} ({route.items[i].where} -> {route.items[i + 1].where}) "
+                       f"{what} {zone} ({clr:.1f} m from it, margin {margin:g} m)")
+    for i in range(1, len(pts) - 1):
+        (x0, y0), (x1, y1), (x2, y2) = pts[i - 1], pts[i], pts[i + 1]
+        l1, l2 = math.hypot(x1 - x0, y1 - y0), math.hypot(x2 - x1, y2 - y1)
+        turn = abs(math.remainder(math.atan2(y2 - y1, x2 - x1) - math.atan2(y1 - y0, x1 - x0), 2 * math.pi))
+        need = r * math.tan(turn / 2.0) if turn < math.pi - 1e-9 else math.inf
+        if need > 0.5 * min(l1, l2):
+            out.append(f"original route: the turn of {math.degrees(turn):.0f} deg at {route.items[i].where} is too "
+                       f"tight: on R_min {r:g} m it needs {need:.0f} m of each leg, the legs are {l1:.0f} m "
+                       f"and {l2:.0f} m")
+    return tuple(out)
+
+
+def carry_plan_extras(plan_path: Path, route: PlanRoute, mission: Mission) -> dict[str, Any]:
+    """Put the input plan's ``geoFence`` and ``rallyPoints`` into the repaired ``plan_path`` (atomically).
+
+    The written plan's own fence is the mission's zones in order: the input's exclusion fences first
+    (already in the input's geoFence, which is copied as it is, inclusion fences and all), then those of
+    ``--zones``, which are appended. Returns the new document.
+    """
+    from gcsplan.export.atomic import write_atomic
+
+    doc: dict[str, Any] = json.loads(plan_path.read_text(encoding="utf-8"))
+    src = route.document
+    fence_in = src.get("geoFence")
+    if isinstance(fence_in, dict):
+        own = [f for f in mission.zone_files if Path(f.source).resolve() == Path(route.mission.source).resolve()]
+        n_circles = sum(len(f.circles) for f in own)
+        n_polygons = sum(len(f.polygons) for f in own)
+        fence = json.loads(json.dumps(fence_in))
+        fence.setdefault("circles", [])
+        fence.setdefault("polygons", [])
+        fence["circles"] += doc["geoFence"]["circles"][n_circles:]
+        fence["polygons"] += doc["geoFence"]["polygons"][n_polygons:]
+        doc["geoFence"] = fence
+    if isinstance(src.get("rallyPoints"), dict):
+        doc["rallyPoints"] = src["rallyPoints"]
+    write_atomic(plan_path, json.dumps(doc, indent=4, sort_keys=True, allow_nan=False) + "\n")
+    return doc
+
+
+def input_rows(inp: MissionInput, legs: object, fmt: Any) -> list[tuple[str, str]]:
+    """Summary rows for the zone files, the route legs (``metrics.route_legs``) and a repaired plan's notes.
+
+    ``fmt`` formats a length in metres for the aircraft's scale.
+    """
+    m = inp.mission
+    rows: list[tuple[str, str]] = []
+    for f in m.zone_files:
+        rows.append(("zones from", f"{f.source} ({f.format.value}): {len(f.circles)} circle(s), "
+                                   f"{len(f.polygons)} polygon(s), {len(f.left_out)} left out"))
+        rows += [("left out", f"{o.name} ({Path(o.source).name}): {o.reason}") for o in f.left_out]
+        rows += [("note", n) for n in f.notes]
+    if isinstance(legs, list):
+        for leg in legs:
+            text = f"{leg['leg']}: {leg['from']} -> {leg['to']} {leg['status']}"
+            if "length_m" in leg:
+                text += f", {fmt(leg['length_m'])}"
+                if leg.get("min_clearance_zone"):
+                    text += f", min clearance {fmt(leg['min_clearance_m'])} to {leg['min_clearance_zone']}"
+            rows.append(("leg", text))
+    if inp.route is not None:
+        rows += [("not placed", n) for n in inp.route.not_placed]
+        rows += [("note", n) for n in inp.route.notes]
+        rows += [("original", n.removeprefix("original route: ")) for n in original_route_findings(inp.route)]
+    return rows
+
+
+def repaired_rows(plan_path: Path, doc: dict[str, Any]) -> list[tuple[str, str]]:
+    """The summary row of a repaired plan: where it is and what of the input it carries."""
+    fence = doc.get("geoFence") or {}
+    rally = (doc.get("rallyPoints") or {}).get("points") or []
+    return [("repaired", f"{plan_path} with the input's geoFence ({len(fence.get('circles') or [])} circle(s), "
+                         f"{len(fence.get('polygons') or [])} polygon(s)) and {len(rally)} rally point(s)")]

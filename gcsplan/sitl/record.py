@@ -1,0 +1,118 @@
+"""What a SITL flight leaves on disk: ``sitl_flight.json`` and the flown track as a GeoJSON feature.
+
+``sitl_flight.json`` (schema ``gcsplan-sitl-flight/1``) holds the items sent and what the vehicle
+stores (mission and fence, as MISSION_ITEM_INT fields), the vehicle's parameters, the track at 5 Hz
+(simulated time ``t_s``), the STATUSTEXTs and the score. The flown track goes into
+``trajectory.geojson`` as one LineString feature of ``kind`` ``sitl_flight`` (replacing an earlier
+one; the file is created when missing).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from gcsplan.export.geojson import MAX_TRACK_POINTS, dumps_geojson
+from gcsplan.mavlink.items import RawItem
+from gcsplan.sitl.run import FlightRun
+from gcsplan.sitl.score import FlightScore, TrackMeasures
+
+__all__ = ["FEATURE_KIND", "SCHEMA", "flight_document", "flown_feature", "items_document", "merge_feature"]
+
+SCHEMA = "gcsplan-sitl-flight/1"
+FEATURE_KIND = "sitl_flight"
+TRACK_HZ = 5.0
+
+
+def items_document(items: Sequence[RawItem]) -> list[dict[str, Any]]:
+    """RawItems as plain dicts (NaN parameters as None)."""
+    return [{k: (None if isinstance(v, float) and not math.isfinite(v) else v)
+             for k, v in dataclasses.asdict(it).items()} for it in items]
+
+
+def _measures(m: TrackMeasures | None) -> dict[str, Any] | None:
+    if m is None:
+        return None
+    d = dataclasses.asdict(m)
+    d["kept_margin"] = m.kept_margin
+    return {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in d.items()}
+
+
+def _keep(t_s: np.ndarray, hz: float) -> list[int]:
+    keep, nxt = [], -math.inf
+    for i, t in enumerate(t_s):
+        if t >= nxt - 1e-6:
+            keep.append(i)
+            nxt = float(t) + 1.0 / hz
+    return keep
+
+
+def flight_document(run: FlightRun, score: FlightScore) -> dict[str, Any]:
+    """The ``sitl_flight.json`` document."""
+    tr = run.track
+    k = _keep(tr.t_s, TRACK_HZ)
+    track = {"t_s": [round(float(tr.t_s[i]), 3) for i in k],
+             "lat_deg": [round(float(tr.lat_deg[i]), 8) for i in k],
+             "lon_deg": [round(float(tr.lon_deg[i]), 8) for i in k],
+             "alt_m": [round(float(tr.alt_m[i]), 2) for i in k],
+             "roll_deg": [round(float(tr.roll_deg[i]), 2) for i in k],
+             "seq": [int(tr.seq[i]) for i in k]}
+
+    def clean(v: float) -> float | None:
+        return v if math.isfinite(v) else None
+
+    return {
+        "schema": SCHEMA,
+        "mission": run.package.name,
+        "instance": run.instance,
+        "speedup": run.speedup,
+        "params": dict(run.params),
+        "items_sent": items_document(run.package.items),
+        "fence_sent": items_document(run.package.fence),
+        "mission_stored": items_document(run.stored_mission),
+        "fence_stored": items_document(run.stored_fence),
+        "prearm_text": list(run.prearm_text),
+        "statustext": [[round(t, 3), s] for t, s in tr.statustext],
+        "loiter_reached_s": clean(tr.loiter_reached_s),
+        "track": track,
+        "score": {"margin_m": score.margin_m, "flown": _measures(score.flown), "predicted": _measures(score.predicted),
+                  "rms_from_predicted_m": clean(score.rms_from_predicted_m),
+                  "max_from_predicted_m": clean(score.max_from_predicted_m),
+                  "clearance_error_m": clean(score.clearance_error_m), "duration_s": score.duration_s},
+        "wall_time_s": round(tr.wall_time_s, 3),
+        "setup_wall_time_s": round(run.setup_wall_s, 3),
+    }
+
+
+def flown_feature(run: FlightRun, score: FlightScore) -> dict[str, Any]:
+    """The flown track as a GeoJSON LineString feature (at most ``MAX_TRACK_POINTS`` points)."""
+    tr = run.track
+    step = max(1, math.ceil(tr.t_s.shape[0] / MAX_TRACK_POINTS))
+    idx = list(range(0, tr.t_s.shape[0], step))
+    if idx and idx[-1] != tr.t_s.shape[0] - 1:
+        idx.append(tr.t_s.shape[0] - 1)
+    coords = [[round(float(tr.lon_deg[i]), 8), round(float(tr.lat_deg[i]), 8)] for i in idx]
+    f = score.flown
+    return {"type": "Feature", "geometry": {"type": "LineString", "coordinates": coords},
+            "properties": {"kind": FEATURE_KIND, "autopilot": "ArduPlane SITL", "speedup": run.speedup,
+                           "min_clearance_m": round(f.min_clearance_m, 3) if math.isfinite(f.min_clearance_m) else None,
+                           "min_clearance_zone": f.min_clearance_zone, "margin_m": score.margin_m,
+                           "kept_margin": f.kept_margin, "time_inside_margin_s": round(f.time_inside_margin_s, 2)}}
+
+
+def merge_feature(path: Path, feature: dict[str, Any]) -> str:
+    """The text of ``path`` (a FeatureCollection, or a new one) with ``feature`` replacing any of its kind."""
+    try:
+        doc = json.loads(Path(path).read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        doc = {"type": "FeatureCollection", "features": []}
+    kind = feature["properties"]["kind"]
+    doc["features"] = [f for f in doc.get("features", []) if f.get("properties", {}).get("kind") != kind]
+    doc["features"].append(feature)
+    return dumps_geojson(doc)

@@ -1,0 +1,180 @@
+"""One SITL flight of a :class:`~gcsplan.mavlink.items.MissionPackage`, start to stop.
+
+:func:`with_takeoff` gives a package a NAV_TAKEOFF when it has none (a ground start needs one);
+:func:`fly_package` starts SITL with home at the package's home, uploads mission and fence through
+the product's upload path (:func:`gcsplan.upload.session.upload_package_sync`, mavsdk over
+``tcpout://``), reads both back with pymavlink, arms, flies AUTO, records the track and stops SITL
+by pid whatever happens (:func:`gcsplan.sitl.process.sitl_running`).
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any
+
+from gcsplan.mavlink.definitions import MAV_CMD_NAV_LOITER_UNLIM, MAV_CMD_NAV_TAKEOFF, MAV_CMD_NAV_WAYPOINT
+from gcsplan.mavlink.items import MISSION_TYPE_FENCE, MissionPackage, RawItem
+from gcsplan.sitl.flight import FlightTrack, arm_and_auto, connect, download_items, read_params, record_flight
+from gcsplan.sitl.process import SitlError, SitlProcess, sitl_running
+from gcsplan.upload.report import UploadReport
+
+__all__ = ["FlightRun", "fly_package", "has_takeoff", "upload_when_ready", "with_takeoff"]
+
+#: MAV_FRAME_GLOBAL_RELATIVE_ALT_INT
+_FRAME_REL_INT = 6
+#: ground speed of the SITL plane at AIRSPEED_CRUISE 22 (REPORT.md: 23.1 m/s), for time budgets
+_BUDGET_SPEED_M_S = 20.0
+#: ArduPlane SITL's mission storage, home included (formats.md §0)
+_CAPACITY = 655
+
+
+def has_takeoff(pkg: MissionPackage) -> bool:
+    """True when the mission has a NAV_TAKEOFF."""
+    return any(it.command == MAV_CMD_NAV_TAKEOFF for it in pkg.items)
+
+
+def with_takeoff(pkg: MissionPackage, *, home_lat_deg: float, home_lon_deg: float, altitude_m: float,
+                 pitch_deg: float = 15.0) -> MissionPackage:
+    """``pkg`` flown from the ground at ``home``: home item, NAV_TAKEOFF(``altitude_m``), then its items.
+
+    An ArduPilot package's own home item (item 0) is replaced; the items are renumbered.
+    """
+    if pkg.profile != "ardupilot":
+        raise SitlError(f"ArduPlane SITL flies ardupilot missions; {pkg.name!r} is encoded for {pkg.profile}")
+    home = RawItem(seq=0, frame=0, command=MAV_CMD_NAV_WAYPOINT, current=1, x=round(home_lat_deg * 1e7),
+                   y=round(home_lon_deg * 1e7), z=pkg.home_alt_m)
+    takeoff = RawItem(seq=1, frame=_FRAME_REL_INT, command=MAV_CMD_NAV_TAKEOFF, param1=float(pitch_deg),
+                      x=home.x, y=home.y, z=float(altitude_m))
+    rest = [replace(it, seq=i + 2, current=0) for i, it in enumerate(pkg.items[1:])]
+    return replace(pkg, items=(home, takeoff, *rest), home_lat_deg=home_lat_deg, home_lon_deg=home_lon_deg)
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class FlightRun:
+    """What one SITL flight produced: the upload report, what the vehicle stores, its parameters, the track."""
+
+    package: MissionPackage
+    upload: UploadReport
+    stored_mission: tuple[RawItem, ...]
+    stored_fence: tuple[RawItem, ...]
+    params: dict[str, float]
+    track: FlightTrack
+    prearm_text: tuple[str, ...]
+    instance: int
+    speedup: float
+    setup_wall_s: float
+
+
+def upload_when_ready(pkg: MissionPackage, url: str, *, ready_timeout_s: float = 40.0) -> UploadReport:
+    """Upload through the product's path, repeating while a just-booted SITL refuses with NO_SPACE.
+
+    Until its mission storage is initialised (a few seconds after boot, longer on a loaded machine)
+    ArduPlane answers every MISSION_COUNT with MAV_MISSION_NO_SPACE and keeps its mission; a
+    mission that fits (at most 655 items) is therefore tried again, once a second, for
+    ``ready_timeout_s``.
+    """
+    from gcsplan.errors import VehicleRejectedError
+    from gcsplan.upload.session import upload_package_sync
+
+    deadline = time.monotonic() + ready_timeout_s
+    while True:
+        try:
+            return upload_package_sync(pkg, url, timeout_s=30.0)
+        except VehicleRejectedError as exc:
+            if "MAV_MISSION_NO_SPACE" not in str(exc) or len(pkg.items) > _CAPACITY or time.monotonic() > deadline:
+                raise
+            time.sleep(1.0)
+
+
+def _loiter_seq(pkg: MissionPackage) -> int:
+    for it in reversed(pkg.items):
+        if it.command == MAV_CMD_NAV_LOITER_UNLIM:
+            return it.seq
+    raise SitlError(f"{pkg.name!r} has no closing LOITER_UNLIM: after its last item ArduPlane would return to "
+                    "launch across whatever lies between")
+
+
+def _path_length_m(pkg: MissionPackage) -> float:
+    pts = [(it.lat_deg, it.lon_deg) for it in pkg.items[1:] if it.command in (MAV_CMD_NAV_WAYPOINT,
+                                                                                MAV_CMD_NAV_LOITER_UNLIM)]
+    total = 0.0
+    for (a0, o0), (a1, o1) in itertools.pairwise(pts):
+        total += math.hypot((a1 - a0) * 111_195.0, (o1 - o0) * 111_195.0 * math.cos(math.radians(a0)))
+    return total
+
+
+def fly_package(
+    pkg: MissionPackage,
+    *,
+    binary: Path,
+    instance: int,
+    speedup: float = 10.0,
+    home_heading_deg: float = 0.0,
+    loiter_time_s: float | None = None,
+    run_dir: Path | None = None,
+    extra_defaults: tuple[str, ...] = (),
+    progress: Callable[[str], None] | None = None,
+) -> FlightRun:
+    """Start SITL at the package's home, upload and read back mission and fence, fly AUTO, record, stop.
+
+    ``pkg`` must start with a home item and a NAV_TAKEOFF (:func:`with_takeoff`) and end in a
+    LOITER_UNLIM; the recording ends ``loiter_time_s`` (default: one loiter turn at cruise speed)
+    after the loiter became the active item. ``extra_defaults`` are extra ``.parm`` files (wind).
+
+    Raises
+    ------
+    SitlError
+        Binary or port problems, no heartbeat, arming refused (with the vehicle's reasons), flight timeout.
+    UploadError
+        When the upload or its read-back failed (``vehicle_state`` says what the vehicle holds).
+    """
+    say = progress or (lambda _text: None)
+    if not has_takeoff(pkg):
+        raise SitlError(f"{pkg.name!r} has no NAV_TAKEOFF: SITL starts on the ground (use with_takeoff)")
+    loiter_seq = _loiter_seq(pkg)
+    if loiter_time_s is None:
+        radius = abs(pkg.items[loiter_seq].param3) or 80.0
+        loiter_time_s = max(20.0, 2.0 * math.pi * radius / _BUDGET_SPEED_M_S)
+    sim_timeout_s = 2.0 * _path_length_m(pkg) / _BUDGET_SPEED_M_S + loiter_time_s + 240.0
+    wall_timeout_s = 3.0 * sim_timeout_s / speedup + 60.0
+    home = (pkg.home_lat_deg, pkg.home_lon_deg, pkg.home_alt_m, home_heading_deg)
+    t0 = time.monotonic()
+    say(f"starting ArduPlane SITL instance {instance} (speed-up {speedup:g}) at {home[0]:.6f}, {home[1]:.6f}")
+    with sitl_running(home, binary=binary, instance=instance, speedup=speedup, run_dir=run_dir,
+                      extra_defaults=extra_defaults) as proc:
+        say(f"SITL pid {proc.pid} on {proc.url}; uploading {len(pkg.items)} mission and {len(pkg.fence)} fence items")
+        report = upload_when_ready(pkg, proc.url)
+        stored, fence, params, mav = _read_back(proc, bool(pkg.fence))
+        try:
+            setup = time.monotonic() - t0
+            say("read back; arming")
+            texts = arm_and_auto(mav)
+            say("armed, AUTO: flying")
+            track = record_flight(
+                mav, loiter_seq=loiter_seq, loiter_time_s=loiter_time_s, sim_timeout_s=sim_timeout_s,
+                wall_timeout_s=wall_timeout_s,
+                progress=lambda t, seq: say(f"flying: simulated {t:.0f} s, mission item {seq} of {loiter_seq}"))
+        finally:
+            mav.close()
+    say(f"flight recorded: {track.t_s.shape[0]} samples, {track.wall_time_s:.1f} s wall; SITL stopped")
+    return FlightRun(package=pkg, upload=report, stored_mission=stored, stored_fence=fence, params=params,
+                     track=track, prearm_text=tuple(texts), instance=instance, speedup=speedup, setup_wall_s=setup)
+
+
+def _read_back(proc: SitlProcess, fence: bool) -> tuple[tuple[RawItem, ...], tuple[RawItem, ...], dict[str, float],
+                                                            Any]:
+    """Connect with pymavlink after the upload: what the vehicle stores, and its parameters."""
+    mav = connect(proc.port)
+    try:
+        params = read_params(mav)
+        stored = download_items(mav)
+        stored_fence = download_items(mav, mission_type=MISSION_TYPE_FENCE) if fence else ()
+    except BaseException:
+        mav.close()
+        raise
+    return stored, stored_fence, params, mav

@@ -1,0 +1,181 @@
+"""Helpers for the tests against ArduPlane SITL: the binary (or a clean skip), a SITL per test, a lossy relay.
+
+The binary is :func:`gcsplan.sitl.process.find_binary`'s (``$GCSPLAN_ARDUPLANE``, else
+``../shared/sitl/bin/arduplane`` relative to the repository); without one every ``sitl`` test is
+skipped with that reason. SITL instances 0-4 are the tests' (ports 5760-5800); each test or module
+starts its own and stops it by pid when done.
+
+:class:`LossyTcpRelay` puts a delaying, lossy link between a ground station (UDP, ``udpout://``) and
+SITL's MAVLink TCP port: the TCP stream is cut into whole MAVLink frames, and every frame in either
+direction is delayed by ``delay_s`` and dropped with probability ``drop`` (seeded), like
+``tests/_sim.py``'s ``LossyUdpRelay`` does for the simulated vehicle.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import heapq
+import json
+import random
+import select
+import socket
+import threading
+import time
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from gcsplan.mavlink.items import MissionPackage, RawItem
+from gcsplan.sitl.process import SitlError, SitlProcess, find_binary, sitl_running
+
+FIXTURES = Path(__file__).parent / "fixtures" / "sitl_storage"
+#: the home every storage recording used (lat, lon, alt AMSL m, heading deg)
+STORAGE_HOME = (47.3977419, 8.5455938, 488.0, 0.0)
+
+
+def sitl_binary() -> Path | None:
+    """The arduplane binary, or None."""
+    try:
+        return find_binary()
+    except SitlError:
+        return None
+
+
+def _skip_reason() -> str:
+    try:
+        find_binary()
+    except SitlError as exc:
+        return f"no ArduPlane SITL: {exc}"
+    return ""
+
+
+#: skip a test cleanly, with the reason, when there is no binary
+NEEDS_SITL = pytest.mark.skipif(sitl_binary() is None, reason=_skip_reason() or "no SITL")
+#: mark a module's tests: ``pytestmark = SITL``
+SITL = [pytest.mark.sitl, NEEDS_SITL]
+
+
+@contextlib.contextmanager
+def sitl(instance: int, home: tuple[float, float, float, float] = STORAGE_HOME, speedup: float = 10.0,
+         tmp: Path | None = None) -> Iterator[SitlProcess]:
+    """One SITL for a test (stopped by pid when the block ends)."""
+    binary = sitl_binary()
+    assert binary is not None
+    with sitl_running(home, binary=binary, instance=instance, speedup=speedup, run_dir=tmp) as proc:
+        yield proc
+
+
+def package_from_json(doc: dict[str, Any], *, items_key: str = "items_sent", fence_key: str = "fence_sent"
+                      ) -> MissionPackage:
+    """The MissionPackage of a recorded fixture."""
+
+    def items(rows: list[dict[str, Any]]) -> tuple[RawItem, ...]:
+        return tuple(RawItem(**{k: (float("nan") if v is None else v) for k, v in r.items()}) for r in rows)
+
+    home = doc["home"]
+    return MissionPackage(profile="ardupilot", items=items(doc[items_key]), fence=items(doc.get(fence_key, [])),
+                          home_lat_deg=home[0], home_lon_deg=home[1], home_alt_m=home[2], name=doc["name"])
+
+
+def stored_items(doc: dict[str, Any], key: str) -> tuple[RawItem, ...]:
+    """Recorded stored items of a fixture."""
+    return tuple(RawItem(**{k: (float("nan") if v is None else v) for k, v in r.items()}) for r in doc[key])
+
+
+def load_fixture(name: str) -> dict[str, Any]:
+    data: dict[str, Any] = json.loads((FIXTURES / f"{name}.json").read_text())
+    return data
+
+
+# --------------------------------------------------------------------------------------
+# Lossy relay: UDP ground station <-> SITL TCP
+# --------------------------------------------------------------------------------------
+
+
+def split_frames(buf: bytearray) -> list[bytes]:
+    """Cut whole MAVLink v1/v2 frames off the front of ``buf`` (garbage before a magic byte is dropped)."""
+    out: list[bytes] = []
+    while buf:
+        if buf[0] not in (0xFD, 0xFE):
+            del buf[0]
+            continue
+        if len(buf) < 3:
+            break
+        n = (12 + buf[1] + (13 if buf[2] & 1 else 0)) if buf[0] == 0xFD else 8 + buf[1]
+        if len(buf) < n:
+            break
+        out.append(bytes(buf[:n]))
+        del buf[:n]
+    return out
+
+
+class LossyTcpRelay:
+    """A ground station on ``udpout://127.0.0.1:<front>`` talks to SITL's TCP ``port`` with delay and loss."""
+
+    def __init__(self, port: int, *, delay_s: float = 0.1, drop: float = 0.1, seed: int = 3) -> None:
+        self._delay_s, self._drop, self._rng = delay_s, drop, random.Random(seed)
+        self._front = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self._front.bind(("127.0.0.1", 0))
+        self._back = socket.create_connection(("127.0.0.1", port), timeout=5.0)
+        self._back.setblocking(False)
+        self._gcs: tuple[str, int] | None = None
+        self._queue: list[tuple[float, int, bool, bytes]] = []
+        self._n = 0
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, name="lossy-tcp-relay", daemon=True)
+        self.dropped = 0
+        self.forwarded = 0
+
+    @property
+    def gcs_url(self) -> str:
+        return f"udpout://127.0.0.1:{self._front.getsockname()[1]}"
+
+    def __enter__(self) -> LossyTcpRelay:
+        self._thread.start()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self._stop.set()
+        self._thread.join(5.0)
+        self._front.close()
+        self._back.close()
+
+    def _enqueue(self, to_vehicle: bool, frame: bytes) -> None:
+        if self._rng.random() < self._drop:
+            self.dropped += 1
+            return
+        self._n += 1
+        heapq.heappush(self._queue, (time.monotonic() + self._delay_s, self._n, to_vehicle, frame))
+
+    def _run(self) -> None:
+        stream = bytearray()
+        while not self._stop.is_set():
+            now = time.monotonic()
+            while self._queue and self._queue[0][0] <= now:
+                _, _, to_vehicle, frame = heapq.heappop(self._queue)
+                with contextlib.suppress(OSError):
+                    if to_vehicle:
+                        self._back.sendall(frame)
+                    elif self._gcs is not None:
+                        self._front.sendto(frame, self._gcs)
+                    self.forwarded += 1
+            wait = 0.01 if not self._queue else max(0.0, min(0.01, self._queue[0][0] - now))
+            ready, _, _ = select.select([self._front, self._back], [], [], wait)
+            for sock in ready:
+                try:
+                    if sock is self._front:
+                        data, addr = self._front.recvfrom(65535)
+                        self._gcs = (addr[0], addr[1])
+                        for frame in split_frames(bytearray(data)):
+                            self._enqueue(True, frame)
+                    else:
+                        chunk = self._back.recv(65536)
+                        if not chunk:
+                            return
+                        stream += chunk
+                        for frame in split_frames(stream):
+                            self._enqueue(False, frame)
+                except (BlockingIOError, OSError):
+                    continue

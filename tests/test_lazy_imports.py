@@ -1,0 +1,44 @@
+"""Commands import matplotlib, MAVSDK and pymavlink only when they need them (start-up time)."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parent.parent
+HEAVY = ("matplotlib", "mavsdk", "pymavlink", "grpc", "asyncio")
+
+
+def _imported_after(argv: list[str]) -> set[str]:
+    code = (
+        "import json, sys\n"
+        "from gcsplan.cli import main\n"
+        f"rc = main({argv!r})\n"
+        f"print(json.dumps([rc, sorted(m for m in {HEAVY!r} if m in sys.modules)]))\n"
+    )
+    proc = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True, text=True, check=True)
+    rc, mods = json.loads(proc.stdout.strip().splitlines()[-1])
+    assert rc == 0, proc.stderr
+    return set(mods)
+
+
+def test_import_of_the_cli_is_light():
+    proc = subprocess.run([sys.executable, "-c", f"import sys, gcsplan.cli; print([m for m in {HEAVY!r} "
+                           "if m in sys.modules])"], cwd=REPO, capture_output=True, text=True, check=True)
+    assert proc.stdout.strip() == "[]"
+
+
+def test_validate_imports_no_figure_or_vehicle_library():
+    assert _imported_after(["validate", str(REPO / "missions" / "paper-nfz.yaml")]) == set()
+
+
+@pytest.mark.parametrize("figures", [False, True])
+def test_plan_imports_matplotlib_only_for_figures(tmp_path: Path, figures: bool):
+    argv = ["-q", "plan", str(REPO / "missions" / "paper-nfz.yaml"), "-o", str(tmp_path)]
+    mods = _imported_after(argv if figures else [*argv, "--no-figures"])
+    assert "mavsdk" not in mods and "grpc" not in mods, "planning never loads the upload library"
+    assert ("matplotlib" in mods) is figures

@@ -1,0 +1,65 @@
+"""The as-flown model checked against what the real autopilot recorded (ArduPlane SITL flights).
+
+``tests/fixtures/sitl_flights/*.json`` are flights of the shared ArduPlane SITL (V4.7.0-dev, its default
+parameters): the items as sent and as read back, the parameters the vehicle reported and the flown track at
+2 Hz. Each is replayed with :class:`gcsplan.mavlink.vehicle.TrackingModel` from the recorded state at the join
+(first planned waypoint reached) and compared with the flight.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import pytest
+
+from gcsplan.mavlink.flight_record import SITL_PARAMETERS, compare, load_record
+from gcsplan.mavlink.vehicle import TrackingModel
+
+FIXTURES = sorted((Path(__file__).parent / "fixtures" / "sitl_flights").glob("*.json"))
+#: flown-vs-simulated track RMS after the join (measured 0.21-0.39 m on missions, 0.85 m on the loiter)
+RMS_BOUND_M = 1.0
+#: predicted minus flown minimum clearance (issue 10 target +-3 m; measured -0.37...+0.48 m)
+CLEARANCE_BOUND_M = 3.0
+
+
+def test_fixtures_are_present_and_small() -> None:
+    assert len(FIXTURES) >= 6
+    assert sum(p.stat().st_size for p in FIXTURES) < 1_000_000
+
+
+@pytest.mark.parametrize("path", FIXTURES, ids=lambda p: p.stem)
+def test_defaults_are_what_the_sitl_reports(path: Path) -> None:
+    rec = load_record(path)
+    default = TrackingModel()
+    for param, fld in SITL_PARAMETERS.items():
+        assert rec.params[param] == pytest.approx(getattr(default, fld), rel=1e-6), param
+
+
+@pytest.mark.parametrize("path", FIXTURES, ids=lambda p: p.stem)
+def test_model_follows_the_recorded_flight(path: Path) -> None:
+    rec = load_record(path)
+    cmp = compare(rec, rec.model())
+    assert cmp.rms_m <= RMS_BOUND_M, f"{rec.name}: track RMS {cmp.rms_m:.2f} m"
+    if rec.zones.shape[0]:
+        assert abs(cmp.clearance_error_m) <= CLEARANCE_BOUND_M, (
+            f"{rec.name}: predicted {cmp.simulated_min_clearance_m:.2f} m, flown {cmp.flown_min_clearance_m:.2f} m")
+
+
+def test_the_old_assumption_would_not_follow_the_flight() -> None:
+    """The check can fail: an L1 of R/4 (the model this replaced) misses the S-turn flight by metres."""
+    rec = load_record(next(p for p in FIXTURES if p.stem == "rnd11_runin"))
+    good = compare(rec, rec.model())
+    l1 = 150.0 / 4
+    wrong = compare(rec, TrackingModel(l1_period_s=math.pi * l1 / (0.75 * TrackingModel().speed_m_s)))
+    assert wrong.rms_m > 4 * good.rms_m
+    assert abs(wrong.clearance_error_m) > 3.0
+
+
+def test_precompensated_mission_kept_the_margin_in_sitl() -> None:
+    """A mission built by the construction (margin 50 m + 2 m buffer) flown in SITL keeps the margin."""
+    rec = load_record(next(p for p in FIXTURES if p.stem.startswith("construct_")))
+    cmp = compare(rec, rec.model())
+    assert cmp.flown_min_clearance_m >= rec.margin_m
+    # while the same plan as plain resampled waypoints was predicted well inside the margin
+    assert rec.raw["meta"]["baseline_min_clearance_m"] < rec.margin_m - 5.0

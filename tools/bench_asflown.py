@@ -1,0 +1,146 @@
+"""Predicted vs flown: random small-UAV scenes planned, exported for ArduPilot and flown in ArduPlane SITL.
+
+Seeded scenes (R_min 150 m, 22 m/s, margin 50 m, 8-20 circular zones weaving across a 5-8 km
+route, home 400 m AMSL, 120 m altitude) are each flown with ``gcsplan fly`` (a subprocess per
+scene, SITL instances 5 and 6 by default, two at a time). Printed per scene: the predicted (the
+export's simulated as-flown) and the SITL-flown minimum clearance, their difference, kept/entered,
+the RMS distance of the flown from the predicted track, and the exported waypoint length against
+the planned one; then the error distribution.
+
+Run: ``python3 tools/bench_asflown.py [--seeds 1-10] [--instances 5 6] [--speedup 10]`` (~4 min).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import random
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+from queue import Queue
+from typing import Any
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO))
+
+from gcsplan.geo import LocalFrame  # noqa: E402
+
+LAT0, LON0 = 47.47, 8.42
+
+
+def scene_yaml(seed: int) -> str:
+    """A random small-UAV scene: zones alternate sides of the start-goal line (S-turns)."""
+    rnd = random.Random(seed)
+    fr = LocalFrame(LAT0, LON0)
+    length = rnd.uniform(5000, 8000)
+    brg = rnd.uniform(0, 2 * math.pi)
+    gx, gy = length * math.cos(brg), length * math.sin(brg)
+    n = rnd.randint(8, 20)
+    zones: list[tuple[float, float, float]] = []
+    tries = 0
+    while len(zones) < n and tries < 5000:
+        tries += 1
+        s = rnd.uniform(0.12, 0.88)
+        off = (-1) ** len(zones) * rnd.uniform(0, 700)
+        r = rnd.uniform(80, 350)
+        cx, cy = s * gx - off * math.sin(brg), s * gy + off * math.cos(brg)
+        if math.hypot(cx, cy) < r + 700 or math.hypot(cx - gx, cy - gy) < r + 700:
+            continue
+        if any(math.hypot(cx - a, cy - b) < r + c + 40 for a, b, c in zones):
+            continue
+        zones.append((cx, cy, r))
+    h0 = (90 - math.degrees(brg) + rnd.uniform(-30, 30)) % 360
+    h1 = (90 - math.degrees(brg) + rnd.uniform(-30, 30)) % 360
+    glat, glon = fr.to_geodetic(gx, gy)
+    lines = [f"name: bench{seed}", f"description: random small-UAV scene, seed {seed}",
+             f"start: {{lat_deg: {LAT0}, lon_deg: {LON0}, heading_deg: {h0:.1f}}}",
+             f"goal: {{lat_deg: {float(glat):.7f}, lon_deg: {float(glon):.7f}, heading_deg: {h1:.1f}}}",
+             "altitude_m: 120", "aircraft: {min_turn_radius_m: 150, cruise_speed_m_s: 22}",
+             "safety_margin_m: 50", "export: {home_altitude_amsl_m: 400}", "no_fly_zones:"]
+    for k, (cx, cy, r) in enumerate(zones):
+        la, lo = fr.to_geodetic(cx, cy)
+        lines.append(f"  - {{name: z{k}, lat_deg: {float(la):.7f}, lon_deg: {float(lo):.7f}, radius_m: {r:.1f}}}")
+    return "\n".join(lines) + "\n"
+
+
+def fly_one(seed: int, work: Path, instances: Queue[int], speedup: float) -> dict[str, Any]:
+    path = work / f"bench{seed}.yaml"
+    path.write_text(scene_yaml(seed))
+    out = work / f"bench{seed}"
+    inst = instances.get()
+    t0 = time.monotonic()
+    try:
+        p = subprocess.run([sys.executable, "-m", "gcsplan", "-q", "fly", str(path), "--instance", str(inst),
+                            "--speedup", f"{speedup:g}", "-o", str(out)], cwd=REPO, capture_output=True, text=True,
+                           timeout=900)
+    finally:
+        instances.put(inst)
+    row: dict[str, Any] = {"seed": seed, "wall_s": time.monotonic() - t0}
+    if p.returncode != 0:
+        row["error"] = (p.stderr.strip().splitlines() or ["?"])[-1]
+        return row
+    flight = json.loads((out / "sitl_flight.json").read_text())
+    metrics = json.loads((out / "trajectory.json").read_text())["metrics"]
+    sc = flight["score"]
+    row.update(predicted=sc["predicted"]["min_clearance_m"], flown=sc["flown"]["min_clearance_m"],
+               zone=sc["flown"]["min_clearance_zone"], kept=sc["flown"]["kept_margin"],
+               inside_s=sc["flown"]["time_inside_margin_s"], rms=sc["rms_from_predicted_m"],
+               planned_m=metrics["length_m"], exported_m=metrics.get("exported_length_m", math.nan),
+               zones=len(json.loads((out / "trajectory.json").read_text())["mission"]["no_fly_zones"]))
+    return row
+
+
+def _seeds(text: str) -> list[int]:
+    a, _, b = text.partition("-")
+    return list(range(int(a), int(b) + 1)) if b else [int(x) for x in text.split(",")]
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seeds", default="1-10", help="a range a-b or a comma list (default 1-10)")
+    ap.add_argument("--instances", type=int, nargs="+", default=[5, 6])
+    ap.add_argument("--speedup", type=float, default=10.0)
+    ap.add_argument("--keep", type=Path, help="keep the scenes and outputs in this folder")
+    args = ap.parse_args()
+    work = args.keep or Path(tempfile.mkdtemp(prefix="bench_asflown-"))
+    work.mkdir(parents=True, exist_ok=True)
+    q: Queue[int] = Queue()
+    for i in args.instances:
+        q.put(i)
+    t0 = time.monotonic()
+    with ThreadPoolExecutor(len(args.instances)) as pool:
+        rows = list(pool.map(lambda s: fly_one(s, work, q, args.speedup), _seeds(args.seeds)))
+    print("| scene | zones | predicted min clr m | flown min clr m | flown - predicted m | margin 50 m | "
+          "time inside s | RMS flown vs predicted m | exported / planned length |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    ok = [r for r in rows if "error" not in r]
+    for r in rows:
+        if "error" in r:
+            print(f"| bench{r['seed']} | | | | | not flown: {r['error']} | | | |")
+            continue
+        print(f"| bench{r['seed']} | {r['zones']} | {r['predicted']:.2f} | {r['flown']:.2f} ({r['zone']}) | "
+              f"{r['flown'] - r['predicted']:+.2f} | {'kept' if r['kept'] else 'ENTERED'} | {r['inside_s']:.1f} | "
+              f"{r['rms']:.2f} | {r['exported_m'] / r['planned_m']:.4f} |")
+    if ok:
+        err = [r["flown"] - r["predicted"] for r in ok]
+        print(f"\nflown {len(ok)} of {len(rows)}; kept the margin {sum(r['kept'] for r in ok)}, entered "
+              f"{sum(not r['kept'] for r in ok)}")
+        print(f"flown - predicted min clearance: min {min(err):+.2f}, median {statistics.median(err):+.2f}, "
+              f"max {max(err):+.2f}, mean {statistics.mean(err):+.2f}, sd {statistics.pstdev(err):.2f} m; "
+              f"|error| <= 3 m: {sum(abs(e) <= 3.0 for e in err)}/{len(err)}")
+        print(f"flown min clearance: {min(r['flown'] for r in ok):.2f} .. {max(r['flown'] for r in ok):.2f} m; "
+              f"exported / planned length: median {statistics.median(r['exported_m'] / r['planned_m'] for r in ok):.4f}"
+              f", max {max(r['exported_m'] / r['planned_m'] for r in ok):.4f}")
+    print(f"wall time {time.monotonic() - t0:.0f} s ({len(args.instances)} SITL at a time, speed-up {args.speedup:g}); "
+          f"outputs in {work}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

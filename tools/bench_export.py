@@ -1,0 +1,168 @@
+"""Benchmark the as-flown construction on seeded random missions, three profiles each.
+
+usage: python3 tools/bench_export.py [--uav N] [--paper N] [--seed0 S]
+
+Sets: small UAV (R_min 150 m, 22 m/s, margin 50 m, 8-20 circular zones alternating along the route, so
+S-turns are common) and paper scale (``tests/scenarios.random_problem`` geometry around the paper's start,
+10-30 zones, true headings, R_min 90 km, 1870 m/s, margin 5 km). Each scene is planned once; every profile
+is then exported as ``gcsplan plan`` does it (:func:`gcsplan.mavlink.replan.export_with_replans` around
+:func:`gcsplan.mavlink.build.build_mission`). Printed per set and profile: missions exported, re-planned,
+infeasible as flown (a planning outcome), refused (any other export error; target 0), the predicted minimum
+clearance minus the margin (min / median), the exported and the simulated as-flown length over the planned
+one (median / max), and the export time per mission with its ratio to the plan time of the same scene,
+both measured in this process.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import random
+import statistics
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from gcsplan.errors import GcsplanError  # noqa: E402
+from gcsplan.geo import LocalFrame  # noqa: E402
+from gcsplan.mavlink.build import build_mission  # noqa: E402
+from gcsplan.mavlink.replan import AsFlownInfeasibleError, export_with_replans  # noqa: E402
+from gcsplan.mission import Mission, parse_mission  # noqa: E402
+from gcsplan.pipeline import plan  # noqa: E402
+from gcsplan.planner.search import warm_up  # noqa: E402
+from tests.scenarios import random_problem  # noqa: E402
+
+PROFILES = ("ardupilot", "px4", "generic")
+
+
+def uav_mission(seed: int) -> Mission:
+    """A random small-UAV scene: 5-8 km route, 8-20 zones of 80-350 m alternating left/right of it."""
+    rnd = random.Random(seed)
+    fr = LocalFrame(47.47, 8.42)
+    length = rnd.uniform(5000, 8000)
+    brg = rnd.uniform(0, 2 * math.pi)
+    gx, gy = length * math.cos(brg), length * math.sin(brg)
+    n = rnd.randint(8, 20)
+    zones: list[tuple[float, float, float]] = []
+    tries = 0
+    while len(zones) < n and tries < 5000:
+        tries += 1
+        s, off, r = rnd.uniform(0.12, 0.88), (-1) ** len(zones) * rnd.uniform(0, 700), rnd.uniform(80, 350)
+        cx, cy = s * gx - off * math.sin(brg), s * gy + off * math.cos(brg)
+        if math.hypot(cx, cy) < r + 700 or math.hypot(cx - gx, cy - gy) < r + 700:
+            continue
+        if any(math.hypot(cx - a, cy - b) < r + c + 40 for a, b, c in zones):
+            continue
+        zones.append((cx, cy, r))
+    h0 = (90 - math.degrees(brg) + rnd.uniform(-30, 30)) % 360
+    h1 = (90 - math.degrees(brg) + rnd.uniform(-30, 30)) % 360
+    glat, glon = fr.to_geodetic(gx, gy)
+    nfz = []
+    for k, (cx, cy, r) in enumerate(zones):
+        la, lo = fr.to_geodetic(cx, cy)
+        nfz.append({"name": f"z{k}", "lat_deg": float(la), "lon_deg": float(lo), "radius_m": round(r, 1)})
+    return parse_mission({
+        "name": f"uav{seed}", "start": {"lat_deg": 47.47, "lon_deg": 8.42, "heading_deg": round(h0, 1)},
+        "goal": {"lat_deg": float(glat), "lon_deg": float(glon), "heading_deg": round(h1, 1)}, "altitude_m": 120,
+        "aircraft": {"min_turn_radius_m": 150, "cruise_speed_m_s": 22}, "safety_margin_m": 50, "no_fly_zones": nfz,
+    }, f"uav{seed}")
+
+
+def paper_mission(seed: int) -> Mission:
+    """A paper-scale scene around the paper's start with true headings."""
+    n = 10 + (seed * 7) % 21
+    p = random_problem(1000 + seed, n)
+    fr = LocalFrame(36.82, 93.70, 6_371_000.0)
+
+    def geo(x: float, y: float) -> dict[str, float]:
+        la, lo = fr.to_geodetic(x, y)
+        return {"lat_deg": float(la), "lon_deg": float(lo)}
+
+    return parse_mission({
+        "name": f"paper{seed}",
+        "start": {**geo(0.0, 0.0), "heading_deg": (90 - math.degrees(p.start.yaw_rad)) % 360},
+        "goal": {**geo(p.goal.x_m, p.goal.y_m), "heading_deg": (90 - math.degrees(p.goal.yaw_rad)) % 360},
+        "altitude_m": 10000, "aircraft": {"min_turn_radius_m": 90000, "cruise_speed_m_s": 1870},
+        "safety_margin_m": 5000, "earth_radius_m": 6371000,
+        "no_fly_zones": [{**geo(z.x_m, z.y_m), "name": z.name, "radius_m": z.radius_m} for z in p.zones],
+    }, f"paper{seed}")
+
+
+def run_set(kind: str, count: int, seed0: int) -> list[dict[str, Any]]:
+    rows: list[dict[str, Any]] = []
+    seed = seed0
+    while sum(1 for r in rows if r["profile"] == PROFILES[0]) < count and seed < seed0 + 3 * count:
+        mission = uav_mission(seed) if kind == "uav" else paper_mission(seed)
+        seed += 1
+        t0 = time.perf_counter()
+        res = plan(mission)
+        t_plan = time.perf_counter() - t0
+        if not res.solved:
+            continue
+        for prof in PROFILES:
+            row: dict[str, Any] = {"scene": mission.name, "profile": prof, "plan_s": t_plan,
+                                   "planned_m": res.metrics["length_m"], "margin_m": mission.safety_margin_m}
+            t1 = time.perf_counter()
+            try:
+                built, how = export_with_replans(res, lambda r, p=prof: build_mission(r, p), plan)
+                row.update(outcome="exported", replans=how.replans,
+                           clr_m=built.report.flight.min_clearance_m, exported_m=built.exported_length_m,
+                           asflown_m=built.asflown_length_m)
+            except AsFlownInfeasibleError as exc:
+                row.update(outcome="infeasible", reason=str(exc))
+            except GcsplanError as exc:
+                row.update(outcome="refused", reason=str(exc))
+            row["export_s"] = time.perf_counter() - t1
+            rows.append(row)
+            if row["outcome"] != "exported":
+                print(f"  {mission.name} {prof}: {row['outcome']}: {row['reason'][:200]}", file=sys.stderr)
+    return rows
+
+
+def table(kind: str, rows: list[dict[str, Any]]) -> str:
+    unit, scale = ("km", 1000.0) if kind == "paper" else ("m", 1.0)
+    out = [f"| set | profile | scenes | exported | re-planned | infeasible as flown | refused | "
+           f"sim clr − margin min / median ({unit}) | exported / planned median / max | as flown / planned median | "
+           f"export s median / max | export / plan time median |", "|---" * 12 + "|"]
+    for prof in PROFILES:
+        rs = [r for r in rows if r["profile"] == prof]
+        ok = [r for r in rs if r["outcome"] == "exported"]
+        if not ok:
+            continue
+        clr = [(r["clr_m"] - r["margin_m"]) / scale for r in ok]
+        ex = [r["exported_m"] / r["planned_m"] for r in ok]
+        af = [r["asflown_m"] / r["planned_m"] for r in ok]
+        ts = [r["export_s"] for r in rs]
+        ratio = [r["export_s"] / r["plan_s"] for r in rs]
+        out.append(
+            f"| {kind} | {prof} | {len(rs)} | {len(ok)} | {sum(1 for r in ok if r['replans'])} | "
+            f"{sum(1 for r in rs if r['outcome'] == 'infeasible')} | {sum(1 for r in rs if r['outcome'] == 'refused')}"
+            f" | {min(clr):.3f} / {statistics.median(clr):.3f} | {statistics.median(ex):.4f} / {max(ex):.4f} | "
+            f"{statistics.median(af):.4f} | {statistics.median(ts):.2f} / {max(ts):.2f} | "
+            f"{statistics.median(ratio):.2f} |")
+    return "\n".join(out)
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--uav", type=int, default=30)
+    ap.add_argument("--paper", type=int, default=30)
+    ap.add_argument("--seed0", type=int, default=1)
+    args = ap.parse_args()
+    warm_up()
+    t0 = time.perf_counter()
+    tables = []
+    for kind, n in (("uav", args.uav), ("paper", args.paper)):
+        if n:
+            tables.append(table(kind, run_set(kind, n, args.seed0)))
+    print("\n\n".join(tables))
+    print(f"\n(total {time.perf_counter() - t0:.0f} s)")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

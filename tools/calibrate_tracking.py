@@ -1,0 +1,104 @@
+"""Calibrate the ArduPlane tracking model against the recorded SITL flights and print the fit.
+
+usage: python3 tools/calibrate_tracking.py [FIXTURE.json ...]   (default: tests/fixtures/sitl_flights/*.json)
+
+The firmware parameters come from each record (what the vehicle reported). Fitted are the model constants
+of :mod:`gcsplan.mavlink.vehicle` that no parameter gives: ``k_turn`` (course rate per g·tan(roll)/V),
+``rate_lag_s`` (rate-loop lag) and ``eas2tas`` (EAS2TAS, whose square scales WP_RADIUS and loiter radii),
+with the ground speed measured from the tracks after the join. The cost is the mean over flights of the
+flown-vs-simulated track RMS after the join (coordinate search with golden sections, two sweeps). The
+table compares the fitted constants with the defaults the product uses.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from gcsplan.mavlink.flight_record import FlightRecord, compare, load_record  # noqa: E402
+from gcsplan.mavlink.vehicle import TrackingModel  # noqa: E402
+
+BOUNDS = {"k_turn": (0.6, 0.9), "rate_lag_s": (0.0, 0.2), "eas2tas": (1.0, 1.05)}
+
+
+def measured_ground_speed(records: Sequence[FlightRecord]) -> float:
+    """Median ground speed after the join over all records (zero wind)."""
+    gs = np.concatenate([np.hypot(r.vx_m_s[r.join_index:], r.vy_m_s[r.join_index:]) for r in records])
+    return float(np.median(gs))
+
+
+def cost(records: Sequence[FlightRecord], model: TrackingModel) -> float:
+    """Mean track RMS (m) of the records replayed with ``model`` (each with its own firmware parameters)."""
+    return float(np.mean([compare(r, r.model(model)).rms_m for r in records]))
+
+
+def golden(f: Callable[[float], float], lo: float, hi: float, iters: int = 10) -> float:
+    """Minimiser of a unimodal ``f`` on [lo, hi]."""
+    g = (math.sqrt(5) - 1) / 2
+    a, b = lo, hi
+    c, d = b - g * (b - a), a + g * (b - a)
+    fc, fd = f(c), f(d)
+    for _ in range(iters):
+        if fc < fd:
+            b, d, fd = d, c, fc
+            c = b - g * (b - a)
+            fc = f(c)
+        else:
+            a, c, fc = c, d, fd
+            d = a + g * (b - a)
+            fd = f(d)
+    return 0.5 * (a + b)
+
+
+def fit(records: Sequence[FlightRecord], start: TrackingModel) -> TrackingModel:
+    """Coordinate search over :data:`BOUNDS` (two sweeps)."""
+    model = start
+    for _ in range(2):
+        for name, (lo, hi) in BOUNDS.items():
+            best = golden(lambda v, n=name, m=model: cost(records, replace(m, **{n: v})), lo, hi)
+            model = replace(model, **{name: best})
+    return model
+
+
+def table(records: Sequence[FlightRecord], model: TrackingModel) -> str:
+    rows = ["| flight | RMS m | max m | flown min clr m | predicted m | Δ m |", "|---|---|---|---|---|---|"]
+    for r in records:
+        c = compare(r, r.model(model))
+        clr = (f"{c.flown_min_clearance_m:.2f} | {c.simulated_min_clearance_m:.2f} | {c.clearance_error_m:+.2f}"
+               if math.isfinite(c.flown_min_clearance_m) else " |  | ")
+        rows.append(f"| {r.name} | {c.rms_m:.2f} | {c.max_m:.2f} | {clr} |")
+    return "\n".join(rows)
+
+
+def main(argv: Sequence[str]) -> int:
+    paths = [Path(a) for a in argv] or sorted((ROOT / "tests" / "fixtures" / "sitl_flights").glob("*.json"))
+    records = [load_record(p) for p in paths]
+    t0 = time.perf_counter()
+    v = measured_ground_speed(records)
+    default = TrackingModel()
+    start = replace(default, speed_m_s=v)
+    print(f"{len(records)} flights; ground speed after the join (median) {v:.2f} m/s "
+          f"(default {default.speed_m_s:.2f} m/s)")
+    print(f"defaults: k_turn {default.k_turn:.3f}, rate_lag_s {default.rate_lag_s:.3f}, eas2tas {default.eas2tas:.4f} "
+          f"-> mean RMS {cost(records, start):.3f} m")
+    fitted = fit(records, start)
+    print(f"fitted:   k_turn {fitted.k_turn:.3f}, rate_lag_s {fitted.rate_lag_s:.3f}, eas2tas {fitted.eas2tas:.4f} "
+          f"(EAS2TAS² {fitted.eas2tas_sq:.3f}) -> mean RMS {cost(records, fitted):.3f} m "
+          f"({time.perf_counter() - t0:.1f} s)")
+    print()
+    print("with the product's defaults (TrackingModel()):")
+    print(table(records, default))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main(sys.argv[1:]))
