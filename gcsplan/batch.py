@@ -26,7 +26,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from gcsplan.errors import GcsplanError, MissionFileError
-from gcsplan.mission import Mission, load_mission
+from gcsplan.mission import Mission
+from gcsplan.mission.qgc_repair import RepairOptions
 from gcsplan.settings import Autopilot, PlannerMode
 from gcsplan.units import format_length_m
 from gcsplan.wind import Wind
@@ -49,6 +50,10 @@ class BatchJob:
     figures: bool = True
     #: ``--wind``: overrides the missions' ``wind:`` (None: each mission's own)
     wind: Wind | None = None
+    #: ``--zones``: zone files added to every mission
+    zones: tuple[str, ...] = ()
+    #: the repair options (``--min-turn-radius-m`` ...) for ``.plan`` inputs (a QGC plan repaired, as ``gcsplan plan``)
+    repair: RepairOptions | None = None
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -72,6 +77,9 @@ class JobResult:
 
 def mission_paths(arguments: Sequence[str | os.PathLike[str]]) -> list[Path]:
     """Mission files from file and folder arguments (a folder gives its ``*.yaml``/``*.yml``, sorted).
+
+    A file argument may also be a QGroundControl ``.plan``: it is repaired with the batch's repair flags
+    (``--min-turn-radius-m`` ...; they apply to the ``.plan`` inputs only), and ``--zones`` adds to every mission.
 
     Raises
     ------
@@ -114,6 +122,13 @@ def _commit(staging: Path, outdir: Path, exported: bool) -> None:
             (outdir / name).unlink(missing_ok=True)
 
 
+def _repair_options(job: BatchJob) -> RepairOptions | None:
+    """The repair options for a ``.plan`` job; none for a mission YAML (in a batch the flags are for the plans)."""
+    from gcsplan.plan_repair import is_qgc_plan
+
+    return job.repair if is_qgc_plan(job.mission) else None
+
+
 def run_job(job: BatchJob) -> JobResult:
     """Plan one mission and write its outputs; never raises (errors are on the result).
 
@@ -127,13 +142,15 @@ def run_job(job: BatchJob) -> JobResult:
     JobResult
         Status, the main numbers and the files written, or the one-line error.
     """
+    from gcsplan import plan_repair as pr
     from gcsplan.pipeline import plan_and_export
 
     t0 = time.perf_counter()
     name = Path(job.mission).stem
     outdir: Path | None = None
     try:
-        mission = load_mission(job.mission)
+        inp = pr.load_mission_input(job.mission, zones=job.zones, options=_repair_options(job))
+        mission = inp.mission
         if job.wind is not None:
             from gcsplan.mission.wind import with_wind
 
@@ -144,7 +161,9 @@ def run_job(job: BatchJob) -> JobResult:
         outdir.parent.mkdir(parents=True, exist_ok=True)
         staging = Path(tempfile.mkdtemp(prefix=f".{outdir.name}.", suffix=".partial", dir=outdir.parent))
         try:
-            outcome = plan_and_export(mission, staging, autopilot=job.autopilot, figures=job.figures)
+            outcome = plan_and_export(mission, staging, autopilot=job.autopilot, figures=job.figures, notes=inp.notes)
+            if inp.route is not None and outcome.export is not None:
+                pr.carry_plan_extras(staging / "mission.plan", inp.route, mission)
             _commit(staging, outdir, outcome.export is not None)
         finally:
             shutil.rmtree(staging, ignore_errors=True)
@@ -190,7 +209,9 @@ def check_outdirs(jobs: Sequence[BatchJob]) -> None:
     for job in jobs:
         if job.outdir is None:
             try:
-                name = load_mission(job.mission).name
+                from gcsplan import plan_repair as pr
+
+                name = pr.load_mission_input(job.mission, options=_repair_options(job)).mission.name
             except GcsplanError:
                 continue  # reported by its job
             outdir = Path(job.output_root) / name

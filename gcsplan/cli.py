@@ -184,10 +184,13 @@ def _cmd_plan_batch(args: argparse.Namespace) -> int:
     import time
 
     from gcsplan.batch import BatchJob, check_outdirs, default_jobs, failed, mission_paths, run_batch, summary_lines
+    from gcsplan.mission.qgc_repair import RepairOptions
 
     t0 = time.perf_counter()
     jobs = [BatchJob(mission=str(p), output_root=args.output or "out", autopilot=args.autopilot, mode=args.mode,
-                     figures=not args.no_figures, wind=args.wind) for p in mission_paths(args.mission)]
+                     figures=not args.no_figures, wind=args.wind, zones=tuple(args.zones or ()),
+                     repair=RepairOptions(**{k: getattr(args, k) for k in RepairOptions.__dataclass_fields__}))
+            for p in mission_paths(args.mission)]
     check_outdirs(jobs)
     n = min(args.jobs or default_jobs(), len(jobs))
     results = run_batch(jobs, n)

@@ -173,20 +173,36 @@ def _scene_from_yaml(path: Path, outdir: Path | None, say: Callable[[str], None]
     samples = result.trajectory.sample(mission.aircraft.min_turn_radius_m / 100.0)[:, 1:3]
     goal = result.problem.goal
     flight = built.report.flight
+    pred_xy, pred_dt, pred_goal = flight.track_xy_m, flight.time_step_s, flight.goal_index
+    if built.model.wind_speed_m_s > 0.0:
+        pred_xy, pred_dt, pred_goal = _predicted_after_drift(result, built, pkg, climb_m)
     scene = Scene(
         frame=frame, package=pkg, zones=tuple(result.problem.zones), polygons=_polygons(result),
         margin_m=mission.safety_margin_m, min_turn_radius_m=mission.aircraft.min_turn_radius_m,
         planned_xy_m=np.vstack([home[None, :], samples]), goal_xy_yaw=(goal.x_m, goal.y_m, goal.yaw_rad),
-        predicted_xy_m=flight.track_xy_m, predicted_dt_s=flight.time_step_s, predicted_goal_index=flight.goal_index,
+        predicted_xy_m=pred_xy, predicted_dt_s=pred_dt, predicted_goal_index=pred_goal,
         heading_deg=mission.start.heading_deg, wind=mission.wind,
         start_xy_m=(float(samples[0, 0]), float(samples[0, 1])),
         notes=(f"planned from the climb-out end, {climb_m:.0f} m along the start heading; the climb-out is part "
                "of the planned path",
                *((f"wind {mission.wind.label()}: planned at R_g {mission.planning_radius_m:.1f} m, exported with the "
-                  "tracking model in that wind; the climb-out (NAV_TAKEOFF holds the heading) drifts with the wind "
-                  "and is not in the prediction",) if mission.wind is not None else ())),
+                  "tracking model in that wind; the prediction starts where the climb-out ends after its drift "
+                  "with the wind (NAV_TAKEOFF holds the heading; drift measured in SITL)",)
+                 if mission.wind is not None else ())),
     )
     return scene, out
+
+
+def _predicted_after_drift(result: Any, built: Any, pkg: MissionPackage, climb_m: float
+                           ) -> tuple[FloatArray, float, int]:
+    """The mission (NAV_TAKEOFF included) flown by the export's model from the climb-out end drifted by the wind."""
+    from gcsplan.mavlink.build import drifted_climb_end
+    from gcsplan.mavlink.flight_record import simulate_mission
+
+    s = result.problem.start
+    start = drifted_climb_end(built.model, (s.x_m, s.y_m), s.yaw_rad, climb_m)
+    fl = simulate_mission(pkg, start_xy_yaw=start, vehicle=built.model, frame=result.frame)
+    return fl.track_xy_m, fl.time_step_s, fl.goal_index
 
 
 def _polygons(result: Any) -> tuple[PolygonZone, ...]:

@@ -49,7 +49,7 @@ CASES = [
     ("start.heading_deg", -1.0, "start.heading_deg must be >= 0, got -1.0"),
     ("start.heading_deg", float("nan"), "start.heading_deg must be finite, got nan"),
     ("start.heading_deg", _DELETE, "start.heading_deg is required"),
-    ("goal.heading", 10.0, "goal.heading is not a known key (expected one of: heading_deg, lat_deg, lon_deg)"),
+    ("goal.heading", 10.0, "goal.heading is not a known key (expected one of: alt_m, heading_deg, lat_deg, lon_deg)"),
     ("goal", [1, 2], "goal must be a mapping, got a list"),
     ("goal", _DELETE, "goal is required"),
     ("altitude_m", 0, "altitude_m must be > 0, got 0"),

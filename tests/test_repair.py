@@ -121,11 +121,13 @@ def test_a_qgc_plan_is_repaired_with_its_fence_and_rally_points(repaired: tuple[
     assert (m["start"]["lat_deg"], m["goal"]["lon_deg"]) == (items[0]["params"][4], items[-1]["params"][5])
     assert [(v["lat_deg"], v["lon_deg"]) for v in m["via"]] == [tuple(it["params"][4:6]) for it in items[1:-1]]
     assert m["altitude_m"] == 80.0
-    for needle in ("not placed     mission.items[1]: MAV_CMD 178", "mission.items[3]: MAV_CMD 206",
-                   "mission.items[6]: MAV_CMD 183", "original       leg 2 (mission.items[2] -> mission.items[4]) "
+    for needle in ("original       leg 2 (mission.items[2] -> mission.items[4]) "
                    "crosses inspection.plan circle 0", "too tight", "repaired       "):
         assert needle in text
-    assert "MAV_CMD 178" in (out / "report.md").read_text()
+    # the non-navigation items are carried (tests/test_repair_items.py checks where), nothing is left out
+    assert "not placed" not in text
+    carried = [it["command"] for it in doc["mission"]["items"] if it["command"] not in (16, 17, 22)]
+    assert carried == [178, 206, 183]
 
 
 def test_mavsdk_imports_the_repaired_plan(repaired: tuple[Path, str]) -> None:

@@ -74,3 +74,42 @@ def test_a_crosswind_start_keeps_its_ground_course() -> None:
 def test_a_wind_as_fast_as_the_aircraft_is_refused() -> None:
     with pytest.raises(ValueError, match="slower than the airspeed"):
         TrackingModel().in_wind(30.0, 0.0)
+
+
+def test_takeoff_drift_follows_the_wind() -> None:
+    """Tailwind: the climb ends further on; crosswind from the left: it ends to the right, downwind."""
+    from gcsplan.mavlink.vehicle import TAKEOFF_DRIFT_CLIMB_M, TAKEOFF_SHORT_M, takeoff_drift_m
+
+    climb = TAKEOFF_DRIFT_CLIMB_M
+    tail = takeoff_drift_m(TrackingModel().in_wind(10.0, 0.0), 0.0, climb)  # heading east, air moving east
+    assert tail[0] == pytest.approx(10.0 * 10.8 - TAKEOFF_SHORT_M) and tail[1] == pytest.approx(0.0)
+    cross = takeoff_drift_m(TrackingModel().in_wind(0.0, -10.0), 0.0, climb)  # air moving south
+    assert cross[1] == pytest.approx(-85.0) and cross[0] == pytest.approx(-TAKEOFF_SHORT_M)
+
+
+def test_export_in_wind_keeps_the_margin_as_flown_in_that_wind() -> None:
+    """The export flies its own model in the mission's wind: the margin is kept in that wind, not in still air."""
+    from gcsplan.mavlink.build import build_mission
+    from gcsplan.mission import load_mission
+    from gcsplan.mission.wind import with_wind
+    from gcsplan.pipeline import plan
+    from gcsplan.wind import Wind
+
+    mission = with_wind(load_mission(Path(__file__).parent / "fixtures" / "sitl_short.yaml"), Wind(10.0, 0.0))
+    result = plan(mission)
+    built = build_mission(result, "ardupilot")
+    assert built.model.wind_speed_m_s == pytest.approx(10.0)
+    assert built.model.wind_north_m_s == pytest.approx(-10.0, abs=0.01)  # from the north: the air moves south
+    assert built.report.flight.min_clearance_m >= mission.safety_margin_m + built.buffer_m - 1e-6
+    # the same waypoints flown in still air are a different flight (the wind is in the check)
+    from dataclasses import replace as _replace
+
+    from gcsplan.mavlink.flight_record import simulate_mission
+
+    still = simulate_mission(built.package, start_xy_yaw=(built.report.flight.track_xy_m[0, 0],
+                                                          built.report.flight.track_xy_m[0, 1],
+                                                          result.problem.start.yaw_rad),
+                             vehicle=_replace(built.model, wind_east_m_s=0.0, wind_north_m_s=0.0), frame=result.frame)
+    n = min(still.track_xy_m.shape[0], built.report.flight.track_xy_m.shape[0])
+    gap = np.hypot(*(still.track_xy_m[:n] - built.report.flight.track_xy_m[:n]).T)
+    assert float(gap.max()) > 100.0

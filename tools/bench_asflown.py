@@ -21,10 +21,11 @@ import subprocess
 import sys
 import tempfile
 import time
+from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from queue import Queue
-from typing import Any
+from typing import Any, TypeVar
 
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
@@ -32,6 +33,9 @@ sys.path.insert(0, str(REPO))
 from gcsplan.geo import LocalFrame  # noqa: E402
 
 LAT0, LON0 = 47.47, 8.42
+
+
+T = TypeVar("T")
 
 
 def scene_yaml(seed: int) -> str:
@@ -101,21 +105,38 @@ def _seeds(text: str) -> list[int]:
     return list(range(int(a), int(b) + 1)) if b else [int(x) for x in text.split(",")]
 
 
-def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--seeds", default="1-10", help="a range a-b or a comma list (default 1-10)")
+def flight_arguments(ap: argparse.ArgumentParser, seeds: str) -> None:
+    """The options every SITL flight bench takes: seeds, instances, speed-up, a folder to keep."""
+    ap.add_argument("--seeds", default=seeds, help=f"a range a-b or a comma list (default {seeds})")
     ap.add_argument("--instances", type=int, nargs="+", default=[5, 6])
     ap.add_argument("--speedup", type=float, default=10.0)
     ap.add_argument("--keep", type=Path, help="keep the scenes and outputs in this folder")
-    args = ap.parse_args()
-    work = args.keep or Path(tempfile.mkdtemp(prefix="bench_asflown-"))
+
+
+def work_folder(keep: Path | None, prefix: str) -> Path:
+    """``keep`` (created) or a new temporary folder."""
+    work = keep or Path(tempfile.mkdtemp(prefix=prefix))
     work.mkdir(parents=True, exist_ok=True)
+    return work
+
+
+def on_instances(fly: Callable[[T, Queue[int]], dict[str, Any]], cases: list[T], instances: list[int]
+                 ) -> list[dict[str, Any]]:
+    """``fly(case, instances)`` for every case, as many at a time as there are SITL instances."""
     q: Queue[int] = Queue()
-    for i in args.instances:
+    for i in instances:
         q.put(i)
+    with ThreadPoolExecutor(len(instances)) as pool:
+        return list(pool.map(lambda c: fly(c, q), cases))
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    flight_arguments(ap, "1-10")
+    args = ap.parse_args()
+    work = work_folder(args.keep, "bench_asflown-")
     t0 = time.monotonic()
-    with ThreadPoolExecutor(len(args.instances)) as pool:
-        rows = list(pool.map(lambda s: fly_one(s, work, q, args.speedup), _seeds(args.seeds)))
+    rows = on_instances(lambda s, q: fly_one(s, work, q, args.speedup), _seeds(args.seeds), args.instances)
     print("| scene | zones | predicted min clr m | flown min clr m | flown - predicted m | margin 50 m | "
           "time inside s | RMS flown vs predicted m | exported / planned length |")
     print("|---|---|---|---|---|---|---|---|---|")

@@ -57,6 +57,7 @@ WRAPPED: tuple[tuple[str, str, str], ...] = (
     ("plan", "gcsplan.pipeline", "plan"),
     ("resample", "gcsplan.mavlink.build", "resample"),
     ("as-flown", "gcsplan.mavlink.build", "fly_and_repair"),
+    ("as-flown", "gcsplan.mavlink.build", "construct"),
     ("write trajectory.json", "gcsplan.export.trajectory_json", "trajectory_document"),
     ("write trajectory.json", "gcsplan.export.trajectory_json", "dumps_trajectory_document"),
     ("write mission.plan", "gcsplan.export.files", "dumps_plan"),

@@ -17,12 +17,13 @@ from __future__ import annotations
 
 import argparse
 import math
-import random
 import statistics
 import sys
 import time
 from pathlib import Path
 from typing import Any
+
+import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
@@ -36,40 +37,15 @@ from gcsplan.pipeline import plan  # noqa: E402
 from gcsplan.planner.search import warm_up  # noqa: E402
 from tests.scenarios import random_problem  # noqa: E402
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from bench_asflown import scene_yaml  # noqa: E402
+
 PROFILES = ("ardupilot", "px4", "generic")
 
 
 def uav_mission(seed: int) -> Mission:
-    """A random small-UAV scene: 5-8 km route, 8-20 zones of 80-350 m alternating left/right of it."""
-    rnd = random.Random(seed)
-    fr = LocalFrame(47.47, 8.42)
-    length = rnd.uniform(5000, 8000)
-    brg = rnd.uniform(0, 2 * math.pi)
-    gx, gy = length * math.cos(brg), length * math.sin(brg)
-    n = rnd.randint(8, 20)
-    zones: list[tuple[float, float, float]] = []
-    tries = 0
-    while len(zones) < n and tries < 5000:
-        tries += 1
-        s, off, r = rnd.uniform(0.12, 0.88), (-1) ** len(zones) * rnd.uniform(0, 700), rnd.uniform(80, 350)
-        cx, cy = s * gx - off * math.sin(brg), s * gy + off * math.cos(brg)
-        if math.hypot(cx, cy) < r + 700 or math.hypot(cx - gx, cy - gy) < r + 700:
-            continue
-        if any(math.hypot(cx - a, cy - b) < r + c + 40 for a, b, c in zones):
-            continue
-        zones.append((cx, cy, r))
-    h0 = (90 - math.degrees(brg) + rnd.uniform(-30, 30)) % 360
-    h1 = (90 - math.degrees(brg) + rnd.uniform(-30, 30)) % 360
-    glat, glon = fr.to_geodetic(gx, gy)
-    nfz = []
-    for k, (cx, cy, r) in enumerate(zones):
-        la, lo = fr.to_geodetic(cx, cy)
-        nfz.append({"name": f"z{k}", "lat_deg": float(la), "lon_deg": float(lo), "radius_m": round(r, 1)})
-    return parse_mission({
-        "name": f"uav{seed}", "start": {"lat_deg": 47.47, "lon_deg": 8.42, "heading_deg": round(h0, 1)},
-        "goal": {"lat_deg": float(glat), "lon_deg": float(glon), "heading_deg": round(h1, 1)}, "altitude_m": 120,
-        "aircraft": {"min_turn_radius_m": 150, "cruise_speed_m_s": 22}, "safety_margin_m": 50, "no_fly_zones": nfz,
-    }, f"uav{seed}")
+    """The random small-UAV scene of ``tools/bench_asflown.py`` for ``seed`` (the scenes flown in SITL)."""
+    return parse_mission(yaml.safe_load(scene_yaml(seed)), f"bench{seed}.yaml")
 
 
 def paper_mission(seed: int) -> Mission:

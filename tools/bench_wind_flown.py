@@ -22,9 +22,7 @@ import signal
 import statistics
 import subprocess
 import sys
-import tempfile
 import time
-from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from queue import Queue
 from typing import Any
@@ -33,7 +31,7 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 sys.path.insert(0, str(REPO / "tools"))
 
-from bench_asflown import _seeds, scene_yaml  # noqa: E402
+from bench_asflown import _seeds, flight_arguments, on_instances, scene_yaml, work_folder  # noqa: E402
 
 DEFAULT_WINDS = "0,5@90,5@225,10@0,10@135"
 
@@ -76,21 +74,13 @@ def fly_one(seed: int, wind: str, work: Path, instances: Queue[int], speedup: fl
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--seeds", default="1-3", help="a range a-b or a comma list (default 1-3)")
+    flight_arguments(ap, "1-3")
     ap.add_argument("--winds", default=DEFAULT_WINDS, help=f"comma list of SPEED@FROM or 0 (default {DEFAULT_WINDS})")
-    ap.add_argument("--instances", type=int, nargs="+", default=[5, 6])
-    ap.add_argument("--speedup", type=float, default=10.0)
-    ap.add_argument("--keep", type=Path, help="keep the scenes and outputs in this folder")
     args = ap.parse_args()
-    work = args.keep or Path(tempfile.mkdtemp(prefix="bench_wind_flown-"))
-    work.mkdir(parents=True, exist_ok=True)
-    q: Queue[int] = Queue()
-    for i in args.instances:
-        q.put(i)
+    work = work_folder(args.keep, "bench_wind_flown-")
     cases = [(s, w) for s in _seeds(args.seeds) for w in args.winds.split(",")]
     t0 = time.monotonic()
-    with ThreadPoolExecutor(len(args.instances)) as pool:
-        rows = list(pool.map(lambda c: fly_one(c[0], c[1], work, q, args.speedup), cases))
+    rows = on_instances(lambda c, q: fly_one(c[0], c[1], work, q, args.speedup), cases, args.instances)
     print("| scene | wind m/s @ from° | R_plan m | predicted min clr m | flown min clr m | flown − predicted m | "
           "time predicted / flown s | ∫ds/V_g s | RMS flown vs predicted m | margin 50 m |")
     print("|---|---|---|---|---|---|---|---|---|---|")

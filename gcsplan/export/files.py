@@ -20,6 +20,7 @@ from gcsplan.export.wpl import dumps_wpl
 from gcsplan.mavlink.build import BuiltMission, build_mission, export_options_of, polygons_of, zones_of
 from gcsplan.mavlink.items import MissionPackage
 from gcsplan.mavlink.replan import export_with_replans
+from gcsplan.mavlink.route_items import via_metrics
 from gcsplan.mission import Mission
 from gcsplan.mission.export_options import ExportOptions
 from gcsplan.result import PlanResult
@@ -71,6 +72,7 @@ def export_metrics(built: BuiltMission, items_by_profile: dict[str, int | None])
         "asflown_length_m": built.asflown_length_m,
         "final_loiter_radius_m": built.loiter.encoded.radius_m,
         "final_loiter_direction": "ccw" if built.loiter.ccw else "cw",
+        **via_metrics(built.via_misses),
     }
 
 

@@ -72,6 +72,13 @@ def _alt(value_m: float) -> float:
     return 0.0 if v == 0.0 else v
 
 
+def _xy(item: RawItem) -> tuple[float, float]:
+    """params[4:6]: degrees in a global frame, else x/y as they are (integers in MISSION_ITEM_INT)."""
+    if item.frame in GLOBAL_FRAMES:
+        return _deg(item.x), _deg(item.y)
+    return float(item.x), float(item.y)
+
+
 def _simple_item(item: RawItem, jump_id: int) -> dict[str, Any]:
     out: dict[str, Any] = {
         "type": "SimpleItem",
@@ -81,7 +88,7 @@ def _simple_item(item: RawItem, jump_id: int) -> dict[str, Any]:
         "doJumpId": jump_id,
         "params": [
             _param(item.param1), _param(item.param2), _param(item.param3), _param(item.param4),
-            _deg(item.x), _deg(item.y), _alt(item.z),
+            *_xy(item), _alt(item.z),
         ],
     }
     mode = _ALTITUDE_MODE.get(item.frame)

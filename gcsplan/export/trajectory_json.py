@@ -7,7 +7,8 @@ The search trace (``search.expanded``) is columnar since ``gcsplan.trajectory/2`
 field (``x_m``, ``y_m``, ``yaw_rad``, ``g_m``, ``h_m``, ``f_m``, ``open_size``), element ``i`` of every
 array describing the ``i``-th recorded expansion, each array written on one line
 (:func:`dumps_trajectory_document`). Version 1 wrote one object per expansion, about 1.1 M JSON
-values for a 32 000-node search.
+values for a 32 000-node search. ``samples`` is written one compact object (sorted keys) per line: the
+same JSON values as the indented form, encoded by json's C encoder (the indenting encoder is pure Python).
 """
 
 from __future__ import annotations

@@ -60,7 +60,8 @@ def _row(seq: int, current: int, item: RawItem) -> str:
     fields = [
         str(seq), str(current), str(item.frame), str(item.command),
         _num(item.param1), _num(item.param2), _num(item.param3), _num(item.param4),
-        format_deg_e7(item.x), format_deg_e7(item.y), _num(item.z), str(item.autocontinue),
+        *(format_deg_e7(v if item.frame in GLOBAL_FRAMES else v * 10_000_000) for v in (item.x, item.y)),
+        _num(item.z), str(item.autocontinue),
     ]
     return "\t".join(fields)
 

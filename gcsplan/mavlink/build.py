@@ -32,7 +32,8 @@ from gcsplan.mavlink.items import MissionPackage
 from gcsplan.mavlink.legs import merge_segments
 from gcsplan.mavlink.profiles import AutopilotProfile, FinalLoiter, get_profile
 from gcsplan.mavlink.resample import MissionWaypoint, ResampleSettings, Resampling, resample
-from gcsplan.mavlink.vehicle import TrackingModel, course_for_heading, default_tracking_model
+from gcsplan.mavlink.route_items import ViaMiss, via_misses, via_warnings
+from gcsplan.mavlink.vehicle import TrackingModel, course_for_heading, default_tracking_model, takeoff_drift_m
 from gcsplan.mission import Mission
 from gcsplan.mission.export_options import ExportOptions, parse_export_options
 from gcsplan.planner.state_space import Pose2
@@ -77,6 +78,8 @@ class BuiltMission:
     buffer_m: float = 0.0
     baseline_min_clearance_m: float = float("nan")
     loiter_entry_xy_m: tuple[float, float] | None = None
+    #: how the simulated flight passes each via point (:func:`gcsplan.mavlink.route_items.via_misses`)
+    via_misses: tuple[ViaMiss, ...] = ()
 
     @property
     def exported_length_m(self) -> float:
@@ -233,9 +236,10 @@ def _takeoff(result: PlanResult, opts: ExportOptions, wps: list[MissionWaypoint]
     pipeline plans from there with ``export.takeoff``), NAV_TAKEOFF ends at the plan's start and every
     waypoint is kept. A plan that starts on the runway drops the waypoints under the climb-out instead.
 
-    In wind NAV_TAKEOFF holds the runway heading, not the track: the climb drifts with the wind for the
-    climb time (climb-out length / airspeed), so the simulated flight starts at the drifted climb end on
-    the course of that heading in the wind (``model``'s wind; still air: the planned climb end).
+    In wind NAV_TAKEOFF holds the runway heading, not the track: the climb drifts with the wind
+    (:func:`~gcsplan.mavlink.vehicle.takeoff_drift_m`, measured in SITL), so the simulated flight starts at
+    the drifted climb end on the course of that heading in the wind (``model``'s wind; still air: the
+    planned climb end, as before).
     """
     m = result.mission
     start = result.problem.start
@@ -243,7 +247,7 @@ def _takeoff(result: PlanResult, opts: ExportOptions, wps: list[MissionWaypoint]
         return wps, None, (start.x_m, start.y_m, start.yaw_rad)
     climb = m.altitude_m / math.tan(math.radians(opts.takeoff_climb_angle_deg))
     if math.hypot(start.x_m, start.y_m) > 1e-6 * m.aircraft.min_turn_radius_m:
-        return wps, (start.x_m, start.y_m), (start.x_m, start.y_m, start.yaw_rad)
+        return wps, (start.x_m, start.y_m), drifted_climb_end(model, (start.x_m, start.y_m), start.yaw_rad, climb)
     takeoff_end = (start.x_m + climb * math.cos(start.yaw_rad), start.y_m + climb * math.sin(start.yaw_rad))
     kept = [w for w in wps if w.role != "start" and w.s_m > climb]
     if len(kept) < len(wps) - 1:
@@ -251,11 +255,18 @@ def _takeoff(result: PlanResult, opts: ExportOptions, wps: list[MissionWaypoint]
             f"take-off: the climb-out ({format_length_m(climb, m.aircraft.min_turn_radius_m)} straight along the "
             f"start heading) covers {len(wps) - 1 - len(kept)} waypoint(s) of the planned path; they are dropped"
         )
+    return kept, takeoff_end, drifted_climb_end(model, takeoff_end, start.yaw_rad, climb)
+
+
+def drifted_climb_end(model: TrackingModel, end_xy_m: tuple[float, float], yaw_rad: float, climb_m: float
+                      ) -> tuple[float, float, float]:
+    """Where the flight after NAV_TAKEOFF starts: the climb-out end moved by the wind, on the ground course
+    of the start heading in that wind (in still air exactly ``(end, yaw)``)."""
     if model.wind_speed_m_s == 0.0:
-        return kept, takeoff_end, (takeoff_end[0], takeoff_end[1], start.yaw_rad)
-    t_climb = climb / model.speed_m_s
-    drifted = (takeoff_end[0] + model.wind_east_m_s * t_climb, takeoff_end[1] + model.wind_north_m_s * t_climb)
-    return kept, takeoff_end, (drifted[0], drifted[1], course_for_heading(model, start.yaw_rad))
+        return end_xy_m[0], end_xy_m[1], yaw_rad
+    dx, dy = takeoff_drift_m(model, yaw_rad, climb_m)
+    return end_xy_m[0] + dx, end_xy_m[1] + dy, course_for_heading(model, yaw_rad)
+
 
 
 def _profile_warnings(result: PlanResult, profile: AutopilotProfile, opts: ExportOptions,
@@ -341,12 +352,14 @@ def build_mission(result: PlanResult, autopilot: Autopilot | str = Autopilot.ARD
             f"{format_length_m(buffer, r_min)}"
         )
     warnings += list(out.report.notes)
+    via = via_misses(result, out.report.flight, ci.goal_tol_m)
+    warnings += via_warnings(via, r_min)
     return BuiltMission(
         profile=profile, package=replace(out.package, warnings=tuple(warnings)), resampling=rs,
         waypoints=out.waypoints, loiter=out.loiter, takeoff_end_xy_m=takeoff_end, model=model, report=out.report,
         tolerance_m=tol, flat_map_tolerance_m=flat, repairs=out.rounds, max_repair_shift_m=out.max_shift_m,
         warnings=tuple(warnings), buffer_m=buffer, baseline_min_clearance_m=out.baseline_min_clearance_m,
-        loiter_entry_xy_m=out.loiter_entry_xy_m,
+        loiter_entry_xy_m=out.loiter_entry_xy_m, via_misses=via,
     )
 
 

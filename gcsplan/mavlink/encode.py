@@ -1,7 +1,8 @@
 """Encode waypoints as MISSION_ITEM_INTs for one profile, and decode what the vehicle will hold.
 
 :meth:`MissionEncoder.encode` writes the optional home placeholder, the optional take-off, one NAV_WAYPOINT
-per resampled waypoint and the final LOITER_UNLIM (positions as degE7 integers), plus one fence
+per resampled waypoint and the final LOITER_UNLIM (positions as degE7 integers; altitudes and carried
+non-navigation items of a route: :mod:`gcsplan.mavlink.route_items`), plus one fence
 item per circular zone and per polygon vertex. :meth:`MissionEncoder.decode` reads the items back into
 the local plane exactly as the vehicle stores them, which is what the as-flown checks fly.
 """
@@ -24,6 +25,7 @@ from gcsplan.mavlink.definitions import (
 from gcsplan.mavlink.items import MISSION_TYPE_FENCE, MissionPackage, RawItem
 from gcsplan.mavlink.profiles import AutopilotProfile, FinalLoiter
 from gcsplan.mavlink.resample import MissionWaypoint
+from gcsplan.mavlink.route_items import carried_raw_item, route_encoding
 from gcsplan.mavlink.vehicle import FlownLoiter, FlownWaypoint
 from gcsplan.mission import Mission
 from gcsplan.mission.export_options import ExportOptions
@@ -87,6 +89,8 @@ class MissionEncoder:
         result, profile, options, loiter = self.result, self.profile, self.options, self.loiter
         m = result.mission
         alt = round(m.altitude_m, 3)
+        route = route_encoding(result)  # route points' own altitudes and carried items (None: neither)
+        after = route.items_after(waypoints) if route is not None else {}
         frame = profile.waypoint_frame
         items: list[RawItem] = []
 
@@ -100,16 +104,18 @@ class MissionEncoder:
         if self.takeoff_end_xy_m is not None:
             lat, lon = geodetic(result, *self.takeoff_end_xy_m)
             add(frame=frame, command=MAV_CMD_NAV_TAKEOFF, param1=float(options.takeoff_pitch_deg),
-                param4=0.0 if profile.name == Autopilot.ARDUPILOT else math.nan, lat_deg=lat, lon_deg=lon, z=alt)
-        for w in waypoints:
+                param4=0.0 if profile.name == Autopilot.ARDUPILOT else math.nan, lat_deg=lat, lon_deg=lon,
+                z=alt if route is None else route.altitude_m(0.0))
+        for j, w in enumerate(waypoints):
             antic = GOAL_ACCEPTANCE_M if w.role == "goal" else w.anticipation_m
             p1, p2, p3, p4 = profile.waypoint_params(anticipation_m=antic, pass_radius_m=w.pass_radius_m,
                                                      acceptance_m=options.acceptance_radius_m)
             add(frame=frame, command=MAV_CMD_NAV_WAYPOINT, param1=p1, param2=p2, param3=p3, param4=p4,
-                lat_deg=w.lat_deg, lon_deg=w.lon_deg, z=alt)
+                lat_deg=w.lat_deg, lon_deg=w.lon_deg, z=alt if route is None else route.altitude_m(w.s_m))
+            items += [carried_raw_item(c, len(items) + k) for k, c in enumerate(after.get(j, ()))]
         lat, lon = geodetic(result, loiter.x_m, loiter.y_m)
         add(frame=frame, command=MAV_CMD_NAV_LOITER_UNLIM, param3=loiter.encoded.param, lat_deg=lat, lon_deg=lon,
-            z=alt)
+            z=alt if route is None else route.altitude_m(math.inf))
         return MissionPackage(
             profile=profile.name, items=tuple(items), fence=fence_items(m), home_lat_deg=m.start.lat_deg,
             home_lon_deg=m.start.lon_deg, home_alt_m=options.home_altitude_amsl_m,

@@ -68,6 +68,16 @@ STEP_S = 0.02
 #: AP_L1_Control: "more than 3 s of flight past B: fly to B"
 PAST_B_S = 3.0
 
+#: measured (15 SITL flights in 0-10 m/s, tools/bench_wind_flown.py): NAV_TAKEOFF holds the heading, so the
+#: point where the climb ends moves with the wind by W_along x 10.8 s along the start heading and W_across x
+#: 8.5 s across it (residual RMS 1.8 m and 1.2 m; 46 m across unmodelled), for the climb-out of 120 m at 15 deg;
+#: in still air it ends 84 m short of the planned climb-out end (on the line to it: immaterial without wind)
+TAKEOFF_SHORT_M = 84.0
+TAKEOFF_DRIFT_ALONG_S = 10.8
+TAKEOFF_DRIFT_ACROSS_S = 8.5
+#: the climb-out length of that calibration (120 m / tan 15 deg); other lengths scale the drift times
+TAKEOFF_DRIFT_CLIMB_M = 120.0 / math.tan(math.radians(15.0))
+
 _RULES = {Autopilot.ARDUPILOT: 0, Autopilot.PX4: 1, Autopilot.GENERIC: 2}
 
 
@@ -411,6 +421,20 @@ def course_for_heading(model: TrackingModel, heading_yaw_rad: float) -> float:
     v = model.speed_m_s
     return math.atan2(v * math.sin(heading_yaw_rad) + model.wind_north_m_s,
                       v * math.cos(heading_yaw_rad) + model.wind_east_m_s)
+
+
+def takeoff_drift_m(model: TrackingModel, yaw_rad: float, climb_m: float) -> tuple[float, float]:
+    """(east, north) from the planned climb-out end to where NAV_TAKEOFF ends in the model's wind (SITL-measured).
+
+    Used in wind only (in still air the flight after take-off starts at the planned end, as it did before the
+    wind model: the 84 m short climb is on the line to it). The terms scale with ``climb_m`` /
+    :data:`TAKEOFF_DRIFT_CLIMB_M` (measured at that length only).
+    """
+    c, s = math.cos(yaw_rad), math.sin(yaw_rad)
+    k = climb_m / TAKEOFF_DRIFT_CLIMB_M
+    along = ((model.wind_east_m_s * c + model.wind_north_m_s * s) * TAKEOFF_DRIFT_ALONG_S - TAKEOFF_SHORT_M) * k
+    across = (model.wind_north_m_s * c - model.wind_east_m_s * s) * TAKEOFF_DRIFT_ACROSS_S * k
+    return along * c - across * s, along * s + across * c
 
 
 def model_fields() -> tuple[str, ...]:

@@ -20,7 +20,14 @@ from gcsplan import polygon_geometry as polygon
 from gcsplan.errors import MissionFileError
 from gcsplan.errors import show_value as _show
 from gcsplan.mission.export_options import ExportOptions, parse_export_options
-from gcsplan.mission.route import ViaPoint, parse_via, read_mission_zone_files, zone_altitude_band_m
+from gcsplan.mission.route import (
+    ALT_RANGE_M,
+    CarriedItem,
+    ViaPoint,
+    parse_via,
+    read_mission_zone_files,
+    zone_altitude_band_m,
+)
 from gcsplan.mission.wind import parse_wind_block
 from gcsplan.settings import PlannerConfig, PlannerMode
 from gcsplan.wind import Wind, planning_radius_m
@@ -53,6 +60,8 @@ class GeoPose:
     lat_deg: float
     lon_deg: float
     heading_deg: float
+    #: the point's own altitude (m relative to home, ``alt_m``); None: the mission's ``altitude_m``
+    alt_m: float | None = None
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -109,6 +118,8 @@ class Mission:
     zone_band_m: tuple[float, float] | None = None
     #: one steady wind over the whole mission (``wind:`` or ``--wind``; :mod:`gcsplan.mission.wind`), None: none
     wind: Wind | None = None
+    #: non-navigation items carried into the exported mission after route points (a repaired QGC plan)
+    carried_items: tuple[CarriedItem, ...] = ()
 
     @property
     def planning_radius_m(self) -> float:
@@ -171,11 +182,14 @@ class _Reader:
         return value
 
     def geo_pose(self, value: object, path: str) -> GeoPose:
-        m = self.mapping(value, path, {"lat_deg", "lon_deg", "heading_deg"}, {"lat_deg", "lon_deg", "heading_deg"})
+        m = self.mapping(value, path, {"lat_deg", "lon_deg", "heading_deg", "alt_m"},
+                         {"lat_deg", "lon_deg", "heading_deg"})
         return GeoPose(
             lat_deg=self.number(m["lat_deg"], f"{path}.lat_deg", ge=-90.0, le=90.0),
             lon_deg=self.number(m["lon_deg"], f"{path}.lon_deg", ge=-180.0, le=180.0),
             heading_deg=self.number(m["heading_deg"], f"{path}.heading_deg", ge=0.0, lt=360.0),
+            alt_m=None if m.get("alt_m") is None else self.number(m["alt_m"], f"{path}.alt_m", ge=ALT_RANGE_M[0],
+                                                                   le=ALT_RANGE_M[1]),
         )
 
 
@@ -226,7 +240,9 @@ def parse_mission(data: object, source: str) -> Mission:
     export = parse_export_options(raw_export, source)
     via = parse_via(rd, top.get("via"))
     home_known = isinstance(raw_export, Mapping) and "home_altitude_amsl_m" in raw_export
-    band = zone_altitude_band_m(altitude_m, export.home_altitude_amsl_m if home_known else None)
+    own = [start.alt_m, *(v.alt_m for v in via), goal.alt_m]
+    flown = [altitude_m if a is None else a for a in own] if any(a is not None for a in own) else []
+    band = zone_altitude_band_m(altitude_m, export.home_altitude_amsl_m if home_known else None, flown)
     zone_files = read_mission_zone_files(rd, top.get("zones_from"), base_dir=Path(source).parent, band_m=band,
                                          taken_names=[z.name for z in zones] + [p.name for p in polygons])
     zones += [z for r in zone_files for z in r.circles]

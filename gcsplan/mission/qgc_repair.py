@@ -7,10 +7,15 @@ first leg and the goal heading to the bearing of the last (true headings). The p
 are the no-fly zones (read by :mod:`gcsplan.mission.zone_files`); ``plannedHomePosition`` gives the
 home elevation.
 
-The mission model has one altitude (relative to home): the repaired mission flies at the highest
-altitude of the plan's positional items, and a note says so when they differ. Items without a
-position (``DO_CHANGE_SPEED``, camera triggers, ``DO_SET_SERVO``, ...) and complex items (surveys,
-corridor scans) are not carried into the repaired mission; :attr:`PlanRoute.not_placed` lists each.
+Each route point keeps its item's own altitude (relative to home, ``alt_m``); the exported mission's
+waypoints change altitude linearly with distance along the path between them
+(:mod:`gcsplan.mavlink.route_items`). Non-navigation items (``DO_CHANGE_SPEED``, camera triggers,
+``DO_SET_SERVO``, ``CONDITION_*``, ...) are carried with their params unchanged after the route point whose
+item precedes them (:class:`~gcsplan.mission.route.CarriedItem`; items before the first positional item go
+with the start). Not carried, and listed in :attr:`PlanRoute.not_placed`: complex items (surveys, corridor
+scans), navigation commands without a position (``NAV_RETURN_TO_LAUNCH``, ``NAV_DELAY``, ...: they change the
+flight, which the as-flown check would not see) and items whose param5/param6 are not whole numbers in a
+non-global frame (MISSION_ITEM_INT carries them as integers).
 """
 
 from __future__ import annotations
@@ -20,13 +25,14 @@ import math
 import os
 import re
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
 from gcsplan.errors import MissionFileError
 from gcsplan.errors import show_value as _show
 from gcsplan.mission.load import Mission, parse_mission, read_text_file
+from gcsplan.mission.route import CarriedItem
 
 #: MAV_CMD of mission items that are points of the route when they carry a position
 POSITIONAL_COMMANDS = {16: "NAV_WAYPOINT", 17: "NAV_LOITER_UNLIM", 18: "NAV_LOITER_TURNS", 19: "NAV_LOITER_TIME",
@@ -36,6 +42,12 @@ POSITIONAL_COMMANDS = {16: "NAV_WAYPOINT", 17: "NAV_LOITER_UNLIM", 18: "NAV_LOIT
 _AMSL_FRAMES = (0, 5)
 _RELATIVE_FRAMES = (3, 6)
 _TERRAIN_FRAMES = (10, 11)
+#: frames whose param5/param6 are latitude/longitude (degE7 in MISSION_ITEM_INT), ``_INT`` forms included
+_GLOBAL_FRAMES = frozenset((0, 3, 10, 5, 6, 11))
+#: MAV_CMD values below this are navigation commands (MAV_CMD_NAV_*); CONDITION_* and DO_* lie above
+_FIRST_NON_NAV_COMMAND = 100
+#: landing points (NAV_LAND, NAV_VTOL_LAND): a goal there is loitered over at the approach altitude
+_LANDING_COMMANDS = frozenset((21, 85))
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -58,6 +70,7 @@ class PlanRoute:
     items: tuple[PlanItem, ...]
     not_placed: tuple[str, ...]
     notes: tuple[str, ...]
+    carried: tuple[CarriedItem, ...] = ()
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -120,13 +133,36 @@ def _home(source: str, mission: Mapping[str, Any]) -> tuple[float, float, float]
     return lat, lon, alt
 
 
-def _route_items(source: str, items: object, home_alt_m: float) -> tuple[list[PlanItem], list[str], list[str]]:
-    """The positional items, the items not placed (one line each) and notes about altitudes."""
+def _carried(where: str, cmd: object, frame: object, params: list[Any], point: int,
+             autocontinue: object) -> CarriedItem | str:
+    """A non-positional item to carry after route point ``point``, or why it cannot be carried."""
+    if not isinstance(cmd, int) or isinstance(cmd, bool) or cmd < _FIRST_NON_NAV_COMMAND:
+        return (f"{where}: MAV_CMD {cmd} is a navigation command without a position; not carried into the "
+                f"repaired mission (it would change the flight)")
+    if not isinstance(frame, int) or isinstance(frame, bool):
+        raise MissionFileError(f"{where}.frame must be a MAV_FRAME number, got {_show(frame)}")
+    vals = [_number(v) for v in params]
+    p = [0.0 if v is None else v for v in vals]
+    if frame in _GLOBAL_FRAMES:
+        x, y = round(p[4] * 1e7), round(p[5] * 1e7)
+    elif p[4] == int(p[4]) and p[5] == int(p[5]):
+        x, y = int(p[4]), int(p[5])
+    else:
+        return (f"{where}: MAV_CMD {cmd} has param5/param6 {p[4]:g}, {p[5]:g}, not whole numbers in frame {frame}; "
+                f"not carried into the repaired mission")
+    return CarriedItem(point=point, where=where, command=cmd, frame=frame, params=(p[0], p[1], p[2], p[3]), x=x,
+                       y=y, z=p[6], autocontinue=0 if autocontinue is False else 1)
+
+
+def _route_items(source: str, items: object, home_alt_m: float
+                 ) -> tuple[list[PlanItem], list[str], list[str], list[CarriedItem]]:
+    """The positional items, the items not placed (one line each), notes about altitudes, the carried items."""
     if not isinstance(items, list):
         raise MissionFileError(f"{source}: mission.items must be a list, got {_show(items)}")
     route: list[PlanItem] = []
     not_placed: list[str] = []
     notes: list[str] = []
+    carried: list[CarriedItem] = []
     for i, it in enumerate(items):
         where = f"mission.items[{i}]"
         if not isinstance(it, Mapping):
@@ -140,8 +176,11 @@ def _route_items(source: str, items: object, home_alt_m: float) -> tuple[list[Pl
             raise MissionFileError(f"{source}: {where}.params must be a list of 7 values, got {_show(params)}")
         lat, lon, alt = _number(params[4]), _number(params[5]), _number(params[6])
         if cmd not in POSITIONAL_COMMANDS or lat is None or lon is None or (lat == 0.0 and lon == 0.0):
-            not_placed.append(f"{where}: MAV_CMD {cmd} has no position on the route; not carried into the "
-                              f"repaired mission")
+            got = _carried(f"{source}: {where}", cmd, frame, params, max(0, len(route) - 1), it.get("autoContinue"))
+            if isinstance(got, str):
+                not_placed.append(got.removeprefix(f"{source}: "))
+            else:
+                carried.append(replace(got, where=where))
             continue
         if not (-90.0 <= lat <= 90.0 and -180.0 <= lon <= 180.0):
             raise MissionFileError(f"{source}: {where}.params[4:6] must be a latitude and longitude in degrees, "
@@ -156,7 +195,7 @@ def _route_items(source: str, items: object, home_alt_m: float) -> tuple[list[Pl
             raise MissionFileError(f"{source}: {where}.frame must be a global frame (0, 3, 10 or their _INT "
                                    f"forms), got {_show(frame)}")
         route.append(PlanItem(where=where, command=int(cmd), lat_deg=lat, lon_deg=lon, altitude_m=alt))
-    return route, not_placed, notes
+    return route, not_placed, notes, carried
 
 
 def _require(value: float | None, flag: str, source: str) -> float:
@@ -182,7 +221,7 @@ def mission_from_plan(path: str | os.PathLike[str], options: RepairOptions) -> P
     radius = _require(options.min_turn_radius_m, "--min-turn-radius-m", source)
     margin = _require(options.safety_margin_m, "--safety-margin-m", source)
     home = _home(source, m)
-    items, not_placed, notes = _route_items(source, m.get("items"), home[2] if home else 0.0)
+    items, not_placed, notes, carried = _route_items(source, m.get("items"), home[2] if home else 0.0)
     if len(items) < 2:
         raise MissionFileError(f"{source}: mission.items has {len(items)} positional item(s); a route needs at "
                                f"least 2 (the first is the start, the last the goal)")
@@ -194,30 +233,32 @@ def mission_from_plan(path: str | os.PathLike[str], options: RepairOptions) -> P
     y = items[-2]
     start_h = options.start_heading_deg
     goal_h = options.goal_heading_deg
-    alts = [it.altitude_m for it in items]
-    altitude = max(alts)
-    if min(alts) != altitude:
-        notes.append(f"the plan's items fly at {min(alts):g} m to {altitude:g} m above home; the repaired "
-                     f"mission flies at {altitude:g} m (one altitude for the whole route)")
+    altitude = max(it.altitude_m for it in items)
+    goal_alt_m = z.altitude_m
+    if z.command in _LANDING_COMMANDS:
+        # the repaired mission ends in a loiter over the goal, never at a landing's ground altitude
+        goal_alt_m = max(y.altitude_m, z.altitude_m)
+        notes.append(f"{z.where}: {POSITIONAL_COMMANDS.get(z.command, z.command)} is the goal; the repaired mission "
+                     f"ends in a loiter over it at {goal_alt_m:g} m (the approach altitude) and does not land")
     data: dict[str, Any] = {
         "name": _name(source),
         "description": f"repaired from the QGroundControl plan {Path(source).name}",
         "start": {"lat_deg": a.lat_deg, "lon_deg": a.lon_deg,
                   "heading_deg": bearing_deg(a.lat_deg, a.lon_deg, b.lat_deg, b.lon_deg) if start_h is None
-                  else start_h},
+                  else start_h, "alt_m": a.altitude_m},
         "goal": {"lat_deg": z.lat_deg, "lon_deg": z.lon_deg,
                  "heading_deg": bearing_deg(y.lat_deg, y.lon_deg, z.lat_deg, z.lon_deg, final=True)
-                 if goal_h is None else goal_h},
-        "via": [{"lat_deg": it.lat_deg, "lon_deg": it.lon_deg} for it in items[1:-1]],
+                 if goal_h is None else goal_h, "alt_m": goal_alt_m},
+        "via": [{"lat_deg": it.lat_deg, "lon_deg": it.lon_deg, "alt_m": it.altitude_m} for it in items[1:-1]],
         "altitude_m": altitude,
         "aircraft": {"min_turn_radius_m": radius, "cruise_speed_m_s": speed},
         "safety_margin_m": margin,
         "zones_from": [str(Path(source).resolve())] if doc.get("geoFence") is not None else [],
         "export": {"home_altitude_amsl_m": home[2]} if home is not None else {},
     }
-    mission = parse_mission(data, source)
+    mission = replace(parse_mission(data, source), carried_items=tuple(carried))
     return PlanRoute(mission=mission, document=doc, items=tuple(items), not_placed=tuple(not_placed),
-                     notes=tuple(notes))
+                     notes=tuple(notes), carried=tuple(carried))
 
 
 def _name(source: str) -> str:

@@ -1,6 +1,6 @@
 """Routes and zone files in a mission: the ``via:`` list and ``zones_from:`` / ``--zones``.
 
-- :class:`ViaPoint` and :func:`parse_via` validate ``via: [{lat_deg, lon_deg, heading_deg?, pass_within_m?}]``
+- :class:`ViaPoint` and :func:`parse_via` validate ``via: [{lat_deg, lon_deg, heading_deg?, pass_within_m?, alt_m?}]``
   (points between start and goal, in order; without a heading the planner chooses it, without
   ``pass_within_m`` the point is passed exactly).
 - :func:`zone_altitude_band_m` is the band of altitudes (m AMSL) the mission flies through, from home to
@@ -25,7 +25,9 @@ if TYPE_CHECKING:
     from gcsplan.mission.load import Mission, _Reader
     from gcsplan.mission.zone_files import ZoneFileResult
 
-VIA_KEYS = {"lat_deg", "lon_deg", "heading_deg", "pass_within_m"}
+VIA_KEYS = {"lat_deg", "lon_deg", "heading_deg", "pass_within_m", "alt_m"}
+#: the range of a route point's own altitude (m relative to home), as the mission's ``altitude_m``
+ALT_RANGE_M = (0.0, 100_000.0)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -41,6 +43,28 @@ class ViaPoint:
     lon_deg: float
     heading_deg: float | None = None
     pass_within_m: float = 0.0
+    #: the point's own altitude (m relative to home); None: the mission's ``altitude_m``
+    alt_m: float | None = None
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class CarriedItem:
+    """A non-navigation mission item carried into the exported mission after a route point.
+
+    ``point`` indexes the route (0 the start, 1.. the via points, the last the goal); the item goes in
+    just after the mission waypoint nearest (along the path) to that point. ``x``/``y`` are the item's
+    MISSION_ITEM_INT x/y (param5/param6 as integers in its non-global frame), ``where`` names it in the input.
+    """
+
+    point: int
+    where: str
+    command: int
+    frame: int
+    params: tuple[float, float, float, float]
+    x: int
+    y: int
+    z: float
+    autocontinue: int = 1
 
 
 def parse_via(rd: _Reader, raw: object) -> tuple[ViaPoint, ...]:
@@ -59,25 +83,31 @@ def parse_via(rd: _Reader, raw: object) -> tuple[ViaPoint, ...]:
             lon_deg=rd.number(m["lon_deg"], f"{p}.lon_deg", ge=-180.0, le=180.0),
             heading_deg=None if heading is None else rd.number(heading, f"{p}.heading_deg", ge=0.0, lt=360.0),
             pass_within_m=rd.number(m.get("pass_within_m", 0.0), f"{p}.pass_within_m", ge=0.0),
+            alt_m=None if m.get("alt_m") is None else rd.number(m["alt_m"], f"{p}.alt_m", ge=ALT_RANGE_M[0],
+                                                                 le=ALT_RANGE_M[1]),
         ))
     return tuple(out)
 
 
-def zone_altitude_band_m(altitude_m: float, home_altitude_amsl_m: float | None) -> tuple[float, float]:
+def zone_altitude_band_m(altitude_m: float, home_altitude_amsl_m: float | None,
+                         point_altitudes_m: Sequence[float] = ()) -> tuple[float, float]:
     """The altitudes (m AMSL) the mission flies through: from home up to cruise (climb and descent included).
 
-    ``altitude_m`` is relative to home. Without a known home elevation (``export.home_altitude_amsl_m``
+    ``altitude_m`` is relative to home. With route points' own altitudes (``point_altitudes_m``, relative to
+    home: every point's, the mission's ``altitude_m`` standing in for those without) the band is the one the
+    route flies, from the lowest to the highest of them. Without a known home elevation (``export.home_altitude_amsl_m``
     not given) home may be anywhere on Earth's surface (-430 m to 8849 m), so only zones entirely
     above 8849 m plus the cruise altitude, or below -430 m, can be left out.
 
-    >>> zone_altitude_band_m(120.0, 400.0)
-    (400.0, 520.0)
+    >>> zone_altitude_band_m(120.0, 400.0), zone_altitude_band_m(120.0, 400.0, (60.0, 120.0, 90.0))
+    ((400.0, 520.0), (460.0, 520.0))
     """
     from gcsplan.mission.zone_files.altitude import GROUND_MAX_M, GROUND_MIN_M
 
+    lo, hi = (min(point_altitudes_m), max(point_altitudes_m)) if point_altitudes_m else (0.0, altitude_m)
     if home_altitude_amsl_m is None:
-        return GROUND_MIN_M, GROUND_MAX_M + altitude_m
-    return home_altitude_amsl_m, home_altitude_amsl_m + altitude_m
+        return GROUND_MIN_M + lo, GROUND_MAX_M + hi
+    return home_altitude_amsl_m + lo, home_altitude_amsl_m + hi
 
 
 def read_mission_zone_files(rd: _Reader, raw: object, *, base_dir: Path, band_m: tuple[float, float],

@@ -15,6 +15,7 @@ import numpy as np
 
 from gcsplan.planner import _kernels as _k
 from gcsplan.planner import infeasible
+from gcsplan.planner._numba_blas import defer_blas_probe
 from gcsplan.planner.collision import CircleObstacles
 from gcsplan.planner.dubins import WORDS, DubinsPath
 from gcsplan.planner.problem import PlanningProblem, PlanStatus, SearchProgress, SearchResult, SearchTrace
@@ -119,6 +120,7 @@ def warm_up() -> None:
     global _warm
     if _warm:
         return
+    defer_blas_probe()  # before numba's first load: no 0.4 s SciPy import
     zx, zy, zr = np.array([150.0]), np.array([200.0]), np.array([10.0])
     grid = ZoneGrid.build(zx, zy, zr, (-500.0, 800.0, -500.0, 500.0))
     lat = _k.Lattice(np.array([0.0, 0.0, 0.0]), np.array([300.0, 0.0, 0.0]), 100.0, 20.0,

@@ -259,6 +259,9 @@ def source_spans(ax: Axes, runs: list[Run], scale: LengthScale) -> list[Any]:
 def save_figure(fig: Figure, path: Path) -> Path:
     """Render ``fig`` to PNG at ``path`` atomically, without time or version metadata.
 
+    zlib level 1 (Pillow's default is 6): the same pixels and deterministic bytes; on uav-airfield's
+    five figures it saves about 0.1 s of 1.3 s of rendering for files about 10 % larger.
+
     Raises
     ------
     ExportError
@@ -267,6 +270,6 @@ def save_figure(fig: Figure, path: Path) -> Path:
     buf = io.BytesIO()
     with figure_style():
         fig.savefig(buf, format="png", dpi=DPI, facecolor="white",
-                    metadata={"Software": None})
+                    metadata={"Software": None}, pil_kwargs={"compress_level": 1})
     write_atomic(path, buf.getvalue())
     return Path(path)
