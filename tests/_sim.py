@@ -245,7 +245,75 @@ def vehicle_process(
 # --------------------------------------------------------------------------------------
 
 
-class LossyUdpRelay:
+class DelayLine:
+    """The delay-and-loss core shared by the loopback relays: a ground station on ``gcs_url`` (UDP).
+
+    Every frame handed to :meth:`_enqueue` is dropped with probability ``drop`` (drawn from
+    ``random.Random(seed)``, one draw per frame) or delivered by :meth:`_deliver` ``delay_s`` later.
+    A subclass opens its vehicle side (``_back``), says how to deliver a frame and reads both sides in
+    :meth:`_receive`; the thread, the queue, the counters and the context manager live here.
+    """
+
+    def __init__(self, *, delay_s: float, drop: float, seed: int, name: str) -> None:
+        self._delay_s, self._drop, self._rng = delay_s, drop, random.Random(seed)
+        self._front = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self._front.bind(("127.0.0.1", 0))
+        self._back: socket.socket
+        self._gcs: tuple[str, int] | None = None
+        self._queue: list[tuple[float, int, Any]] = []
+        self._counter = 0
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, name=name, daemon=True)
+        self.forwarded = 0
+        self.dropped = 0
+
+    @property
+    def gcs_url(self) -> str:
+        """The URL a ground station connects to."""
+        return f"udpout://127.0.0.1:{self._front.getsockname()[1]}"
+
+    def __enter__(self) -> DelayLine:
+        self._thread.start()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self._stop.set()
+        self._thread.join(5.0)
+        self._front.close()
+        self._back.close()
+
+    def _enqueue(self, frame: Any) -> None:
+        if self._rng.random() < self._drop:
+            self.dropped += 1
+            return
+        self._counter += 1
+        heapq.heappush(self._queue, (time.monotonic() + self._delay_s, self._counter, frame))
+
+    def _deliver(self, frame: Any) -> None:
+        raise NotImplementedError
+
+    def _receive(self, sock: socket.socket) -> bool:
+        """Read one ready socket and enqueue what came; False ends the relay."""
+        raise NotImplementedError
+
+    def _run(self) -> None:
+        while not self._stop.is_set():
+            now = time.monotonic()
+            while self._queue and self._queue[0][0] <= now:
+                frame = heapq.heappop(self._queue)[2]
+                try:
+                    self._deliver(frame)
+                    self.forwarded += 1
+                except OSError:
+                    pass
+            wait = 0.01 if not self._queue else max(0.0, min(0.01, self._queue[0][0] - now))
+            ready, _, _ = select.select([self._front, self._back], [], [], wait)
+            for sock in ready:
+                if not self._receive(sock):
+                    return
+
+
+class LossyUdpRelay(DelayLine):
     """Loopback UDP relay between a ground station and a vehicle listening on ``vehicle_port``.
 
     The ground station sends to ``gcs_url``; every packet in either direction is delayed by
@@ -262,36 +330,15 @@ class LossyUdpRelay:
         seed: int = 4,
         drop_gcs_msgids: frozenset[int] = frozenset(),
     ) -> None:
+        super().__init__(delay_s=delay_s, drop=drop, seed=seed, name="lossy-relay")
         self._vehicle = ("127.0.0.1", vehicle_port)
-        self._delay_s = delay_s
-        self._drop = drop
-        self._rng = random.Random(seed)
         self._drop_gcs_msgids = drop_gcs_msgids
-        self._front = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-        self._front.bind(("127.0.0.1", 0))
         self._back = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self._back.bind(("127.0.0.1", 0))
-        self._gcs: tuple[str, int] | None = None
-        self._queue: list[tuple[float, int, socket.socket, bytes, tuple[str, int]]] = []
-        self._counter = 0
-        self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._run, name="lossy-relay", daemon=True)
-        self.forwarded = 0
-        self.dropped = 0
-
-    @property
-    def gcs_url(self) -> str:
-        return f"udpout://127.0.0.1:{self._front.getsockname()[1]}"
 
     def __enter__(self) -> LossyUdpRelay:
-        self._thread.start()
+        super().__enter__()
         return self
-
-    def __exit__(self, *exc: object) -> None:
-        self._stop.set()
-        self._thread.join(5.0)
-        self._front.close()
-        self._back.close()
 
     @staticmethod
     def _msgid(data: bytes) -> int | None:
@@ -301,34 +348,19 @@ class LossyUdpRelay:
             return data[5]
         return None
 
-    def _enqueue(self, sock: socket.socket, data: bytes, addr: tuple[str, int]) -> None:
-        if self._rng.random() < self._drop:
-            self.dropped += 1
-            return
-        self._counter += 1
-        heapq.heappush(self._queue, (time.monotonic() + self._delay_s, self._counter, sock, data, addr))
+    def _deliver(self, frame: tuple[socket.socket, bytes, tuple[str, int]]) -> None:
+        sock, data, addr = frame
+        sock.sendto(data, addr)
 
-    def _run(self) -> None:
-        while not self._stop.is_set():
-            now = time.monotonic()
-            while self._queue and self._queue[0][0] <= now:
-                _, _, sock, data, addr = heapq.heappop(self._queue)
-                try:
-                    sock.sendto(data, addr)
-                    self.forwarded += 1
-                except OSError:
-                    pass
-            wait = 0.01 if not self._queue else max(0.0, min(0.01, self._queue[0][0] - now))
-            ready, _, _ = select.select([self._front, self._back], [], [], wait)
-            for sock in ready:
-                try:
-                    data, addr = sock.recvfrom(65535)
-                except OSError:
-                    continue
-                if sock is self._front:
-                    self._gcs = (addr[0], addr[1])
-                    if self._msgid(data) in self._drop_gcs_msgids:
-                        continue
-                    self._enqueue(self._back, data, self._vehicle)
-                elif self._gcs is not None:
-                    self._enqueue(self._front, data, self._gcs)
+    def _receive(self, sock: socket.socket) -> bool:
+        try:
+            data, addr = sock.recvfrom(65535)
+        except OSError:
+            return True
+        if sock is self._front:
+            self._gcs = (addr[0], addr[1])
+            if self._msgid(data) not in self._drop_gcs_msgids:
+                self._enqueue((self._back, data, self._vehicle))
+        elif self._gcs is not None:
+            self._enqueue((self._front, data, self._gcs))
+        return True

@@ -14,13 +14,8 @@ direction is delayed by ``delay_s`` and dropped with probability ``drop`` (seede
 from __future__ import annotations
 
 import contextlib
-import heapq
 import json
-import random
-import select
 import socket
-import threading
-import time
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -29,6 +24,7 @@ import pytest
 
 from gcsplan.mavlink.items import MissionPackage, RawItem
 from gcsplan.sitl.process import SitlError, SitlProcess, find_binary, sitl_running
+from tests._sim import DelayLine
 
 FIXTURES = Path(__file__).parent / "fixtures" / "sitl_storage"
 #: the home every storage recording used (lat, lon, alt AMSL m, heading deg)
@@ -111,71 +107,44 @@ def split_frames(buf: bytearray) -> list[bytes]:
     return out
 
 
-class LossyTcpRelay:
-    """A ground station on ``udpout://127.0.0.1:<front>`` talks to SITL's TCP ``port`` with delay and loss."""
+class LossyTcpRelay(DelayLine):
+    """A ground station on ``udpout://127.0.0.1:<front>`` talks to SITL's TCP ``port`` with delay and loss.
+
+    SITL's TCP byte stream is cut into MAVLink frames (:func:`split_frames`) so that loss drops whole
+    frames, as on a radio link.
+    """
 
     def __init__(self, port: int, *, delay_s: float = 0.1, drop: float = 0.1, seed: int = 3) -> None:
-        self._delay_s, self._drop, self._rng = delay_s, drop, random.Random(seed)
-        self._front = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-        self._front.bind(("127.0.0.1", 0))
+        super().__init__(delay_s=delay_s, drop=drop, seed=seed, name="lossy-tcp-relay")
         self._back = socket.create_connection(("127.0.0.1", port), timeout=5.0)
         self._back.setblocking(False)
-        self._gcs: tuple[str, int] | None = None
-        self._queue: list[tuple[float, int, bool, bytes]] = []
-        self._n = 0
-        self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._run, name="lossy-tcp-relay", daemon=True)
-        self.dropped = 0
-        self.forwarded = 0
-
-    @property
-    def gcs_url(self) -> str:
-        return f"udpout://127.0.0.1:{self._front.getsockname()[1]}"
+        self._stream = bytearray()
 
     def __enter__(self) -> LossyTcpRelay:
-        self._thread.start()
+        super().__enter__()
         return self
 
-    def __exit__(self, *exc: object) -> None:
-        self._stop.set()
-        self._thread.join(5.0)
-        self._front.close()
-        self._back.close()
+    def _deliver(self, frame: tuple[bool, bytes]) -> None:
+        to_vehicle, data = frame
+        if to_vehicle:
+            self._back.sendall(data)
+        elif self._gcs is not None:
+            self._front.sendto(data, self._gcs)
 
-    def _enqueue(self, to_vehicle: bool, frame: bytes) -> None:
-        if self._rng.random() < self._drop:
-            self.dropped += 1
-            return
-        self._n += 1
-        heapq.heappush(self._queue, (time.monotonic() + self._delay_s, self._n, to_vehicle, frame))
-
-    def _run(self) -> None:
-        stream = bytearray()
-        while not self._stop.is_set():
-            now = time.monotonic()
-            while self._queue and self._queue[0][0] <= now:
-                _, _, to_vehicle, frame = heapq.heappop(self._queue)
-                with contextlib.suppress(OSError):
-                    if to_vehicle:
-                        self._back.sendall(frame)
-                    elif self._gcs is not None:
-                        self._front.sendto(frame, self._gcs)
-                    self.forwarded += 1
-            wait = 0.01 if not self._queue else max(0.0, min(0.01, self._queue[0][0] - now))
-            ready, _, _ = select.select([self._front, self._back], [], [], wait)
-            for sock in ready:
-                try:
-                    if sock is self._front:
-                        data, addr = self._front.recvfrom(65535)
-                        self._gcs = (addr[0], addr[1])
-                        for frame in split_frames(bytearray(data)):
-                            self._enqueue(True, frame)
-                    else:
-                        chunk = self._back.recv(65536)
-                        if not chunk:
-                            return
-                        stream += chunk
-                        for frame in split_frames(stream):
-                            self._enqueue(False, frame)
-                except (BlockingIOError, OSError):
-                    continue
+    def _receive(self, sock: socket.socket) -> bool:
+        try:
+            if sock is self._front:
+                data, addr = self._front.recvfrom(65535)
+                self._gcs = (addr[0], addr[1])
+                for f in split_frames(bytearray(data)):
+                    self._enqueue((True, f))
+            else:
+                chunk = self._back.recv(65536)
+                if not chunk:
+                    return False
+                self._stream += chunk
+                for f in split_frames(self._stream):
+                    self._enqueue((False, f))
+        except (BlockingIOError, OSError):
+            pass
+        return True
