@@ -5,13 +5,17 @@ from __future__ import annotations
 import bisect
 import math
 from collections.abc import Iterable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
+import numpy.typing as npt
 
 from gcsplan.errors import PlanningError
-from gcsplan.planner.state_space import Pose2, Segment, propagate_array
+from gcsplan.planner.state_space import STRAIGHT_EPS_1PM, Pose2, Segment
 from gcsplan.units import FloatArray, wrap_to_pi
+
+_SegmentTables = tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, npt.NDArray[np.bool_]]
+"""Per segment of a trajectory: start x, y, yaw, curvature, cos and sin of the start yaw, straight."""
 
 #: continuity tolerances between consecutive segments
 POSITION_TOL_M = 1e-6
@@ -28,6 +32,7 @@ class Trajectory:
 
     segments: tuple[Segment, ...]
     _cum_m: tuple[float, ...]
+    _tables_cache: _SegmentTables | None = field(default=None, compare=False, repr=False)
 
     def __init__(self, segments: Iterable[Segment]) -> None:
         segs = tuple(segments)
@@ -49,6 +54,7 @@ class Trajectory:
             cum.append(cum[-1] + seg.length_m)
         object.__setattr__(self, "segments", segs)
         object.__setattr__(self, "_cum_m", tuple(cum))
+        object.__setattr__(self, "_tables_cache", None)
 
     @property
     def length_m(self) -> float:
@@ -100,17 +106,43 @@ class Trajectory:
         return self.sample_at(s)
 
     def sample_at(self, s_m: FloatArray) -> FloatArray:
-        """Poses at the given arc lengths: (N, 5) of (s_m, x_m, y_m, yaw_rad, curvature_1pm)."""
+        """Poses at the given arc lengths: (N, 5) of (s_m, x_m, y_m, yaw_rad, curvature_1pm).
+
+        All segments at once, with the same operations per point as
+        :func:`~gcsplan.planner.state_space.propagate_array` (so the same bits).
+        """
         s = np.clip(np.asarray(s_m, dtype=np.float64), 0.0, self.length_m)
+        x0, y0, yaw0, k, cos0, sin0, straight = self._tables()
         cum = np.asarray(self._cum_m)
         idx = np.clip(np.searchsorted(cum, s, side="right") - 1, 0, len(self.segments) - 1)
+        ds = s - cum[idx]
+        ki = k[idx]
+        yaw_s = yaw0[idx] + ki * ds
+        line = straight[idx]
         out = np.empty((s.shape[0], 5))
         out[:, 0] = s
-        for i in np.unique(idx):
-            mask = idx == i
-            seg = self.segments[int(i)]
-            poses = propagate_array(seg.start, seg.curvature_1pm, s[mask] - cum[i])
-            out[mask, 1:4] = poses
-            out[mask, 4] = seg.curvature_1pm
+        with np.errstate(divide="ignore", invalid="ignore"):
+            out[:, 1] = np.where(line, x0[idx] + ds * cos0[idx], x0[idx] + (np.sin(yaw_s) - sin0[idx]) / ki)
+            out[:, 2] = np.where(line, y0[idx] + ds * sin0[idx], y0[idx] + (cos0[idx] - np.cos(yaw_s)) / ki)
+        out[:, 3] = np.where(line, yaw0[idx], yaw_s)
+        out[:, 4] = ki
         out[:, 3] = np.mod(out[:, 3] + math.pi, 2 * math.pi) - math.pi
         return out
+
+    def _tables(self) -> _SegmentTables:
+        """Per segment: start x, y, yaw, curvature, cos and sin of the start yaw (``math``), straight."""
+        tables = self._tables_cache
+        if tables is None:
+            segs = self.segments
+            yaw = [g.start.yaw_rad for g in segs]
+            k = np.array([g.curvature_1pm for g in segs], dtype=np.float64)
+            tables = (
+                np.array([g.start.x_m for g in segs], dtype=np.float64),
+                np.array([g.start.y_m for g in segs], dtype=np.float64),
+                np.array(yaw, dtype=np.float64), k,
+                np.array([math.cos(a) for a in yaw], dtype=np.float64),
+                np.array([math.sin(a) for a in yaw], dtype=np.float64),
+                np.abs(k) < STRAIGHT_EPS_1PM,
+            )
+            object.__setattr__(self, "_tables_cache", tables)
+        return tables

@@ -16,6 +16,7 @@ from __future__ import annotations
 import json
 import math
 from collections.abc import Mapping
+from itertools import repeat
 from typing import Any
 
 import numpy as np
@@ -39,6 +40,11 @@ _COLUMN_MARK = "\x00trace-column:"
 def _r(x: float, nd: int) -> float:
     v = round(float(x), nd)
     return 0.0 if v == 0.0 else v
+
+
+def _rounded(values: Any, nd: int) -> list[float]:
+    """``[_r(v, nd) for v in values]`` (Python's correctly rounded ``round``), without a call per value."""
+    return [0.0 if v == 0.0 else v for v in map(round, np.asarray(values, dtype=np.float64).tolist(), repeat(nd))]
 
 
 def _metric_value(key: str, value: Any) -> Any:
@@ -138,19 +144,16 @@ def trajectory_document(result: PlanResult) -> dict[str, Any]:
         for poly in problem_polygons(result.problem):
             pclr = _poly.point_signed_distance(_poly.counter_clockwise(poly.array), smp[:, 1], smp[:, 2])
             clr = np.minimum(clr, pclr)
+        clr_r = [(_r(c, 6) if math.isfinite(c) else None) for c in clr.tolist()]
+        keys = ("s_m", "x_m", "y_m", "lat_deg", "lon_deg", "heading_deg", "grid_heading_deg", "curvature_1pm",
+                "clearance_m")
         doc["samples"] = [
-            {
-                "s_m": _r(smp[i, 0], 6),
-                "x_m": _r(smp[i, 1], 6),
-                "y_m": _r(smp[i, 2], 6),
-                "lat_deg": _r(lat[i], 10),
-                "lon_deg": _r(lon[i], 10),
-                "heading_deg": _r(true_h[i], 9) % 360.0,
-                "grid_heading_deg": _r(grid_h[i], 9) % 360.0,
-                "curvature_1pm": _r(smp[i, 4], 15),
-                "clearance_m": _r(clr[i], 6) if math.isfinite(clr[i]) else None,
-            }
-            for i in range(smp.shape[0])
+            dict(zip(keys, row, strict=True))
+            for row in zip(
+                _rounded(smp[:, 0], 6), _rounded(smp[:, 1], 6), _rounded(smp[:, 2], 6), _rounded(lat, 10),
+                _rounded(lon, 10), [h % 360.0 for h in _rounded(true_h, 9)], [h % 360.0 for h in _rounded(grid_h, 9)],
+                _rounded(smp[:, 4], 15), clr_r, strict=True,
+            )
         ]
     return doc
 
@@ -189,13 +192,42 @@ def _search_doc(result: PlanResult) -> dict[str, Any]:
     }
 
 
-def _rows_text(rows: list[Any], indent: int) -> str:
-    """A list of flat objects (numbers, strings without braces, None), one compact object per line."""
+def _rows_text(rows: list[Any], indent: int) -> str | None:
+    """A list of flat objects (numbers, strings without braces, None), one compact object per line.
+
+    ``None`` when a row is not flat or a string holds a brace (the row split would break).
+    """
     if not rows:
         return "[]"
     pad = " " * indent
     body = json.dumps(rows, sort_keys=True, separators=(",", ":"), allow_nan=False)[1:-1]
+    if body.count("{") != len(rows) or body.count("}") != len(rows):
+        return None
     return "[\n" + pad + "  " + body.replace("},{", "},\n" + pad + "  {") + "\n" + pad + "]"
+
+
+def _indented_rows(rows: list[Any], indent: int) -> str | None:
+    """A list of flat objects exactly as ``json.dumps(..., indent=2, sort_keys=True)`` writes it at ``indent``.
+
+    Encoded compactly by the C encoder and then indented; ``None`` (encode it the usual way) unless every
+    row is a non-empty flat object of finite numbers, ``None`` and strings without escapes or brackets.
+    """
+    if not rows:
+        return "[]"
+    if not all(isinstance(r, Mapping) and r for r in rows):
+        return None
+    try:
+        body = json.dumps(rows, sort_keys=True, separators=(",", ":"), allow_nan=False)
+    except (TypeError, ValueError):
+        return None
+    n = len(rows)
+    if "\\" in body or body.count("{") != n or body.count("}") != n or body.count("[") != 1 or body.count("]") != 1:
+        return None
+    p1 = " " * (indent + 2)
+    p2 = " " * (indent + 4)
+    body = body[2:-2].replace('":', '": ').replace(',"', ",\n" + p2 + '"').replace(
+        "},{", "\n" + p1 + "},\n" + p1 + "{\n" + p2)
+    return "[\n" + p1 + "{\n" + p2 + body + "\n" + p1 + "}\n" + " " * indent + "]"
 
 
 def dumps_trajectory_document(doc: Mapping[str, Any]) -> str:
@@ -211,18 +243,23 @@ def dumps_trajectory_document(doc: Mapping[str, Any]) -> str:
         columns = search["expanded"]
     samples = doc.get("samples")
     rows = samples if isinstance(samples, list) and all(isinstance(r, Mapping) for r in samples) else None
-    if any("{" in v or "}" in v for r in rows or () for v in r.values() if isinstance(v, str)):
-        rows = None  # a brace inside a string would break the row split
+    rows_text = _rows_text(rows, 2) if rows is not None else None
+    segments = doc.get("segments")
+    seg_text = _indented_rows(segments, 2) if isinstance(segments, list) else None
     marked: dict[str, Any] = dict(doc)
     if columns:
         marked["search"] = {**search, "expanded": {k: _COLUMN_MARK + k for k in columns}}  # type: ignore[dict-item]
-    if rows is not None:
+    if rows_text is not None:
         marked["samples"] = _COLUMN_MARK + "samples"
+    if seg_text is not None:
+        marked["segments"] = _COLUMN_MARK + "segments"
     text = dumps_json(marked)
     parts = [(json.dumps(_COLUMN_MARK + k), json.dumps(v, separators=(",", ":"), allow_nan=False))
              for k, v in columns.items()]
-    if rows is not None:
-        parts.append((json.dumps(_COLUMN_MARK + "samples"), _rows_text(rows, 2)))
+    if rows_text is not None:
+        parts.append((json.dumps(_COLUMN_MARK + "samples"), rows_text))
+    if seg_text is not None:
+        parts.append((json.dumps(_COLUMN_MARK + "segments"), seg_text))
     if any(text.count(mark) != 1 for mark, _ in parts):  # a name holding the mark itself: write it plainly
         return dumps_json(doc)
     for mark, value in parts:

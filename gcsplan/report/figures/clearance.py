@@ -25,6 +25,7 @@ from gcsplan.report.figures.common import (
     track_distance,
     zone_clearances,
 )
+from gcsplan.report.figures.layout import Row, arrange
 from gcsplan.result import PlanResult
 from gcsplan.units import FloatArray, LengthScale, length_scale
 
@@ -119,8 +120,9 @@ def figure_clearance(result: PlanResult, *, flown_xy_m: FloatArray | None = None
             zoom_top = max(zoom_top, 1.5 * max(near, default=0.0) / f)
         zoom = full_top > 3.0 * zoom_top
         panels = 3 if zoom else 2
-        fig = Figure(figsize=(10.5, 11.0 if zoom else 8.0), dpi=DPI, layout="constrained")
-        axes = fig.subplots(panels, 1, height_ratios=[1.3, 1.3, 1.0] if zoom else [1.5, 1.0])
+        fig = Figure(figsize=(10.5, 11.0 if zoom else 8.0), dpi=DPI)
+        ratios = [1.3, 1.3, 1.0] if zoom else [1.5, 1.0]
+        axes = fig.subplots(panels, 1, height_ratios=ratios)
         _clearance_panel(axes[0], result, scale, smp, clr, fl, runs, ymax=full_top, label_zones=not zoom)
         axes[0].set_title("(a) clearance along the track (curve: dense samples; minima: exact closed form)")
         if zoom:
@@ -155,5 +157,6 @@ def figure_clearance(result: PlanResult, *, flown_xy_m: FloatArray | None = None
         bx.set_title("(c) minimum clearance per zone" if zoom else "(b) minimum clearance per zone")
         bx.set_ylim(0.0, max(float(vals.max()) if vals.size else 0.0, margin / f) * 1.35 + 1e-9)
         bx.legend(loc="upper center", ncol=3, fontsize=8.5)
-        fig.suptitle(f"{result.mission.name}: safety-clearance verification")
+        title = fig.suptitle(f"{result.mission.name}: safety-clearance verification")
+        arrange(fig, [Row((a,), weight=w) for a, w in zip(axes, ratios, strict=True)], title=title)
     return fig

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import gc
 import io
 import math
 import textwrap
@@ -12,6 +13,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import matplotlib as mpl
+import matplotlib.image
 import matplotlib.style
 import numpy as np
 from matplotlib.axes import Axes
@@ -22,6 +24,7 @@ from gcsplan import polygon_geometry as _poly
 from gcsplan.errors import PlanningError
 from gcsplan.export.atomic import write_atomic
 from gcsplan.planner.state_space import propagate_array
+from gcsplan.report.figures.layout import agg_canvas
 from gcsplan.result import PlanResult, problem_polygons
 from gcsplan.trajectory import Trajectory
 from gcsplan.units import FloatArray, LengthScale
@@ -52,6 +55,10 @@ _STYLE: dict[RcKeyType, Any] = {
     "grid.linewidth": 0.6,
     "savefig.dpi": DPI,
     "path.simplify": True,
+    # titles at the top of their axes: no search for decorations above it at every draw (layout.py)
+    "axes.titley": 1.0,
+    # tick labels in full (47.4725, not an offset text that would sit in the title's place)
+    "axes.formatter.useoffset": False,
 }
 
 ZONE_FACE = "#e34a33"
@@ -74,6 +81,23 @@ ARROW_FRACTION = 0.08
 def figure_style() -> Iterator[None]:
     with matplotlib.style.context("default"), mpl.rc_context(_STYLE):
         yield
+
+
+@contextlib.contextmanager
+def gc_paused() -> Iterator[None]:
+    """No cyclic garbage collection inside (it is switched back on after, if it was on).
+
+    Drawing allocates tens of thousands of small matplotlib objects, and each collection they
+    trigger walks every object of the process (the planner's too): about a fifth of the figures'
+    time. Their cycles are collected later, by the next collection after this block.
+    """
+    was_on = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if was_on:
+            gc.enable()
 
 
 def source_style(source: str, i: int = 0) -> tuple[str, str, float]:
@@ -259,8 +283,11 @@ def source_spans(ax: Axes, runs: list[Run], scale: LengthScale) -> list[Any]:
 def save_figure(fig: Figure, path: Path) -> Path:
     """Render ``fig`` to PNG at ``path`` atomically, without time or version metadata.
 
-    zlib level 1 (Pillow's default is 6): the same pixels and deterministic bytes; on uav-airfield's
-    five figures it saves about 0.1 s of 1.3 s of rendering for files about 10 % larger.
+    One draw on the figure's Agg canvas, at :data:`DPI` on white (``savefig`` draws a figure with
+    a layout engine twice, and this one's are laid out by :func:`~gcsplan.report.figures.layout.arrange`;
+    a figure that still has an engine gets it run once, in the draw). zlib level 1 (Pillow's
+    default is 6): the same pixels and deterministic bytes; on uav-airfield's five figures it saves
+    about 0.1 s of 1.3 s of rendering for files about 10 % larger.
 
     Raises
     ------
@@ -269,7 +296,13 @@ def save_figure(fig: Figure, path: Path) -> Path:
     """
     buf = io.BytesIO()
     with figure_style():
-        fig.savefig(buf, format="png", dpi=DPI, facecolor="white",
-                    metadata={"Software": None}, pil_kwargs={"compress_level": 1})
+        if fig.dpi != DPI:
+            fig.set_dpi(DPI)
+        fig.patch.set_facecolor("white")
+        canvas = agg_canvas(fig)
+        canvas.draw()  # type: ignore[no-untyped-call]
+        rgba = canvas.buffer_rgba()  # type: ignore[no-untyped-call]
+        matplotlib.image.imsave(buf, rgba, format="png", dpi=DPI, metadata={"Software": None},  # type: ignore[dict-item]
+                                pil_kwargs={"compress_level": 1})
     write_atomic(path, buf.getvalue())
     return Path(path)

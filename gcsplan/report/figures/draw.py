@@ -10,6 +10,7 @@ from matplotlib.figure import Figure
 from gcsplan.report.figures.clearance import figure_clearance
 from gcsplan.report.figures.common import (
     FIGURE_NAMES,
+    gc_paused,
     has_zones,
     save_figure,
 )
@@ -65,14 +66,15 @@ def draw_figures(
     def emit(num: int, fig: Figure) -> None:
         out.append(save_figure(fig, folder / f"{FIGURE_NAMES[num]}.png"))
 
-    emit(1, figure_local(result, waypoints_latlon=waypoints_latlon, flown_xy_m=flown_xy_m, extra=extra))
-    emit(2, figure_geographic(result, waypoints_latlon=waypoints_latlon, flown_xy_m=flown_xy_m))
-    if result.trajectory is not None:
-        if has_zones(result):  # clearance to nothing is not a figure
-            emit(3, figure_clearance(result, flown_xy_m=flown_xy_m))
-        emit(4, figure_heading_curvature(result))
-    if result.search.trace.x_m.size:
-        emit(5, figure_search(result))
+    with gc_paused():
+        emit(1, figure_local(result, waypoints_latlon=waypoints_latlon, flown_xy_m=flown_xy_m, extra=extra))
+        emit(2, figure_geographic(result, waypoints_latlon=waypoints_latlon, flown_xy_m=flown_xy_m))
+        if result.trajectory is not None:
+            if has_zones(result):  # clearance to nothing is not a figure
+                emit(3, figure_clearance(result, flown_xy_m=flown_xy_m))
+            emit(4, figure_heading_curvature(result))
+        if result.search.trace.x_m.size:
+            emit(5, figure_search(result))
     # a figure this plan does not have must not survive from an earlier run into the same folder
     for stem in FIGURE_NAMES.values():
         stale = folder / f"{stem}.png"

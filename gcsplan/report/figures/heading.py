@@ -16,6 +16,7 @@ from gcsplan.report.figures.common import (
     sampled_runs,
     source_spans,
 )
+from gcsplan.report.figures.layout import Row, arrange
 from gcsplan.result import PlanResult
 from gcsplan.units import length_scale, yaw_rad_to_heading_deg_array
 
@@ -56,7 +57,7 @@ def figure_heading_curvature(result: PlanResult) -> Figure:
         true = result.frame.grid_yaw_to_true_heading_deg_array(smp[:, 1], smp[:, 2], smp[:, 3])
         true = grid + (np.mod(true - grid + 180.0, 360.0) - 180.0)
         runs = sampled_runs(traj, draw_step(result))
-        fig = Figure(figsize=(10.5, 7.5), dpi=DPI, layout="constrained")
+        fig = Figure(figsize=(10.5, 7.5), dpi=DPI)
         ax, kx = fig.subplots(2, 1, sharex=True)
         handles = source_spans(ax, runs, scale)
         source_spans(kx, runs, scale)
@@ -97,5 +98,6 @@ def figure_heading_curvature(result: PlanResult) -> Figure:
         kx.set_ylabel("curvature × R_min (+ = left)")
         kx.set_title(f"(b) normalised curvature (R_min = {scale.fmt(r, 1)}; dotted: primitive levels)")
         kx.legend(loc="upper center", ncol=2, fontsize=8.5)
-        fig.suptitle(f"{result.mission.name}: kinematic-constraint verification")
+        title = fig.suptitle(f"{result.mission.name}: kinematic-constraint verification")
+        arrange(fig, [Row((ax,)), Row((kx,))], title=title)
     return fig

@@ -10,7 +10,8 @@ from typing import Any
 import matplotlib as mpl
 import numpy as np
 from matplotlib.axes import Axes
-from matplotlib.figure import Figure, SubFigure
+from matplotlib.figure import Figure
+from matplotlib.legend import Legend
 from matplotlib.lines import Line2D
 from matplotlib.patches import Circle, Patch, Polygon
 
@@ -35,6 +36,7 @@ from gcsplan.report.figures.common import (
     status_title,
     waypoints_local,
 )
+from gcsplan.report.figures.layout import Row, arrange
 from gcsplan.report.figures.wind_arrow import draw_wind_arrow
 from gcsplan.report.markdown import format_value, label_for
 from gcsplan.result import PlanResult, problem_polygons
@@ -64,6 +66,8 @@ class MapDraw:
         self.scale = scale
         self.geo = geo
         self.handles: list[Any] = []
+        #: the axes of the colour bar of the explored nodes, when drawn
+        self.colorbar_ax: Axes | None = None
 
     def xy(self, xy_m: FloatArray) -> FloatArray:
         """Plot coordinates of local points (N, 2): display units, or (lon, lat) degrees."""
@@ -216,8 +220,8 @@ class MapDraw:
         self.handles.append(Line2D([], [], marker="*", ms=11, color="gold", mec="black", ls="none",
                                    label=f"min clearance {clr}"))
 
-    def explored(self, fig: Figure | SubFigure, *, size: float = 5.0, colorbar: bool = True) -> None:
-        """Expanded nodes coloured by expansion order."""
+    def explored(self, fig: Figure, *, size: float = 5.0, colorbar: bool = True) -> None:
+        """Expanded nodes coloured by expansion order, with a colour bar (placed by :func:`arrange`)."""
         t = self.result.search.trace
         n = int(t.x_m.shape[0])
         if n == 0:
@@ -228,15 +232,21 @@ class MapDraw:
         sc = self.ax.scatter(xy[:, 0], xy[:, 1], c=idx, cmap="viridis", s=size, lw=0, zorder=4, gid="explored",
                              rasterized=n > 20_000)
         if colorbar:
-            cb = fig.colorbar(sc, ax=self.ax, shrink=0.85, pad=0.01)
+            self.colorbar_ax = fig.add_axes((0.9, 0.1, 0.02, 0.8))
+            cb = fig.colorbar(sc, cax=self.colorbar_ax)
             cb.set_label("expansion order (index)")
         self.handles.append(Line2D([], [], ls="none", marker="o", ms=5, color=mpl.colormaps["viridis"](0.6),
                                    label=f"expanded nodes ({n:,})"))
 
-    def legend(self, container: Figure | SubFigure, *, ncol: int = 4) -> None:
-        """A legend below everything in ``container`` (a figure or subfigure)."""
-        if self.handles:
-            container.legend(handles=self.handles, loc="outside lower center", ncol=ncol, frameon=False)
+    def legend(self, fig: Figure, *, ncol: int = 4) -> Legend | None:
+        """A figure legend, to hang below the map's row (:class:`~gcsplan.report.figures.layout.Row`)."""
+        if not self.handles:
+            return None
+        return fig.legend(handles=self.handles, loc="upper center", ncol=ncol, frameon=False)
+
+    def row(self, fig: Figure, *, weight: float = 1.0) -> Row:
+        """The map's row for :func:`arrange`: its axes, legend and colour bar."""
+        return Row((self.ax,), weight=weight, legend=self.legend(fig), colorbar=self.colorbar_ax)
 
 
 def local_axes_labels(ax: Axes, scale: LengthScale) -> None:
@@ -328,7 +338,7 @@ def figure_local(
         scale = length_scale(result.problem.min_turn_radius_m)
         layers = _MapLayers.of(result, waypoints_latlon, flown_xy_m)
         ext, arrow_m = layers.extent()
-        fig = Figure(figsize=fig_size_for(ext, 10.0, 1.6), dpi=DPI, layout="constrained")
+        fig = Figure(figsize=fig_size_for(ext, 10.0, 1.6), dpi=DPI)
         ax = fig.add_subplot()
         md = MapDraw(result, ax, scale, geo=False)
         layers.draw(md, fig, arrow_m)
@@ -338,7 +348,7 @@ def figure_local(
         ax.set_title(f"{result.mission.name}: trajectory in the local frame (azimuthal equidistant at A)\n"
                      + status_title(result, scale))
         _info_box(ax, extra, scale)
-        md.legend(fig)
+        arrange(fig, [md.row(fig)])
     return fig
 
 
@@ -369,7 +379,7 @@ def figure_geographic(
         ext_m, arrow_m = layers.extent()
         corners = np.array([[ext_m[0], ext_m[2]], [ext_m[1], ext_m[2]], [ext_m[0], ext_m[3]], [ext_m[1], ext_m[3]],
                             [0.5 * (ext_m[0] + ext_m[1]), ext_m[2]], [0.5 * (ext_m[0] + ext_m[1]), ext_m[3]]])
-        fig = Figure(figsize=(10.0, 5.0), dpi=DPI, layout="constrained")
+        fig = Figure(figsize=(10.0, 5.0), dpi=DPI)
         ax = fig.add_subplot()
         md = MapDraw(result, ax, scale, geo=True)
         cxy = md.xy(corners)
@@ -385,6 +395,6 @@ def figure_geographic(
         ax.set_ylabel("latitude (deg, north positive)")
         ax.set_title(f"{result.mission.name}: trajectory in geographic coordinates "
                      f"(sphere R = {result.frame.earth_radius_m / 1000.0:g} km)\n" + status_title(result, scale))
-        md.legend(fig)
+        arrange(fig, [md.row(fig)])
     return fig
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from matplotlib.figure import Figure, SubFigure
+from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Circle, Rectangle
 from matplotlib.ticker import FuncFormatter, MaxNLocator
@@ -19,6 +19,7 @@ from gcsplan.report.figures.common import (
     sampled_runs,
     wrap,
 )
+from gcsplan.report.figures.layout import Row, arrange
 from gcsplan.report.figures.maps import MapDraw, local_axes_labels
 from gcsplan.result import PlanResult
 from gcsplan.units import length_scale
@@ -65,12 +66,10 @@ def figure_search(result: PlanResult) -> Figure:
             or (t.y_m.min() < reg.y_min_m + near) or (t.y_m.max() > reg.y_max_m - near))
         ext, arrow_m = map_extent(result, runs, [nodes, corners] if show_region else [nodes])
         map_h = fig_size_for(ext, 11.0, 1.4)[1]
-        fig = Figure(figsize=(12.0, map_h + 4.4), dpi=DPI, layout="constrained")
-        sub = fig.subfigures(2, 1, squeeze=False, height_ratios=[map_h, 4.2])
-        top: SubFigure = sub[0, 0]
-        bottom: SubFigure = sub[1, 0]
-        ax = top.add_subplot()
-        cx, ox = bottom.subplots(1, 2)
+        fig = Figure(figsize=(12.0, map_h + 4.4), dpi=DPI)
+        ax = fig.add_subplot(2, 1, 1)
+        cx = fig.add_subplot(2, 2, 3)
+        ox = fig.add_subplot(2, 2, 4)
         md = MapDraw(result, ax, scale, geo=False)
         md.zones()
         if show_region:
@@ -84,14 +83,13 @@ def figure_search(result: PlanResult) -> Figure:
         dc = scale.fmt(result.config.connect_distance_m, 0)
         md.handles.append(Line2D([], [], ls=":", lw=1.2, color="#2d004b",
                                  label=f"Dubins connection distance D_c ({dc})"))
-        md.explored(top, size=10.0)
+        md.explored(fig, size=10.0)
         md.path(runs, color="black", label="final trajectory", lw=1.5)
         md.endpoints(arrow_m)
         ax.set_xlim(ext[0] / f, ext[1] / f)
         ax.set_ylim(ext[2] / f, ext[3] / f)
         local_axes_labels(ax, scale)
         ax.set_title("(a) expanded nodes coloured by expansion order, and the final trajectory")
-        md.legend(top)
 
         stride = max(1, math.ceil(n / 200_000))
         i = np.arange(0, n, stride)
@@ -114,9 +112,11 @@ def figure_search(result: PlanResult) -> Figure:
             axis.xaxis.set_major_formatter(FuncFormatter(_thousands))
             axis.set_xlim(0, max(n - 1, 1))
         m = result.metrics
-        fig.suptitle(f"{result.mission.name}: weighted kinematic A*: {m['expanded_nodes']:,} expanded, "
-                     f"{m['generated_nodes']:,} generated, OPEN {m['open_size_at_end']:,} at the end"
-                     + ("" if result.solved else "\n" + wrap(f"FAILED ({result.status.value}): "
-                                                              f"{result.failure_reason}", 120)))
+        title = fig.suptitle(f"{result.mission.name}: weighted kinematic A*: {m['expanded_nodes']:,} expanded, "
+                             f"{m['generated_nodes']:,} generated, OPEN {m['open_size_at_end']:,} at the end"
+                             + ("" if result.solved else "\n" + wrap(f"FAILED ({result.status.value}): "
+                                                                      f"{result.failure_reason}", 120)))
+        # the map gets its height from the map's extent (as the figure does), the plots below ~3 in
+        arrange(fig, [md.row(fig, weight=map_h - 1.4), Row((cx, ox), weight=3.0)], title=title)
     return fig
 
