@@ -9,13 +9,16 @@ The stable Python API::
     gcsplan.dubins.shortest_path((0, 0, 0), (1000, 0, 0), radius_m=150)
 """
 
-from gcsplan.errors import GcsplanError, MissionFileError, NoPathFoundError, UploadError
-from gcsplan.mission import Mission, load_mission
-from gcsplan.pipeline import PlanOutcome, plan, plan_and_export
-from gcsplan.planner import dubins
-from gcsplan.planner.problem import PlanStatus
-from gcsplan.result import PlanResult
-from gcsplan.trajectory import Trajectory
+from gcsplan.process import collection_paused
+
+with collection_paused():  # the import makes ~100 000 objects that live to the end: walking them finds nothing
+    from gcsplan.errors import GcsplanError, MissionFileError, NoPathFoundError, UploadError
+    from gcsplan.mission import Mission, load_mission
+    from gcsplan.pipeline import PlanOutcome, plan, plan_and_export
+    from gcsplan.planner import dubins
+    from gcsplan.planner.problem import PlanStatus
+    from gcsplan.result import PlanResult
+    from gcsplan.trajectory import Trajectory
 
 __all__ = [
     "GcsplanError",

@@ -21,6 +21,7 @@ from typing import TYPE_CHECKING
 from gcsplan.errors import GcsplanError, UploadError
 from gcsplan.mission import Mission, load_mission
 from gcsplan.pipeline import PlanOutcome, plan, plan_and_export
+from gcsplan.process import resume_collection
 from gcsplan.result import PlanResult
 from gcsplan.settings import Autopilot, PlannerMode
 from gcsplan.units import KM_THRESHOLD_M, format_length_m
@@ -186,6 +187,7 @@ def _cmd_plan_batch(args: argparse.Namespace) -> int:
     from gcsplan.batch import BatchJob, check_outdirs, default_jobs, failed, mission_paths, run_batch, summary_lines
     from gcsplan.mission.qgc_repair import RepairOptions
 
+    resume_collection()  # a batch runs long and draws many figures: collect what it makes (gcsplan.process)
     t0 = time.perf_counter()
     jobs = [BatchJob(mission=str(p), output_root=args.output or "out", autopilot=args.autopilot, mode=args.mode,
                      figures=not args.no_figures, wind=args.wind, zones=tuple(args.zones or ()),
@@ -229,6 +231,7 @@ def _upload_rows(report: UploadReport, known_warnings: Sequence[str] = ()) -> li
 
 def _upload(pkg: MissionPackage, url: str | None, args: argparse.Namespace) -> UploadReport:
     """Upload to ``url``, or to the built-in simulated vehicle when ``url`` is None."""
+    resume_collection()  # an upload runs for seconds to minutes: collect what it makes (gcsplan.process)
     from gcsplan.report.progress import UploadProgress, progress_enabled
     from gcsplan.upload.session import upload_package_sync
 
@@ -306,6 +309,8 @@ def _cmd_upload(args: argparse.Namespace) -> int:
 def _cmd_sim_vehicle(args: argparse.Namespace) -> int:
     import logging
 
+    resume_collection()  # a server that runs until stopped (gcsplan.process)
+
     from gcsplan.simvehicle import sim_vehicle_main
 
     logging.basicConfig(level=logging.DEBUG if args.verbose else logging.INFO, stream=sys.stderr,
@@ -326,6 +331,8 @@ def _packaged_mission(name: str) -> Path:
 
 def _cmd_fly(args: argparse.Namespace) -> int:
     from gcsplan.fly import FlyOptions, fly_source
+
+    resume_collection()  # a flight in SITL runs for minutes (gcsplan.process)
 
     options = FlyOptions(sitl=args.sitl, speedup=args.speedup, instance=args.instance, progress=not args.quiet,
                          wind=args.wind)

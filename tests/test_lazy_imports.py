@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 REPO = Path(__file__).resolve().parent.parent
-HEAVY = ("matplotlib", "mavsdk", "pymavlink", "grpc", "asyncio", "fastkml", "scipy.linalg")
+HEAVY = ("matplotlib", "mavsdk", "pymavlink", "grpc", "asyncio", "fastkml", "shapely", "scipy.linalg")
 
 
 def _imported_after(argv: list[str]) -> set[str]:
@@ -43,5 +43,6 @@ def test_plan_imports_matplotlib_only_for_figures(tmp_path: Path, figures: bool)
     assert "mavsdk" not in mods and "grpc" not in mods, "planning never loads the upload library"
     assert ("matplotlib" in mods) is figures
     # MAVLink enum values are plain ints (tests/test_mavlink_definitions.py checks them against pymavlink),
-    # the KML reader loads only with zone files, and numba's BLAS probe does not import SciPy
-    assert {"pymavlink", "fastkml", "scipy.linalg"}.isdisjoint(mods)
+    # the zone-file readers (fastkml, shapely) load only with zone files, and numba's BLAS probe does not
+    # import SciPy
+    assert {"pymavlink", "fastkml", "shapely", "scipy.linalg"}.isdisjoint(mods)

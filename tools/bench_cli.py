@@ -125,12 +125,19 @@ def write_scenes(folder: Path, count: int, seed: int) -> list[Path]:
     return paths
 
 
+#: the environment of every timed command: bytecode is written and read, as for an installed package (pip
+#: compiles it at install); with PYTHONDONTWRITEBYTECODE set, every module would be compiled from source on
+#: every start, which inflates the floor and the command alike
+BENCH_ENV = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+
+
 def wall(cmd: list[str], repeat: int) -> float:
     """Median wall time of a command in a fresh process (its output discarded)."""
     times = []
     for _ in range(repeat):
         t0 = time.perf_counter()
-        subprocess.run(cmd, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, check=False)
+        subprocess.run(cmd, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, check=False,
+                       env=BENCH_ENV)
         times.append(time.perf_counter() - t0)
     return statistics.median(times)
 
@@ -261,8 +268,9 @@ def main() -> int:
         scenes = write_scenes(tmp / "scenes", args.scenes, args.seed)
         missions = {"paper-nfz": ROOT / "missions/paper-nfz.yaml", "uav-airfield": ROOT / "missions/uav-airfield.yaml",
                      "corridor-24": ROOT / "missions/corridor-24.yaml"}
-        subprocess.run([py, "-m", "gcsplan", "-q", "plan", str(missions["paper-nfz"]), "--no-figures", "-o",
-                        str(tmp / "warm")], cwd=ROOT, check=False)  # fills the numba cache when cold
+        # fills the numba cache when cold and writes the bytecode of every module a plan with figures imports
+        subprocess.run([py, "-m", "gcsplan", "-q", "plan", str(missions["paper-nfz"]), "-o", str(tmp / "warm")],
+                       cwd=ROOT, check=False, env=BENCH_ENV)
         interp = wall([py, "-c", "pass"], args.repeat + 2)
         floor = wall([py, "-c", "import gcsplan.cli"], args.repeat + 2)
         print(f"== floor: python -c 'import gcsplan.cli' {floor * 1e3:.0f} ms (interpreter alone {interp * 1e3:.0f} ms;"

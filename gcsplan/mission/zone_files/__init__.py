@@ -14,21 +14,22 @@ hold the OpenAir geometry and altitude rules.
 
 from typing import TYPE_CHECKING, Any
 
-from gcsplan.mission.zone_files._common import LeftOutZone, ZoneFileResult, ZoneFormat
-
 if TYPE_CHECKING:
+    from gcsplan.mission.zone_files._common import LeftOutZone, ZoneFileResult, ZoneFormat
     from gcsplan.mission.zone_files.read import detect_format, read_zone_file, read_zone_files
 
-#: the readers load on first use: :mod:`.read` imports fastkml and lxml (~40 ms), which a mission
-#: without zone files (and ``altitude``'s constants, imported by every mission) does not need
-_READERS = ("detect_format", "read_zone_file", "read_zone_files")
+#: every name is imported on first use: the package (and its altitude rules, which every mission's load
+#: uses) costs nothing until a zone file is read (the readers import shapely, fastkml, aerofiles)
+_LAZY = {"LeftOutZone": "_common", "ZoneFileResult": "_common", "ZoneFormat": "_common",
+         "detect_format": "read", "read_zone_file": "read", "read_zone_files": "read"}
 
 
 def __getattr__(name: str) -> Any:
-    if name in _READERS:
-        from gcsplan.mission.zone_files import read
+    if name in _LAZY:
+        import importlib
 
-        return getattr(read, name)
+        return getattr(importlib.import_module(f"{__name__}.{_LAZY[name]}"), name)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
 
 __all__ = ["LeftOutZone", "ZoneFileResult", "ZoneFormat", "detect_format", "read_zone_file", "read_zone_files"]
