@@ -227,3 +227,52 @@ def test_no_display_and_no_pyplot_needed(tmp_path: Path) -> None:
                          timeout=120)
     assert run.returncode == 0, run.stderr
     assert run.stdout.split() == ["3", "False"]
+
+
+def test_figures_drawn_on_two_processes_are_the_same_bytes(paper: PlanResult, tmp_path: Path) -> None:
+    one = draw_figures(paper, tmp_path / "one", processes=1)
+    two = draw_figures(paper, tmp_path / "two", processes=2)
+    assert [p.name for p in one] == [p.name for p in two] == [f"{FIGURE_NAMES[n]}.png" for n in range(1, 6)]
+    for a, b in zip(one, two, strict=True):
+        assert a.read_bytes() == b.read_bytes(), f"{a.name} differs when drawn by the forked child"
+    assert sorted(p.name for p in (tmp_path / "two" / "figures").iterdir()) == sorted(p.name for p in two)
+
+
+def test_a_failing_drawing_child_costs_only_time(paper: PlanResult, tmp_path: Path,
+                                                 monkeypatch: pytest.MonkeyPatch) -> None:
+    """The child's figures (3 and 5) fail in the child only: the parent draws them itself, same bytes."""
+    import gcsplan.report.figures.draw as draw_module
+
+    parent = os.getpid()
+    real_clearance = draw_module.figure_clearance
+    drawn_here: list[int] = []
+
+    def clearance_failing_in_child(*args: object, **kwargs: object) -> Figure:
+        if os.getpid() != parent:
+            raise RuntimeError("the child cannot draw")
+        drawn_here.append(1)
+        return real_clearance(*args, **kwargs)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(draw_module, "figure_clearance", clearance_failing_in_child)
+    two = draw_figures(paper, tmp_path / "two", processes=2)
+    assert drawn_here == [1], "the parent drew the failed child's clearance figure"
+    one = draw_figures(paper, tmp_path / "one", processes=1)
+    assert [p.read_bytes() for p in two] == [p.read_bytes() for p in one]
+    assert not list((tmp_path / "two" / "figures").glob(".*.tmp")), "no temporary file is left behind"
+
+
+def test_figures_are_drawn_in_one_process_where_a_fork_is_not_safe() -> None:
+    import threading
+
+    from gcsplan.report.figures.draw import figure_processes
+
+    assert figure_processes(1) == 1
+    assert figure_processes(2) == 2
+    stop = threading.Event()
+    other = threading.Thread(target=stop.wait, daemon=True)
+    other.start()
+    try:
+        assert figure_processes() == 1, "another thread is running: no fork"
+    finally:
+        stop.set()
+        other.join()

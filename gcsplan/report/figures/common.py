@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import contextlib
-import gc
 import io
 import math
 import textwrap
@@ -81,23 +80,6 @@ ARROW_FRACTION = 0.08
 def figure_style() -> Iterator[None]:
     with matplotlib.style.context("default"), mpl.rc_context(_STYLE):
         yield
-
-
-@contextlib.contextmanager
-def gc_paused() -> Iterator[None]:
-    """No cyclic garbage collection inside (it is switched back on after, if it was on).
-
-    Drawing allocates tens of thousands of small matplotlib objects, and each collection they
-    trigger walks every object of the process (the planner's too): about a fifth of the figures'
-    time. Their cycles are collected later, by the next collection after this block.
-    """
-    was_on = gc.isenabled()
-    gc.disable()
-    try:
-        yield
-    finally:
-        if was_on:
-            gc.enable()
 
 
 def source_style(source: str, i: int = 0) -> tuple[str, str, float]:

@@ -1,16 +1,31 @@
-"""Every figure that applies to a plan, written into ``figures/``."""
+"""Every figure that applies to a plan, written into ``figures/``, on two cores when two are there.
+
+The five figures take about 1 s of CPU together, most of it matplotlib's text layout and Agg
+rendering, and none of them needs another. With two or more cores (and ``fork``), the process forks
+once: the child draws figures 3 and 5 (the two heaviest) and exits, the parent draws 1, 2 and 4 and
+waits for it. The bytes are the same either way (the child runs the same code on the same objects).
+A child that fails or is killed costs nothing but time: the parent draws its figures itself, so an
+error (a full disk, say) is raised by the parent as usual. Processes that already share the machine's
+cores (the workers of a ``gcsplan plan DIR -j N`` batch, any ``multiprocessing`` child) draw in one
+process.
+"""
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+import multiprocessing
+import os
+import signal
+import sys
+import threading
+from collections.abc import Callable, Mapping
 from pathlib import Path
 
 from matplotlib.figure import Figure
 
+from gcsplan.process import collection_paused
 from gcsplan.report.figures.clearance import figure_clearance
 from gcsplan.report.figures.common import (
     FIGURE_NAMES,
-    gc_paused,
     has_zones,
     save_figure,
 )
@@ -28,6 +43,7 @@ def draw_figures(
     waypoints_latlon: FloatArray | None = None,
     flown_xy_m: FloatArray | None = None,
     extra: Mapping[str, object] | None = None,
+    processes: int | None = None,
 ) -> list[Path]:
     """Draw every figure that applies to ``result`` into ``outdir/figures/`` and return the paths.
 
@@ -49,6 +65,9 @@ def draw_figures(
     extra : mapping, optional
         Facts (e.g. item count, as-flown minimum clearance) shown in a box on figure 1, formatted by
         their key's unit suffix.
+    processes : int, optional
+        1 draws every figure in this process, 2 forks a child for figures 3 and 5; default
+        :func:`figure_processes` decides (2 on Linux with two or more cores, outside worker processes).
 
     Returns
     -------
@@ -61,23 +80,101 @@ def draw_figures(
         When a file cannot be written.
     """
     folder = Path(outdir) / "figures"
-    out: list[Path] = []
+    jobs: dict[int, Callable[[], Figure]] = {
+        1: lambda: figure_local(result, waypoints_latlon=waypoints_latlon, flown_xy_m=flown_xy_m, extra=extra),
+        2: lambda: figure_geographic(result, waypoints_latlon=waypoints_latlon, flown_xy_m=flown_xy_m),
+    }
+    if result.trajectory is not None:
+        if has_zones(result):  # clearance to nothing is not a figure
+            jobs[3] = lambda: figure_clearance(result, flown_xy_m=flown_xy_m)
+        jobs[4] = lambda: figure_heading_curvature(result)
+    if result.search.trace.x_m.size:
+        jobs[5] = lambda: figure_search(result)
+    paths = {num: folder / f"{FIGURE_NAMES[num]}.png" for num in jobs}
 
-    def emit(num: int, fig: Figure) -> None:
-        out.append(save_figure(fig, folder / f"{FIGURE_NAMES[num]}.png"))
+    def draw(nums: list[int]) -> None:
+        for num in nums:
+            save_figure(jobs[num](), paths[num])
 
-    with gc_paused():
-        emit(1, figure_local(result, waypoints_latlon=waypoints_latlon, flown_xy_m=flown_xy_m, extra=extra))
-        emit(2, figure_geographic(result, waypoints_latlon=waypoints_latlon, flown_xy_m=flown_xy_m))
-        if result.trajectory is not None:
-            if has_zones(result):  # clearance to nothing is not a figure
-                emit(3, figure_clearance(result, flown_xy_m=flown_xy_m))
-            emit(4, figure_heading_curvature(result))
-        if result.search.trace.x_m.size:
-            emit(5, figure_search(result))
+    with collection_paused():  # tens of thousands of short-lived artists: walking the heap for them finds little
+        theirs = [n for n in CHILD_FIGURES if n in jobs] if figure_processes(processes) > 1 else []
+        mine = [n for n in jobs if n not in theirs]
+        if len(mine) == 0 or len(theirs) == 0:
+            draw(list(jobs))
+        else:
+            pid = _fork_drawing(lambda: draw(theirs))
+            try:
+                draw(mine)
+            finally:
+                ok = pid is not None and _child_succeeded(pid)
+            if not ok:  # the child failed or could not start: its figures are drawn here (errors raise here)
+                _remove_partial(folder, [paths[n] for n in theirs])
+                draw(theirs)
+    out = [paths[num] for num in sorted(jobs)]
     # a figure this plan does not have must not survive from an earlier run into the same folder
     for stem in FIGURE_NAMES.values():
         stale = folder / f"{stem}.png"
         if stale not in out:
             stale.unlink(missing_ok=True)
     return out
+
+
+#: the figures a forked child draws: the clearance profile and the search (about half of the drawing time)
+CHILD_FIGURES = (3, 5)
+
+
+def figure_processes(requested: int | None = None) -> int:
+    """How many processes draw the figures: ``requested`` (1 or more), else 2 when that helps and is safe.
+
+    Automatic is 2 only where ``os.fork`` is safe and cheap (Linux, no other thread running: a fork
+    copies only the calling thread, and a lock another thread holds would stay held in the child), this
+    process may use two or more cores, and it is not itself a ``multiprocessing`` worker (a batch's workers
+    already use every core).
+    """
+    if requested is not None:
+        return 1 if requested <= 1 or not hasattr(os, "fork") else 2
+    if (not sys.platform.startswith("linux") or multiprocessing.parent_process() is not None
+            or threading.active_count() > 1):
+        return 1
+    try:
+        cores = len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):  # pragma: no cover - not Linux
+        cores = os.cpu_count() or 1
+    return 2 if cores >= 2 else 1
+
+
+def _fork_drawing(work: Callable[[], None]) -> int | None:
+    """Run ``work`` in a forked child that exits 0 when it succeeded; the child's pid, None if no fork."""
+    sys.stdout.flush()
+    sys.stderr.flush()
+    try:
+        pid = os.fork()
+    except OSError:
+        return None
+    if pid == 0:  # the child: never returns into the caller's code, never runs the parent's exit handlers
+        code = 1
+        try:
+            signal.signal(signal.SIGINT, signal.SIG_DFL)  # Ctrl-C ends it at once; the parent reports it
+            work()
+            code = 0
+        finally:
+            os._exit(code)
+    return pid
+
+
+def _child_succeeded(pid: int) -> bool:
+    """Wait for the drawing child; True when it exited 0. Interrupted waits stop the child first."""
+    try:
+        _, status = os.waitpid(pid, 0)
+    except BaseException:
+        os.kill(pid, signal.SIGKILL)
+        os.waitpid(pid, 0)
+        raise
+    return os.waitstatus_to_exitcode(status) == 0
+
+
+def _remove_partial(folder: Path, paths: list[Path]) -> None:
+    """Temporary files a killed child may have left beside ``paths`` (atomic writes never leave the PNG half)."""
+    for path in paths:
+        for tmp in folder.glob(f".{path.name}.*.tmp"):
+            tmp.unlink(missing_ok=True)
