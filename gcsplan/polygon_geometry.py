@@ -1,6 +1,8 @@
 """Polygon geometry in the local plane (numpy): exact distances between path segments and polygons.
 
-Used by the verifier, the resampler, the as-flown checks, the figures and the GeoJSON writer.
+Used by the verifier, the resampler, the as-flown checks, the figures and the GeoJSON writer. The
+point and straight-segment queries run as numba loops that give the numpy expressions' bits
+(:func:`points_against`, :func:`line_against`, :func:`polygons_clear`, at the end of the module).
 The planner has its own compiled implementation (:mod:`gcsplan.planner._kernels_poly`); this one
 is written independently so that the verifier cross-checks the planner.
 
@@ -24,8 +26,11 @@ from typing import Any
 
 import numpy as np
 import numpy.typing as npt
+from numba import njit
 
 from gcsplan.units import BoolArray, FloatArray
+
+IntArray = npt.NDArray[np.int64]
 
 #: relative tolerance of the orientation tests of segment intersection
 _EPS = 1e-12
@@ -116,15 +121,24 @@ def points_inside(vertices: FloatArray, px: FloatArray, py: FloatArray) -> BoolA
     >>> points_inside(sq, np.array([1.0, 3.0]), np.array([1.0, 1.0])).tolist()
     [True, False]
     """
-    px = np.asarray(px, dtype=np.float64)
-    py = np.asarray(py, dtype=np.float64)
-    x0, y0, x1, y1 = edges(vertices)
-    X, Y = px[:, None], py[:, None]
-    straddle = (y0[None, :] > Y) != (y1[None, :] > Y)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        xc = x0[None, :] + (Y - y0[None, :]) * (x1 - x0)[None, :] / (y1 - y0)[None, :]
-    hits = straddle & (xc > X)
-    out: BoolArray = (hits.sum(axis=1) % 2) == 1
+    return _points(vertices, px, py)[3]
+
+
+def _contiguous(a: object) -> FloatArray:
+    """A C-contiguous float64 array (the array itself when it already is one)."""
+    return np.ascontiguousarray(a, dtype=np.float64)
+
+
+def _points(vertices: FloatArray, px: FloatArray, py: FloatArray
+            ) -> tuple[FloatArray, FloatArray, FloatArray, BoolArray]:
+    """Per point (N,): distance to the boundary, nearest boundary point (x, y), inside (even-odd).
+
+    Per point and edge the operations of :func:`_point_edge` (nearest edge: the first least distance)
+    and of the even-odd crossing test ``x0 + (y - y0) * (x1 - x0) / (y1 - y0) > x`` on the edges
+    straddling the point's y, compiled (:func:`points_against`).
+    """
+    out: tuple[FloatArray, FloatArray, FloatArray, BoolArray] = points_against(
+        _contiguous(vertices).reshape(-1, 2), _contiguous(px).reshape(-1), _contiguous(py).reshape(-1))
     return out
 
 
@@ -141,15 +155,8 @@ def _point_edge(px: Any, py: Any, x0: Any, y0: Any, x1: Any, y1: Any) -> tuple[F
 def point_boundary_distance(vertices: FloatArray, px: FloatArray, py: FloatArray
                             ) -> tuple[FloatArray, FloatArray]:
     """Distance (N,) from each point to the polygon boundary and the nearest boundary point (N, 2)."""
-    px = np.asarray(px, dtype=np.float64)
-    py = np.asarray(py, dtype=np.float64)
-    x0, y0, x1, y1 = edges(vertices)
-    d, t = _point_edge(px[:, None], py[:, None], x0[None, :], y0[None, :], x1[None, :], y1[None, :])
-    j = np.argmin(d, axis=1)
-    rows = np.arange(px.shape[0])
-    tt = t[rows, j]
-    q = np.column_stack([x0[j] + tt * (x1[j] - x0[j]), y0[j] + tt * (y1[j] - y0[j])])
-    return d[rows, j], q
+    d, qx, qy, _ = _points(vertices, px, py)
+    return d, np.column_stack([qx, qy])
 
 
 def point_signed_distance(vertices: FloatArray, px: FloatArray, py: FloatArray) -> FloatArray:
@@ -159,8 +166,8 @@ def point_signed_distance(vertices: FloatArray, px: FloatArray, py: FloatArray) 
     >>> point_signed_distance(sq, np.array([1.0, 5.0]), np.array([1.0, 6.0])).tolist()
     [-1.0, 5.0]
     """
-    d, _ = point_boundary_distance(vertices, px, py)
-    return np.where(points_inside(vertices, px, py), -d, d)
+    d, _, _, inside = _points(vertices, px, py)
+    return np.where(inside, -d, d)
 
 
 # --------------------------------------------------------------------------------------------
@@ -186,23 +193,13 @@ def line_polygon_distance(ax: float, ay: float, bx: float, by: float, vertices: 
                           ) -> tuple[float, float]:
     """Exact distance between the straight segment A→B and the polygon boundary (0 where they meet),
     and the parameter u in [0, 1] along A→B of the closest point."""
-    x0, y0, x1, y1 = edges(vertices)
-    hit, u_hit = _seg_seg_intersection(ax, ay, bx, by, x0, y0, x1, y1)
-    if hit.any():
-        return 0.0, float(u_hit[hit].min())
-    best, best_u = math.inf, 0.0
-    for (px, py), u in (((ax, ay), 0.0), ((bx, by), 1.0)):
-        d, _ = _point_edge(np.float64(px), np.float64(py), x0, y0, x1, y1)
-        m = float(d.min())
-        if m < best:
-            best, best_u = m, u
-    # edge ends to the segment
-    vx, vy = vertices[:, 0], vertices[:, 1]
-    d, t = _point_edge(vx, vy, np.float64(ax), np.float64(ay), np.float64(bx), np.float64(by))
-    j = int(np.argmin(d))
-    if float(d[j]) < best:
-        best, best_u = float(d[j]), float(t[j])
-    return best, best_u
+    d, u, hit = line_against(_contiguous(vertices), float(ax), float(ay), float(bx), float(by))
+    if hit and u == 0.0:
+        # the least crossing is at A: its zero's sign as numpy's min of the crossings gives it
+        x0, y0, x1, y1 = edges(vertices)
+        ok, u_hit = _seg_seg_intersection(ax, ay, bx, by, x0, y0, x1, y1)
+        u = u_hit[ok].min()
+    return float(d), float(u)
 
 
 def arc_polygon_distance(cx: float, cy: float, radius_m: float, a0_rad: float, side: float, sweep_rad: float,
@@ -374,3 +371,221 @@ def offset_outline(vertices: FloatArray, distance_m: float, *, max_step_rad: flo
             cos_half = float(bis @ nrm[i])
             out.append(v[i] + distance_m / max(cos_half, 1e-6) * bis)
     return np.asarray(out, dtype=np.float64)
+
+# --------------------------------------------------------------------------------------------
+# compiled loops
+# --------------------------------------------------------------------------------------------
+# Each loop performs, per point and edge, the same floating-point operations in the same order as the
+# numpy expressions of this module it replaces (no ``fastmath``), so the results are the same bits
+# (``math.hypot`` in numba is numpy's ``np.hypot``). Three entry points only: each one costs a cache
+# load in a fresh process. The vertices are a C-contiguous (n, 2) float array.
+
+
+def _edge_distance(px: float, py: float, x0: float, y0: float, x1: float, y1: float) -> tuple[float, float]:
+    """Distance from a point to the edge and the clipped edge parameter of the foot (numpy's ``_point_edge``)."""
+    dx = x1 - x0
+    dy = y1 - y0
+    ll = dx * dx + dy * dy
+    t = ((px - x0) * dx + (py - y0) * dy) / ll if ll > 0 else 0.0
+    # np.clip(t, 0, 1): -0.0 and nan stay
+    if t < 0.0:
+        t = 0.0
+    elif t > 1.0:
+        t = 1.0
+    return math.hypot(px - (x0 + t * dx), py - (y0 + t * dy)), t
+
+
+_edge_distance_jit: Any = njit(cache=True, inline="always")(_edge_distance)
+
+
+def _point_boundary(vertices: FloatArray, x: float, y: float) -> tuple[float, int, float, bool]:
+    """Distance from a point to the boundary, its nearest edge (the first least distance, numpy's
+    ``argmin``) with the foot's parameter, and the even-odd inside test of the point."""
+    n = vertices.shape[0]
+    best = 0.0
+    bj = 0
+    bt = 0.0
+    crossings = 0
+    for i in range(n):
+        x0 = vertices[i, 0]
+        y0 = vertices[i, 1]
+        j = i + 1 if i + 1 < n else 0
+        x1 = vertices[j, 0]
+        y1 = vertices[j, 1]
+        dx = x1 - x0
+        dy = y1 - y0
+        ll = dx * dx + dy * dy
+        t = ((x - x0) * dx + (y - y0) * dy) / ll if ll > 0 else 0.0
+        if t < 0.0:
+            t = 0.0
+        elif t > 1.0:
+            t = 1.0
+        rx = x - (x0 + t * dx)
+        ry = y - (y0 + t * dy)
+        # argmin: the first least value (the first nan if any); hypot(rx, ry) >= max(|rx|, |ry|) (rounded
+        # too), so an edge with |rx| or |ry| >= the best cannot take over and its hypot is skipped
+        if i == 0 or not (abs(rx) >= best or abs(ry) >= best):
+            d = math.hypot(rx, ry)
+            if i == 0 or d < best or (d != d and best == best):  # nan test
+                best = d
+                bj = i
+                bt = t
+        if (y0 > y) != (y1 > y) and x0 + (y - y0) * (x1 - x0) / (y1 - y0) > x:
+            crossings += 1
+    return best, bj, bt, crossings % 2 == 1
+
+
+_point_boundary_jit: Any = njit(cache=True, inline="always")(_point_boundary)
+
+
+def _points_against(vertices: FloatArray, px: FloatArray, py: FloatArray
+                    ) -> tuple[FloatArray, FloatArray, FloatArray, BoolArray]:
+    """Per point: distance to the boundary, the nearest boundary point (x, y) and the even-odd inside test."""
+    n = vertices.shape[0]
+    m = px.shape[0]
+    dist = np.empty(m)
+    qx = np.empty(m)
+    qy = np.empty(m)
+    inside = np.zeros(m, dtype=np.bool_)
+    for k in range(m):
+        d, bj, bt, ins = _point_boundary_jit(vertices, px[k], py[k])
+        dist[k] = d
+        j = bj + 1 if bj + 1 < n else 0
+        qx[k] = vertices[bj, 0] + bt * (vertices[j, 0] - vertices[bj, 0])
+        qy[k] = vertices[bj, 1] + bt * (vertices[j, 1] - vertices[bj, 1])
+        inside[k] = ins
+    return dist, qx, qy, inside
+
+
+def _line_against(vertices: FloatArray, ax: float, ay: float, bx: float, by: float) -> tuple[float, float, bool]:
+    """Distance between the segment A→B and the boundary (0 where they meet), the parameter u of the
+    closest point on A→B (the least u of the crossings) and whether they meet.
+
+    Where they meet at u = 0 the sign of that zero is numpy's ``min`` business (which of tied zeros it
+    returns depends on the array's length): the caller recomputes it.
+    """
+    n = vertices.shape[0]
+    rx = bx - ax
+    ry = by - ay
+    hit = False
+    u_hit = math.inf
+    for i in range(n):
+        x0 = vertices[i, 0]
+        y0 = vertices[i, 1]
+        j = i + 1 if i + 1 < n else 0
+        sx = vertices[j, 0] - x0
+        sy = vertices[j, 1] - y0
+        den = rx * sy - ry * sx
+        if den != 0:
+            qx = x0 - ax
+            qy = y0 - ay
+            u = (qx * sy - qy * sx) / den
+            v = (qx * ry - qy * rx) / den
+            if u >= 0 and u <= 1 and v >= 0 and v <= 1:
+                if not hit or u < u_hit:
+                    u_hit = u
+                hit = True
+    if hit:
+        return 0.0, u_hit, True
+    best = math.inf
+    best_u = 0.0
+    for end in range(2):
+        px = ax if end == 0 else bx
+        py = ay if end == 0 else by
+        m = math.inf
+        for i in range(n):
+            j = i + 1 if i + 1 < n else 0
+            d, _ = _edge_distance_jit(px, py, vertices[i, 0], vertices[i, 1], vertices[j, 0], vertices[j, 1])
+            if i == 0 or d < m:
+                m = d
+        if m < best:
+            best = m
+            best_u = 0.0 if end == 0 else 1.0
+    # the vertices (edge ends) to the segment: the first nearest
+    dv = 0.0
+    tv = 0.0
+    for i in range(n):
+        d, t = _edge_distance_jit(vertices[i, 0], vertices[i, 1], ax, ay, bx, by)
+        if i == 0 or d < dv:
+            dv = d
+            tv = t
+    if dv < best:
+        best = dv
+        best_u = tv
+    return best, best_u, False
+
+
+points_against: Any = njit(cache=True)(_points_against)
+line_against: Any = njit(cache=True)(_line_against)
+
+
+def _polygons_clear(vertices: FloatArray, starts: IntArray, boxes: FloatArray, leg: bool, ax: float, ay: float,
+                    bx: float, by: float, px: FloatArray, py: FloatArray, frac: FloatArray, slack: FloatArray,
+                    lo: int, hi: int, col0: int, margin: float, keep: float) -> bool:
+    """The polygon checks of :class:`gcsplan.mavlink.simplify.Simplifier`: every checked point and, for a
+    leg, the leg A→B itself keep each polygon's need ``margin + keep * min(slack[lo:hi, col0 + p])``.
+
+    Polygon p has the vertices ``starts[p]:starts[p + 1]`` and ``boxes[p]`` = (x0, x1, y0, y1, far): its
+    bounding box and the distance beyond which it cannot refuse anything (its check is skipped). The
+    points are ``A + frac * (B - A)`` for a leg, else (px, py); an empty section passes the points. A point
+    keeps a need when its signed distance (negative inside) is >= it; the leg when its boundary distance
+    (negated when A lies inside) is.
+    """
+    npol = starts.shape[0] - 1
+    if leg:
+        ux = bx - ax
+        uy = by - ay
+        m = frac.shape[0]
+        qx = np.empty(m)
+        qy = np.empty(m)
+        for i in range(m):
+            qx[i] = ax + frac[i] * ux
+            qy[i] = ay + frac[i] * uy
+    else:
+        qx = px
+        qy = py
+        m = qx.shape[0]
+    for p in range(npol):
+        v = vertices[starts[p]:starts[p + 1]]
+        x0 = boxes[p, 0]
+        x1 = boxes[p, 1]
+        y0 = boxes[p, 2]
+        y1 = boxes[p, 3]
+        far = boxes[p, 4]
+        need = 0.0
+        have_need = False
+        if hi > lo:
+            near = False
+            for i in range(m):
+                if not max(max(x0 - qx[i], qx[i] - x1), max(y0 - qy[i], qy[i] - y1)) > far:
+                    near = True
+                    break
+            if near:
+                lowest = math.inf
+                for k in range(lo, hi):
+                    if slack[k, col0 + p] < lowest:
+                        lowest = slack[k, col0 + p]
+                need = margin + keep * lowest
+                have_need = True
+                for i in range(m):
+                    d, _, _, ins = _point_boundary_jit(v, qx[i], qy[i])
+                    if not (-d if ins else d) >= need:
+                        return False
+        if leg and not max(x0 - max(ax, bx), min(ax, bx) - x1, y0 - max(ay, by), min(ay, by) - y1) > far:
+            if not have_need:
+                lowest = math.inf
+                for k in range(lo, hi):
+                    if slack[k, col0 + p] < lowest:
+                        lowest = slack[k, col0 + p]
+                need = margin + keep * lowest
+            d, _, _ = line_against(v, ax, ay, bx, by)
+            if d > 0:
+                _, _, _, ins = _point_boundary_jit(v, ax, ay)
+                if ins:
+                    d = -d
+            if d < need:
+                return False
+    return True
+
+
+polygons_clear: Any = njit(cache=True)(_polygons_clear)

@@ -32,6 +32,7 @@ from gcsplan import polygon_geometry as _poly
 from gcsplan.geo import LocalFrame
 from gcsplan.mavlink.legs import (
     FlatMap,
+    circle_min_clearance,
     flat_map_leg_deviation_m,
     leg_clearances,
     merge_segments,
@@ -197,6 +198,9 @@ def distance_to_path(trajectory: Trajectory, px: FloatArray, py: FloatArray) -> 
         return out
     r_min = min((1.0 / abs(s.curvature_1pm) for s in segs if not s.is_straight), default=trajectory.length_m)
     reach = max(r_min, trajectory.length_m / 2000.0)
+    # the candidates of a box: the points in its x range (a slice of the points sorted by x), then in y
+    by_x = np.argsort(px, kind="stable")
+    sx = px[by_x]
     for seg in segs:
         n = 17
         pts = trajectory_segment_points(seg, n)
@@ -205,7 +209,9 @@ def distance_to_path(trajectory: Trajectory, px: FloatArray, py: FloatArray) -> 
             seg.curvature_1pm))
         x0, x1 = float(pts[:, 0].min()) - grow, float(pts[:, 0].max()) + grow
         y0, y1 = float(pts[:, 1].min()) - grow, float(pts[:, 1].max()) + grow
-        idx = np.nonzero((px >= x0) & (px <= x1) & (py >= y0) & (py <= y1))[0]
+        cand = by_x[int(np.searchsorted(sx, x0, side="left")):int(np.searchsorted(sx, x1, side="right"))]
+        cy = py[cand]
+        idx = np.sort(cand[(cy >= y0) & (cy <= y1)])
         if idx.size:
             d, _ = point_arc_distance(seg, px[idx], py[idx])
             out[idx] = np.minimum(out[idx], d)
@@ -235,7 +241,14 @@ def _flight_report(track: FloatArray, active: npt.NDArray[np.int64], goal_index:
     names = [z.name for z in zones] + [p.name for p in polygons]
     min_clr, zone, at = math.inf, "", (float("nan"), float("nan"))
     loiter_clr = math.inf
-    if names and n:
+    if names and n and not polygons:
+        zx, zy, zr = zone_arrays(zones)
+        tx, ty = track[:, 0].copy(), track[:, 1].copy()
+        min_clr, k, j = circle_min_clearance(tx, ty, zx, zy, zr)
+        zone, at = names[j], (float(track[k, 0]), float(track[k, 1]))
+        if loiter_part.shape[0]:
+            loiter_clr = circle_min_clearance(tx[g_end:], ty[g_end:], zx, zy, zr)[0]
+    elif names and n:
         clr = point_clearances_m(track[:, 0], track[:, 1], zones, polygons)
         flat = int(np.argmin(clr))
         k, j = divmod(flat, len(names))

@@ -95,7 +95,7 @@ class BuiltMission:
         fl = self.report.flight
         end = fl.goal_index if fl.reached_goal else fl.track_xy_m.shape[0]
         seg = fl.track_xy_m[1:end] - fl.track_xy_m[: max(0, end - 1)]
-        return float(math.fsum(math.hypot(float(dx), float(dy)) for dx, dy in seg))
+        return float(math.fsum(map(math.hypot, seg[:, 0].tolist(), seg[:, 1].tolist())))
 
     @property
     def item_count(self) -> int:

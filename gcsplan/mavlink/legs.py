@@ -192,3 +192,32 @@ def flat_map_leg_deviation_m(
     ux, uy = ux / length, uy / length
     d = np.abs((px - ax_m) * uy - (py - ay_m) * ux)
     return float(d.max())
+
+
+#: points per block of :func:`circle_min_clearance`'s bound
+_BLOCK = 32
+
+
+def circle_min_clearance(px: FloatArray, py: FloatArray, zx: FloatArray, zy: FloatArray, zr: FloatArray
+                         ) -> tuple[float, int, int]:
+    """The least clearance of points (N > 0) to circles (Z > 0): (value, point index, circle index).
+
+    The same value and the same first (point, circle) in row-major order as ``argmin`` of the whole
+    (N, Z) matrix of ``hypot(px - zx, py - zy) - zr``, computed on fewer rows: a block of consecutive
+    points is measured only when the distance of some centre to the block's bounding box (a lower bound,
+    also in floating point) does not exceed the best value of the blocks' first points.
+    """
+    n = px.shape[0]
+    starts = np.arange(0, n, _BLOCK)
+    x0 = np.minimum.reduceat(px, starts)[:, None]
+    x1 = np.maximum.reduceat(px, starts)[:, None]
+    y0 = np.minimum.reduceat(py, starts)[:, None]
+    y1 = np.maximum.reduceat(py, starts)[:, None]
+    upper = float((np.hypot(px[starts, None] - zx[None, :], py[starts, None] - zy[None, :]) - zr[None, :]).min())
+    gx = np.maximum(np.maximum(x0 - zx[None, :], zx[None, :] - x1), 0.0)
+    gy = np.maximum(np.maximum(y0 - zy[None, :], zy[None, :] - y1), 0.0)
+    near = ((np.hypot(gx, gy) - zr[None, :]) <= upper).any(axis=1)
+    rows = np.nonzero(np.repeat(near, _BLOCK)[:n])[0]
+    d = np.hypot(px[rows, None] - zx[None, :], py[rows, None] - zy[None, :]) - zr[None, :]
+    r, j = divmod(int(np.argmin(d)), zx.shape[0])
+    return float(d[r, j]), int(rows[r]), j

@@ -27,6 +27,7 @@ import numpy.typing as npt
 
 from gcsplan import polygon_geometry as _poly
 from gcsplan.mavlink._tracking_kernels import assign, project_track, violations
+from gcsplan.mavlink.legs import circle_min_clearance
 from gcsplan.mavlink.vehicle import FlownLoiter, FlownWaypoint, SimulatedFlight, TrackingModel, simulate
 from gcsplan.units import FloatArray
 
@@ -111,12 +112,14 @@ def add_polygon_band(band: Band, ps: PathSamples, polygons: Sequence[FloatArray]
     t = np.linspace(-cap_m, cap_m, POLYGON_BAND_SAMPLES)
     mid = POLYGON_BAND_SAMPLES // 2
     for p, verts in enumerate(polygons):
-        px = ps.x[:, None] + t[None, :] * ps.nx[:, None]
-        py = ps.y[:, None] + t[None, :] * ps.ny[:, None]
+        rows = _band_rows(ps, verts, cap_m, clearance_m)
+        px = ps.x[rows, None] + t[None, :] * ps.nx[rows, None]
+        py = ps.y[rows, None] + t[None, :] * ps.ny[rows, None]
         d = _poly.point_signed_distance(verts, px.ravel(), py.ravel()).reshape(px.shape)
         bad = d < clearance_m
-        for k in np.nonzero(bad.any(axis=1))[0]:
-            row = bad[k]
+        for r in np.nonzero(bad.any(axis=1))[0]:
+            k = rows[r]
+            row = bad[r]
             if not row[mid]:
                 left = np.nonzero(row[:mid])[0]
                 right = np.nonzero(row[mid:])[0]
@@ -124,7 +127,7 @@ def add_polygon_band(band: Band, ps: PathSamples, polygons: Sequence[FloatArray]
                     lo[k], jlo[k] = t[left[-1] + 1], first_index + p
                 if right.size and t[mid + right[0] - 1] < hi[k]:
                     hi[k], jhi[k] = t[mid + right[0] - 1], first_index + p
-            elif d[k, -1] >= d[k, 0]:
+            elif d[r, -1] >= d[r, 0]:
                 ok = np.nonzero(~row[mid:])[0]
                 if ok.size and t[mid + ok[0]] > lo[k]:
                     lo[k], jlo[k] = t[mid + ok[0]], first_index + p
@@ -133,6 +136,18 @@ def add_polygon_band(band: Band, ps: PathSamples, polygons: Sequence[FloatArray]
                 if ok.size and t[ok[-1]] < hi[k]:
                     hi[k], jhi[k] = t[ok[-1]], first_index + p
     return Band(lo=lo, hi=hi, zone_lo=jlo, zone_hi=jhi)
+
+
+def _band_rows(ps: PathSamples, vertices: FloatArray, cap_m: float, clearance_m: float) -> IntArray:
+    """The stations whose normal (offsets within ``cap_m``) may come within ``clearance_m`` of the polygon.
+
+    The others lie farther than ``cap_m + clearance_m`` (+ a rounding allowance) from the polygon's
+    boundary, outside it, so that every sample of their normal keeps the clearance.
+    """
+    reach = cap_m + clearance_m + 1e-6 + 1e-9 * (float(np.abs(vertices).max()) + cap_m)
+    d = _poly.point_signed_distance(vertices, ps.x, ps.y)
+    rows: IntArray = np.nonzero(~(d > reach))[0]
+    return rows
 
 
 def obstacle_distances(x: FloatArray, y: FloatArray, zones: FloatArray, polygons: Sequence[FloatArray] = ()
@@ -149,6 +164,9 @@ def clearances(x: FloatArray, y: FloatArray, zones: FloatArray, polygons: Sequen
     """(min clearance, obstacle index, point index) of points to circles then polygons (negative inside)."""
     if zones.shape[0] + len(polygons) == 0 or x.size == 0:
         return math.inf, -1, -1
+    if not polygons:
+        v, p, j = circle_min_clearance(x, y, zones[:, 0].copy(), zones[:, 1].copy(), zones[:, 2].copy())
+        return v, j, p
     d = obstacle_distances(x, y, zones, polygons)
     k = int(np.argmin(d))
     p, j = divmod(k, d.shape[1])

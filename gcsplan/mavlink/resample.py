@@ -165,16 +165,36 @@ def _polygon_side(seg: Segment, vertices: FloatArray) -> tuple[float, float]:
     return d, float(c)
 
 
-def _slacks(seg: Segment, zones: Sequence[CircleZone], margin_m: float,
-            polygons: Sequence[PolygonZone] = ()) -> tuple[float, float]:
-    """Clearance beyond the margin this arc has on its inner and outer side."""
+_Box = tuple[float, float, float, float, float]
+"""A polygon's bounding box (x0, x1, y0, y1) and its largest absolute coordinate."""
+
+
+def _box(vertices: FloatArray) -> _Box:
+    """The bounding box of the vertices and their largest absolute coordinate."""
+    x, y = vertices[:, 0].tolist(), vertices[:, 1].tolist()
+    return min(x), max(x), min(y), max(y), max(max(map(abs, x)), max(map(abs, y)))
+
+
+def _slacks(seg: Segment, zones: Sequence[CircleZone], margin_m: float, polygons: Sequence[FloatArray] = (),
+            settings: ResampleSettings | None = None, boxes: Sequence[_Box] = ()) -> tuple[float, float]:
+    """Clearance beyond the margin this arc has on its inner and outer side (polygons: counter-clockwise
+    vertex arrays).
+
+    With ``settings`` and the polygons' ``boxes`` (:func:`_box`), a polygon so far from the arc that its
+    slack, whichever side it counts for, leaves the allowance at ``tolerance_m`` (``slack_fraction * slack
+    >= tolerance_m``, :func:`_far_polygon`) is left out: the allowances :func:`_arc_vertices` takes from
+    the result stay the same.
+    """
     if not zones and not polygons:
         return math.inf, math.inf
     zx, zy, zr = zone_arrays(zones)
     d, c = point_arc_distance(seg, zx, zy)
     slack_l = (d - zr - margin_m).tolist()
     c_l = c.tolist()
-    for v in polygon_vertices(polygons):
+    far = settings is not None and settings.slack_fraction > 0 and len(boxes) == len(polygons)
+    for p, v in enumerate(polygons):
+        if far and settings is not None and _far_polygon(seg, v, boxes[p], margin_m, settings):
+            continue
         dp, cp = _polygon_side(seg, v)
         slack_l.append(dp - margin_m)
         c_l.append(cp)
@@ -186,6 +206,27 @@ def _slacks(seg: Segment, zones: Sequence[CircleZone], margin_m: float,
         if ci < 0.2:
             s_out = min(s_out, sl)
     return max(s_in, 0.0), max(s_out, 0.0)
+
+
+def _far_polygon(seg: Segment, vertices: FloatArray, box: _Box, margin_m: float, settings: ResampleSettings) -> bool:
+    """True when a lower bound of the arc's distance to the polygon (less a rounding allowance) is a slack
+    whose share ``slack_fraction`` reaches ``tolerance_m``.
+
+    The bounds: the gap between the bounding boxes of the arc's circle and of the polygon (``box``), and
+    the midpoint's distance to the polygon less half the arc's length (no point of the arc is farther from
+    its midpoint).
+    """
+    cx, cy = arc_center(seg)
+    r = 1.0 / abs(seg.curvature_1pm)
+    x0, x1, y0, y1, big = box
+    low = max(x0 - (cx + r), (cx - r) - x1, y0 - (cy + r), (cy - r) - y1)
+    allow = 1e-6 + 1e-9 * (big + abs(cx) + abs(cy) + r + seg.length_m)
+    if not (low - allow > 0 and settings.slack_fraction * (low - allow - margin_m) >= settings.tolerance_m):
+        q = propagate(seg.start, seg.curvature_1pm, 0.5 * seg.length_m)
+        to_mid = float(_poly.point_signed_distance(vertices, np.array([q.x_m]), np.array([q.y_m]))[0])
+        low = max(low, to_mid - 0.5 * seg.length_m)
+    low -= allow
+    return low > 0 and settings.slack_fraction * (low - margin_m) >= settings.tolerance_m
 
 
 def _placement_name(n: int, alpha1: float, sweep: float) -> str:
@@ -212,6 +253,8 @@ def _arc_vertices(segs: Sequence[Segment], start: Vertex, zones: Sequence[Circle
                   settings: ResampleSettings, polygons: Sequence[PolygonZone]) -> _ArcVertices:
     """The start point, then every arc's vertices (straight segments get none)."""
     out = _ArcVertices(pts=[start], arcs=[], model_max_deviation_m=0.0)
+    pverts = polygon_vertices(polygons)
+    boxes = [_box(v) for v in pverts]
     s_base = 0.0
     for i, seg in enumerate(segs):
         sweep = abs(seg.curvature_1pm) * seg.length_m
@@ -222,7 +265,7 @@ def _arc_vertices(segs: Sequence[Segment], start: Vertex, zones: Sequence[Circle
         side = 1.0 if seg.curvature_1pm > 0 else -1.0
         cx, cy = arc_center(seg)
         a0 = math.atan2(seg.start.y_m - cy, seg.start.x_m - cx)
-        slack_in, slack_out = _slacks(seg, zones, margin_m, polygons)
+        slack_in, slack_out = _slacks(seg, zones, margin_m, pverts, settings, boxes)
         allow_in = min(settings.tolerance_m, settings.slack_fraction * slack_in)
         allow_out = min(settings.tolerance_m, settings.slack_fraction * slack_out)
         model = ArcModel(r, sweep, settings)

@@ -7,6 +7,7 @@ path and keep their share of every zone's slack; the cheapest removal goes first
 
 from __future__ import annotations
 
+import bisect
 import heapq
 import math
 from collections.abc import Sequence
@@ -14,14 +15,19 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from gcsplan.mavlink._tracking_kernels import simplify_check
 from gcsplan.mavlink.corners import ResampleSettings, corner_model
-from gcsplan.mavlink.legs import leg_clearances, point_clearances, polygon_vertices, segment_distance, zone_arrays
+from gcsplan.mavlink.legs import point_clearances, polygon_vertices, zone_arrays
+from gcsplan.polygon_geometry import polygons_clear
 from gcsplan.trajectory import Trajectory
 from gcsplan.units import FloatArray, wrap_to_pi
 from gcsplan.zones import CircleZone, PolygonZone
 
 Vertex = tuple[float, float, str, float, float, float]
 """A resampled vertex on its way to a waypoint: x, y, role, s, curvature, radius."""
+
+_NO_POINTS = np.zeros(0)
+_NO_VERTEX: Vertex = (0.0, 0.0, "", 0.0, 0.0, 0.0)
 
 #: where a replacing leg is checked, as fractions of its length
 _LEG_FRACTIONS = np.linspace(0.0, 1.0, 9)
@@ -67,35 +73,49 @@ class Simplifier:
         self.keep = 1.0 - settings.slack_fraction
         self.tol = settings.tolerance_m
         self.step = float(np.median(np.diff(samples.s))) if samples.s.shape[0] > 1 else 0.0
-        self._need: dict[tuple[int, int], FloatArray] = {}
-
-    def _need_of(self, sec: slice) -> FloatArray:
-        """The clearance each obstacle must keep over a section: the margin and its share of the slack."""
-        key = (sec.start, sec.stop)
-        need = self._need.get(key)
-        if need is None:
-            need = self._need[key] = self.margin + self.keep * self.smp.slack[sec].min(axis=0)
-        return need
+        # what the compiled checks read
+        self._s = samples.s.tolist()
+        self._x = np.ascontiguousarray(samples.x, dtype=np.float64)
+        self._y = np.ascontiguousarray(samples.y, dtype=np.float64)
+        self._slack = np.ascontiguousarray(samples.slack, dtype=np.float64).reshape(len(self._s), -1)
+        self._zones = np.ascontiguousarray(np.column_stack([self.zx, self.zy, self.zr]), dtype=np.float64)
+        self._thr = self.tol + 0.5 * self.step
+        # a polygon whose bounding box lies farther than every need it can have (+ a rounding allowance) from
+        # the checked points cannot refuse them: its exact checks are skipped
+        nz = len(self.zx)
+        self._far = np.array([
+            (float(v[:, 0].min()), float(v[:, 0].max()), float(v[:, 1].min()), float(v[:, 1].max()),
+             (margin_m + self.keep * float(self._slack[:, nz + p].max(initial=0.0)) + 1e-6
+              + 1e-9 * float(np.abs(v).max())) if self.keep >= 0.0 else math.inf)
+            for p, v in enumerate(self.pverts)
+        ], dtype=np.float64).reshape(-1, 5)
+        # the polygons' vertices one after the other, polygon p from row _starts[p] (compiled checks)
+        self._pv = np.ascontiguousarray(np.vstack(self.pverts) if self.pverts else np.zeros((0, 2)), dtype=np.float64)
+        self._starts = np.cumsum([0] + [v.shape[0] for v in self.pverts], dtype=np.int64)
 
     def _section(self, s0: float, s1: float) -> slice:
-        lo = int(np.searchsorted(self.smp.s, min(s0, s1), side="left"))
-        hi = int(np.searchsorted(self.smp.s, max(s0, s1), side="right"))
-        return slice(max(0, lo - 1), min(self.smp.s.shape[0], hi + 1))
+        lo = bisect.bisect_left(self._s, min(s0, s1))
+        hi = bisect.bisect_right(self._s, max(s0, s1))
+        return slice(max(0, lo - 1), min(len(self._s), hi + 1))
+
+    def _polygons_ok(self, leg: bool, pa: Vertex, pb: Vertex, px: FloatArray, py: FloatArray, sec: slice) -> bool:
+        """The polygons' checks (the circles are checked by :func:`simplify_check`): the points (px, py), or
+        for a leg its points at ``_LEG_FRACTIONS`` and the leg A→B itself, keep each polygon's need."""
+        if not self.pverts:
+            return True
+        ok: bool = polygons_clear(
+            self._pv, self._starts, self._far, leg, pa[0], pa[1], pb[0], pb[1], px, py, _LEG_FRACTIONS, self._slack,
+            sec.start, sec.stop, len(self.zx), self.margin, self.keep)
+        return ok
 
     def _points_ok(self, px: FloatArray, py: FloatArray, sec: slice) -> bool:
         """Points of the modelled flown path: near the planned path and clear of zones."""
-        sx, sy = self.smp.x[sec], self.smp.y[sec]
-        if sx.shape[0] == 0:
-            return True
-        d = np.hypot(px[:, None] - sx[None, :], py[:, None] - sy[None, :]).min(axis=1)
-        if float(d.max()) > self.tol + 0.5 * self.step:
-            return False
-        if self.n_obstacles:
-            need = self._need_of(sec)
-            clr = point_clearances(px, py, self.zx, self.zy, self.zr, self.pverts)
-            if bool((clr < need[None, :]).any()):
-                return False
-        return True
+        n = px.shape[0]
+        ok: bool = simplify_check(
+            False, 0.0, 0.0, 0.0, 0.0, float(px[0]), float(py[0]), float(px[n - 1]), float(py[n - 1]), n, sec.start,
+            sec.stop, self._x, self._y, self._slack, self._zones, self.margin, self.keep, self.tol, self._thr,
+            _LEG_FRACTIONS) >= 0.0
+        return ok and self._polygons_ok(False, _NO_VERTEX, _NO_VERTEX, px, py, sec)
 
     def _corner_points(self, a: int, b: int, c: int) -> tuple[FloatArray, FloatArray]:
         """Modelled apex and overshoot points of the corner at b (legs a→b→c)."""
@@ -126,20 +146,13 @@ class Simplifier:
         if math.hypot(pb[0] - pa[0], pb[1] - pa[1]) < self.settings.min_leg_m:
             return None
         sec = self._section(pa[3], pb[3])
-        sx, sy = self.smp.x[sec], self.smp.y[sec]
-        dev = float(segment_distance(pa[0], pa[1], pb[0], pb[1], sx, sy).max()) if sx.shape[0] else 0.0
-        if dev > self.tol:
+        dev: float = simplify_check(
+            True, pa[0], pa[1], pb[0], pb[1], 0.0, 0.0, 0.0, 0.0, 0, sec.start, sec.stop, self._x, self._y, self._slack,
+            self._zones, self.margin, self.keep, self.tol, self._thr, _LEG_FRACTIONS)
+        if dev < 0.0:
             return None
-        t = _LEG_FRACTIONS
-        lx = pa[0] + t * (pb[0] - pa[0])
-        ly = pa[1] + t * (pb[1] - pa[1])
-        if not self._points_ok(lx, ly, sec):
+        if not self._polygons_ok(True, pa, pb, _NO_POINTS, _NO_POINTS, sec):
             return None
-        if self.n_obstacles:
-            need = self._need_of(sec)
-            clr = leg_clearances(pa[0], pa[1], pb[0], pb[1], self.zx, self.zy, self.zr, self.pverts)
-            if bool((clr < need).any()):
-                return None
         # the corners at a and b change
         self.alive[j] = False
         self.next[a], self.prev[b] = b, a

@@ -175,15 +175,30 @@ def _circle_clearances(trajectory: Trajectory, zones: Sequence[CircleZone], cx: 
 def _polygon_clearances(trajectory: Trajectory, polygons: Sequence[PolygonZone], pverts: Sequence[FloatArray],
                         samples: FloatArray, out: _Clearances) -> None:
     """Exact boundary distance of the path to each polygon (containment makes it negative), into ``out``."""
+    segs = trajectory.segments
+    bases = [0.0] * len(segs)
+    s_base = 0.0
+    for i, sg in enumerate(segs):
+        bases[i] = s_base
+        s_base += sg.length_m
+    lengths = np.array([sg.length_m for sg in segs], dtype=np.float64)
+    mid = trajectory.sample_at(np.asarray(bases) + 0.5 * lengths) if polygons else samples
     for p, verts in zip(polygons, pverts, strict=True):
-        pbest, pat = math.inf, 0.0
-        s_base = 0.0
-        for sg in trajectory.segments:
+        # the first segment of least clearance, as a scan in order keeping strict improvements finds it; a
+        # segment's points lie within half its length of its midpoint, so it cannot come nearer than the
+        # midpoint's distance less that (and a rounding allowance): segments are taken by that bound and
+        # the rest is left out once the bound exceeds the best clearance
+        allow = 1e-6 + 1e-9 * (float(np.abs(verts).max()) + float(np.abs(mid[:, 1:3]).max()) + float(lengths.max()))
+        low = _poly.point_signed_distance(verts, mid[:, 1], mid[:, 2]) - 0.5 * lengths - allow
+        pbest, pat, first = math.inf, 0.0, len(segs)
+        for i in np.argsort(low, kind="stable").tolist():
+            if low[i] > pbest:
+                break
+            sg = segs[i]
             x, y, yaw = sg.start
             pd, ps = _poly.segment_polygon_clearance(x, y, yaw, sg.curvature_1pm, sg.length_m, verts)
-            if pd < pbest:
-                pbest, pat = pd, s_base + ps
-            s_base += sg.length_m
+            if pd < pbest or (pd == pbest and i < first):
+                pbest, pat, first = pd, bases[i] + ps, i
         if pbest <= 0.0:
             # the path meets or enters the polygon: report how deep it goes (dense samples)
             sd = _poly.point_signed_distance(verts, samples[:, 1], samples[:, 2])
