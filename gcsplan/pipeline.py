@@ -35,6 +35,7 @@ from gcsplan.zones import CircleZone, PolygonZone
 
 if TYPE_CHECKING:
     from gcsplan.export.files import ExportOutcome
+    from gcsplan.report.forked import BackgroundFigures
 
 
 def local_frame(mission: Mission) -> LocalFrame:
@@ -207,6 +208,8 @@ class PlanOutcome:
         Mission files of an earlier run deleted from the folder because this plan produced none.
     error : GcsplanError or None
         Why the mission export was refused (the trajectory is still written), else ``None``.
+    document : dict
+        The ``trajectory.json`` document as written (empty until it is).
     """
 
     result: PlanResult
@@ -214,6 +217,7 @@ class PlanOutcome:
     export: ExportOutcome | None = None
     removed: list[Path] = field(default_factory=list)
     error: GcsplanError | None = None
+    document: dict[str, Any] = field(default_factory=dict)
 
     @property
     def ok(self) -> bool:
@@ -267,16 +271,29 @@ def plan_and_export(
     ExportError
         When a file cannot be written.
     """
+    from gcsplan.planner.search import warm_up
+    from gcsplan.report.forked import background_figures
+
+    outdir = Path(outdir)
+    warm_up()  # load the compiled kernels in this thread, outside the measured planning time
+    # figures: a drawer forked now imports matplotlib on another core while this process plans
+    with background_figures(figures) as drawer:
+        outcome = _plan_and_write(mission, outdir, autopilot, progress=progress, count_profiles=count_profiles)
+        if figures:
+            outcome.written.extend(_write_figures_and_report(outcome, outdir, notes, drawer))
+    return outcome
+
+
+def _plan_and_write(mission: Mission, outdir: Path, autopilot: Autopilot | str, *, progress: bool,
+                    count_profiles: bool) -> PlanOutcome:
+    """Plan, export as flown and write ``trajectory.json`` (what plan_and_export does before the figures)."""
     from gcsplan.export.atomic import write_atomic
     from gcsplan.export.files import export_as_flown
     from gcsplan.export.trajectory_json import dumps_trajectory_document, trajectory_document
     from gcsplan.mavlink.replan import AsFlownInfeasibleError, as_flown_infeasible
-    from gcsplan.planner.search import warm_up
     from gcsplan.report.progress import progress_enabled, run_with_search_progress
     from gcsplan.units import length_scale
 
-    outdir = Path(outdir)
-    warm_up()  # load the compiled kernels in this thread, outside the measured planning time
     result = run_with_search_progress(
         lambda p: plan(mission, p),
         enabled=progress_enabled(not progress),
@@ -295,21 +312,21 @@ def plan_and_export(
         result.metrics.update(outcome.export.metrics)
     else:
         outcome.removed = _remove_stale_exports(outdir)
-    doc = trajectory_document(result)
+    outcome.document = trajectory_document(result)
     path = outdir / "trajectory.json"
-    write_atomic(path, dumps_trajectory_document(doc))
+    write_atomic(path, dumps_trajectory_document(outcome.document))
     outcome.written.append(path)
     if outcome.export is not None:
         outcome.written.extend(outcome.export.paths)
-    if figures:
-        outcome.written.extend(_write_figures_and_report(outcome, outdir, doc, notes))
     return outcome
 
 
-def _write_figures_and_report(outcome: PlanOutcome, outdir: Path, doc: dict[str, Any], notes: Sequence[str] = ()
-                              ) -> list[Path]:
-    """Figures and ``report.md`` of a plan; returns the report and (when drawn) the figures folder."""
-    from gcsplan.report.figures import draw_figures
+def _write_figures_and_report(outcome: PlanOutcome, outdir: Path, notes: Sequence[str] = (),
+                              drawer: BackgroundFigures | None = None) -> list[Path]:
+    """Figures and ``report.md`` of a plan; returns the report and (when drawn) the figures folder.
+
+    ``drawer`` (forked before the planning) draws the figures when given, else this process does.
+    """
     from gcsplan.report.markdown import write_report
 
     export = outcome.export
@@ -317,12 +334,17 @@ def _write_figures_and_report(outcome: PlanOutcome, outdir: Path, doc: dict[str,
     if export is not None:
         waypoints = np.array([[w.lat_deg, w.lon_deg] for w in export.built.waypoints])
         flown = export.built.report.flight.track_xy_m
-    figs = draw_figures(outcome.result, outdir, waypoints_latlon=waypoints, flown_xy_m=flown)
+    if drawer is not None:
+        figs = drawer.draw(outcome.result, outdir, waypoints_latlon=waypoints, flown_xy_m=flown)
+    else:
+        from gcsplan.report.figures import draw_figures
+
+        figs = draw_figures(outcome.result, outdir, waypoints_latlon=waypoints, flown_xy_m=flown)
     warnings = list(export.warnings) if export is not None else []
     if outcome.error is not None:
         warnings.append(f"mission export refused: {outcome.error}")
     warnings += notes
-    written = [write_report(outcome.result, outdir, figures=figs, document=doc, warnings=warnings)]
+    written = [write_report(outcome.result, outdir, figures=figs, document=outcome.document, warnings=warnings)]
     if figs:
         written.append(outdir / "figures")
     return written

@@ -26,6 +26,8 @@ from gcsplan.report.figures import (
     figure_search,
     save_figure,
 )
+from gcsplan.report.figures.maps import EXPLORED_CELLS, covered_last
+from gcsplan.report.forked import BackgroundFigures
 from gcsplan.result import PlanResult
 from gcsplan.trajectory import Trajectory
 from tests.helpers import small_mission, write_mission
@@ -162,8 +164,15 @@ def test_search_figure(paper: PlanResult) -> None:
     fig = figure_search(paper)
     (sc,) = [c for c in by_gid(fig, "explored") if isinstance(c, PathCollection)]
     n = paper.metrics["expanded_nodes"]
-    assert sc.get_offsets().shape == (n, 2)
-    np.testing.assert_array_equal(sc.get_array(), np.arange(n))  # coloured by expansion order
+    kept = np.asarray(sc.get_array()).astype(np.intp)  # coloured by expansion order: the indices of the drawn nodes
+    assert kept.shape[0] == sc.get_offsets().shape[0] <= n and kept[-1] == n - 1
+    assert np.all(np.diff(kept) > 0), "drawn in expansion order"
+    t = paper.search.trace
+    xy = np.column_stack([t.x_m, t.y_m])
+    cell = float(np.max(np.ptp(xy, axis=0))) / EXPLORED_CELLS
+    for i in sorted(set(range(n)) - set(kept.tolist())):  # every node left out is under a later one
+        later = xy[kept[kept > i]]
+        assert np.min(np.max(np.abs(later - xy[i]), axis=1)) < cell, f"node {i} is neither drawn nor covered"
     text = all_text(fig)
     for needed in ("g (length so far)", "h (Dubins length to B)", "f = g + 1.25 h", "OPEN size (nodes)",
                    "expansion index", "expansion order", "final trajectory"):
@@ -189,7 +198,7 @@ def test_failed_search_shows_zones_and_explored_nodes(failed: dict[str, PlanResu
     assert [p.stem for p in pngs] == [FIGURE_NAMES[1], FIGURE_NAMES[2], FIGURE_NAMES[5]]
     fig = figure_local(r)
     (sc,) = [c for c in by_gid(fig, "explored") if isinstance(c, PathCollection)]
-    assert sc.get_offsets().shape[0] == r.metrics["expanded_nodes"] > 0
+    assert 0 < sc.get_offsets().shape[0] <= r.metrics["expanded_nodes"]
     assert [a for a in by_gid(fig, "zone") if isinstance(a, Circle)]
     assert "node limit reached" in fig.axes[0].get_title()
     assert "node limit reached" in all_text(figure_search(r))
@@ -264,7 +273,7 @@ def test_a_failing_drawing_child_costs_only_time(paper: PlanResult, tmp_path: Pa
 def test_figures_are_drawn_in_one_process_where_a_fork_is_not_safe() -> None:
     import threading
 
-    from gcsplan.report.figures.draw import figure_processes
+    from gcsplan.report.forked import figure_processes
 
     assert figure_processes(1) == 1
     assert figure_processes(2) == 2
@@ -276,3 +285,48 @@ def test_figures_are_drawn_in_one_process_where_a_fork_is_not_safe() -> None:
     finally:
         stop.set()
         other.join()
+
+
+def _drawer_or_skip(processes: int = 2) -> BackgroundFigures:
+    drawer = BackgroundFigures.start(processes)
+    if drawer is None:
+        pytest.skip("no fork on this platform")
+    return drawer
+
+
+def test_the_background_drawer_writes_the_same_figures(paper: PlanResult, tmp_path: Path) -> None:
+    here = draw_figures(paper, tmp_path / "here", processes=1)
+    with _drawer_or_skip() as drawer:
+        there = drawer.draw(paper, tmp_path / "there")
+    assert [p.relative_to(tmp_path / "there") for p in there] == [p.relative_to(tmp_path / "here") for p in here]
+    assert [p.read_bytes() for p in there] == [p.read_bytes() for p in here]
+
+
+def test_a_killed_background_drawer_costs_only_time(paper: PlanResult, tmp_path: Path) -> None:
+    import signal
+
+    here = draw_figures(paper, tmp_path / "here", processes=1)
+    with _drawer_or_skip() as drawer:
+        assert drawer._pid is not None
+        os.kill(drawer._pid, signal.SIGKILL)
+        there = drawer.draw(paper, tmp_path / "there")  # drawn in this process instead
+    assert [p.read_bytes() for p in there] == [p.read_bytes() for p in here]
+
+
+def test_a_background_drawer_given_no_plan_writes_nothing_and_exits(tmp_path: Path) -> None:
+    drawer = _drawer_or_skip()
+    pid = drawer._pid
+    drawer.close()  # e.g. the planning raised: the drawer sees the closed pipe and exits
+    assert pid is not None
+    with pytest.raises(ChildProcessError):
+        os.waitpid(pid, os.WNOHANG)  # already reaped
+    assert not (tmp_path / "figures").exists()
+
+
+def test_covered_last_keeps_the_last_point_of_each_cell() -> None:
+    xy = np.array([[0.0, 0.0], [10.0, 10.0], [0.001, 0.0], [5.0, 5.0], [10.0, 10.0], [0.0, 10.0]])
+    np.testing.assert_array_equal(covered_last(xy, 1000), [2, 3, 4, 5])
+    np.testing.assert_array_equal(covered_last(xy[:1], 1000), [0])
+    np.testing.assert_array_equal(covered_last(np.zeros((3, 2)), 1000), [2])
+    spread = np.column_stack([np.arange(50.0), np.zeros(50)])
+    np.testing.assert_array_equal(covered_last(spread, 1000), np.arange(50)), "distinct cells: all kept"

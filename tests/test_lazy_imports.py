@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -41,7 +42,12 @@ def test_plan_imports_matplotlib_only_for_figures(tmp_path: Path, figures: bool)
     argv = ["-q", "plan", str(REPO / "missions" / "paper-nfz.yaml"), "-o", str(tmp_path)]
     mods = _imported_after(argv if figures else [*argv, "--no-figures"])
     assert "mavsdk" not in mods and "grpc" not in mods, "planning never loads the upload library"
-    assert ("matplotlib" in mods) is figures
+    if not figures:
+        assert "matplotlib" not in mods
+    else:  # figures are drawn by a forked drawer on Linux with two cores (the subprocess runs no thread)
+        drawer = sys.platform.startswith("linux") and len(os.sched_getaffinity(0)) >= 2
+        assert ("matplotlib" in mods) is not drawer
+        assert len(list((tmp_path / "figures").glob("fig*.png"))) == 5
     # MAVLink enum values are plain ints (tests/test_mavlink_definitions.py checks them against pymavlink),
     # the zone-file readers (fastkml, shapely) load only with zone files, and numba's BLAS probe does not
     # import SciPy

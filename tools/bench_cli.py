@@ -67,6 +67,7 @@ WRAPPED: tuple[tuple[str, str, str], ...] = (
     ("write (atomic file writes)", "gcsplan.export.files", "write_atomic"),
     ("write (atomic file writes)", "gcsplan.export.atomic", "write_atomic"),
     ("figures", "gcsplan.report.figures", "draw_figures"),
+    ("figures", "gcsplan.report.forked", "BackgroundFigures.draw"),  # the wait for the drawer process
     ("report.md", "gcsplan.report.markdown", "write_report"),
 )
 ORDER = ("load", "search", "verify", "plan (rest)", "resample", "as-flown", "build (rest)",
@@ -176,11 +177,15 @@ def wrapped(timer: StageTimer) -> Iterator[list[str]]:
         except ImportError:
             missing.append(f"{mod_name}.{attr}")
             continue
-        if not hasattr(mod, attr):
+        *owner_path, name = attr.split(".")  # "Class.method" wraps a method
+        owner: Any = mod
+        for part in owner_path:
+            owner = getattr(owner, part, None)
+        if owner is None or not hasattr(owner, name):
             missing.append(f"{mod_name}.{attr}")
             continue
-        saved.append((mod, attr, getattr(mod, attr)))
-        setattr(mod, attr, timer.wrap(stage, getattr(mod, attr)))
+        saved.append((owner, name, getattr(owner, name)))
+        setattr(owner, name, timer.wrap(stage, getattr(owner, name)))
     try:
         yield missing
     finally:

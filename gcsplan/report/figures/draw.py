@@ -12,11 +12,6 @@ process.
 
 from __future__ import annotations
 
-import multiprocessing
-import os
-import signal
-import sys
-import threading
 from collections.abc import Callable, Mapping
 from pathlib import Path
 
@@ -32,6 +27,7 @@ from gcsplan.report.figures.common import (
 from gcsplan.report.figures.heading import figure_heading_curvature
 from gcsplan.report.figures.maps import figure_geographic, figure_local
 from gcsplan.report.figures.search import figure_search
+from gcsplan.report.forked import child_succeeded, figure_processes, fork_child, remove_partial
 from gcsplan.result import PlanResult
 from gcsplan.units import FloatArray
 
@@ -67,7 +63,8 @@ def draw_figures(
         their key's unit suffix.
     processes : int, optional
         1 draws every figure in this process, 2 forks a child for figures 3 and 5; default
-        :func:`figure_processes` decides (2 on Linux with two or more cores, outside worker processes).
+        :func:`gcsplan.report.forked.figure_processes` decides (2 on Linux with two or more cores, no
+        other thread, outside worker processes).
 
     Returns
     -------
@@ -102,13 +99,13 @@ def draw_figures(
         if len(mine) == 0 or len(theirs) == 0:
             draw(list(jobs))
         else:
-            pid = _fork_drawing(lambda: draw(theirs))
+            pid = fork_child(lambda: draw(theirs))
             try:
                 draw(mine)
             finally:
-                ok = pid is not None and _child_succeeded(pid)
+                ok = pid is not None and child_succeeded(pid)
             if not ok:  # the child failed or could not start: its figures are drawn here (errors raise here)
-                _remove_partial(folder, [paths[n] for n in theirs])
+                remove_partial(folder, [paths[n].name for n in theirs])
                 draw(theirs)
     out = [paths[num] for num in sorted(jobs)]
     # a figure this plan does not have must not survive from an earlier run into the same folder
@@ -121,60 +118,3 @@ def draw_figures(
 
 #: the figures a forked child draws: the clearance profile and the search (about half of the drawing time)
 CHILD_FIGURES = (3, 5)
-
-
-def figure_processes(requested: int | None = None) -> int:
-    """How many processes draw the figures: ``requested`` (1 or more), else 2 when that helps and is safe.
-
-    Automatic is 2 only where ``os.fork`` is safe and cheap (Linux, no other thread running: a fork
-    copies only the calling thread, and a lock another thread holds would stay held in the child), this
-    process may use two or more cores, and it is not itself a ``multiprocessing`` worker (a batch's workers
-    already use every core).
-    """
-    if requested is not None:
-        return 1 if requested <= 1 or not hasattr(os, "fork") else 2
-    if (not sys.platform.startswith("linux") or multiprocessing.parent_process() is not None
-            or threading.active_count() > 1):
-        return 1
-    try:
-        cores = len(os.sched_getaffinity(0))
-    except (AttributeError, OSError):  # pragma: no cover - not Linux
-        cores = os.cpu_count() or 1
-    return 2 if cores >= 2 else 1
-
-
-def _fork_drawing(work: Callable[[], None]) -> int | None:
-    """Run ``work`` in a forked child that exits 0 when it succeeded; the child's pid, None if no fork."""
-    sys.stdout.flush()
-    sys.stderr.flush()
-    try:
-        pid = os.fork()
-    except OSError:
-        return None
-    if pid == 0:  # the child: never returns into the caller's code, never runs the parent's exit handlers
-        code = 1
-        try:
-            signal.signal(signal.SIGINT, signal.SIG_DFL)  # Ctrl-C ends it at once; the parent reports it
-            work()
-            code = 0
-        finally:
-            os._exit(code)
-    return pid
-
-
-def _child_succeeded(pid: int) -> bool:
-    """Wait for the drawing child; True when it exited 0. Interrupted waits stop the child first."""
-    try:
-        _, status = os.waitpid(pid, 0)
-    except BaseException:
-        os.kill(pid, signal.SIGKILL)
-        os.waitpid(pid, 0)
-        raise
-    return os.waitstatus_to_exitcode(status) == 0
-
-
-def _remove_partial(folder: Path, paths: list[Path]) -> None:
-    """Temporary files a killed child may have left beside ``paths`` (atomic writes never leave the PNG half)."""
-    for path in paths:
-        for tmp in folder.glob(f".{path.name}.*.tmp"):
-            tmp.unlink(missing_ok=True)

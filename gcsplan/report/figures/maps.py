@@ -14,6 +14,7 @@ from matplotlib.figure import Figure
 from matplotlib.legend import Legend
 from matplotlib.lines import Line2D
 from matplotlib.patches import Circle, Patch, Polygon
+from numpy.typing import NDArray
 
 from gcsplan import polygon_geometry as _poly
 from gcsplan.report.figures.common import (
@@ -229,6 +230,8 @@ class MapDraw:
         stride = max(1, math.ceil(n / 150_000))
         idx = np.arange(0, n, stride)
         xy = self.xy(np.column_stack([t.x_m[idx], t.y_m[idx]]))
+        keep = covered_last(xy, EXPLORED_CELLS)
+        idx, xy = idx[keep], xy[keep]
         sc = self.ax.scatter(xy[:, 0], xy[:, 1], c=idx, cmap="viridis", s=size, lw=0, zorder=4, gid="explored",
                              rasterized=n > 20_000)
         if colorbar:
@@ -247,6 +250,30 @@ class MapDraw:
     def row(self, fig: Figure, *, weight: float = 1.0) -> Row:
         """The map's row for :func:`arrange`: its axes, legend and colour bar."""
         return Row((self.ax,), weight=weight, legend=self.legend(fig), colorbar=self.colorbar_ax)
+
+
+#: the expanded nodes are thinned on a grid of this many cells across the larger side of their box
+#: (a cell is well under a pixel of the map, a marker several pixels wide)
+EXPLORED_CELLS = 1500
+
+
+def covered_last(xy: FloatArray, cells: int) -> NDArray[np.intp]:
+    """Indices (ascending) of the points of ``xy`` that are the last one in their grid cell.
+
+    A scatter drawn in order paints a later marker over an earlier one; markers in the same cell of a
+    ``cells``-wide grid (a fraction of a pixel) cover each other, so only the last is drawn: uav-airfield's
+    32 191 expanded nodes become about 6 700 markers that look the same, and the map draws in half the time.
+    """
+    if xy.shape[0] < 2:
+        return np.arange(xy.shape[0])
+    lo = xy.min(axis=0)
+    span = float(np.max(xy.max(axis=0) - lo))
+    if not span > 0.0:
+        return np.array([xy.shape[0] - 1])
+    ij = np.floor((xy - lo) * (cells / span)).astype(np.int64)
+    key = ij[:, 0] * (cells + 1) + ij[:, 1]
+    _, first_from_end = np.unique(key[::-1], return_index=True)
+    return np.sort(xy.shape[0] - 1 - first_from_end)
 
 
 def local_axes_labels(ax: Axes, scale: LengthScale) -> None:
