@@ -12,6 +12,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 from gcsplan.process import collection_paused, resume_collection
 from tests.helpers import small_mission, write_mission
 
@@ -32,7 +34,8 @@ def _console(argv: list[str]) -> str:
             f"sys.argv = ['gcsplan', *{argv!r}]\n"
             "from gcsplan.__main__ import console\n"
             "rc = console()\n"
-            "print(json.dumps({'rc': rc, 'enabled': gc.isenabled(), 'frozen': gc.get_freeze_count()}))\n")
+            "print(json.dumps({'rc': rc, 'enabled': gc.isenabled(), 'frozen': gc.get_freeze_count(),\n"
+            "                  'pycparser': 'pycparser' in sys.modules}))\n")
 
 
 def test_a_plan_runs_with_the_collector_off_and_leaves_the_heap_frozen(tmp_path: Path):
@@ -41,6 +44,13 @@ def test_a_plan_runs_with_the_collector_off_and_leaves_the_heap_frozen(tmp_path:
     assert out["rc"] == 0 and (tmp_path / "o" / "mission.plan").is_file()
     assert out["enabled"] is False, "a single plan never turns the collector back on"
     assert isinstance(out["frozen"], int) and out["frozen"] > 10_000, "what start-up made is frozen before exit"
+    assert out["pycparser"] is False, "numba's CFFI support (cffi.FFI(), pycparser) is left out of the command"
+
+
+def test_cffi_still_imports_after_the_command_left_numbas_support_out(tmp_path: Path):
+    pytest.importorskip("cffi")
+    code = _console(["missions"]) + "import cffi\nffi = cffi.FFI()\nprint(json.dumps({'cffi': True}))\n"
+    assert _in_fresh_python(code) == {"cffi": True}
 
 
 def test_a_batch_turns_the_collector_back_on(tmp_path: Path):
