@@ -89,3 +89,14 @@ def test_resume_collection_does_nothing_when_the_collector_is_on():
     with collection_paused():
         assert not gc.isenabled()
     assert gc.isenabled()
+
+
+def test_the_console_script_runs_the_policy():
+    """``gcsplan`` (the installed script) and ``python -m gcsplan`` both go through ``console``."""
+    from importlib.metadata import entry_points
+
+    scripts = [e for e in entry_points(group="console_scripts") if e.name == "gcsplan"]
+    if not scripts:
+        pytest.skip("gcsplan is not installed (run from a source tree)")
+    assert scripts[0].value == "gcsplan.__main__:console"
+    assert "console()" in (REPO / "gcsplan" / "__main__.py").read_text(encoding="utf-8")
