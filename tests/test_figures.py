@@ -330,3 +330,24 @@ def test_covered_last_keeps_the_last_point_of_each_cell() -> None:
     np.testing.assert_array_equal(covered_last(np.zeros((3, 2)), 1000), [2])
     spread = np.column_stack([np.arange(50.0), np.zeros(50)])
     np.testing.assert_array_equal(covered_last(spread, 1000), np.arange(50)), "distinct cells: all kept"
+
+
+def test_a_hanging_background_drawer_is_stopped_and_the_figures_drawn_here(
+        paper: PlanResult, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    import signal
+    import time
+
+    import gcsplan.report.forked as forked
+
+    monkeypatch.setattr(forked, "DRAWER_TIMEOUT_S", 0.5)
+    assert paper.trajectory is not None
+    xy = paper.trajectory.sample(paper.config.output_step_m)[:, 1:3]
+    flown = np.repeat(xy, max(1, 200_000 // xy.shape[0]), axis=0)  # megabytes: more than a pipe holds
+    here = draw_figures(paper, tmp_path / "here", flown_xy_m=flown, processes=1)
+    with _drawer_or_skip() as drawer:
+        assert drawer._pid is not None
+        os.kill(drawer._pid, signal.SIGSTOP)  # it never reads the plan, never answers
+        t0 = time.monotonic()
+        there = drawer.draw(paper, tmp_path / "there", flown_xy_m=flown)
+    assert time.monotonic() - t0 < 60.0
+    assert [p.read_bytes() for p in there] == [p.read_bytes() for p in here]

@@ -22,9 +22,11 @@ import json
 import multiprocessing
 import os
 import pickle
+import select
 import signal
 import sys
 import threading
+import time
 from collections.abc import Callable, Iterator
 from pathlib import Path
 from types import TracebackType
@@ -33,6 +35,12 @@ from typing import TYPE_CHECKING, Any
 if TYPE_CHECKING:
     from gcsplan.result import PlanResult
     from gcsplan.units import FloatArray
+
+
+#: how long the drawer may take to take the plan, and then to draw the figures (they take about 1 s)
+DRAWER_TIMEOUT_S = 300.0
+#: bytes written to a pipe at a time (at most what a pipe takes, so a write never blocks after select)
+PIPE_CHUNK = 4096
 
 
 def figure_processes(requested: int | None = None) -> int:
@@ -98,17 +106,32 @@ def remove_partial(folder: Path, names: list[str]) -> None:
             tmp.unlink(missing_ok=True)
 
 
-def _read_all(fd: int) -> bytes:
-    chunks = []
-    while chunk := os.read(fd, 1 << 20):
+def _read_all(fd: int, timeout_s: float | None = None) -> bytes | None:
+    """Everything up to end of file on ``fd``; None when ``timeout_s`` passes first."""
+    deadline = None if timeout_s is None else time.monotonic() + timeout_s
+    chunks: list[bytes] = []
+    while True:
+        if deadline is not None:
+            ready, _, _ = select.select([fd], [], [], max(0.0, deadline - time.monotonic()))
+            if not ready:
+                return None
+        chunk = os.read(fd, 1 << 20)
+        if not chunk:
+            return b"".join(chunks)
         chunks.append(chunk)
-    return b"".join(chunks)
 
 
-def _write_all(fd: int, data: bytes) -> None:
+def _write_all(fd: int, data: bytes, timeout_s: float | None = None) -> bool:
+    """Write all of ``data`` to ``fd``; False when ``timeout_s`` passes first (the reader stopped reading)."""
+    deadline = None if timeout_s is None else time.monotonic() + timeout_s
     view = memoryview(data)
     while view:
-        view = view[os.write(fd, view):]
+        if deadline is not None:
+            _, ready, _ = select.select([], [fd], [], max(0.0, deadline - time.monotonic()))
+            if not ready:
+                return False
+        view = view[os.write(fd, view[:PIPE_CHUNK]):]
+    return True
 
 
 class BackgroundFigures:
@@ -162,14 +185,19 @@ class BackgroundFigures:
                "flown_xy_m": flown_xy_m}
         paths: list[Path] | None = None
         if self._job_fd is not None and self._reply_fd is not None and self._pid is not None:
+            sent = False
             with contextlib.suppress(OSError):  # the drawer is gone: it is reaped below, then we draw here
-                _write_all(self._job_fd, pickle.dumps(job, protocol=pickle.HIGHEST_PROTOCOL))
+                sent = _write_all(self._job_fd, pickle.dumps(job, protocol=pickle.HIGHEST_PROTOCOL),
+                                  DRAWER_TIMEOUT_S)
             os.close(self._job_fd)
             self._job_fd = None
-            reply = _read_all(self._reply_fd)
+            reply = _read_all(self._reply_fd, DRAWER_TIMEOUT_S) if sent else None
             os.close(self._reply_fd)
             self._reply_fd = None
             pid, self._pid = self._pid, None
+            if reply is None:  # a drawer that hangs is stopped; its figures are drawn here
+                with contextlib.suppress(ProcessLookupError):
+                    os.kill(pid, signal.SIGKILL)
             if child_succeeded(pid) and reply:
                 paths = [Path(p) for p in json.loads(reply)]
         if paths is None:
