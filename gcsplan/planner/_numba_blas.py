@@ -11,21 +11,46 @@ any BLAS call: no ``np.dot``, ``@`` or ``np.linalg``).
 probe says "no BLAS" without importing SciPy; the mask is removed right after, so SciPy (and numba's
 real linear algebra, which calls ``ensure_blas`` again when a function uses it) works normally in
 the rest of the process. If SciPy or numba's arraymath is already imported, it does nothing.
+
+:func:`skip_cffi_support` uses the same mask (:func:`import_masking`) for numba's CFFI support, in the
+console process only.
 """
 
 from __future__ import annotations
 
+import importlib
 import sys
 
 _BLAS = "scipy.linalg.cython_blas"
 
 
+def import_masking(module: str, masked: str) -> None:
+    """Import ``module`` while an import of ``masked`` raises ImportError; afterwards ``masked`` imports normally.
+
+    Does nothing when either is imported already (the answer ``module`` keeps is then the real one).
+    """
+    if module in sys.modules or masked in sys.modules:
+        return
+    sys.modules[masked] = None  # type: ignore[assignment]  # an import of it raises ImportError
+    try:
+        importlib.import_module(module)
+    finally:
+        del sys.modules[masked]
+
+
 def defer_blas_probe() -> None:
     """Import ``numba.np.arraymath`` without importing SciPy (see the module docstring)."""
-    if "numba.np.arraymath" in sys.modules or _BLAS in sys.modules or "scipy.linalg" in sys.modules:
-        return
-    sys.modules[_BLAS] = None  # type: ignore[assignment]  # an import of it raises ImportError
-    try:
-        import numba.np.arraymath  # noqa: F401
-    finally:
-        del sys.modules[_BLAS]
+    if "scipy.linalg" not in sys.modules:
+        import_masking("numba.np.arraymath", _BLAS)
+
+
+def skip_cffi_support() -> None:
+    """Import numba's CFFI typing support with ``cffi`` masked, so it is off for this process.
+
+    numba's first compile or cache load installs its typing registries, among them CFFI support,
+    which builds a ``cffi.FFI()`` and so imports cffi and pycparser (about 30 ms) when cffi is
+    installed (often, for ``cryptography``). No kernel of gcsplan calls a CFFI function. Only the
+    console entry point (:func:`gcsplan.__main__.console`), which owns its process, calls this;
+    ``cffi`` itself still imports normally afterwards.
+    """
+    import_masking("numba.core.typing.cffi_utils", "cffi")
