@@ -12,9 +12,9 @@ The stable Python API::
 from gcsplan.process import collection_paused
 
 with collection_paused():  # the import makes ~100 000 objects that live to the end: walking them finds nothing
+    from gcsplan.app.pipeline import PlanOutcome, plan, plan_and_export
     from gcsplan.errors import GcsplanError, MissionFileError, NoPathFoundError, UploadError
     from gcsplan.mission import Mission, load_mission
-    from gcsplan.pipeline import PlanOutcome, plan, plan_and_export
     from gcsplan.planner import dubins
     from gcsplan.planner.problem import PlanStatus
     from gcsplan.result import PlanResult

@@ -1,6 +1,6 @@
 """Command line: ``gcsplan run | plan | validate | upload | fly | sim-vehicle | missions``.
 
-A thin layer over :mod:`gcsplan.pipeline`: argparse, exit codes and printing. Exit codes: 0 success,
+A thin layer over :mod:`gcsplan.app.pipeline`: argparse, exit codes and printing. Exit codes: 0 success,
 1 handled error (one line on stderr), 2 usage error. The global options ``--quiet`` and ``--debug``
 (tracebacks on errors) may stand before or after the command.
 """
@@ -18,9 +18,9 @@ from importlib import resources
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from gcsplan.app.pipeline import PlanOutcome, plan, plan_and_export
 from gcsplan.errors import GcsplanError, UploadError
 from gcsplan.mission import Mission, load_mission
-from gcsplan.pipeline import PlanOutcome, plan, plan_and_export
 from gcsplan.process import resume_collection
 from gcsplan.result import PlanResult
 from gcsplan.settings import Autopilot, PlannerMode
@@ -139,7 +139,7 @@ def _cmd_validate(args: argparse.Namespace) -> int:
 
 def _plan_command(args: argparse.Namespace) -> tuple[Mission, PlanOutcome, list[tuple[str, str]]]:
     """The part `plan` and `run` share: load, plan, write, and the summary rows."""
-    from gcsplan import plan_repair as pr
+    from gcsplan.app import repair as pr
     from gcsplan.mission.qgc_repair import RepairOptions
 
     options = RepairOptions(**{k: getattr(args, k) for k in RepairOptions.__dataclass_fields__})
@@ -184,7 +184,7 @@ def _cmd_plan_batch(args: argparse.Namespace) -> int:
     """``gcsplan plan A.yaml B.yaml DIR … [-j N]``: every mission into its own folder, one summary table."""
     import time
 
-    from gcsplan.batch import BatchJob, check_outdirs, default_jobs, failed, mission_paths, run_batch, summary_lines
+    from gcsplan.app.batch import BatchJob, check_outdirs, default_jobs, failed, mission_paths, run_batch, summary_lines
     from gcsplan.mission.qgc_repair import RepairOptions
 
     resume_collection()  # a batch runs long and draws many figures: collect what it makes (gcsplan.process)
@@ -242,7 +242,7 @@ def _upload(pkg: MissionPackage, url: str | None, args: argparse.Namespace) -> U
         }
         if url is not None:
             return upload_package_sync(pkg, url, **kwargs)  # type: ignore[arg-type]
-        from gcsplan.simvehicle import start_sim_vehicle_in_thread
+        from gcsplan.testvehicle import start_sim_vehicle_in_thread
 
         with start_sim_vehicle_in_thread(
             pkg.profile, home_lat_deg=pkg.home_lat_deg, home_lon_deg=pkg.home_lon_deg, home_alt_m=pkg.home_alt_m
@@ -287,7 +287,7 @@ def _cmd_upload(args: argparse.Namespace) -> int:
 
     path = Path(args.file)
     if path.suffix.lower() in (".yaml", ".yml"):
-        from gcsplan.mavlink.build import build_mission
+        from gcsplan.asflown.build import build_mission
 
         mission = load_mission(path)
         result = plan(mission)
@@ -311,7 +311,7 @@ def _cmd_sim_vehicle(args: argparse.Namespace) -> int:
 
     resume_collection()  # a server that runs until stopped (gcsplan.process)
 
-    from gcsplan.simvehicle import sim_vehicle_main
+    from gcsplan.testvehicle import sim_vehicle_main
 
     logging.basicConfig(level=logging.DEBUG if args.verbose else logging.INFO, stream=sys.stderr,
                         format="%(asctime)s %(name)s: %(message)s")
@@ -330,7 +330,7 @@ def _packaged_mission(name: str) -> Path:
 
 
 def _cmd_fly(args: argparse.Namespace) -> int:
-    from gcsplan.fly import FlyOptions, fly_source
+    from gcsplan.app.fly import FlyOptions, fly_source
 
     resume_collection()  # a flight in SITL runs for minutes (gcsplan.process)
 
@@ -470,7 +470,7 @@ def _add_upload_options(p: argparse.ArgumentParser) -> None:
 
 def _add_sim_vehicle_options(p: argparse.ArgumentParser) -> None:
     """The simulated vehicle's own options, with the range checks of this command line."""
-    from gcsplan.simvehicle import add_sim_vehicle_arguments
+    from gcsplan.testvehicle import add_sim_vehicle_arguments
 
     add_sim_vehicle_arguments(p)
     checks = {"home_lat_deg": LATITUDE, "home_lon_deg": LONGITUDE, "home_alt_m": METRES, "fault_readback_seq": COUNT}

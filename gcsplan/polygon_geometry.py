@@ -522,7 +522,7 @@ line_against: Any = njit(cache=True)(_line_against)
 def _polygons_clear(vertices: FloatArray, starts: IntArray, boxes: FloatArray, leg: bool, ax: float, ay: float,
                     bx: float, by: float, px: FloatArray, py: FloatArray, frac: FloatArray, slack: FloatArray,
                     lo: int, hi: int, col0: int, margin: float, keep: float) -> bool:
-    """The polygon checks of :class:`gcsplan.mavlink.simplify.Simplifier`: every checked point and, for a
+    """The polygon checks of :class:`gcsplan.waypoints.simplify.Simplifier`: every checked point and, for a
     leg, the leg A→B itself keep each polygon's need ``margin + keep * min(slack[lo:hi, col0 + p])``.
 
     Polygon p has the vertices ``starts[p]:starts[p + 1]`` and ``boxes[p]`` = (x0, x1, y0, y1, far): its

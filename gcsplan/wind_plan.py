@@ -1,6 +1,6 @@
 """A plan in wind: the wind in the local plane, flight time in wind, and the verifier's wind check.
 
-:func:`apply_wind` is the last step of :func:`gcsplan.pipeline.plan` (routes included). For a mission
+:func:`apply_wind` is the last step of :func:`gcsplan.app.pipeline.plan` (routes included). For a mission
 without ``wind`` it returns the result unchanged, so still-air plans are exactly as before. With a
 wind it adds to the metrics
 

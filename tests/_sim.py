@@ -153,7 +153,7 @@ def _replace(item: RawItem, **changes: Any) -> RawItem:
 
 @dataclass
 class VehicleProcess:
-    """A ``python -m gcsplan.simvehicle`` child; ``url`` is the ground-station URL."""
+    """A ``python -m gcsplan.testvehicle`` child; ``url`` is the ground-station URL."""
 
     proc: subprocess.Popen[str]
     url: str
@@ -202,7 +202,7 @@ def vehicle_process(
     cmd = [
         sys.executable,
         "-m",
-        "gcsplan.simvehicle",
+        "gcsplan.testvehicle",
         "--connect",
         f"udpin://127.0.0.1:{port}",
         "--autopilot",

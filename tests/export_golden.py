@@ -10,8 +10,8 @@ from __future__ import annotations
 from pathlib import Path
 
 from gcsplan import dubins
+from gcsplan.app.solve import build_problem, verify
 from gcsplan.mission import Mission, load_mission
-from gcsplan.pipeline import build_problem, verify
 from gcsplan.planner.problem import PlanStatus, SearchResult
 from gcsplan.planner.state_space import Segment
 from gcsplan.result import PlanResult

@@ -9,19 +9,19 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from gcsplan.app.pipeline import plan
+from gcsplan.asflown.build import AsFlownInfeasibleError, build_mission
+from gcsplan.asflown.check import check_flight, check_legs, circle_clearance_m, distance_to_path
+from gcsplan.asflown.construct import LOITER_OUTSIDE_PER_RADIUS
 from gcsplan.errors import VerificationError
+from gcsplan.flight.model import K_TURN, FlownLoiter, FlownWaypoint, TrackingModel, default_tracking_model
 from gcsplan.geo import LocalFrame
-from gcsplan.mavlink.asflown import check_flight, check_legs, circle_clearance_m, distance_to_path
-from gcsplan.mavlink.build import AsFlownInfeasibleError, build_mission
-from gcsplan.mavlink.construct import LOITER_OUTSIDE_PER_RADIUS
-from gcsplan.mavlink.resample import ResampleSettings, resample
-from gcsplan.mavlink.vehicle import K_TURN, FlownLoiter, FlownWaypoint, TrackingModel, default_tracking_model
 from gcsplan.mission import load_mission
 from gcsplan.mission.export_options import ExportOptions, VehicleOptions
-from gcsplan.pipeline import plan
 from gcsplan.planner.state_space import Pose2, Segment, propagate
 from gcsplan.trajectory import Trajectory
 from gcsplan.units import G_M_S2
+from gcsplan.waypoints.resample import ResampleSettings, resample
 from gcsplan.zones import CircleZone
 from tests.export_golden import dubins_result
 from tests.helpers import write_mission
@@ -279,7 +279,7 @@ def test_repairs_move_waypoints_away_from_the_zone(grazing_result, profile: str 
 
 def test_simulate_mission_predicts_the_exported_flight(uav_result) -> None:  # type: ignore[no-untyped-def]
     """The public prediction from the package (as `gcsplan fly` uses it) is the flight the export judged."""
-    from gcsplan.mavlink.flight_record import simulate_mission
+    from gcsplan.flight.record import simulate_mission
 
     built = build_mission(uav_result, "ardupilot")
     s = uav_result.problem.start

@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 import gcsplan.report.figures
-from gcsplan.batch import BatchJob, mission_paths, run_batch, run_job
+from gcsplan.app.batch import BatchJob, mission_paths, run_batch, run_job
 from gcsplan.cli import main
 from tests.helpers import small_mission, write_mission
 

@@ -140,14 +140,14 @@ def test_write_atomic_never_leaves_a_half_written_file(tmp_path: Path, monkeypat
 def test_a_trajectory_that_fails_verification_is_not_written(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
                                                              capsys: pytest.CaptureFixture[str]):
     """If the verifier rejects the search's result, no trajectory geometry is written and plan exits 1."""
-    import gcsplan.pipeline as pipeline
+    import gcsplan.app.solve as solve
     from gcsplan.verify import verify_trajectory
 
     def strict(traj, **kw):  # a verifier that demands 1 km more margin than the mission asks for
         kw["margin_m"] = kw["margin_m"] + 1000.0
         return verify_trajectory(traj, **kw)
 
-    monkeypatch.setattr(pipeline, "verify_trajectory", strict)
+    monkeypatch.setattr(solve, "verify_trajectory", strict)
     f = write_mission(tmp_path, small_mission())
     out = tmp_path / "o"
     assert main(["plan", str(f), "-o", str(out), "--no-figures"]) == 1

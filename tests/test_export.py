@@ -26,11 +26,12 @@ from typing import Any
 import numpy as np
 import pytest
 
+from gcsplan.app.pipeline import plan
+from gcsplan.asflown.build import build_mission
 from gcsplan.errors import ExportError, MissionFileError, VerificationError
 from gcsplan.export.files import FILES, export_all
 from gcsplan.export.qgc_plan import dumps_plan
 from gcsplan.export.wpl import dumps_wpl, load_wpl, wpl_items
-from gcsplan.mavlink.build import build_mission
 from gcsplan.mavlink.definitions import (
     MAV_AUTOPILOT_ARDUPILOTMEGA,
     MAV_AUTOPILOT_GENERIC,
@@ -46,7 +47,6 @@ from gcsplan.mavlink.definitions import (
 from gcsplan.mavlink.items import MISSION_TYPE_FENCE, MISSION_TYPE_MISSION, MissionPackage, RawItem
 from gcsplan.mission import load_mission
 from gcsplan.mission.export_options import ExportOptions, VehicleOptions, parse_export_options
-from gcsplan.pipeline import plan
 from gcsplan.result import PlanResult
 from tests.export_golden import GOLDEN_DIR, GOLDEN_FILES, golden_result
 

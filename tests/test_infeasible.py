@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from gcsplan.pipeline import run_search
+from gcsplan.app.solve import run_search
 from gcsplan.planner import _kernels as _ko
 from gcsplan.planner.infeasible import prove_infeasible, separating_zones
 from gcsplan.planner.problem import PlanningProblem, PlanStatus

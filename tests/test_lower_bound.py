@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
+from gcsplan.app.solve import build_problem
 from gcsplan.mission import load_mission
-from gcsplan.pipeline import build_problem
 from gcsplan.planner.lower_bound import GoalDistanceBound, euclidean_lower_bound_m, shortest_path_around_circles
 from gcsplan.planner.spatial import ZoneGrid
 from tests.scenarios import random_problem

@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 import gcsplan
+from gcsplan.app.solve import build_problem, run_search, verify
 from gcsplan.mission import load_mission
-from gcsplan.pipeline import build_problem, run_search, verify
 from gcsplan.planner import _kernels as _k
 from gcsplan.planner import optimize as opt
 from gcsplan.planner.lower_bound import euclidean_lower_bound_m

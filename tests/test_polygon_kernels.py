@@ -8,14 +8,14 @@ import numpy as np
 import pytest
 
 from gcsplan import polygon_geometry as geom
-from gcsplan.mavlink import precompensate as pc
-from gcsplan.mavlink import resample as rs
-from gcsplan.mavlink.corners import ResampleSettings
-from gcsplan.mavlink.legs import leg_polygon_clearance
+from gcsplan.asflown import precompensate as pc
 from gcsplan.planner.state_space import Pose2, Segment
 from gcsplan.polygon_geometry import polygons_clear
 from gcsplan.trajectory import Trajectory
 from gcsplan.verify import verify_trajectory
+from gcsplan.waypoints import resample as rs
+from gcsplan.waypoints.corners import ResampleSettings
+from gcsplan.waypoints.legs import leg_polygon_clearance
 from gcsplan.zones import PolygonZone
 
 # --------------------------------------------------------------------------------------------

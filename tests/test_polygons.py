@@ -274,7 +274,7 @@ def test_mission_file_round_trip_through_the_plan(tmp_path: Path) -> None:
 
 @pytest.fixture(scope="module")
 def polygon_plans() -> dict[str, object]:
-    from gcsplan.pipeline import plan
+    from gcsplan.app.pipeline import plan
 
     m = load_mission(REPO / "missions" / "uav-polygons.yaml")
     out: dict[str, object] = {}
@@ -316,7 +316,7 @@ def test_polygon_mission_exports_fences(polygon_plans: dict, tmp_path: Path) -> 
 
 
 def test_start_inside_a_polygon_fails_at_initialisation() -> None:
-    from gcsplan.pipeline import plan
+    from gcsplan.app.pipeline import plan
 
     m = load_mission(REPO / "missions" / "uav-polygons.yaml")
     inside = replace(m.start, lat_deg=47.3990, lon_deg=8.6470)  # the airfield's middle

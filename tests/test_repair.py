@@ -9,10 +9,10 @@ from pathlib import Path
 
 import pytest
 
+from gcsplan.app.pipeline import plan
 from gcsplan.cli import main
 from gcsplan.errors import MissionFileError
 from gcsplan.mission import load_mission
-from gcsplan.pipeline import plan
 from tests.conftest import MISSIONS
 from tests.helpers import small_mission, write_mission
 from tests.test_export import Importers

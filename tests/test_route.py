@@ -11,13 +11,13 @@ from typing import Any
 import numpy as np
 import pytest
 
+from gcsplan.app.pipeline import plan
+from gcsplan.app.route import N_HEADINGS, candidate_poses, route_points
 from gcsplan.cli import main
 from gcsplan.errors import MissionFileError
 from gcsplan.mission import load_mission, parse_mission
-from gcsplan.pipeline import plan
 from gcsplan.planner.dubins import shortest_length_m
 from gcsplan.planner.problem import PlanStatus
-from gcsplan.route import N_HEADINGS, candidate_poses, route_points
 from tests.helpers import small_mission, write_mission
 
 M_PER_DEG_LAT = 111_194.9  # on the 6371 km sphere

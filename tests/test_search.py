@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 import gcsplan
+from gcsplan.app.solve import build_problem, verify
 from gcsplan.mission import load_mission
-from gcsplan.pipeline import build_problem, verify
 from gcsplan.planner import _kernels as kern
 from gcsplan.planner.problem import PlanningProblem, PlanStatus
 from gcsplan.planner.search import plan_path

@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gcsplan.fly import FlyOptions, fly_source
+from gcsplan.app.fly import FlyOptions, fly_source
 from gcsplan.sitl.process import SitlError, find_binary, port_listening, port_of, start_sitl
 from tests._sitl import NEEDS_SITL
 
@@ -159,8 +159,8 @@ def test_no_heartbeat(tmp_path: Path) -> None:
 
 def test_arming_refused_and_flight_timeout() -> None:
     """The simulated vehicle never arms and never flies: both errors, each one line."""
-    from gcsplan.simvehicle import start_sim_vehicle_in_thread
     from gcsplan.sitl.flight import arm_and_auto, record_flight
+    from gcsplan.testvehicle import start_sim_vehicle_in_thread
     from tests.test_sitl_storage_model import _pymavlink
 
     with start_sim_vehicle_in_thread("ardupilot") as url:

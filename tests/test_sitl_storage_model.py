@@ -4,7 +4,7 @@ The fixtures in tests/fixtures/sitl_storage/ were recorded from ArduPlane SITL b
 tools/record_sitl_fixtures.py: the items sent and what the vehicle read back, for the paper
 mission, a small-UAV mission, items at the storage limits and a 656-item refusal. Here the storage
 model (:func:`gcsplan.upload.storage.model_differences`), the read-back tolerances and the
-simulated ArduPilot vehicle (:mod:`gcsplan.simvehicle`) must reproduce those recordings.
+simulated ArduPilot vehicle (:mod:`gcsplan.testvehicle`) must reproduce those recordings.
 """
 
 from __future__ import annotations
@@ -17,8 +17,8 @@ from pymavlink import mavutil
 
 from gcsplan.errors import VehicleRejectedError
 from gcsplan.mavlink.items import MISSION_TYPE_FENCE, RawItem
-from gcsplan.simvehicle import start_sim_vehicle_in_thread
 from gcsplan.sitl.flight import download_items
+from gcsplan.testvehicle import start_sim_vehicle_in_thread
 from gcsplan.upload.readback import compare_readback
 from gcsplan.upload.session import upload_package_sync
 from gcsplan.upload.storage import model_differences, same_f32

@@ -41,10 +41,10 @@ def vehicle(tmp_path_factory: pytest.TempPathFactory) -> Iterator[SitlProcess]:
 
 
 def _planned(name: str) -> MissionPackage:
+    from gcsplan.app.pipeline import plan
+    from gcsplan.asflown.build import build_mission
     from gcsplan.cli import packaged_missions
-    from gcsplan.mavlink.build import build_mission
     from gcsplan.mission import load_mission
-    from gcsplan.pipeline import plan
 
     result = plan(load_mission(next(p for p in packaged_missions() if p.name == name)))
     result.raise_for_status()

@@ -2,7 +2,7 @@
 
 ``tests/fixtures/sitl_flights/*.json`` are flights of the shared ArduPlane SITL (V4.7.0-dev, its default
 parameters): the items as sent and as read back, the parameters the vehicle reported and the flown track at
-2 Hz. Each is replayed with :class:`gcsplan.mavlink.vehicle.TrackingModel` from the recorded state at the join
+2 Hz. Each is replayed with :class:`gcsplan.flight.model.TrackingModel` from the recorded state at the join
 (first planned waypoint reached) and compared with the flight.
 """
 
@@ -13,8 +13,8 @@ from pathlib import Path
 
 import pytest
 
-from gcsplan.mavlink.flight_record import SITL_PARAMETERS, compare, load_record
-from gcsplan.mavlink.vehicle import TrackingModel
+from gcsplan.flight.model import TrackingModel
+from gcsplan.flight.record import SITL_PARAMETERS, compare, load_record
 
 FIXTURES = sorted((Path(__file__).parent / "fixtures" / "sitl_flights").glob("*.json"))
 #: flown-vs-simulated track RMS after the join (measured 0.21-0.39 m on missions, 0.85 m on the loiter)

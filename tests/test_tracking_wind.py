@@ -13,8 +13,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gcsplan.mavlink.flight_record import FlightRecord, compare, load_record
-from gcsplan.mavlink.vehicle import FlownWaypoint, TrackingModel, simulate
+from gcsplan.flight.model import FlownWaypoint, TrackingModel, simulate
+from gcsplan.flight.record import FlightRecord, compare, load_record
 from gcsplan.wind import air_velocity_enu
 
 FIXTURES = sorted((Path(__file__).parent / "fixtures" / "sitl_wind_flights").glob("*.json"))
@@ -78,7 +78,7 @@ def test_a_wind_as_fast_as_the_aircraft_is_refused() -> None:
 
 def test_takeoff_drift_follows_the_wind() -> None:
     """Tailwind: the climb ends further on; crosswind from the left: it ends to the right, downwind."""
-    from gcsplan.mavlink.vehicle import TAKEOFF_DRIFT_CLIMB_M, TAKEOFF_SHORT_M, takeoff_drift_m
+    from gcsplan.flight.model import TAKEOFF_DRIFT_CLIMB_M, TAKEOFF_SHORT_M, takeoff_drift_m
 
     climb = TAKEOFF_DRIFT_CLIMB_M
     tail = takeoff_drift_m(TrackingModel().in_wind(10.0, 0.0), 0.0, climb)  # heading east, air moving east
@@ -89,10 +89,10 @@ def test_takeoff_drift_follows_the_wind() -> None:
 
 def test_export_in_wind_keeps_the_margin_as_flown_in_that_wind() -> None:
     """The export flies its own model in the mission's wind: the margin is kept in that wind, not in still air."""
-    from gcsplan.mavlink.build import build_mission
+    from gcsplan.app.pipeline import plan
+    from gcsplan.asflown.build import build_mission
     from gcsplan.mission import load_mission
     from gcsplan.mission.wind import with_wind
-    from gcsplan.pipeline import plan
     from gcsplan.wind import Wind
 
     mission = with_wind(load_mission(Path(__file__).parent / "fixtures" / "sitl_short.yaml"), Wind(10.0, 0.0))
@@ -104,7 +104,7 @@ def test_export_in_wind_keeps_the_margin_as_flown_in_that_wind() -> None:
     # the same waypoints flown in still air are a different flight (the wind is in the check)
     from dataclasses import replace as _replace
 
-    from gcsplan.mavlink.flight_record import simulate_mission
+    from gcsplan.flight.record import simulate_mission
 
     still = simulate_mission(built.package, start_xy_yaw=(built.report.flight.track_xy_m[0, 0],
                                                           built.report.flight.track_xy_m[0, 1],

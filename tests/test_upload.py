@@ -1,6 +1,6 @@
 """Upload, read-back and the simulated vehicle, over real MAVLink on loopback.
 
-Every vehicle here runs in a separate process (``python -m gcsplan.simvehicle``) unless the
+Every vehicle here runs in a separate process (``python -m gcsplan.testvehicle``) unless the
 test is about the in-process helper; ports come from binding port 0.
 """
 
@@ -32,7 +32,7 @@ from gcsplan.errors import (
 )
 from gcsplan.export.readers import load_package_file
 from gcsplan.mavlink.items import MISSION_TYPE_FENCE, RawItem
-from gcsplan.simvehicle import start_sim_vehicle_in_thread
+from gcsplan.testvehicle import start_sim_vehicle_in_thread
 from gcsplan.upload import storage
 from gcsplan.upload.readback import compare_readback
 from gcsplan.upload.session import upload_package_sync
@@ -255,7 +255,7 @@ def test_sim_vehicle_exits_0_on_sigint_and_sigterm(sim_logs: Path, autopilot: st
 
 def test_sim_vehicle_bad_url_exits_1() -> None:
     proc = subprocess.run(
-        [sys.executable, "-m", "gcsplan.simvehicle", "--connect", "udpin://127.0.0.1", "--autopilot", "px4"],
+        [sys.executable, "-m", "gcsplan.testvehicle", "--connect", "udpin://127.0.0.1", "--autopilot", "px4"],
         capture_output=True,
         text=True,
         timeout=30,

@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 
 from gcsplan.geo import LocalFrame
-from gcsplan.mavlink.legs import flat_map_leg_deviation_m, merge_segments, point_arc_distance
-from gcsplan.mavlink.resample import MissionWaypoint, ResampleSettings, resample
 from gcsplan.planner.state_space import Pose2, Segment, propagate
 from gcsplan.trajectory import Trajectory
+from gcsplan.waypoints.legs import flat_map_leg_deviation_m, merge_segments, point_arc_distance
+from gcsplan.waypoints.resample import MissionWaypoint, ResampleSettings, resample
 from gcsplan.zones import CircleZone
 
 R = 150.0

@@ -14,11 +14,12 @@ from typing import Any
 
 import pytest
 
+from gcsplan.app.pipeline import plan, plan_and_export
+from gcsplan.app.solve import build_problem
 from gcsplan.cli import main
 from gcsplan.errors import MissionFileError
 from gcsplan.mission import load_mission
 from gcsplan.mission.wind import with_wind
-from gcsplan.pipeline import build_problem, plan, plan_and_export
 from gcsplan.settings import PRIMITIVE_LENGTH_PER_RADIUS, PlannerConfig
 from gcsplan.wind import Wind, conservative_ground_radius, path_flight_time_s
 from gcsplan.wind_plan import apply_wind, grid_wind

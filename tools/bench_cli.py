@@ -15,7 +15,7 @@ The **floor** is the wall time of ``python -c "import gcsplan.cli"`` in a fresh 
   ``gcsplan.plan()`` (projection, metrics), resample, as-flown (simulation and repair), each writer
   (``trajectory.json``, ``.plan``, ``.waypoints``, GeoJSON), figures and the report, and one upload to the
   built-in simulated vehicle (vehicle start, upload, read-back). The stage times are collected by
-  wrapping the functions ``gcsplan.pipeline.plan_and_export`` calls, so they add up to its wall time
+  wrapping the functions ``gcsplan.app.pipeline.plan_and_export`` calls, so they add up to its wall time
   (``other`` is what no wrapper covered).
 - **whole command**: wall time of ``gcsplan plan MISSION`` in a fresh interpreter (``python -m gcsplan``),
   with ``--no-figures`` and with figures, median of ``--repeat`` runs (warm numba cache). Targets:
@@ -54,10 +54,10 @@ sys.path.insert(0, str(ROOT))
 
 #: (stage, module, function) wrapped to time the stages of plan_and_export; missing ones are skipped
 WRAPPED: tuple[tuple[str, str, str], ...] = (
-    ("plan", "gcsplan.pipeline", "plan"),
-    ("resample", "gcsplan.mavlink.build", "resample"),
-    ("as-flown", "gcsplan.mavlink.build", "fly_and_repair"),
-    ("as-flown", "gcsplan.mavlink.build", "construct"),
+    ("plan", "gcsplan.app.pipeline", "plan"),
+    ("resample", "gcsplan.asflown.build", "resample"),
+    ("as-flown", "gcsplan.asflown.build", "fly_and_repair"),
+    ("as-flown", "gcsplan.asflown.build", "construct"),
     ("write trajectory.json", "gcsplan.export.trajectory_json", "trajectory_document"),
     ("write trajectory.json", "gcsplan.export.trajectory_json", "dumps_trajectory_document"),
     ("write mission.plan", "gcsplan.export.files", "dumps_plan"),
@@ -195,7 +195,7 @@ def wrapped(timer: StageTimer) -> Iterator[list[str]]:
 
 def stage_times(mission_path: Path, outdir: Path, repeat: int, upload: bool) -> dict[str, float]:
     """Median time of each stage of ``gcsplan plan`` (with figures) for one mission, in one process."""
-    import gcsplan.pipeline as pipeline
+    import gcsplan.app.pipeline as pipeline
     from gcsplan.mission import load_mission
 
     pipeline.plan_and_export(load_mission(mission_path), outdir, figures=True)  # warm-up
@@ -227,7 +227,7 @@ def stage_times(mission_path: Path, outdir: Path, repeat: int, upload: bool) -> 
 
 def upload_time(pkg: Any) -> float:
     """Wall time of one upload and read-back to the built-in simulated vehicle (vehicle start included)."""
-    from gcsplan.simvehicle import start_sim_vehicle_in_thread
+    from gcsplan.testvehicle import start_sim_vehicle_in_thread
     from gcsplan.upload.session import upload_package_sync
 
     t0 = time.perf_counter()

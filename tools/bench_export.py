@@ -5,8 +5,8 @@ usage: python3 tools/bench_export.py [--uav N] [--paper N] [--seed0 S]
 Sets: small UAV (R_min 150 m, 22 m/s, margin 50 m, 8-20 circular zones alternating along the route, so
 S-turns are common) and paper scale (``tests/scenarios.random_problem`` geometry around the paper's start,
 10-30 zones, true headings, R_min 90 km, 1870 m/s, margin 5 km). Each scene is planned once; every profile
-is then exported as ``gcsplan plan`` does it (:func:`gcsplan.mavlink.replan.export_with_replans` around
-:func:`gcsplan.mavlink.build.build_mission`). Printed per set and profile: missions exported, re-planned,
+is then exported as ``gcsplan plan`` does it (:func:`gcsplan.asflown.replan.export_with_replans` around
+:func:`gcsplan.asflown.build.build_mission`). Printed per set and profile: missions exported, re-planned,
 infeasible as flown (a planning outcome), refused (any other export error; target 0), the predicted minimum
 clearance minus the margin (min / median), the exported and the simulated as-flown length over the planned
 one (median / max), and the export time per mission with its ratio to the plan time of the same scene,
@@ -28,12 +28,12 @@ import yaml
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from gcsplan.app.pipeline import plan  # noqa: E402
+from gcsplan.asflown.build import build_mission  # noqa: E402
+from gcsplan.asflown.replan import AsFlownInfeasibleError, export_with_replans  # noqa: E402
 from gcsplan.errors import GcsplanError  # noqa: E402
 from gcsplan.geo import LocalFrame  # noqa: E402
-from gcsplan.mavlink.build import build_mission  # noqa: E402
-from gcsplan.mavlink.replan import AsFlownInfeasibleError, export_with_replans  # noqa: E402
 from gcsplan.mission import Mission, parse_mission  # noqa: E402
-from gcsplan.pipeline import plan  # noqa: E402
 from gcsplan.planner.search import warm_up  # noqa: E402
 from tests.scenarios import random_problem  # noqa: E402
 

@@ -57,8 +57,8 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "tools"))
 
+from gcsplan.app.solve import build_problem, run_search, verify  # noqa: E402
 from gcsplan.mission import load_mission  # noqa: E402
-from gcsplan.pipeline import build_problem, run_search, verify  # noqa: E402
 from gcsplan.planner import _kernels as _k  # noqa: E402
 from gcsplan.planner import _kernels as _ko  # noqa: E402
 from gcsplan.planner.lower_bound import euclidean_lower_bound_m  # noqa: E402

@@ -96,7 +96,7 @@ def upload_vehicle_killed() -> tuple[float, float, float]:
 def upload_message_timeout() -> tuple[float, float, float]:
     """A vehicle that never hears MISSION_COUNT: 5 per-message timeouts of 1.2 s against 5 of 0.2 s."""
     from gcsplan.errors import LinkLostError
-    from gcsplan.simvehicle import start_sim_vehicle_in_thread
+    from gcsplan.testvehicle import start_sim_vehicle_in_thread
     from gcsplan.upload.session import upload_package_sync
 
     elapsed: dict[float, float] = {}
@@ -115,7 +115,7 @@ def upload_message_timeout() -> tuple[float, float, float]:
 
 def optimize_budget() -> tuple[float, float, float]:
     """``optimize`` mode on a scene the lattice cannot solve ends at its 0.2 s budget."""
-    from gcsplan.pipeline import run_search
+    from gcsplan.app.solve import run_search
     from gcsplan.settings import PlannerConfig
     from tests.scenarios import random_problem
 

@@ -35,9 +35,9 @@ sys.path.insert(0, str(REPO / "tools"))
 
 from bench_asflown import _seeds, scene_yaml  # noqa: E402
 
+from gcsplan.app.pipeline import plan  # noqa: E402
 from gcsplan.mission import Mission, parse_mission  # noqa: E402
 from gcsplan.mission.wind import with_wind  # noqa: E402
-from gcsplan.pipeline import plan  # noqa: E402
 from gcsplan.result import PlanResult  # noqa: E402
 from gcsplan.verify.wind import check_wind_curvature  # noqa: E402
 from gcsplan.wind import Wind, path_flight_time_s  # noqa: E402

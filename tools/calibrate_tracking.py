@@ -3,7 +3,7 @@
 usage: python3 tools/calibrate_tracking.py [FIXTURE.json ...]   (default: tests/fixtures/sitl_flights/*.json)
 
 The firmware parameters come from each record (what the vehicle reported). Fitted are the model constants
-of :mod:`gcsplan.mavlink.vehicle` that no parameter gives: ``k_turn`` (course rate per g·tan(roll)/V),
+of :mod:`gcsplan.flight.model` that no parameter gives: ``k_turn`` (course rate per g·tan(roll)/V),
 ``rate_lag_s`` (rate-loop lag) and ``eas2tas`` (EAS2TAS, whose square scales WP_RADIUS and loiter radii),
 with the ground speed measured from the tracks after the join. The cost is the mean over flights of the
 flown-vs-simulated track RMS after the join (coordinate search with golden sections, two sweeps). The
@@ -24,8 +24,8 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from gcsplan.mavlink.flight_record import FlightRecord, compare, load_record  # noqa: E402
-from gcsplan.mavlink.vehicle import TrackingModel  # noqa: E402
+from gcsplan.flight.model import TrackingModel  # noqa: E402
+from gcsplan.flight.record import FlightRecord, compare, load_record  # noqa: E402
 
 BOUNDS = {"k_turn": (0.6, 0.9), "rate_lag_s": (0.0, 0.2), "eas2tas": (1.0, 1.05)}
 

@@ -43,10 +43,10 @@ E7 = 10_000_000
 
 def planned_package(mission_name: str) -> MissionPackage:
     """A packaged mission planned and exported for ardupilot."""
+    from gcsplan.app.pipeline import plan
+    from gcsplan.asflown.build import build_mission
     from gcsplan.cli import packaged_missions
-    from gcsplan.mavlink.build import build_mission
     from gcsplan.mission import load_mission
-    from gcsplan.pipeline import plan
 
     path = next(p for p in packaged_missions() if p.name == mission_name)
     result = plan(load_mission(path))

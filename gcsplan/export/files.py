@@ -1,27 +1,24 @@
 """Write a plan's mission files: the MAVLink mission for one profile as ``.plan``, ``.waypoints`` and GeoJSON.
 
-:func:`export_all` builds the mission for the requested profile (:func:`gcsplan.mavlink.build.build_mission`),
+:func:`export_all` builds the mission for the requested profile (:func:`gcsplan.asflown.build.build_mission`),
 counts the items the other profiles need, writes ``mission.plan``, ``mission.waypoints`` and
 ``trajectory.geojson`` atomically and returns the summary rows and the metrics for ``trajectory.json``.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from gcsplan.asflown.build import BuiltMission, build_mission, export_options_of, polygons_of, zones_of
+from gcsplan.asflown.via import via_metrics
 from gcsplan.errors import GcsplanError
 from gcsplan.export.atomic import write_atomic
 from gcsplan.export.geojson import dumps_geojson, geojson_document
 from gcsplan.export.qgc_plan import dumps_plan
 from gcsplan.export.wpl import dumps_wpl
-from gcsplan.mavlink.build import BuiltMission, build_mission, export_options_of, polygons_of, zones_of
 from gcsplan.mavlink.items import MissionPackage
-from gcsplan.mavlink.replan import export_with_replans
-from gcsplan.mavlink.route_items import via_metrics
-from gcsplan.mission import Mission
 from gcsplan.mission.export_options import ExportOptions
 from gcsplan.result import PlanResult
 from gcsplan.settings import Autopilot
@@ -169,34 +166,3 @@ def export_all(result: PlanResult, outdir: Path, autopilot: Autopilot | str = Au
         rows=tuple(export_rows(built, counts, m.safety_margin_m, scale)),
         metrics=export_metrics(built, counts), items_by_profile=counts,
     )
-
-
-def export_as_flown(result: PlanResult, outdir: Path, autopilot: Autopilot | str,
-                    plan_fn: Callable[[Mission], PlanResult], *, count_profiles: bool = False) -> ExportOutcome:
-    """:func:`export_all`, re-planning with more clearance where the flight needs it (:mod:`gcsplan.mavlink.replan`).
-
-    The metrics gain ``asflown_replans`` and ``asflown_replan_inflation_m`` (and, after a re-plan,
-    ``exported_path_length_m``: the length of the path the exported mission follows); the planned trajectory
-    of ``result`` is what ``trajectory.json`` keeps. ``count_profiles`` as :func:`export_all` (off here:
-    ``gcsplan plan --count-profiles`` turns it on).
-
-    Raises
-    ------
-    AsFlownInfeasibleError
-        When no re-plan keeps the margin as flown.
-    ExportError
-        As :func:`export_all`.
-    """
-    out, how = export_with_replans(
-        result, lambda r: export_all(r, outdir, autopilot, count_profiles=count_profiles), plan_fn)
-    metrics = dict(out.metrics)
-    metrics["asflown_replans"] = how.replans
-    metrics["asflown_replan_inflation_m"] = dict(sorted(how.inflation_m.items()))
-    rows = list(out.rows)
-    warnings = list(out.warnings)
-    if how.replans:
-        assert how.result.trajectory is not None
-        metrics["exported_path_length_m"] = how.result.trajectory.length_m
-        warnings.append(how.note())
-        rows.append(("warning", how.note()))
-    return replace(out, metrics=metrics, rows=tuple(rows), warnings=tuple(warnings))

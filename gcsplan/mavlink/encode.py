@@ -3,8 +3,9 @@
 :meth:`MissionEncoder.encode` writes the optional home placeholder, the optional take-off, one NAV_WAYPOINT
 per resampled waypoint and the final LOITER_UNLIM (positions as degE7 integers; altitudes and carried
 non-navigation items of a route: :mod:`gcsplan.mavlink.route_items`), plus one fence
-item per circular zone and per polygon vertex. :meth:`MissionEncoder.decode` reads the items back into
-the local plane exactly as the vehicle stores them, which is what the as-flown checks fly.
+item per circular zone and per polygon vertex. What the vehicle stores of them, read back
+into the local plane for the flight model, is :mod:`gcsplan.flight.stored` (the encoder knows nothing of
+flights).
 """
 
 from __future__ import annotations
@@ -24,14 +25,13 @@ from gcsplan.mavlink.definitions import (
 )
 from gcsplan.mavlink.items import MISSION_TYPE_FENCE, MissionPackage, RawItem
 from gcsplan.mavlink.profiles import AutopilotProfile, FinalLoiter
-from gcsplan.mavlink.resample import MissionWaypoint
 from gcsplan.mavlink.route_items import carried_raw_item, route_encoding
-from gcsplan.mavlink.vehicle import FlownLoiter, FlownWaypoint
 from gcsplan.mission import Mission
 from gcsplan.mission.export_options import ExportOptions
 from gcsplan.result import PlanResult
 from gcsplan.settings import Autopilot
 from gcsplan.units import deg_e7_to_deg, deg_to_deg_e7
+from gcsplan.waypoints.resample import MissionWaypoint
 
 #: the acceptance radius (m) of the goal waypoint where a profile honours one: reach the goal itself
 GOAL_ACCEPTANCE_M = 1.0
@@ -121,24 +121,3 @@ class MissionEncoder:
             home_lon_deg=m.start.lon_deg, home_alt_m=options.home_altitude_amsl_m,
             cruise_speed_m_s=m.aircraft.cruise_speed_m_s, name=m.name,
         )
-
-    def decode(self, package: MissionPackage) -> tuple[list[tuple[float, float]], list[FlownWaypoint],
-                                                       FlownLoiter | None]:
-        """What the vehicle holds, back in the local plane: (climb-out prefix, waypoints, loiter)."""
-        result, profile = self.result, self.profile
-        prefix: list[tuple[float, float]] = []
-        wps: list[FlownWaypoint] = []
-        loiter: FlownLoiter | None = None
-        items = package.items[1:] if profile.has_home_item else package.items
-        for it in items:
-            x, y = local(result, it)
-            if it.command == MAV_CMD_NAV_TAKEOFF:
-                s = result.problem.start
-                prefix = [(s.x_m, s.y_m), (x, y)]
-            elif it.command == MAV_CMD_NAV_WAYPOINT:
-                acc = 0.0 if profile.name == Autopilot.PX4 else float(it.param2)
-                wps.append(FlownWaypoint(x_m=x, y_m=y, acceptance_m=acc))
-            elif it.command == MAV_CMD_NAV_LOITER_UNLIM:
-                loiter = FlownLoiter(x_m=x, y_m=y, radius_m=abs(it.param3),
-                                     planned_radius_m=self.loiter.planned_radius_m, ccw=it.param3 < 0)
-        return prefix, wps, loiter

@@ -1,7 +1,7 @@
 """MAVLink frame facts: which frames carry latitude/longitude, and their ``_INT`` synonyms.
 
 The one definition used by the file readers (:mod:`gcsplan.export`), the read-back comparison
-and storage model (:mod:`gcsplan.upload`) and the simulated vehicle (:mod:`gcsplan.simvehicle`).
+and storage model (:mod:`gcsplan.upload`) and the simulated vehicle (:mod:`gcsplan.testvehicle`).
 common.xml calls each ``MAV_FRAME_*_INT`` a "synonymous replacement" of the frame without the
 suffix; ArduPilot reports the frame without it (formats.md §0).
 """

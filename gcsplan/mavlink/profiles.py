@@ -48,9 +48,9 @@ from gcsplan.mavlink.definitions import (
     MAV_AUTOPILOT_PX4,
     MAV_FRAME_GLOBAL_RELATIVE_ALT,
 )
-from gcsplan.mavlink.legs import FlatMap
 from gcsplan.planner.state_space import Pose2
 from gcsplan.settings import Autopilot
+from gcsplan.waypoints.legs import FlatMap
 
 #: ArduPlane stores NAV_WAYPOINT param2/param3 in one byte each
 ARDUPILOT_BYTE_MAX_M = 255

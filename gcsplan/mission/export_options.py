@@ -32,7 +32,7 @@ mission file::
         similarity: auto               # auto | on | off: fly the dynamically similar SITL plane
 
 The model constants calibrated against ArduPlane SITL (rate-loop lag 0.05 s, k_turn 0.746) are in
-:mod:`gcsplan.mavlink.vehicle`. ``similarity: auto`` scales the SITL plane to aircraft whose R_min turn needs
+:mod:`gcsplan.flight.model`. ``similarity: auto`` scales the SITL plane to aircraft whose R_min turn needs
 more than half its bank authority (the paper's 1870 m/s, R_min 90 km): lengths × R/150 m, times ×
 (R/V)/(150 m / 23.11 m/s); ``export.vehicle`` values then describe the reference plane at 150 m.
 """
@@ -52,7 +52,7 @@ LOITER_DIRECTIONS = ("auto", "cw", "ccw")
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class VehicleOptions:
-    """Parameters of the simulated autopilot; None = the SITL default (:mod:`gcsplan.mavlink.vehicle`)."""
+    """Parameters of the simulated autopilot; None = the SITL default (:mod:`gcsplan.flight.model`)."""
 
     l1_period_s: float | None = None
     l1_damping: float | None = None

@@ -5,7 +5,7 @@ both are silent unless :func:`progress_enabled` says so (stderr is a terminal an
 not given), so logs and pipes never see control characters.
 
 - :func:`search_progress` yields the :class:`~gcsplan.planner.search.SearchProgress` to hand to
-  :func:`gcsplan.pipeline.plan`. A background thread shows expansions, generated nodes, OPEN size
+  :func:`gcsplan.app.pipeline.plan`. A background thread shows expansions, generated nodes, OPEN size
   and the current best f, but only once the search has run for ``delay_s`` (1 s), so quick plans
   print nothing. The compiled search releases the GIL, so the thread keeps drawing while it runs.
 - :func:`run_with_search_progress` also runs the work in a worker thread so that Ctrl-C reaches

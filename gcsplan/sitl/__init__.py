@@ -11,5 +11,5 @@ Modules (imported explicitly; importing this package loads nothing else):
 * :mod:`~gcsplan.sitl.score` - clearance per zone, time inside the margin, cross-track, goal pass,
   predicted beside flown.
 
-``gcsplan fly`` (:mod:`gcsplan.fly`) joins them with the planner, the exports and the report.
+``gcsplan fly`` (:mod:`gcsplan.app.fly`) joins them with the planner, the exports and the report.
 """

@@ -2,7 +2,7 @@
 
 A mission planned here carries its own prediction (the export's as-flown simulation); a ``.plan``
 or ``.waypoints`` file does not, so :func:`predict_track` flies its waypoints with the ArduPilot
-tracking model of :mod:`gcsplan.mavlink.vehicle`, from where the climb-out ends.
+tracking model of :mod:`gcsplan.flight.model`, from where the climb-out ends.
 """
 
 from __future__ import annotations
@@ -12,10 +12,10 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from gcsplan.flight.model import FlownLoiter, FlownWaypoint, default_tracking_model, simulate
 from gcsplan.geo import LocalFrame
 from gcsplan.mavlink.definitions import MAV_CMD_NAV_LOITER_UNLIM, MAV_CMD_NAV_WAYPOINT
 from gcsplan.mavlink.items import RawItem
-from gcsplan.mavlink.vehicle import FlownLoiter, FlownWaypoint, default_tracking_model, simulate
 from gcsplan.units import FloatArray
 from gcsplan.wind import Wind, air_velocity_enu
 

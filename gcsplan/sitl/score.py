@@ -15,8 +15,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from gcsplan.mavlink.legs import point_clearances_m
 from gcsplan.units import FloatArray, format_length_m
+from gcsplan.waypoints.legs import point_clearances_m
 from gcsplan.zones import CircleZone, PolygonZone
 
 __all__ = ["FlightScore", "TrackMeasures", "distance_to_polyline", "measure_track", "score_flight"]

@@ -6,7 +6,7 @@ else than what was uploaded. This module says what, field by field, and is used 
 
 * the read-back comparison (:mod:`gcsplan.upload.readback`) asks :func:`field_rule` whether a
   difference is one the vehicle's storage explains (:attr:`FieldRule.tolerates`);
-* the simulated vehicle (:mod:`gcsplan.simvehicle`) stores items through :func:`stored_item`,
+* the simulated vehicle (:mod:`gcsplan.testvehicle`) stores items through :func:`stored_item`,
   which applies :attr:`FieldRule.store` to every field.
 
 Each :class:`FieldRule` keeps both halves side by side: ``store`` is the exact model (what the

@@ -18,7 +18,7 @@ what a ground station sees of the real firmware (formats.md §0, §4, §5.3, §6
 
 What each stores of an accepted item (whole metres, centimetre altitudes, frames without ``_INT``,
 ...) is :func:`gcsplan.upload.storage.stored_item`, the model the read-back tolerances use too;
-the rest of the behaviour is :mod:`gcsplan.simvehicle.model`.
+the rest of the behaviour is :mod:`gcsplan.testvehicle.model`.
 """
 
 from __future__ import annotations
@@ -34,21 +34,21 @@ from pymavlink.dialects.v20 import common as mavlink2
 
 from gcsplan.mavlink.items import RawItem
 from gcsplan.settings import Autopilot
-from gcsplan.simvehicle.model import (
+from gcsplan.testvehicle.model import (
     MISSION_TYPE_NAMES,
     VehicleModel,
     check_item,
     log_item,
     vehicle_model,
 )
-from gcsplan.simvehicle.transports import MavlinkWriter, Transport
+from gcsplan.testvehicle.transports import MavlinkWriter, Transport
 from gcsplan.units import deg_e7_to_deg, deg_to_deg_e7
 from gcsplan.upload.storage import stored_item
 from gcsplan.upload.transfer import raw_item_of
 
 __all__ = ["PymavlinkVehicle", "run_pymavlink_vehicle"]
 
-_LOG = logging.getLogger("gcsplan.simvehicle")
+_LOG = logging.getLogger("gcsplan.testvehicle")
 
 _SYSTEM_ID = 1
 _COMPONENT_ID = mavlink2.MAV_COMP_ID_AUTOPILOT1

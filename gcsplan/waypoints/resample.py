@@ -2,7 +2,7 @@
 
 No fixed-wing autopilot flies an arc command, so every turn becomes a short polygon whose legs the
 autopilot flies as straight lines, switching to the next leg early (turn anticipation). This module
-chooses where those polygon vertices go; :mod:`gcsplan.mavlink.asflown` then checks, independently, what
+chooses where those polygon vertices go; :mod:`gcsplan.asflown.check` then checks, independently, what
 the vehicle does with them.
 
 Where the vertices of an arc go
@@ -32,8 +32,8 @@ gets the circumscribed polygon. The smallest ``n`` whose modelled deviation fits
 wins.
 
 The model of one vertex (the corner a vehicle flies at a vertex, and the fewest vertices per arc)
-lives in :mod:`gcsplan.mavlink.corners`; vertices the model does not need are removed by
-:mod:`gcsplan.mavlink.simplify`.
+lives in :mod:`gcsplan.waypoints.corners`; vertices the model does not need are removed by
+:mod:`gcsplan.waypoints.simplify`.
 
 Straight legs
 -------------
@@ -54,8 +54,11 @@ import numpy as np
 
 from gcsplan import polygon_geometry as _poly
 from gcsplan.geo import LocalFrame
-from gcsplan.mavlink.corners import ArcModel, ResampleSettings, SwitchModel, place_arc
-from gcsplan.mavlink.legs import (
+from gcsplan.planner.state_space import STRAIGHT_EPS_1PM, Segment, propagate
+from gcsplan.trajectory import Trajectory
+from gcsplan.units import FloatArray, wrap_to_pi
+from gcsplan.waypoints.corners import ArcModel, ResampleSettings, SwitchModel, place_arc
+from gcsplan.waypoints.legs import (
     FlatMap,
     arc_center,
     flat_map_leg_deviation_m,
@@ -64,10 +67,7 @@ from gcsplan.mavlink.legs import (
     polygon_vertices,
     zone_arrays,
 )
-from gcsplan.mavlink.simplify import Simplifier, Vertex, path_samples
-from gcsplan.planner.state_space import STRAIGHT_EPS_1PM, Segment, propagate
-from gcsplan.trajectory import Trajectory
-from gcsplan.units import FloatArray, wrap_to_pi
+from gcsplan.waypoints.simplify import Simplifier, Vertex, path_samples
 from gcsplan.zones import CircleZone, PolygonZone
 
 __all__ = ["ArcPlacement", "MissionWaypoint", "ResampleSettings", "Resampling", "SwitchModel", "resample"]

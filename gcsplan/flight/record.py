@@ -3,7 +3,7 @@
 A record holds the mission items as sent and as read back from the vehicle, the firmware parameters it
 reported, home, and the flown track (time, position, velocity, roll, MISSION_CURRENT). :func:`load_record`
 reads one into the local plane (AEQD at ``origin_lat_lon_deg``); :func:`replay` flies the read-back items
-with a :class:`~gcsplan.mavlink.vehicle.TrackingModel` from the recorded state at the *join* (the first
+with a :class:`~gcsplan.flight.model.TrackingModel` from the recorded state at the *join* (the first
 planned waypoint reached, i.e. after take-off and climb), and :func:`compare` gives the flown-vs-simulated
 track distance and both minimum clearances. ``tests/test_tracking_model.py`` and
 ``tools/calibrate_tracking.py`` use it. :func:`simulate_mission` predicts the flight of an exported
@@ -22,12 +22,12 @@ from typing import Any
 
 import numpy as np
 
+from gcsplan.flight.model import FlownLoiter, FlownWaypoint, SimulatedFlight, TrackingModel, simulate
 from gcsplan.geo import LocalFrame
 from gcsplan.mavlink.definitions import MAV_CMD_NAV_LOITER_UNLIM, MAV_CMD_NAV_TAKEOFF, MAV_CMD_NAV_WAYPOINT
 from gcsplan.mavlink.items import MissionPackage
-from gcsplan.mavlink.precompensate import clearances
-from gcsplan.mavlink.vehicle import FlownLoiter, FlownWaypoint, SimulatedFlight, TrackingModel, simulate
 from gcsplan.units import FloatArray
+from gcsplan.waypoints.legs import clearances
 
 FORMAT = "gcsplan.sitlflight/1"
 #: firmware parameter name -> TrackingModel field

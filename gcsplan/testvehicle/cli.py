@@ -1,4 +1,4 @@
-"""Command line of the simulated vehicle: ``gcsplan sim-vehicle`` and ``python -m gcsplan.simvehicle``.
+"""Command line of the simulated vehicle: ``gcsplan sim-vehicle`` and ``python -m gcsplan.testvehicle``.
 
 ``--connect URL --autopilot ardupilot|px4|generic`` runs a vehicle that accepts missions and
 fences, serves them back, logs what it received and runs until interrupted.
@@ -15,18 +15,18 @@ from collections.abc import Sequence
 from typing import Any
 
 from gcsplan.settings import Autopilot
-from gcsplan.simvehicle.model import (
+from gcsplan.testvehicle.model import (
     AUTOPILOTS,
     DEFAULT_HOME_ALT_M,
     DEFAULT_HOME_LAT_DEG,
     DEFAULT_HOME_LON_DEG,
     SimVehicleError,
 )
-from gcsplan.simvehicle.run import run_sim_vehicle
+from gcsplan.testvehicle.run import run_sim_vehicle
 
 __all__ = ["add_sim_vehicle_arguments", "build_arg_parser", "main", "sim_vehicle_main"]
 
-_LOG = logging.getLogger("gcsplan.simvehicle")
+_LOG = logging.getLogger("gcsplan.testvehicle")
 
 
 def sim_vehicle_main(
@@ -41,7 +41,7 @@ def sim_vehicle_main(
     """Run the vehicle in the foreground until SIGINT/SIGTERM; return the exit code.
 
     Prints one line ``sim-vehicle ready: ...`` on stdout once listening; logs what it
-    receives through :mod:`logging` (``gcsplan.simvehicle``).
+    receives through :mod:`logging` (``gcsplan.testvehicle``).
 
     Returns
     -------
@@ -80,7 +80,7 @@ def sim_vehicle_main(
 
 
 def build_arg_parser() -> argparse.ArgumentParser:
-    """Arguments of ``gcsplan sim-vehicle`` (also ``python -m gcsplan.simvehicle``)."""
+    """Arguments of ``gcsplan sim-vehicle`` (also ``python -m gcsplan.testvehicle``)."""
     parser = argparse.ArgumentParser(
         prog="gcsplan sim-vehicle",
         description="Simulated vehicle that accepts missions and fences (MAVLink mission protocol).",
@@ -124,7 +124,7 @@ def add_sim_vehicle_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """``python -m gcsplan.simvehicle --connect URL [--autopilot ...]``."""
+    """``python -m gcsplan.testvehicle --connect URL [--autopilot ...]``."""
     args = build_arg_parser().parse_args(argv)
     logging.basicConfig(
         level=logging.DEBUG if args.verbose else logging.INFO,

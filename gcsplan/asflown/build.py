@@ -1,12 +1,12 @@
 """Turn a verified plan into a MAVLink mission that keeps the margin as flown.
 
-:func:`build_mission` resamples the trajectory (:mod:`gcsplan.mavlink.resample`), sets up the vehicle
-(:mod:`gcsplan.mavlink.vehicle`, the ArduPlane model calibrated against SITL) and hands the waypoints to the
-construction (:mod:`gcsplan.mavlink.construct`): the waypoints are pre-compensated until the simulated
+:func:`build_mission` resamples the trajectory (:mod:`gcsplan.waypoints.resample`), sets up the vehicle
+(:mod:`gcsplan.flight.model`, the ArduPlane model calibrated against SITL) and hands the waypoints to the
+construction (:mod:`gcsplan.asflown.construct`): the waypoints are pre-compensated until the simulated
 flight of what the vehicle will store keeps ``margin + buffer``, the closing loiter is placed where its
 flown circle keeps it too. A mission that cannot keep it raises
-:class:`~gcsplan.mavlink.construct.AsFlownInfeasibleError` naming the zones (the pipeline re-plans around
-them, :mod:`gcsplan.mavlink.replan`).
+:class:`~gcsplan.asflown.construct.AsFlownInfeasibleError` naming the zones (the pipeline re-plans around
+them, :mod:`gcsplan.asflown.replan`).
 """
 
 from __future__ import annotations
@@ -17,9 +17,8 @@ from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from typing import Any
 
-from gcsplan.errors import ExportError
-from gcsplan.mavlink.asflown import circle_clearance_m
-from gcsplan.mavlink.construct import (
+from gcsplan.asflown.check import circle_clearance_m
+from gcsplan.asflown.construct import (
     AsFlownInfeasibleError,
     AsFlownReport,
     ConstructInputs,
@@ -27,19 +26,20 @@ from gcsplan.mavlink.construct import (
     default_buffer_m,
     loiter_candidates,
 )
+from gcsplan.asflown.via import ViaMiss, via_misses, via_warnings
+from gcsplan.errors import ExportError
+from gcsplan.flight.model import TrackingModel, course_for_heading, default_tracking_model, takeoff_drift_m
 from gcsplan.mavlink.encode import MissionEncoder
 from gcsplan.mavlink.items import MissionPackage
-from gcsplan.mavlink.legs import merge_segments
 from gcsplan.mavlink.profiles import AutopilotProfile, FinalLoiter, get_profile
-from gcsplan.mavlink.resample import MissionWaypoint, ResampleSettings, Resampling, resample
-from gcsplan.mavlink.route_items import ViaMiss, via_misses, via_warnings
-from gcsplan.mavlink.vehicle import TrackingModel, course_for_heading, default_tracking_model, takeoff_drift_m
 from gcsplan.mission import Mission
 from gcsplan.mission.export_options import ExportOptions, parse_export_options
 from gcsplan.planner.state_space import Pose2
 from gcsplan.result import PlanResult, problem_polygons
 from gcsplan.settings import Autopilot
 from gcsplan.units import format_length_m
+from gcsplan.waypoints.legs import merge_segments
+from gcsplan.waypoints.resample import MissionWaypoint, ResampleSettings, Resampling, resample
 from gcsplan.wind_plan import grid_wind
 from gcsplan.zones import CircleZone, PolygonZone
 
@@ -78,7 +78,7 @@ class BuiltMission:
     buffer_m: float = 0.0
     baseline_min_clearance_m: float = float("nan")
     loiter_entry_xy_m: tuple[float, float] | None = None
-    #: how the simulated flight passes each via point (:func:`gcsplan.mavlink.route_items.via_misses`)
+    #: how the simulated flight passes each via point (:func:`gcsplan.asflown.via.via_misses`)
     via_misses: tuple[ViaMiss, ...] = ()
 
     @property
@@ -232,12 +232,12 @@ def _takeoff(result: PlanResult, opts: ExportOptions, wps: list[MissionWaypoint]
              ) -> tuple[list[MissionWaypoint], tuple[float, float] | None, tuple[float, float, float]]:
     """(waypoints, climb-out end, where the simulated flight starts).
 
-    When the plan starts at the end of the climb-out (:func:`gcsplan.mavlink.replan.climbout_start`: the
+    When the plan starts at the end of the climb-out (:func:`gcsplan.asflown.replan.climbout_start`: the
     pipeline plans from there with ``export.takeoff``), NAV_TAKEOFF ends at the plan's start and every
     waypoint is kept. A plan that starts on the runway drops the waypoints under the climb-out instead.
 
     In wind NAV_TAKEOFF holds the runway heading, not the track: the climb drifts with the wind
-    (:func:`~gcsplan.mavlink.vehicle.takeoff_drift_m`, measured in SITL), so the simulated flight starts at
+    (:func:`~gcsplan.flight.model.takeoff_drift_m`, measured in SITL), so the simulated flight starts at
     the drifted climb end on the course of that heading in the wind (``model``'s wind; still air: the
     planned climb end, as before).
     """

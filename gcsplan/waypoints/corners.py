@@ -10,7 +10,7 @@ vehicle overshoots the next leg outwards by ``ρ_v (1 - cos δ_v) - d sin δ_v``
 outward deviation.
 
 :func:`place_arc` then finds the fewest vertices of an arc (all at one radius ``R_w >= R``, see
-:mod:`gcsplan.mavlink.resample`) whose modelled deviation fits both allowances.
+:mod:`gcsplan.waypoints.resample`) whose modelled deviation fits both allowances.
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from gcsplan.mavlink.legs import FlatMap
+from gcsplan.waypoints.legs import FlatMap
 
 #: the most vertices one arc may get
 MAX_VERTICES_PER_ARC = 4000

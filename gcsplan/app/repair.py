@@ -23,11 +23,11 @@ from typing import Any
 import numpy as np
 
 from gcsplan import polygon_geometry as _poly
+from gcsplan.app.solve import build_problem
 from gcsplan.errors import MissionFileError
 from gcsplan.mission import Mission, load_mission
 from gcsplan.mission.qgc_repair import PlanRoute, RepairOptions, mission_from_plan
 from gcsplan.mission.route import add_zone_files
-from gcsplan.pipeline import build_problem
 from gcsplan.planner.problem import PlanningProblem
 
 _FLAGS = {"min_turn_radius_m": "--min-turn-radius-m", "safety_margin_m": "--safety-margin-m",

@@ -12,12 +12,12 @@ import threading
 from collections.abc import Callable
 from typing import Any
 
-from gcsplan.simvehicle.model import MISSION_TYPE_NAMES, SimVehicleError, log_item
+from gcsplan.testvehicle.model import MISSION_TYPE_NAMES, SimVehicleError, log_item
 from gcsplan.upload.transfer import route_mavsdk_log
 
 __all__ = ["run_mission_raw_server"]
 
-_LOG = logging.getLogger("gcsplan.simvehicle")
+_LOG = logging.getLogger("gcsplan.testvehicle")
 
 
 def run_mission_raw_server(url: str, stop_event: threading.Event, ready: Callable[[str], None]) -> None:

@@ -1,10 +1,10 @@
 """The closed loop around the construction: re-plan with more clearance around the zones the flight needs.
 
-:func:`export_with_replans` exports a plan; when the construction (:mod:`gcsplan.mavlink.construct`) finds
+:func:`export_with_replans` exports a plan; when the construction (:mod:`gcsplan.asflown.construct`) finds
 that the simulated flight cannot keep the margin, the zones it names are inflated by ``2^round × (deficit +
 buffer)`` and the mission is planned again (at most :data:`REPLAN_ROUNDS` times). The re-planned
 trajectory is judged against the *true* zones: only the planner sees the inflated ones. When no re-plan
-succeeds, the :class:`~gcsplan.mavlink.construct.AsFlownInfeasibleError` is raised with the zones named:
+succeeds, the :class:`~gcsplan.asflown.construct.AsFlownInfeasibleError` is raised with the zones named:
 the pipeline turns it into the planning outcome ``infeasible_as_flown``.
 
 :func:`climbout_problem` moves the planning start to the end of the take-off climb-out
@@ -20,14 +20,14 @@ from typing import TypeVar
 
 import numpy as np
 
-from gcsplan.mavlink.build import export_options_of
-from gcsplan.mavlink.construct import AsFlownInfeasibleError, default_buffer_m
-from gcsplan.mavlink.legs import segment_distance
+from gcsplan.asflown.build import export_options_of
+from gcsplan.asflown.construct import AsFlownInfeasibleError, default_buffer_m
 from gcsplan.mission import Mission
 from gcsplan.planner.problem import PlanningProblem, PlanStatus
 from gcsplan.planner.state_space import Pose2
 from gcsplan.result import PlanResult
 from gcsplan.units import format_length_m
+from gcsplan.waypoints.legs import segment_distance
 
 T = TypeVar("T")
 

@@ -8,119 +8,40 @@
 
 from __future__ import annotations
 
-import functools
-import math
 import time
-from collections.abc import Sequence
-from dataclasses import dataclass, field
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from gcsplan.app.solve import build_problem, compute_metrics, run_search, verify
 from gcsplan.errors import GcsplanError
-from gcsplan.geo import LocalFrame
 from gcsplan.mission import Mission
-from gcsplan.planner.polygon_pack import ccw_vertices
-from gcsplan.planner.problem import PlanningProblem, PlanStatus, SearchProgress, SearchResult
-from gcsplan.planner.search import plan_path
-from gcsplan.planner.state_space import Pose2
-from gcsplan.result import PlanResult, problem_polygons
-from gcsplan.settings import Autopilot, PlannerConfig
+from gcsplan.planner.problem import PlanStatus, SearchProgress
+from gcsplan.result import PlanResult
+from gcsplan.settings import Autopilot
 from gcsplan.trajectory import Trajectory
-from gcsplan.units import heading_deg_to_yaw_rad
-from gcsplan.verify import VerificationReport, verify_trajectory
+from gcsplan.verify import VerificationReport
 from gcsplan.wind_plan import apply_wind
-from gcsplan.zones import CircleZone, PolygonZone
 
 if TYPE_CHECKING:
     from gcsplan.export.files import ExportOutcome
     from gcsplan.report.forked import BackgroundFigures
 
 
-def local_frame(mission: Mission) -> LocalFrame:
-    """The azimuthal equidistant frame centred on the mission start (shared by plans of the same origin)."""
-    return _frame_at(mission.start.lat_deg, mission.start.lon_deg, mission.earth_radius_m)
-
-
-@functools.lru_cache(maxsize=32)
-def _frame_at(lat_deg: float, lon_deg: float, earth_radius_m: float) -> LocalFrame:
-    """A frame is immutable and building its pyproj transformers costs ~1 ms: re-planning reuses it."""
-    return LocalFrame(lat_deg, lon_deg, earth_radius_m)
-
-
-def heading_to_yaw_rad(mission: Mission, frame: LocalFrame, *, lat_deg: float, lon_deg: float, heading_deg: float
-                       ) -> float:
-    """A mission heading (compass, in the file's reference) as local ENU yaw."""
-    if mission.heading_reference == "grid":
-        return heading_deg_to_yaw_rad(heading_deg)
-    return frame.true_heading_to_grid_yaw_rad(lat_deg=lat_deg, lon_deg=lon_deg, heading_deg=heading_deg)
-
-
-def build_problem(mission: Mission, frame: LocalFrame | None = None) -> tuple[LocalFrame, PlanningProblem]:
-    """Project the mission into its local frame."""
-    frame = frame or local_frame(mission)
-    lats = np.array([mission.start.lat_deg, mission.goal.lat_deg] + [z.lat_deg for z in mission.zones])
-    lons = np.array([mission.start.lon_deg, mission.goal.lon_deg] + [z.lon_deg for z in mission.zones])
-    e, n = frame.to_local(lat_deg=lats, lon_deg=lons)
-    s, g = mission.start, mission.goal
-    start = Pose2(float(e[0]), float(n[0]),
-                  heading_to_yaw_rad(mission, frame, lat_deg=s.lat_deg, lon_deg=s.lon_deg, heading_deg=s.heading_deg))
-    goal = Pose2(float(e[1]), float(n[1]),
-                 heading_to_yaw_rad(mission, frame, lat_deg=g.lat_deg, lon_deg=g.lon_deg, heading_deg=g.heading_deg))
-    zones = tuple(
-        CircleZone(name=z.name, x_m=float(e[i + 2]), y_m=float(n[i + 2]), radius_m=z.radius_m)
-        for i, z in enumerate(mission.zones)
-    )
-    polygons = []
-    for poly in mission.polygons:
-        pe, pn = frame.to_local(lat_deg=np.array([v[0] for v in poly.vertices_deg]),
-                                lon_deg=np.array([v[1] for v in poly.vertices_deg]))
-        polygons.append(PolygonZone(
-            name=poly.name, vertices_m=ccw_vertices([(float(a), float(b)) for a, b in zip(pe, pn, strict=True)])))
-    problem = PlanningProblem(
-        start=start, goal=goal, zones=zones, margin_m=mission.safety_margin_m,
-        min_turn_radius_m=mission.planning_radius_m, polygons=tuple(polygons),  # in wind: R_g (gcsplan.wind)
-    )
-    return frame, problem
-
-
-def verify(problem: PlanningProblem, config: PlannerConfig, trajectory: Trajectory) -> VerificationReport:
-    """Run the independent verifier on a trajectory for ``problem``."""
-    reg = problem.region(config.region_margin_m)
-    return verify_trajectory(
-        trajectory,
-        start=problem.start,
-        goal=problem.goal,
-        zones=[CircleZone(name=z.name, x_m=z.x_m, y_m=z.y_m, radius_m=z.radius_m) for z in problem.zones],
-        margin_m=problem.margin_m,
-        min_turn_radius_m=problem.min_turn_radius_m,
-        region=(reg.x_min_m, reg.x_max_m, reg.y_min_m, reg.y_max_m),
-        polygons=[PolygonZone(name=p.name, vertices_m=p.vertices_m) for p in problem_polygons(problem)],
-    )
-
-
-def run_search(problem: PlanningProblem, config: PlannerConfig, progress: SearchProgress | None = None
-               ) -> SearchResult:
-    """Dispatch on ``config.mode``: the paper's search, or the improvement mode."""
-    if config.mode == "optimize":
-        from gcsplan.planner.optimize import plan_optimized
-
-        return plan_optimized(problem, config, progress)
-    return plan_path(problem, config, progress)
-
-
 def plan(mission: Mission, progress: SearchProgress | None = None) -> PlanResult:
     """Plan, verify and measure a mission. Failures are statuses on the result, not exceptions.
 
     ``progress`` (optional) is shared with the running search so another thread can display it.
-    A mission with ``via`` points is planned leg by leg (:func:`gcsplan.route.plan_route`).
+    A mission with ``via`` points is planned leg by leg (:func:`gcsplan.app.route.plan_route`).
     """
     if mission.via:
-        from gcsplan.route import plan_route
+        from gcsplan.app.route import plan_route
 
         return apply_wind(plan_route(mission, progress))
-    from gcsplan.mavlink.replan import climbout_problem
+    from gcsplan.asflown.replan import climbout_problem
 
     t0 = time.perf_counter()
     frame, problem = build_problem(mission)
@@ -149,47 +70,6 @@ def plan(mission: Mission, progress: SearchProgress | None = None) -> PlanResult
         search=search, trajectory=trajectory if status is PlanStatus.SOLVED else None,
         verification=report, metrics=metrics,
     ))
-
-
-def compute_metrics(
-    mission: Mission, problem: PlanningProblem, config: PlannerConfig, search: SearchResult,
-    trajectory: Trajectory | None, report: VerificationReport | None,
-) -> dict[str, Any]:
-    """The metrics block of trajectory.json (design.md §4)."""
-    straight = math.hypot(problem.goal.x_m - problem.start.x_m, problem.goal.y_m - problem.start.y_m)
-    m: dict[str, Any] = {
-        "straight_line_m": straight,
-        "expanded_nodes": search.expanded_nodes,
-        "generated_nodes": search.generated_nodes,
-        "open_size_at_end": search.open_size_at_end,
-        "planning_time_s": search.planning_time_s,
-    }
-    if trajectory is not None and report is not None:
-        samples = trajectory.sample(config.output_step_m)
-        poly = float(np.hypot(np.diff(samples[:, 1]), np.diff(samples[:, 2])).sum())
-        n_search = sum(1 for s in trajectory.segments if s.source == "search")
-        m.update({
-            "length_m": trajectory.length_m,
-            "polyline_length_m": poly,
-            "flight_time_s": trajectory.length_m / mission.aircraft.cruise_speed_m_s,
-            "length_over_straight": trajectory.length_m / straight if straight > 0 else math.inf,
-            "search_length_m": sum(s.length_m for s in trajectory.segments if s.source == "search"),
-            "dubins_length_m": sum(s.length_m for s in trajectory.segments if s.source == "dubins"),
-            "dubins_word": search.dubins_word,
-            "n_primitives": n_search,
-            "min_clearance_m": report.min_clearance_m,
-            "min_clearance_at_m": report.min_clearance_at_m,
-            "min_clearance_zone": report.min_clearance_zone,
-            "zone_min_clearance_m": report.zone_min_clearance_m,
-            "zone_min_clearance_at_m": report.zone_min_clearance_at_m,
-            "zone_pass_side": report.zone_pass_side,
-            "max_abs_curvature_1pm": report.max_abs_curvature_1pm,
-            "max_curvature_ratio": report.max_abs_curvature_1pm * problem.min_turn_radius_m,
-            "goal_position_error_m": report.goal_position_error_m,
-            "goal_yaw_error_rad": report.goal_yaw_error_rad,
-            "verified": report.ok,
-        })
-    return m
 
 
 @dataclass
@@ -287,10 +167,9 @@ def plan_and_export(
 def _plan_and_write(mission: Mission, outdir: Path, autopilot: Autopilot | str, *, progress: bool,
                     count_profiles: bool) -> PlanOutcome:
     """Plan, export as flown and write ``trajectory.json`` (what plan_and_export does before the figures)."""
+    from gcsplan.asflown.replan import AsFlownInfeasibleError, as_flown_infeasible
     from gcsplan.export.atomic import write_atomic
-    from gcsplan.export.files import export_as_flown
     from gcsplan.export.trajectory_json import dumps_trajectory_document, trajectory_document
-    from gcsplan.mavlink.replan import AsFlownInfeasibleError, as_flown_infeasible
     from gcsplan.report.progress import progress_enabled, run_with_search_progress
     from gcsplan.units import length_scale
 
@@ -361,3 +240,39 @@ def _remove_stale_exports(outdir: Path) -> list[Path]:
             p.unlink()
             removed.append(p)
     return removed
+
+
+def export_as_flown(result: PlanResult, outdir: Path, autopilot: Autopilot | str,
+                    plan_fn: Callable[[Mission], PlanResult], *, count_profiles: bool = False) -> ExportOutcome:
+    """:func:`~gcsplan.export.files.export_all`, re-planning with more clearance where the flight needs it.
+
+    The re-planning is :mod:`gcsplan.asflown.replan`.
+
+    The metrics gain ``asflown_replans`` and ``asflown_replan_inflation_m`` (and, after a re-plan,
+    ``exported_path_length_m``: the length of the path the exported mission follows); the planned trajectory
+    of ``result`` is what ``trajectory.json`` keeps. ``count_profiles`` as
+    :func:`~gcsplan.export.files.export_all` (off here: ``gcsplan plan --count-profiles`` turns it on).
+
+    Raises
+    ------
+    AsFlownInfeasibleError
+        When no re-plan keeps the margin as flown.
+    ExportError
+        As :func:`~gcsplan.export.files.export_all`.
+    """
+    from gcsplan.asflown.replan import export_with_replans
+    from gcsplan.export.files import export_all
+
+    out, how = export_with_replans(
+        result, lambda r: export_all(r, outdir, autopilot, count_profiles=count_profiles), plan_fn)
+    metrics = dict(out.metrics)
+    metrics["asflown_replans"] = how.replans
+    metrics["asflown_replan_inflation_m"] = dict(sorted(how.inflation_m.items()))
+    rows = list(out.rows)
+    warnings = list(out.warnings)
+    if how.replans:
+        assert how.result.trajectory is not None
+        metrics["exported_path_length_m"] = how.result.trajectory.length_m
+        warnings.append(how.note())
+        rows.append(("warning", how.note()))
+    return replace(out, metrics=metrics, rows=tuple(rows), warnings=tuple(warnings))

@@ -1,7 +1,7 @@
 """Greedy removal of resampled vertices the flown-path model does not need (wiggly primitive chains).
 
 A vertex goes when the leg that replaces it and the modelled corners at its neighbours
-(:func:`gcsplan.mavlink.corners.corner_model`) stay within the cross-track tolerance of the planned
+(:func:`gcsplan.waypoints.corners.corner_model`) stay within the cross-track tolerance of the planned
 path and keep their share of every zone's slack; the cheapest removal goes first.
 """
 
@@ -15,12 +15,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from gcsplan.mavlink._tracking_kernels import simplify_check
-from gcsplan.mavlink.corners import ResampleSettings, corner_model
-from gcsplan.mavlink.legs import point_clearances, polygon_vertices, zone_arrays
 from gcsplan.polygon_geometry import polygons_clear
 from gcsplan.trajectory import Trajectory
 from gcsplan.units import FloatArray, wrap_to_pi
+from gcsplan.waypoints._kernels import simplify_check
+from gcsplan.waypoints.corners import ResampleSettings, corner_model
+from gcsplan.waypoints.legs import point_clearances, polygon_vertices, zone_arrays
 from gcsplan.zones import CircleZone, PolygonZone
 
 Vertex = tuple[float, float, str, float, float, float]

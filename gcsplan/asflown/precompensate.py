@@ -8,7 +8,7 @@ the path point. A station whose band is empty (lo > hi) is a gap narrower than t
 zones bounding it are reported.
 
 The iteration (iterative learning control, one simulation per round, :func:`precompensate`): fly the list
-with the calibrated vehicle (:func:`gcsplan.mavlink.vehicle.simulate`), project every flown point onto the
+with the calibrated vehicle (:func:`gcsplan.flight.model.simulate`), project every flown point onto the
 path (station, signed offset d), and move each movable waypoint along n by the largest band violation of
 the samples it shapes (stations within ±L1/2; a sample with no waypoint in reach goes to the two waypoints
 bounding its leg). The correction accumulates and is one-sided: nothing is pulled back where the track is
@@ -26,10 +26,10 @@ import numpy as np
 import numpy.typing as npt
 
 from gcsplan import polygon_geometry as _poly
-from gcsplan.mavlink._tracking_kernels import assign, project_track, violations
-from gcsplan.mavlink.legs import circle_min_clearance
-from gcsplan.mavlink.vehicle import FlownLoiter, FlownWaypoint, SimulatedFlight, TrackingModel, simulate
+from gcsplan.flight._kernels import assign, project_track, violations
+from gcsplan.flight.model import FlownLoiter, FlownWaypoint, SimulatedFlight, TrackingModel, simulate
 from gcsplan.units import FloatArray
+from gcsplan.waypoints.legs import clearances, obstacle_distances
 
 IntArray = npt.NDArray[np.int64]
 
@@ -148,29 +148,6 @@ def _band_rows(ps: PathSamples, vertices: FloatArray, cap_m: float, clearance_m:
     d = _poly.point_signed_distance(vertices, ps.x, ps.y)
     rows: IntArray = np.nonzero(~(d > reach))[0]
     return rows
-
-
-def obstacle_distances(x: FloatArray, y: FloatArray, zones: FloatArray, polygons: Sequence[FloatArray] = ()
-                       ) -> FloatArray:
-    """(n, N + P) distances of points to every circle, then every polygon boundary (negative inside)."""
-    d = np.hypot(x[:, None] - zones[None, :, 0], y[:, None] - zones[None, :, 1]) - zones[None, :, 2]
-    if polygons:
-        d = np.hstack([d, np.column_stack([_poly.point_signed_distance(v, x, y) for v in polygons])])
-    return d
-
-
-def clearances(x: FloatArray, y: FloatArray, zones: FloatArray, polygons: Sequence[FloatArray] = ()
-               ) -> tuple[float, int, int]:
-    """(min clearance, obstacle index, point index) of points to circles then polygons (negative inside)."""
-    if zones.shape[0] + len(polygons) == 0 or x.size == 0:
-        return math.inf, -1, -1
-    if not polygons:
-        v, p, j = circle_min_clearance(x, y, zones[:, 0].copy(), zones[:, 1].copy(), zones[:, 2].copy())
-        return v, j, p
-    d = obstacle_distances(x, y, zones, polygons)
-    k = int(np.argmin(d))
-    p, j = divmod(k, d.shape[1])
-    return float(d[p, j]), j, p
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

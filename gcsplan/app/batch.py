@@ -124,7 +124,7 @@ def _commit(staging: Path, outdir: Path, exported: bool) -> None:
 
 def _repair_options(job: BatchJob) -> RepairOptions | None:
     """The repair options for a ``.plan`` job; none for a mission YAML (in a batch the flags are for the plans)."""
-    from gcsplan.plan_repair import is_qgc_plan
+    from gcsplan.app.repair import is_qgc_plan
 
     return job.repair if is_qgc_plan(job.mission) else None
 
@@ -142,8 +142,8 @@ def run_job(job: BatchJob) -> JobResult:
     JobResult
         Status, the main numbers and the files written, or the one-line error.
     """
-    from gcsplan import plan_repair as pr
-    from gcsplan.pipeline import plan_and_export
+    from gcsplan.app import repair as pr
+    from gcsplan.app.pipeline import plan_and_export
 
     t0 = time.perf_counter()
     name = Path(job.mission).stem
@@ -209,7 +209,7 @@ def check_outdirs(jobs: Sequence[BatchJob]) -> None:
     for job in jobs:
         if job.outdir is None:
             try:
-                from gcsplan import plan_repair as pr
+                from gcsplan.app import repair as pr
 
                 name = pr.load_mission_input(job.mission, options=_repair_options(job)).mission.name
             except GcsplanError:

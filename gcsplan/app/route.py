@@ -1,8 +1,8 @@
 """Routes through via points: one kinematic search per leg, joined into one verified trajectory.
 
 A mission with ``via:`` points (:class:`~gcsplan.mission.route.ViaPoint`) is flown start -> via[0] ->
-... -> goal. :func:`plan_route` (called by :func:`gcsplan.pipeline.plan`) plans each leg with the same
-search as a one-leg mission (:func:`gcsplan.pipeline.run_search`: the paper's weighted kinematic A*
+... -> goal. :func:`plan_route` (called by :func:`gcsplan.app.pipeline.plan`) plans each leg with the same
+search as a one-leg mission (:func:`gcsplan.app.solve.run_search`: the paper's weighted kinematic A*
 or the optimize mode), verifies each leg, joins the legs into one :class:`~gcsplan.trajectory.Trajectory`
 and verifies the whole again. Consecutive legs share their end pose exactly (position and heading), so
 the heading is continuous; every segment's curvature is within ``1 / R_min`` (checked by the verifier).
@@ -36,9 +36,9 @@ from typing import Any
 import numpy as np
 
 from gcsplan import polygon_geometry as _poly
+from gcsplan.app.solve import build_problem, compute_metrics, heading_to_yaw_rad, run_search, verify
 from gcsplan.geo import LocalFrame
 from gcsplan.mission import Mission
-from gcsplan.pipeline import build_problem, compute_metrics, heading_to_yaw_rad, run_search, verify
 from gcsplan.planner.dubins import shortest_length_m
 from gcsplan.planner.infeasible import trap_length
 from gcsplan.planner.problem import PlanningProblem, PlanStatus, SearchProgress, SearchResult, SearchTrace

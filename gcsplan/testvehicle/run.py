@@ -1,8 +1,8 @@
 """Run a simulated vehicle: in the foreground (:func:`run_sim_vehicle`) or in a background
 thread on a free loopback port (:func:`start_sim_vehicle_in_thread`, for tests and ``gcsplan run``).
 
-``ardupilot`` / ``px4`` are the pymavlink vehicle (:mod:`gcsplan.simvehicle.pymavlink_vehicle`),
-``generic`` is mavsdk's MissionRawServer (:mod:`gcsplan.simvehicle.raw_server`).
+``ardupilot`` / ``px4`` are the pymavlink vehicle (:mod:`gcsplan.testvehicle.pymavlink_vehicle`),
+``generic`` is mavsdk's MissionRawServer (:mod:`gcsplan.testvehicle.raw_server`).
 """
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ import threading
 from collections.abc import Callable, Iterator
 
 from gcsplan.settings import Autopilot
-from gcsplan.simvehicle.model import (
+from gcsplan.testvehicle.model import (
     DEFAULT_HOME_ALT_M,
     DEFAULT_HOME_LAT_DEG,
     DEFAULT_HOME_LON_DEG,
@@ -21,9 +21,9 @@ from gcsplan.simvehicle.model import (
     check_autopilot,
     vehicle_model,
 )
-from gcsplan.simvehicle.pymavlink_vehicle import run_pymavlink_vehicle
-from gcsplan.simvehicle.raw_server import run_mission_raw_server
-from gcsplan.simvehicle.transports import Transport, UdpTransport, open_transport
+from gcsplan.testvehicle.pymavlink_vehicle import run_pymavlink_vehicle
+from gcsplan.testvehicle.raw_server import run_mission_raw_server
+from gcsplan.testvehicle.transports import Transport, UdpTransport, open_transport
 
 __all__ = ["run_sim_vehicle", "start_sim_vehicle_in_thread"]
 

@@ -11,11 +11,11 @@ the local plane), the autopilot's switching rule and a tracking model, and check
    true radius + margin. The final loiter circle is checked the same way (exact circle-circle
    distance, for both the planned and the encoded radius).
 2. **Closed-loop flight** (:func:`check_flight`): the simulated vehicle (the ArduPlane model calibrated
-   against SITL, :mod:`gcsplan.mavlink.vehicle`, a :class:`~gcsplan.mavlink.vehicle.TrackingModel` flown by
-   :func:`~gcsplan.mavlink.vehicle.simulate`) flies the list from the start pose, then the final
+   against SITL, :mod:`gcsplan.flight.model`, a :class:`~gcsplan.flight.model.TrackingModel` flown by
+   :func:`~gcsplan.flight.model.simulate`) flies the list from the start pose, then the final
    loiter. Its minimum clearance, its largest cross-track deviation from the planned trajectory and
    how close it passes the goal pose are reported. The flight is the verdict
-   (:func:`gcsplan.mavlink.construct.judge`); the straight legs are reported, not judged (the aircraft
+   (:func:`gcsplan.asflown.construct.judge`); the straight legs are reported, not judged (the aircraft
    does not fly the chords).
 """
 
@@ -29,8 +29,12 @@ import numpy as np
 import numpy.typing as npt
 
 from gcsplan import polygon_geometry as _poly
+from gcsplan.flight.model import FlownLoiter, FlownWaypoint, TrackingModel, simulate
 from gcsplan.geo import LocalFrame
-from gcsplan.mavlink.legs import (
+from gcsplan.planner.state_space import Segment, propagate_array
+from gcsplan.trajectory import Trajectory
+from gcsplan.units import FloatArray
+from gcsplan.waypoints.legs import (
     FlatMap,
     circle_min_clearance,
     flat_map_leg_deviation_m,
@@ -41,10 +45,6 @@ from gcsplan.mavlink.legs import (
     polygon_vertices,
     zone_arrays,
 )
-from gcsplan.mavlink.vehicle import FlownLoiter, FlownWaypoint, TrackingModel, simulate
-from gcsplan.planner.state_space import Segment, propagate_array
-from gcsplan.trajectory import Trajectory
-from gcsplan.units import FloatArray
 from gcsplan.zones import CircleZone, PolygonZone
 
 
@@ -171,7 +171,7 @@ def check_flight(
     polygons: Sequence[PolygonZone] = (),
     goal_waypoint: int | None = None,
 ) -> FlightReport:
-    """Fly the waypoint list with :func:`gcsplan.mavlink.vehicle.simulate` and measure the flight.
+    """Fly the waypoint list with :func:`gcsplan.flight.model.simulate` and measure the flight.
 
     The flight starts at ``start_xy_yaw``, flies the list and then ``loiter_turns`` of the loiter;
     the report gives its clearance to every zone, its cross-track deviation from ``trajectory`` and

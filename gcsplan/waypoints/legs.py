@@ -221,3 +221,26 @@ def circle_min_clearance(px: FloatArray, py: FloatArray, zx: FloatArray, zy: Flo
     d = np.hypot(px[rows, None] - zx[None, :], py[rows, None] - zy[None, :]) - zr[None, :]
     r, j = divmod(int(np.argmin(d)), zx.shape[0])
     return float(d[r, j]), int(rows[r]), j
+
+
+def obstacle_distances(x: FloatArray, y: FloatArray, zones: FloatArray, polygons: Sequence[FloatArray] = ()
+                       ) -> FloatArray:
+    """(n, N + P) distances of points to every circle, then every polygon boundary (negative inside)."""
+    d = np.hypot(x[:, None] - zones[None, :, 0], y[:, None] - zones[None, :, 1]) - zones[None, :, 2]
+    if polygons:
+        d = np.hstack([d, np.column_stack([_poly.point_signed_distance(v, x, y) for v in polygons])])
+    return d
+
+
+def clearances(x: FloatArray, y: FloatArray, zones: FloatArray, polygons: Sequence[FloatArray] = ()
+               ) -> tuple[float, int, int]:
+    """(min clearance, obstacle index, point index) of points to circles then polygons (negative inside)."""
+    if zones.shape[0] + len(polygons) == 0 or x.size == 0:
+        return math.inf, -1, -1
+    if not polygons:
+        v, p, j = circle_min_clearance(x, y, zones[:, 0].copy(), zones[:, 1].copy(), zones[:, 2].copy())
+        return v, j, p
+    d = obstacle_distances(x, y, zones, polygons)
+    k = int(np.argmin(d))
+    p, j = divmod(k, d.shape[1])
+    return float(d[p, j]), j, p

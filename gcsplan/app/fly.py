@@ -33,13 +33,14 @@ from typing import Any
 
 import numpy as np
 
+from gcsplan.app.pipeline import plan_and_export
+from gcsplan.app.solve import heading_to_yaw_rad, local_frame
 from gcsplan.errors import GcsplanError
 from gcsplan.export.atomic import dumps_json, write_atomic
 from gcsplan.geo import LocalFrame
 from gcsplan.mavlink.definitions import MAV_CMD_NAV_WAYPOINT
 from gcsplan.mavlink.items import MissionPackage
 from gcsplan.mission import GeoPose, Mission, load_mission
-from gcsplan.pipeline import heading_to_yaw_rad, local_frame, plan_and_export
 from gcsplan.settings import Autopilot
 from gcsplan.sitl.process import find_binary, free_instance
 from gcsplan.sitl.run import FlightRun, fly_package, has_takeoff, with_takeoff
@@ -130,7 +131,7 @@ def climbout_mission(mission: Mission) -> tuple[Mission, float]:
     The start pose keeps its local yaw (a true heading is converted at the new point); the export
     sends no take-off of its own (``gcsplan fly`` adds it at the original start).
     """
-    from gcsplan.mavlink.build import export_options_of
+    from gcsplan.asflown.build import export_options_of
 
     opts = export_options_of(mission)
     climb_m = mission.altitude_m / math.tan(math.radians(opts.takeoff_climb_angle_deg))
@@ -196,8 +197,8 @@ def _scene_from_yaml(path: Path, outdir: Path | None, say: Callable[[str], None]
 def _predicted_after_drift(result: Any, built: Any, pkg: MissionPackage, climb_m: float
                            ) -> tuple[FloatArray, float, int]:
     """The mission (NAV_TAKEOFF included) flown by the export's model from the climb-out end drifted by the wind."""
-    from gcsplan.mavlink.build import drifted_climb_end
-    from gcsplan.mavlink.flight_record import simulate_mission
+    from gcsplan.asflown.build import drifted_climb_end
+    from gcsplan.flight.record import simulate_mission
 
     s = result.problem.start
     start = drifted_climb_end(built.model, (s.x_m, s.y_m), s.yaw_rad, climb_m)
@@ -206,7 +207,7 @@ def _predicted_after_drift(result: Any, built: Any, pkg: MissionPackage, climb_m
 
 
 def _polygons(result: Any) -> tuple[PolygonZone, ...]:
-    from gcsplan.mavlink.build import polygons_of
+    from gcsplan.asflown.build import polygons_of
 
     return tuple(polygons_of(result))
 
@@ -328,7 +329,7 @@ def fly_source(path: str | Path, *, outdir: str | Path | None = None, options: F
 
 
 def _closest(scene: Scene, xy: FloatArray) -> tuple[float, float] | None:
-    from gcsplan.mavlink.legs import point_clearances_m
+    from gcsplan.waypoints.legs import point_clearances_m
 
     if not (scene.zones or scene.polygons) or not xy.shape[0]:
         return None

@@ -1,9 +1,9 @@
 """The simulated vehicle: ArduPlane's AUTO mode calibrated against the real firmware (ArduPlane SITL).
 
 This is the one seam for the vehicle model. Everything the as-flown checks
-(:mod:`gcsplan.mavlink.asflown`), the pre-compensation (:mod:`gcsplan.mavlink.precompensate`) and the
+(:mod:`gcsplan.asflown.check`), the pre-compensation (:mod:`gcsplan.asflown.precompensate`) and the
 resampler's switching rule need from the aircraft goes through a :class:`TrackingModel`;
-:func:`simulate` flies a waypoint list with it (numba kernel :func:`gcsplan.mavlink._tracking_kernels.fly_kernel`).
+:func:`simulate` flies a waypoint list with it (numba kernel :func:`gcsplan.flight._kernels.fly_kernel`).
 
 The model (ArduPilot sources: ``AP_L1_Control.cpp``, ``ArduPlane/commands_logic.cpp``, ``AP_RollController.cpp``):
 
@@ -45,7 +45,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from gcsplan.mavlink._tracking_kernels import KIND_LOITER, KIND_WP, fly_kernel
+from gcsplan.flight._kernels import KIND_LOITER, KIND_WP, fly_kernel
 from gcsplan.settings import Autopilot
 from gcsplan.units import G_M_S2, FloatArray
 
@@ -195,7 +195,7 @@ class TrackingModel:
         return item_acceptance_m if item_acceptance_m > 0 else self.vehicle_acceptance_m
 
     def kernel_vector(self) -> FloatArray:
-        """The parameter vector of :func:`~gcsplan.mavlink._tracking_kernels.fly_kernel`, in its order."""
+        """The parameter vector of :func:`~gcsplan.flight._kernels.fly_kernel`, in its order."""
         return np.array([
             self.speed_m_s, self.l1_period_s, self.l1_damping, self.l1_xtrack_i, self.wp_radius_m,
             self.wp_loiter_radius_m, self.eas2tas_sq, self.roll_limit_deg, self.roll_time_constant_s,

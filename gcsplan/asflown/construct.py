@@ -2,10 +2,10 @@
 
 :func:`construct` takes the resampled waypoints of one profile, chooses the closing loiter
 (:func:`loiter_candidates`), moves the waypoints until the calibrated simulated flight keeps
-``margin + buffer`` (:func:`gcsplan.mavlink.precompensate.precompensate`), encodes them as the vehicle will
+``margin + buffer`` (:func:`gcsplan.asflown.precompensate.precompensate`), encodes them as the vehicle will
 store them, decodes that and flies it again: the verdict (:func:`judge`). A mission whose flight cannot keep
 the clearance raises :class:`AsFlownInfeasibleError` naming the zones and the deficits; the pipeline then
-re-plans with more clearance around exactly those zones (:mod:`gcsplan.mavlink.replan`).
+re-plans with more clearance around exactly those zones (:mod:`gcsplan.asflown.replan`).
 
 The buffer beyond the margin is 2 m at R_min 150 m (about 3x the largest error of the model against SITL,
 0.69 m) and scales with R_min (:func:`default_buffer_m`).
@@ -20,17 +20,18 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from gcsplan import polygon_geometry as _poly
+from gcsplan.asflown.check import FlightReport, LegReport, check_flight, check_legs, circle_clearance_m
+from gcsplan.asflown.precompensate import PathSamples, PrecompResult, PrecompSettings, Squeeze, precompensate
 from gcsplan.errors import ExportError, VerificationError
-from gcsplan.mavlink.asflown import FlightReport, LegReport, check_flight, check_legs, circle_clearance_m
+from gcsplan.flight.model import TrackingModel
+from gcsplan.flight.stored import read_stored
 from gcsplan.mavlink.encode import MissionEncoder, geodetic
 from gcsplan.mavlink.items import MissionPackage
-from gcsplan.mavlink.legs import segment_distance
-from gcsplan.mavlink.precompensate import PathSamples, PrecompResult, PrecompSettings, Squeeze, precompensate
 from gcsplan.mavlink.profiles import FinalLoiter
-from gcsplan.mavlink.resample import MissionWaypoint
-from gcsplan.mavlink.vehicle import TrackingModel
 from gcsplan.planner.state_space import Pose2
 from gcsplan.units import FloatArray, format_length_m
+from gcsplan.waypoints.legs import segment_distance
+from gcsplan.waypoints.resample import MissionWaypoint
 from gcsplan.zones import CircleZone, PolygonZone
 
 #: the buffer at the SITL plane's R_min (150 m); scaled with R_min
@@ -189,7 +190,8 @@ def _encoded(enc: MissionEncoder, wps: Sequence[MissionWaypoint]) -> MissionPack
 def _attempt(ci: ConstructInputs, enc: MissionEncoder, wps: list[MissionWaypoint], path: PathSamples,
              goal_wp: int) -> tuple[PrecompResult, list[MissionWaypoint]]:
     result = enc.result
-    _, flown, fl_loiter = enc.decode(_encoded(enc, wps))
+    stored = read_stored(enc, _encoded(enc, wps))
+    flown, fl_loiter = stored.waypoints, stored.loiter
     p2 = np.array([w.acceptance_m for w in flown])
     xy = np.array([(w.x_m, w.y_m) for w in flown]).reshape(-1, 2)
     movable = np.array([w.role not in ("start", "goal", "loiter_entry") for w in wps])
@@ -219,7 +221,8 @@ def _verdict(ci: ConstructInputs, enc: MissionEncoder, wps: Sequence[MissionWayp
     m = result.mission
     assert result.trajectory is not None
     pkg = _encoded(enc, wps)
-    prefix, flown, fl_loiter = enc.decode(pkg)
+    stored = read_stored(enc, pkg)
+    prefix, flown, fl_loiter = stored.prefix, stored.waypoints, stored.loiter
     legs = check_legs(flown, frame=result.frame, zones=ci.zones, flat_map=enc.profile.flat_map, loiter=fl_loiter,
                       prefix_xy_m=prefix, polygons=ci.polygons)
     g = result.problem.goal

@@ -14,11 +14,11 @@ import socket
 import time
 from typing import Protocol
 
-from gcsplan.simvehicle.model import SimVehicleError
+from gcsplan.testvehicle.model import SimVehicleError
 
 __all__ = ["MavlinkWriter", "SerialTransport", "TcpTransport", "Transport", "UdpTransport", "open_transport"]
 
-_LOG = logging.getLogger("gcsplan.simvehicle")
+_LOG = logging.getLogger("gcsplan.testvehicle")
 
 
 class Transport(Protocol):
