@@ -53,34 +53,35 @@ def plan_summary(result: PlanResult) -> list[tuple[str, str]]:
     rows.append(("status", f"{result.status.value}{verified}"))
     if not result.solved:
         rows.append(("reason", result.failure_reason))
-    if "length_m" in m:
+    if m.path is not None and m.clearances is not None:
         rows.append((
             "length",
-            f"{fmt_length(m['length_m'], r)} (straight line {fmt_length(m['straight_line_m'], r)}, "
-            f"ratio {m['length_over_straight']:.4f})",
+            f"{fmt_length(m.path.length_m, r)} (straight line {fmt_length(m.search.straight_line_m, r)}, "
+            f"ratio {m.path.length_over_straight:.4f})",
         ))
-        if "wind_speed_m_s" in m:
+        if m.wind is not None:
             from gcsplan.report.wind_section import wind_summary
             from gcsplan.units import length_scale
 
             rows.append(("wind", wind_summary(m, length_scale(r, metre_digits=2), r) or ""))
+        c = m.clearances
         rows.append((
             "min clearance",
-            f"{fmt_length(m['min_clearance_m'], r)} to {m['min_clearance_zone']} at "
-            f"{fmt_length(m['min_clearance_at_m'], r)} along track "
+            f"{fmt_length(c.min_clearance_m, r)} to {c.min_clearance_zone} at "
+            f"{fmt_length(c.min_clearance_at_m, r)} along track "
             f"(margin {fmt_length(result.mission.safety_margin_m, r)})",
         ))
         near = [
-            f"{k} {v}" for k, v in m.get("zone_pass_side", {}).items()
-            if m["zone_min_clearance_m"][k] < 3.0 * r + result.mission.safety_margin_m
+            f"{k} {v}" for k, v in c.zone_pass_side.items()
+            if c.zone_min_clearance_m[k] < 3.0 * r + result.mission.safety_margin_m
         ]
         if near:
             rows.append(("route", "passes " + ", ".join(near)))
-    rows.append((
-        "search",
-        f"{m['expanded_nodes']} expanded, {m['generated_nodes']} generated, OPEN {m['open_size_at_end']} at end",
-    ))
-    rows.append(("time", f"planning {m['planning_time_s'] * 1e3:.1f} ms, total {m['total_time_s'] * 1e3:.1f} ms"))
+    s = m.search
+    rows.append(("search",
+                 f"{s.expanded_nodes} expanded, {s.generated_nodes} generated, OPEN {s.open_size_at_end} at end"))
+    total_s = m.timings.total_time_s if m.timings is not None else float("nan")
+    rows.append(("time", f"planning {s.planning_time_s * 1e3:.1f} ms, total {total_s * 1e3:.1f} ms"))
     return rows
 
 
@@ -156,7 +157,7 @@ def _plan_command(args: argparse.Namespace) -> tuple[Mission, PlanOutcome, list[
                               progress=not args.quiet, notes=inp.notes, count_profiles=args.count_profiles)
     rows = outcome_rows(outcome)
     r = mission.aircraft.min_turn_radius_m
-    rows[-1:-1] = pr.input_rows(inp, outcome.result.metrics.get("route_legs"), lambda v: fmt_length(v, r))
+    rows[-1:-1] = pr.input_rows(inp, outcome.result.metrics.route_legs, lambda v: fmt_length(v, r))
     if inp.route is not None and outcome.export is not None:
         plan_path = outdir / "mission.plan"
         rows[-1:-1] = pr.repaired_rows(plan_path, pr.carry_plan_extras(plan_path, inp.route, mission))
@@ -293,7 +294,8 @@ def _cmd_upload(args: argparse.Namespace) -> int:
         result = plan(mission)
         result.raise_for_status()
         pkg = build_mission(result, args.autopilot).package
-        source = f"{path} (planned: {result.metrics['length_m'] / 1000.0:.3f} km, {len(pkg.items)} items)"
+        assert result.trajectory is not None
+        source = f"{path} (planned: {result.trajectory.length_m / 1000.0:.3f} km, {len(pkg.items)} items)"
     else:
         pkg = load_package_file(path)
         source = str(path)

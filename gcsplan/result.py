@@ -2,11 +2,11 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-from typing import Any
+from dataclasses import dataclass
 
 from gcsplan.errors import NoPathFoundError
 from gcsplan.geo import LocalFrame
+from gcsplan.metrics import PlanMetrics
 from gcsplan.mission import Mission
 from gcsplan.planner.problem import PlanningProblem, PlanStatus, SearchResult
 from gcsplan.settings import PlannerConfig
@@ -22,7 +22,7 @@ def problem_polygons(problem: PlanningProblem) -> tuple[PolygonZone, ...]:
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class PlanResult:
-    """Everything a plan produced: status, the verified trajectory (or None), metrics and the search."""
+    """Everything a plan produced: status, the verified trajectory (or None), the typed metrics and the search."""
 
     mission: Mission
     frame: LocalFrame
@@ -33,7 +33,7 @@ class PlanResult:
     search: SearchResult
     trajectory: Trajectory | None
     verification: VerificationReport | None
-    metrics: dict[str, Any] = field(default_factory=dict)
+    metrics: PlanMetrics
 
     @property
     def solved(self) -> bool:

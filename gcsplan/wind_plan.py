@@ -30,6 +30,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from gcsplan.geo import LocalFrame
+from gcsplan.metrics import WindInFlight, WindMeasures
 from gcsplan.mission import Mission
 from gcsplan.planner.problem import PlanStatus
 from gcsplan.result import PlanResult
@@ -75,25 +76,27 @@ def apply_wind(result: PlanResult) -> PlanResult:
     gw = grid_wind(result.mission, result.frame)
     if gw is None:
         return result
-    metrics = dict(result.metrics)
-    metrics.update({
-        "wind_speed_m_s": gw.speed_m_s, "wind_from_deg": gw.from_deg, "wind_east_m_s": gw.east_m_s,
-        "wind_north_m_s": gw.north_m_s, "planning_radius_m": gw.planning_radius_m,
-    })
+    wind = WindMeasures(wind_speed_m_s=gw.speed_m_s, wind_from_deg=gw.from_deg, wind_east_m_s=gw.east_m_s,
+                        wind_north_m_s=gw.north_m_s, planning_radius_m=gw.planning_radius_m)
     traj = result.trajectory
     if traj is None:
-        return replace(result, metrics=metrics)
-    metrics["still_air_flight_time_s"] = traj.length_m / gw.airspeed_m_s
-    metrics["flight_time_s"] = path_flight_time_s(
-        [(s.start.yaw_rad, s.curvature_1pm, s.length_m) for s in traj.segments], gw.airspeed_m_s, gw.east_m_s,
-        gw.north_m_s)
+        return replace(result, metrics=replace(result.metrics, wind=wind))
     check = check_wind_curvature(traj, airspeed_m_s=gw.airspeed_m_s, min_turn_radius_m=gw.min_turn_radius_m,
                                  wind_east_m_s=gw.east_m_s, wind_north_m_s=gw.north_m_s)
-    metrics["wind_curvature_ratio_max"] = check.worst_ratio if math.isfinite(check.worst_ratio) else None
+    wind = replace(wind, in_flight=WindInFlight(
+        still_air_flight_time_s=traj.length_m / gw.airspeed_m_s,
+        wind_curvature_ratio_max=check.worst_ratio if math.isfinite(check.worst_ratio) else None))
+    path = result.metrics.path
+    if path is not None:
+        path = replace(path, flight_time_s=path_flight_time_s(
+            [(s.start.yaw_rad, s.curvature_1pm, s.length_m) for s in traj.segments], gw.airspeed_m_s, gw.east_m_s,
+            gw.north_m_s))
+    metrics = replace(result.metrics, wind=wind, path=path)
     if check.ok or result.verification is None:
         return replace(result, metrics=metrics)
     report = replace(result.verification, ok=False, problems=result.verification.problems + check.problems)
-    metrics["verified"] = False
+    if metrics.clearances is not None:
+        metrics = replace(metrics, clearances=replace(metrics.clearances, verified=False))
     return replace(result, metrics=metrics, verification=report, trajectory=None,
                    status=PlanStatus.VERIFICATION_FAILED,
                    failure_reason="the independent verifier rejected the trajectory in the wind: "

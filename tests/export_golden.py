@@ -10,7 +10,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from gcsplan import dubins
-from gcsplan.app.solve import build_problem, verify
+from gcsplan.app.solve import build_problem, compute_metrics, verify
 from gcsplan.mission import Mission, load_mission
 from gcsplan.planner.problem import PlanStatus, SearchResult
 from gcsplan.planner.state_space import Segment
@@ -35,7 +35,8 @@ def plan_result_from_segments(mission: Mission, segments: tuple[Segment, ...]) -
     search = SearchResult(status=PlanStatus.SOLVED, segments=segments)
     return PlanResult(
         mission=mission, frame=frame, problem=problem, config=mission.planner, status=PlanStatus.SOLVED,
-        failure_reason="", search=search, trajectory=traj, verification=report, metrics={},
+        failure_reason="", search=search, trajectory=traj, verification=report,
+        metrics=compute_metrics(mission, problem, mission.planner, search, traj, report),
     )
 
 

@@ -395,7 +395,7 @@ def test_paper_mission_counts_and_clamped_loiter(paper_mission_path: Path, tmp_p
     loiter = out.package.items[-1]
     assert loiter.command == MAV_CMD_NAV_LOITER_UNLIM and abs(loiter.param3) == 65530.0
     assert any("65530" in w for w in out.warnings)
-    m = out.metrics
+    m = out.stats.as_dict()
     assert m["asflown_leg_min_clearance_m"] > 5000.0 and m["asflown_sim_min_clearance_m"] > 5000.0
     assert m["mission_items"] == counts["ardupilot"]
     json.dumps(m, allow_nan=False)

@@ -31,4 +31,4 @@ def test_plan_and_export_writes_what_gcsplan_plan_writes(tmp_path: Path) -> None
     assert names == ["trajectory.json", "mission.plan", "mission.waypoints", "trajectory.geojson", "report.md",
                      "figures"]
     assert all(p.exists() for p in outcome.written)
-    assert outcome.result.metrics["mission_items"] == len(outcome.export.package.items)
+    assert outcome.result.metrics.export.mission_items == len(outcome.export.package.items)

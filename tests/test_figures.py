@@ -136,7 +136,7 @@ def test_shortcut_segments_are_distinguished(paper: PlanResult) -> None:
 
 def test_clearance_figure_marks_the_exact_minimum(paper: PlanResult) -> None:
     fig = figure_clearance(paper)
-    m = paper.metrics
+    m = paper.metrics.as_dict()
     star = [ln for ax in fig.axes for ln in ax.get_lines() if ln.get_label().startswith("global minimum")]
     assert star, "the global minimum is marked"
     assert star[0].get_xdata()[0] == pytest.approx(m["min_clearance_at_m"] / 1000.0)
@@ -163,7 +163,7 @@ def test_heading_curvature_limits(paper: PlanResult) -> None:
 def test_search_figure(paper: PlanResult) -> None:
     fig = figure_search(paper)
     (sc,) = [c for c in by_gid(fig, "explored") if isinstance(c, PathCollection)]
-    n = paper.metrics["expanded_nodes"]
+    n = paper.metrics.search.expanded_nodes
     kept = np.asarray(sc.get_array()).astype(np.intp)  # coloured by expansion order: the indices of the drawn nodes
     assert kept.shape[0] == sc.get_offsets().shape[0] <= n and kept[-1] == n - 1
     assert np.all(np.diff(kept) > 0), "drawn in expansion order"
@@ -198,7 +198,7 @@ def test_failed_search_shows_zones_and_explored_nodes(failed: dict[str, PlanResu
     assert [p.stem for p in pngs] == [FIGURE_NAMES[1], FIGURE_NAMES[2], FIGURE_NAMES[5]]
     fig = figure_local(r)
     (sc,) = [c for c in by_gid(fig, "explored") if isinstance(c, PathCollection)]
-    assert 0 < sc.get_offsets().shape[0] <= r.metrics["expanded_nodes"]
+    assert 0 < sc.get_offsets().shape[0] <= r.metrics.search.expanded_nodes
     assert [a for a in by_gid(fig, "zone") if isinstance(a, Circle)]
     assert "node limit reached" in fig.axes[0].get_title()
     assert "node limit reached" in all_text(figure_search(r))

@@ -76,8 +76,8 @@ def test_optimize_through_the_pipeline(tmp_path: Path):
     path = tmp_path / "opt.yaml"
     path.write_text(text, encoding="utf-8")
     res = gcsplan.plan(gcsplan.load_mission(path))
-    assert res.solved and res.metrics["verified"]
-    assert res.metrics["length_m"] < 552_200.0
+    assert res.solved and res.metrics.clearances.verified
+    assert res.metrics.path.length_m < 552_200.0
 
 
 SCENES = [p for p in scenario_set(16, seed=300)]

@@ -287,7 +287,7 @@ def polygon_plans() -> dict[str, object]:
 def test_planner_avoids_polygons(polygon_plans: dict, mode: str) -> None:
     res = polygon_plans[mode]
     assert res.solved, res.failure_reason
-    m = res.metrics
+    m = res.metrics.as_dict()
     margin = res.mission.safety_margin_m
     for name in ("airfield-boundary", "restricted-L", "mast"):
         assert m["zone_min_clearance_m"][name] > margin

@@ -127,8 +127,8 @@ def test_real_search_shares_its_progress(paper_mission_path: Path) -> None:
 
     r = run_with_search_progress(work, enabled=False)
     assert r.solved
-    assert seen[0].expanded == r.metrics["expanded_nodes"]
-    assert seen[0].generated == r.metrics["generated_nodes"]
+    assert seen[0].expanded == r.metrics.search.expanded_nodes
+    assert seen[0].generated == r.metrics.search.generated_nodes
 
 
 def test_cancel_reaches_the_real_kernel(paper_mission_path: Path) -> None:
@@ -140,7 +140,7 @@ def test_cancel_reaches_the_real_kernel(paper_mission_path: Path) -> None:
 
     r = run_with_search_progress(work, enabled=False)
     assert r.status is PlanStatus.CANCELLED
-    assert 0 < r.metrics["expanded_nodes"] <= 64 + 1
+    assert 0 < r.metrics.search.expanded_nodes <= 64 + 1
 
 
 #: a process that runs a 30 s fake search under run_with_search_progress and prints what it returned

@@ -65,7 +65,7 @@ def test_a_free_heading_is_chosen_from_16_headings_and_the_bisector() -> None:
     yout = math.atan2(pts[2].y_m - pts[1].y_m, pts[2].x_m - pts[1].x_m)
     assert math.isclose(math.cos(cands[0].yaw_rad - (yin + yout) / 2), 1.0)
     # the chosen pose is one of the candidates, and the route passes the via point exactly
-    leg1_end = result.trajectory.pose_at(result.metrics["route_legs"][0]["length_m"]) if result.trajectory else None
+    leg1_end = result.trajectory.pose_at(result.metrics.route_legs[0].solved.length_m) if result.trajectory else None
     assert leg1_end is not None
     assert math.hypot(leg1_end.x_m - pts[1].x_m, leg1_end.y_m - pts[1].y_m) < 1e-6
     assert min(abs(math.remainder(leg1_end.yaw_rad - c.yaw_rad, 2 * math.pi)) for c in cands) < 1e-6
@@ -87,8 +87,8 @@ def test_the_chosen_heading_is_no_worse_than_any_fixed_candidate_heading() -> No
 
     def score(res: Any) -> float:
         assert res.solved and res.trajectory is not None
-        end = res.trajectory.pose_at(res.metrics["route_legs"][0]["length_m"])
-        return float(res.metrics["route_legs"][0]["length_m"]) + shortest_length_m(end, goal, r)
+        end = res.trajectory.pose_at(res.metrics.route_legs[0].solved.length_m)
+        return float(res.metrics.route_legs[0].solved.length_m) + shortest_length_m(end, goal, r)
 
     best = score(result)
     for h in (0.0, 45.0, 90.0, 135.0, 180.0, 270.0, 315.0):  # candidate headings (multiples of 22.5 deg)
@@ -110,11 +110,12 @@ def test_legs_join_into_one_continuous_verified_trajectory_with_per_leg_metrics(
         assert abs(math.remainder(e.yaw_rad - b.start.yaw_rad, 2 * math.pi)) < 1e-9
     r = m.aircraft.min_turn_radius_m
     assert max(abs(s.curvature_1pm) for s in segs) * r <= 1.0 + 1e-9
-    legs = result.metrics["route_legs"]
+    legs = [leg.as_dict() for leg in result.metrics.route_legs or ()]
     assert [(leg["leg"], leg["from"], leg["to"]) for leg in legs] == [
         (1, "start", "via[0]"), (2, "via[0]", "via[1]"), (3, "via[1]", "goal")]
     assert sum(leg["length_m"] for leg in legs) == pytest.approx(traj.length_m, abs=1e-5)
-    assert min(leg["min_clearance_m"] for leg in legs) == pytest.approx(result.metrics["min_clearance_m"], abs=1e-5)
+    lowest_m = result.metrics.clearances.min_clearance_m
+    assert min(leg["min_clearance_m"] for leg in legs) == pytest.approx(lowest_m, abs=1e-5)
     assert all(leg["min_clearance_m"] > m.safety_margin_m for leg in legs)
     assert all(leg["end_offset_m"] == 0.0 for leg in legs)
     assert legs[1]["end_heading_deg"] == pytest.approx(120.0, abs=1e-6)
@@ -123,7 +124,7 @@ def test_legs_join_into_one_continuous_verified_trajectory_with_per_leg_metrics(
     ends = np.array([[s.end.x_m, s.end.y_m] for s in segs])
     for p in pts[1:-1]:
         assert float(np.hypot(ends[:, 0] - p.x_m, ends[:, 1] - p.y_m).min()) < 1e-6
-    assert result.metrics["straight_line_m"] == pytest.approx(sum(leg["straight_line_m"] for leg in legs), abs=1e-5)
+    assert result.metrics.search.straight_line_m == pytest.approx(sum(leg["straight_line_m"] for leg in legs), abs=1e-5)
 
 
 def test_an_infeasible_leg_is_named_by_its_index_and_end_points(tmp_path: Path,
@@ -152,6 +153,6 @@ def test_pass_within_lets_a_leg_end_near_a_point_it_cannot_reach() -> None:
     near = plan(parse_mission(small_mission(via=[{"lat_deg": north, "lon_deg": 8.01, "pass_within_m": 60}]),
                               "m.yaml"))
     assert near.solved, near.failure_reason
-    offset = near.metrics["route_legs"][0]["end_offset_m"]
+    offset = near.metrics.route_legs[0].solved.end_offset_m
     assert 0.0 < offset < 60.0
-    assert near.metrics["min_clearance_m"] > 30.0
+    assert near.metrics.clearances.min_clearance_m > 30.0

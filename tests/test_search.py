@@ -30,7 +30,7 @@ def paper_result(paper_mission_path: Path) -> gcsplan.PlanResult:
 def test_paper_reproduction(paper_result: gcsplan.PlanResult):
     r = paper_result
     assert r.status is PlanStatus.SOLVED and r.status == "solved"
-    m = r.metrics
+    m = r.metrics.as_dict()
     # length within 1 % of the paper's 565.942 km
     assert m["length_m"] == pytest.approx(565_942.0, rel=0.01)
     # the same route: north of NFZ-1 and NFZ-4, south of NFZ-2, north of NFZ-3
@@ -70,7 +70,7 @@ def test_same_mission_gives_the_same_plan(paper_mission_path: Path, paper_result
     again = gcsplan.plan(gcsplan.load_mission(paper_mission_path))
     assert again.trajectory is not None and paper_result.trajectory is not None
     assert again.trajectory.segments == paper_result.trajectory.segments
-    assert again.metrics["expanded_nodes"] == paper_result.metrics["expanded_nodes"]
+    assert again.metrics.search.expanded_nodes == paper_result.metrics.search.expanded_nodes
 
 
 def test_paper_runs_without_planner_block(tmp_path: Path, paper_mission_path: Path):
@@ -80,7 +80,7 @@ def test_paper_runs_without_planner_block(tmp_path: Path, paper_mission_path: Pa
     f.write_text(text)
     r = gcsplan.plan(load_mission(f))
     assert r.status is PlanStatus.SOLVED
-    assert r.metrics["length_m"] == pytest.approx(565_942.0, rel=0.01)
+    assert r.metrics.path.length_m == pytest.approx(565_942.0, rel=0.01)
 
 
 def _small(tmp_path: Path, **kw: object) -> gcsplan.Mission:
@@ -90,7 +90,7 @@ def _small(tmp_path: Path, **kw: object) -> gcsplan.Mission:
 def test_small_uav_mission_without_planner_block(tmp_path: Path):
     r = gcsplan.plan(_small(tmp_path))
     assert r.status is PlanStatus.SOLVED
-    assert r.metrics["min_clearance_m"] > 30.0
+    assert r.metrics.clearances.min_clearance_m > 30.0
     assert r.verification is not None and r.verification.ok
 
 
@@ -101,7 +101,7 @@ def test_start_in_zone(tmp_path: Path):
     assert "start is inside no-fly zone 'hangar'" in r.failure_reason
     assert r.search.zones_involved == ("hangar",)
     assert r.trajectory is None
-    assert r.metrics["expanded_nodes"] == 0
+    assert r.metrics.search.expanded_nodes == 0
 
 
 def test_goal_in_zone(tmp_path: Path):

@@ -123,7 +123,7 @@ def test_planned_at_the_conservative_radius_and_verified_in_the_wind(airfield_10
     assert res.problem.min_turn_radius_m == pytest.approx(rg)
     assert res.config.primitive_length_m == pytest.approx(PRIMITIVE_LENGTH_PER_RADIUS * rg)
     assert max(abs(s.curvature_1pm) for s in res.trajectory.segments) <= (1 + 1e-9) / rg
-    m = res.metrics
+    m = res.metrics.as_dict()
     assert set(m) >= WIND_KEYS
     assert m["wind_curvature_ratio_max"] <= 1.0 + 1e-9
     assert m["still_air_flight_time_s"] == pytest.approx(m["length_m"] / 22.0)
@@ -140,7 +140,7 @@ def test_a_still_air_plan_fails_verification_in_the_wind():
     assert still.solved
     windy = apply_wind(dataclasses.replace(still, mission=with_wind(still.mission, Wind(10.0, 270.0))))
     assert windy.status.value == "verification_failed" and windy.trajectory is None
-    assert "in the wind" in windy.failure_reason and windy.metrics["wind_curvature_ratio_max"] > 1.0
+    assert "in the wind" in windy.failure_reason and windy.metrics.wind.in_flight.wind_curvature_ratio_max > 1.0
     assert windy.verification is not None and not windy.verification.ok
 
 

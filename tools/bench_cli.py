@@ -210,7 +210,7 @@ def stage_times(mission_path: Path, outdir: Path, repeat: int, upload: bool) -> 
             outcome = pipeline.plan_and_export(mission, outdir, figures=True)
         t2 = time.perf_counter()
         tot = dict(timer.totals)
-        m = outcome.result.metrics
+        m = outcome.result.metrics.as_dict()
         st: dict[str, float] = {"load": t1 - t0, "search": m["planning_time_s"], "verify": m.get("verify_time_s", 0.0)}
         st["plan (rest)"] = tot.pop("plan", 0.0) - st["search"] - st["verify"]
         covered = sum(tot.values()) + st["search"] + st["verify"] + st["plan (rest)"]

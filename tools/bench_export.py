@@ -81,7 +81,7 @@ def run_set(kind: str, count: int, seed0: int) -> list[dict[str, Any]]:
             continue
         for prof in PROFILES:
             row: dict[str, Any] = {"scene": mission.name, "profile": prof, "plan_s": t_plan,
-                                   "planned_m": res.metrics["length_m"], "margin_m": mission.safety_margin_m}
+                                   "planned_m": res.metrics.path.length_m, "margin_m": mission.safety_margin_m}
             t1 = time.perf_counter()
             try:
                 built, how = export_with_replans(res, lambda r, p=prof: build_mission(r, p), plan)

@@ -181,8 +181,9 @@ def run_job(job: BatchJob) -> JobResult:
     return JobResult(
         mission=job.mission, name=name, ok=outcome.ok,
         status=result.status.value if outcome.error is None else "export_refused", message=message,
-        outdir=str(outdir), length_m=m.get("length_m"), min_clearance_m=m.get("min_clearance_m"),
-        mission_items=m.get("mission_items"), planning_time_s=float(m.get("planning_time_s", 0.0)),
+        outdir=str(outdir), length_m=m.path.length_m if m.path else None,
+        min_clearance_m=m.clearances.min_clearance_m if m.clearances else None,
+        mission_items=m.export.mission_items if m.export else None, planning_time_s=float(m.search.planning_time_s),
         wall_time_s=time.perf_counter() - t0, scale_m=mission.aircraft.min_turn_radius_m,
         written=tuple(str(outdir / p.relative_to(staging)) for p in outcome.written),
     )

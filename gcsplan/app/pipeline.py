@@ -18,6 +18,7 @@ import numpy as np
 
 from gcsplan.app.solve import build_problem, compute_metrics, run_search, verify
 from gcsplan.errors import GcsplanError
+from gcsplan.metrics import Replans, Timings
 from gcsplan.mission import Mission
 from gcsplan.planner.problem import PlanStatus, SearchProgress
 from gcsplan.result import PlanResult
@@ -62,9 +63,8 @@ def plan(mission: Mission, progress: SearchProgress | None = None) -> PlanResult
             reason = "the independent verifier rejected the trajectory: " + "; ".join(report.problems)
     else:
         verify_time = 0.0
-    metrics = compute_metrics(mission, problem, config, search, trajectory, report)
-    metrics["verify_time_s"] = verify_time
-    metrics["total_time_s"] = time.perf_counter() - t0
+    metrics = replace(compute_metrics(mission, problem, config, search, trajectory, report),
+                      timings=Timings(verify_time_s=verify_time, total_time_s=time.perf_counter() - t0))
     return apply_wind(PlanResult(
         mission=mission, frame=frame, problem=problem, config=config, status=status, failure_reason=reason,
         search=search, trajectory=trajectory if status is PlanStatus.SOLVED else None,
@@ -188,7 +188,8 @@ def _plan_and_write(mission: Mission, outdir: Path, autopilot: Autopilot | str, 
         except GcsplanError as exc:  # refused at export: the trajectory is still written, then we fail
             outcome.error = exc
     if outcome.export is not None:
-        result.metrics.update(outcome.export.metrics)
+        metrics = replace(result.metrics, export=outcome.export.stats, replans=outcome.export.replans)
+        result = outcome.result = replace(result, metrics=metrics)
     else:
         outcome.removed = _remove_stale_exports(outdir)
     outcome.document = trajectory_document(result)
@@ -248,8 +249,8 @@ def export_as_flown(result: PlanResult, outdir: Path, autopilot: Autopilot | str
 
     The re-planning is :mod:`gcsplan.asflown.replan`.
 
-    The metrics gain ``asflown_replans`` and ``asflown_replan_inflation_m`` (and, after a re-plan,
-    ``exported_path_length_m``: the length of the path the exported mission follows); the planned trajectory
+    The outcome gains :class:`~gcsplan.metrics.Replans` (with, after a re-plan, the length of the path
+    the exported mission follows); the planned trajectory
     of ``result`` is what ``trajectory.json`` keeps. ``count_profiles`` as
     :func:`~gcsplan.export.files.export_all` (off here: ``gcsplan plan --count-profiles`` turns it on).
 
@@ -265,14 +266,14 @@ def export_as_flown(result: PlanResult, outdir: Path, autopilot: Autopilot | str
 
     out, how = export_with_replans(
         result, lambda r: export_all(r, outdir, autopilot, count_profiles=count_profiles), plan_fn)
-    metrics = dict(out.metrics)
-    metrics["asflown_replans"] = how.replans
-    metrics["asflown_replan_inflation_m"] = dict(sorted(how.inflation_m.items()))
     rows = list(out.rows)
     warnings = list(out.warnings)
+    exported_path_length_m = None
     if how.replans:
         assert how.result.trajectory is not None
-        metrics["exported_path_length_m"] = how.result.trajectory.length_m
+        exported_path_length_m = how.result.trajectory.length_m
         warnings.append(how.note())
         rows.append(("warning", how.note()))
-    return replace(out, metrics=metrics, rows=tuple(rows), warnings=tuple(warnings))
+    replans = Replans(replans=how.replans, inflation_m=dict(sorted(how.inflation_m.items())),
+                      exported_path_length_m=exported_path_length_m)
+    return replace(out, replans=replans, rows=tuple(rows), warnings=tuple(warnings))

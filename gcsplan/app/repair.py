@@ -15,7 +15,7 @@ from __future__ import annotations
 import json
 import math
 import os
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -25,6 +25,7 @@ import numpy as np
 from gcsplan import polygon_geometry as _poly
 from gcsplan.app.solve import build_problem
 from gcsplan.errors import MissionFileError
+from gcsplan.metrics import RouteLeg
 from gcsplan.mission import Mission, load_mission
 from gcsplan.mission.qgc_repair import PlanRoute, RepairOptions, mission_from_plan
 from gcsplan.mission.route import add_zone_files
@@ -156,7 +157,12 @@ def carry_plan_extras(plan_path: Path, route: PlanRoute, mission: Mission) -> di
     return doc
 
 
-def input_rows(inp: MissionInput, legs: object, fmt: Any) -> list[tuple[str, str]]:
+def _or_nan(value: float | None) -> float:
+    return math.nan if value is None else value
+
+
+def input_rows(inp: MissionInput, legs: Sequence[RouteLeg] | None, fmt: Callable[[float], str]
+               ) -> list[tuple[str, str]]:
     """Summary rows for the zone files, the route legs (``metrics.route_legs``) and a repaired plan's notes.
 
     ``fmt`` formats a length in metres for the aircraft's scale.
@@ -168,14 +174,14 @@ def input_rows(inp: MissionInput, legs: object, fmt: Any) -> list[tuple[str, str
                                    f"{len(f.polygons)} polygon(s), {len(f.left_out)} left out"))
         rows += [("left out", f"{o.name} ({Path(o.source).name}): {o.reason}") for o in f.left_out]
         rows += [("note", n) for n in f.notes]
-    if isinstance(legs, list):
-        for leg in legs:
-            text = f"{leg['leg']}: {leg['from']} -> {leg['to']} {leg['status']}"
-            if "length_m" in leg:
-                text += f", {fmt(leg['length_m'])}"
-                if leg.get("min_clearance_zone"):
-                    text += f", min clearance {fmt(leg['min_clearance_m'])} to {leg['min_clearance_zone']}"
-            rows.append(("leg", text))
+    for leg in legs or ():
+        text = f"{leg.leg}: {leg.from_label} -> {leg.to_label} {leg.status}"
+        s = leg.solved
+        if s is not None:
+            text += f", {fmt(_or_nan(s.length_m))}"
+            if s.min_clearance_zone:
+                text += f", min clearance {fmt(_or_nan(s.min_clearance_m))} to {s.min_clearance_zone}"
+        rows.append(("leg", text))
     if inp.route is not None:
         rows += [("not placed", n) for n in inp.route.not_placed]
         rows += [("note", n) for n in inp.route.notes]

@@ -31,13 +31,13 @@ import itertools
 import math
 import time
 from dataclasses import dataclass, replace
-from typing import Any
 
 import numpy as np
 
 from gcsplan import polygon_geometry as _poly
 from gcsplan.app.solve import build_problem, compute_metrics, heading_to_yaw_rad, run_search, verify
 from gcsplan.geo import LocalFrame
+from gcsplan.metrics import LegResult, RouteLeg, Timings
 from gcsplan.mission import Mission
 from gcsplan.planner.dubins import shortest_length_m
 from gcsplan.planner.infeasible import trap_length
@@ -321,30 +321,31 @@ def _r6(value: float) -> float | None:
     return round(float(value), 6) if math.isfinite(value) else None
 
 
-def route_metrics(mission: Mission, frame: LocalFrame, points: list[RoutePoint], legs: list[Leg]
-                  ) -> dict[str, Any]:
-    """The route's metrics: ``route_legs`` (one entry per leg) and ``straight_line_m`` through the via points."""
+def route_legs(mission: Mission, frame: LocalFrame, points: list[RoutePoint], legs: list[Leg]
+               ) -> tuple[RouteLeg, ...]:
+    """One :class:`~gcsplan.metrics.RouteLeg` per leg planned (solved or not)."""
     rows = []
     for leg in legs:
         a, b = points[leg.index], points[leg.index + 1]
-        row: dict[str, Any] = {
-            "leg": leg.index + 1, "from": a.label, "to": b.label,
-            "straight_line_m": _r6(math.hypot(b.x_m - a.x_m, b.y_m - a.y_m)),
-            "searches": leg.searches, "status": leg.search.status.value,
-        }
+        solved = None
         if leg.ok:
             assert leg.trajectory is not None and leg.report is not None
-            row.update({
-                "length_m": _r6(leg.trajectory.length_m),
-                "min_clearance_m": _r6(leg.report.min_clearance_m),
-                "min_clearance_zone": leg.report.min_clearance_zone,
-                "end_heading_deg": _heading_deg(mission, frame, leg.goal),
-                "end_offset_m": _r6(math.hypot(leg.goal.x_m - b.x_m, leg.goal.y_m - b.y_m)),
-                "expanded_nodes": leg.search.expanded_nodes,
-            })
-        rows.append(row)
-    straight = sum(math.hypot(q.x_m - p.x_m, q.y_m - p.y_m) for p, q in itertools.pairwise(points))
-    return {"route_legs": rows, "straight_line_m": straight}
+            solved = LegResult(
+                length_m=_r6(leg.trajectory.length_m), min_clearance_m=_r6(leg.report.min_clearance_m),
+                min_clearance_zone=leg.report.min_clearance_zone,
+                end_heading_deg=_heading_deg(mission, frame, leg.goal),
+                end_offset_m=_r6(math.hypot(leg.goal.x_m - b.x_m, leg.goal.y_m - b.y_m)),
+                expanded_nodes=leg.search.expanded_nodes,
+            )
+        rows.append(RouteLeg(leg=leg.index + 1, from_label=a.label, to_label=b.label,
+                             straight_line_m=_r6(math.hypot(b.x_m - a.x_m, b.y_m - a.y_m)),
+                             searches=leg.searches, status=leg.search.status.value, solved=solved))
+    return tuple(rows)
+
+
+def route_straight_line_m(points: list[RoutePoint]) -> float:
+    """The straight line through the route points (start, via points, goal)."""
+    return sum(math.hypot(q.x_m - p.x_m, q.y_m - p.y_m) for p, q in itertools.pairwise(points))
 
 
 def plan_route(mission: Mission, progress: SearchProgress | None = None) -> PlanResult:
@@ -386,11 +387,13 @@ def plan_route(mission: Mission, progress: SearchProgress | None = None) -> Plan
     verify_time = time.perf_counter() - t1
     search = _merged_search(legs, status, reason)
     metrics = compute_metrics(mission, problem, config, search, trajectory, report)
-    metrics.update(route_metrics(mission, frame, points, legs))
-    if "length_m" in metrics and metrics["straight_line_m"] > 0:
-        metrics["length_over_straight"] = metrics["length_m"] / metrics["straight_line_m"]
-    metrics["verify_time_s"] = verify_time
-    metrics["total_time_s"] = time.perf_counter() - t0
+    straight = route_straight_line_m(points)
+    path = metrics.path
+    if path is not None and straight > 0:
+        path = replace(path, length_over_straight=path.length_m / straight)
+    metrics = replace(metrics, search=replace(metrics.search, straight_line_m=straight), path=path,
+                      route_legs=route_legs(mission, frame, points, legs),
+                      timings=Timings(verify_time_s=verify_time, total_time_s=time.perf_counter() - t0))
     return PlanResult(
         mission=mission, frame=frame, problem=problem, config=config, status=status, failure_reason=reason,
         search=search, trajectory=trajectory if status is PlanStatus.SOLVED else None,

@@ -8,11 +8,11 @@ from __future__ import annotations
 
 import functools
 import math
-from typing import Any
 
 import numpy as np
 
 from gcsplan.geo import LocalFrame
+from gcsplan.metrics import Clearances, PathMeasures, PlanMetrics, SearchStats
 from gcsplan.mission import Mission
 from gcsplan.planner.polygon_pack import ccw_vertices
 from gcsplan.planner.problem import PlanningProblem, SearchProgress, SearchResult
@@ -101,39 +101,32 @@ def run_search(problem: PlanningProblem, config: PlannerConfig, progress: Search
 def compute_metrics(
     mission: Mission, problem: PlanningProblem, config: PlannerConfig, search: SearchResult,
     trajectory: Trajectory | None, report: VerificationReport | None,
-) -> dict[str, Any]:
-    """The metrics block of trajectory.json (design.md §4)."""
+) -> PlanMetrics:
+    """The search's statistics and, for a verified trajectory, its measures and clearances (design.md §4)."""
     straight = math.hypot(problem.goal.x_m - problem.start.x_m, problem.goal.y_m - problem.start.y_m)
-    m: dict[str, Any] = {
-        "straight_line_m": straight,
-        "expanded_nodes": search.expanded_nodes,
-        "generated_nodes": search.generated_nodes,
-        "open_size_at_end": search.open_size_at_end,
-        "planning_time_s": search.planning_time_s,
-    }
-    if trajectory is not None and report is not None:
-        samples = trajectory.sample(config.output_step_m)
-        poly = float(np.hypot(np.diff(samples[:, 1]), np.diff(samples[:, 2])).sum())
-        n_search = sum(1 for s in trajectory.segments if s.source == "search")
-        m.update({
-            "length_m": trajectory.length_m,
-            "polyline_length_m": poly,
-            "flight_time_s": trajectory.length_m / mission.aircraft.cruise_speed_m_s,
-            "length_over_straight": trajectory.length_m / straight if straight > 0 else math.inf,
-            "search_length_m": sum(s.length_m for s in trajectory.segments if s.source == "search"),
-            "dubins_length_m": sum(s.length_m for s in trajectory.segments if s.source == "dubins"),
-            "dubins_word": search.dubins_word,
-            "n_primitives": n_search,
-            "min_clearance_m": report.min_clearance_m,
-            "min_clearance_at_m": report.min_clearance_at_m,
-            "min_clearance_zone": report.min_clearance_zone,
-            "zone_min_clearance_m": report.zone_min_clearance_m,
-            "zone_min_clearance_at_m": report.zone_min_clearance_at_m,
-            "zone_pass_side": report.zone_pass_side,
-            "max_abs_curvature_1pm": report.max_abs_curvature_1pm,
-            "max_curvature_ratio": report.max_abs_curvature_1pm * problem.min_turn_radius_m,
-            "goal_position_error_m": report.goal_position_error_m,
-            "goal_yaw_error_rad": report.goal_yaw_error_rad,
-            "verified": report.ok,
-        })
-    return m
+    stats = SearchStats(straight_line_m=straight, expanded_nodes=search.expanded_nodes,
+                        generated_nodes=search.generated_nodes, open_size_at_end=search.open_size_at_end,
+                        planning_time_s=search.planning_time_s)
+    if trajectory is None or report is None:
+        return PlanMetrics(search=stats)
+    samples = trajectory.sample(config.output_step_m)
+    poly = float(np.hypot(np.diff(samples[:, 1]), np.diff(samples[:, 2])).sum())
+    path = PathMeasures(
+        length_m=trajectory.length_m, polyline_length_m=poly,
+        flight_time_s=trajectory.length_m / mission.aircraft.cruise_speed_m_s,
+        length_over_straight=trajectory.length_m / straight if straight > 0 else math.inf,
+        search_length_m=sum(s.length_m for s in trajectory.segments if s.source == "search"),
+        dubins_length_m=sum(s.length_m for s in trajectory.segments if s.source == "dubins"),
+        dubins_word=search.dubins_word,
+        n_primitives=sum(1 for s in trajectory.segments if s.source == "search"),
+    )
+    clearances = Clearances(
+        min_clearance_m=report.min_clearance_m, min_clearance_at_m=report.min_clearance_at_m,
+        min_clearance_zone=report.min_clearance_zone, zone_min_clearance_m=report.zone_min_clearance_m,
+        zone_min_clearance_at_m=report.zone_min_clearance_at_m, zone_pass_side=report.zone_pass_side,
+        max_abs_curvature_1pm=report.max_abs_curvature_1pm,
+        max_curvature_ratio=report.max_abs_curvature_1pm * problem.min_turn_radius_m,
+        goal_position_error_m=report.goal_position_error_m, goal_yaw_error_rad=report.goal_yaw_error_rad,
+        verified=report.ok,
+    )
+    return PlanMetrics(search=stats, path=path, clearances=clearances)

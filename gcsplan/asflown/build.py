@@ -26,12 +26,13 @@ from gcsplan.asflown.construct import (
     default_buffer_m,
     loiter_candidates,
 )
-from gcsplan.asflown.via import ViaMiss, via_misses, via_warnings
+from gcsplan.asflown.via import via_misses, via_warnings
 from gcsplan.errors import ExportError
 from gcsplan.flight.model import TrackingModel, course_for_heading, default_tracking_model, takeoff_drift_m
 from gcsplan.mavlink.encode import MissionEncoder
 from gcsplan.mavlink.items import MissionPackage
 from gcsplan.mavlink.profiles import AutopilotProfile, FinalLoiter, get_profile
+from gcsplan.metrics import ViaMiss
 from gcsplan.mission import Mission
 from gcsplan.mission.export_options import ExportOptions, parse_export_options
 from gcsplan.planner.state_space import Pose2

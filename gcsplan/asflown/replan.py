@@ -49,8 +49,9 @@ class Replanned:
             return ""
         r = self.result.mission.aircraft.min_turn_radius_m
         extra = ", ".join(f"{k} +{format_length_m(v, r)}" for k, v in sorted(self.inflation_m.items()))
+        length_m = self.result.trajectory.length_m if self.result.trajectory is not None else math.nan
         return (f"as flown: re-planned {self.replans}x with more clearance around {extra}; the exported mission "
-                f"follows the re-planned path ({format_length_m(self.result.metrics.get('length_m', math.nan), r)})")
+                f"follows the re-planned path ({format_length_m(length_m, r)})")
 
 
 def with_true_zones(replanned: PlanResult, original: PlanResult) -> PlanResult:
@@ -122,8 +123,7 @@ def climbout_problem(mission: Mission, problem: PlanningProblem) -> PlanningProb
 
 def as_flown_infeasible(result: PlanResult, exc: AsFlownInfeasibleError) -> PlanResult:
     """The planning outcome ``infeasible_as_flown``: the planned trajectory kept, the reason naming the zones."""
-    metrics = dict(result.metrics)
-    metrics["asflown_infeasible_zones_m"] = dict(sorted(exc.zones.items()))
+    metrics = replace(result.metrics, infeasible_zones_m=dict(sorted(exc.zones.items())))
     return replace(result, status=PlanStatus.INFEASIBLE_AS_FLOWN, failure_reason=str(exc), metrics=metrics)
 
 

@@ -15,28 +15,13 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
 
 import numpy as np
 
 from gcsplan.asflown.check import FlightReport
+from gcsplan.metrics import ViaMiss
 from gcsplan.result import PlanResult
 from gcsplan.units import format_length_m
-
-
-@dataclass(frozen=True, slots=True, kw_only=True)
-class ViaMiss:
-    """How the simulated flight passes one via point (the end of leg ``leg``)."""
-
-    leg: int
-    label: str
-    miss_m: float
-    tolerance_m: float
-
-    @property
-    def ok(self) -> bool:
-        """True when the flight passes within the tolerance."""
-        return self.miss_m <= self.tolerance_m
 
 
 def _polyline_distance_m(track: np.ndarray, x: float, y: float) -> float:
@@ -70,11 +55,3 @@ def via_warnings(misses: Sequence[ViaMiss], scale_m: float) -> list[str]:
     """One warning per via point the simulated flight passes farther from than its tolerance."""
     return [f"simulated flight: passes {m.label} (the end of leg {m.leg}) {format_length_m(m.miss_m, scale_m)} "
             f"away, more than the {format_length_m(m.tolerance_m, scale_m)} allowed" for m in misses if not m.ok]
-
-
-def via_metrics(misses: Sequence[ViaMiss]) -> dict[str, list[dict[str, object]]]:
-    """``asflown_via_miss_m``: one entry per via point (the end of legs 1 .. n-1); empty without via points."""
-    if not misses:
-        return {}
-    return {"asflown_via_miss_m": [{"leg": m.leg, "to": m.label, "miss_m": m.miss_m, "tolerance_m": m.tolerance_m,
-                                    "ok": m.ok} for m in misses]}

@@ -9,16 +9,15 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
 
 from gcsplan.asflown.build import BuiltMission, build_mission, export_options_of, polygons_of, zones_of
-from gcsplan.asflown.via import via_metrics
 from gcsplan.errors import GcsplanError
 from gcsplan.export.atomic import write_atomic
 from gcsplan.export.geojson import dumps_geojson, geojson_document
 from gcsplan.export.qgc_plan import dumps_plan
 from gcsplan.export.wpl import dumps_wpl
 from gcsplan.mavlink.items import MissionPackage
+from gcsplan.metrics import ExportStats, Replans
 from gcsplan.mission.export_options import ExportOptions
 from gcsplan.result import PlanResult
 from gcsplan.settings import Autopilot
@@ -35,8 +34,9 @@ class ExportOutcome:
     paths: tuple[Path, ...]
     warnings: tuple[str, ...]
     rows: tuple[tuple[str, str], ...]
-    metrics: dict[str, Any] = field(default_factory=dict)
+    stats: ExportStats
     items_by_profile: dict[str, int | None] = field(default_factory=dict)
+    replans: Replans | None = None
 
     @property
     def package(self) -> MissionPackage:
@@ -44,33 +44,33 @@ class ExportOutcome:
         return self.built.package
 
 
-def export_metrics(built: BuiltMission, items_by_profile: dict[str, int | None]) -> dict[str, Any]:
-    """The keys ``export_all`` adds to ``trajectory.json``'s ``metrics``."""
+def export_stats(built: BuiltMission, items_by_profile: dict[str, int | None]) -> ExportStats:
+    """What the export measured (``trajectory.json`` ``metrics``: :meth:`ExportStats.as_dict`)."""
     rep = built.report
-    return {
-        "export_autopilot": built.profile.name,
-        "mission_items": built.item_count,
-        "mission_items_by_profile": dict(items_by_profile),
-        "mission_waypoints": len(built.waypoints),
-        "resample_tolerance_m": built.tolerance_m,
-        "flat_map_tolerance_m": built.flat_map_tolerance_m,
-        "asflown_leg_min_clearance_m": rep.legs.min_clearance_m,
-        "asflown_leg_min_clearance_zone": rep.legs.min_clearance_zone,
-        "asflown_sim_min_clearance_m": rep.flight.min_clearance_m,
-        "asflown_sim_min_clearance_zone": rep.flight.min_clearance_zone,
-        "asflown_max_cross_track_m": rep.flight.max_cross_track_m,
-        "asflown_goal_miss_m": rep.flight.goal_miss_m,
-        "asflown_goal_heading_error_deg": rep.flight.goal_heading_error_deg,
-        "asflown_repairs": built.repairs,
-        "asflown_max_repair_shift_m": built.max_repair_shift_m,
-        "asflown_buffer_m": built.buffer_m,
-        "asflown_unmodified_min_clearance_m": built.baseline_min_clearance_m,
-        "exported_length_m": built.exported_length_m,
-        "asflown_length_m": built.asflown_length_m,
-        "final_loiter_radius_m": built.loiter.encoded.radius_m,
-        "final_loiter_direction": "ccw" if built.loiter.ccw else "cw",
-        **via_metrics(built.via_misses),
-    }
+    return ExportStats(
+        export_autopilot=built.profile.name,
+        mission_items=built.item_count,
+        mission_items_by_profile=dict(items_by_profile),
+        mission_waypoints=len(built.waypoints),
+        resample_tolerance_m=built.tolerance_m,
+        flat_map_tolerance_m=built.flat_map_tolerance_m,
+        asflown_leg_min_clearance_m=rep.legs.min_clearance_m,
+        asflown_leg_min_clearance_zone=rep.legs.min_clearance_zone,
+        asflown_sim_min_clearance_m=rep.flight.min_clearance_m,
+        asflown_sim_min_clearance_zone=rep.flight.min_clearance_zone,
+        asflown_max_cross_track_m=rep.flight.max_cross_track_m,
+        asflown_goal_miss_m=rep.flight.goal_miss_m,
+        asflown_goal_heading_error_deg=rep.flight.goal_heading_error_deg,
+        asflown_repairs=built.repairs,
+        asflown_max_repair_shift_m=built.max_repair_shift_m,
+        asflown_buffer_m=built.buffer_m,
+        asflown_unmodified_min_clearance_m=built.baseline_min_clearance_m,
+        exported_length_m=built.exported_length_m,
+        asflown_length_m=built.asflown_length_m,
+        final_loiter_radius_m=built.loiter.encoded.radius_m,
+        final_loiter_direction="ccw" if built.loiter.ccw else "cw",
+        via_passes=tuple(built.via_misses),
+    )
 
 
 def export_rows(built: BuiltMission, items_by_profile: dict[str, int | None], margin_m: float, scale_m: float
@@ -164,5 +164,5 @@ def export_all(result: PlanResult, outdir: Path, autopilot: Autopilot | str = Au
     return ExportOutcome(
         built=built, paths=tuple(paths), warnings=built.warnings,
         rows=tuple(export_rows(built, counts, m.safety_margin_m, scale)),
-        metrics=export_metrics(built, counts), items_by_profile=counts,
+        stats=export_stats(built, counts), items_by_profile=counts,
     )

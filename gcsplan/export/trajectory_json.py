@@ -114,7 +114,7 @@ def trajectory_document(result: PlanResult) -> dict[str, Any]:
         "failure_reason": result.failure_reason,
         "segments": [],
         "samples": [],
-        "metrics": {k: _metric_value(k, v) for k, v in sorted(result.metrics.items())},
+        "metrics": {k: _metric_value(k, v) for k, v in sorted(result.metrics.as_dict().items())},
         "search": _search_doc(result),
     }
     traj = result.trajectory

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import bisect
 import itertools
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -29,10 +30,11 @@ from gcsplan.waypoints.resample import MissionWaypoint
 def route_stations_m(result: PlanResult) -> list[float]:
     """Distance along the planned path (m) at each route point: 0 at the start, the legs' lengths summed."""
     assert result.trajectory is not None
-    legs = result.metrics.get("route_legs")
-    if not isinstance(legs, list) or not legs:
+    legs = result.metrics.route_legs
+    if not legs:
         return [0.0, result.trajectory.length_m]
-    return [0.0, *itertools.accumulate(float(leg["length_m"]) for leg in legs)]
+    lengths = [leg.solved.length_m if leg.solved is not None else None for leg in legs]
+    return [0.0, *itertools.accumulate(float(v) if v is not None else math.nan for v in lengths)]
 
 
 def route_altitudes_m(result: PlanResult) -> list[float] | None:

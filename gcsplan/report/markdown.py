@@ -363,7 +363,7 @@ def render_report(
     lines += _table(["quantity", "value", "key", "trajectory.json"],
                     _metrics_rows(metrics, scale, skip=ROUTE_METRICS))
     lines += _zone_section(metrics, result, scale)
-    lines += wind_section(result, metrics, scale)
+    lines += wind_section(result, scale)
     lines += route_section(result, metrics, scale) + zone_files_section(result)
     if extra_metrics:
         clean = {str(k): _plain(v) for k, v in extra_metrics.items()}

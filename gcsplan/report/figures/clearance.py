@@ -46,11 +46,12 @@ def _clearance_panel(ax: Axes, result: PlanResult, scale: LengthScale, smp: Floa
                 label="as flown (simulated), along its own track")
     ax.axhline(margin / f, color=ZONE_EDGE, ls="--", lw=1.3, label=f"safety margin {scale.fmt(margin, 1)}")
     ax.axhspan(0.0, margin / f, color=ZONE_FACE, alpha=0.12, lw=0)
-    zat = m.get("zone_min_clearance_at_m", {})
-    zmin = m.get("zone_min_clearance_m", {})
+    c = m.clearances
+    zat = c.zone_min_clearance_at_m if c is not None else {}
+    zmin = c.zone_min_clearance_m if c is not None else {}
     first = True
     for name, v in zmin.items():
-        if name == m.get("min_clearance_zone") or v / f > ymax:
+        if (c is not None and name == c.min_clearance_zone) or v / f > ymax:
             continue
         ax.plot([zat[name] / f], [v / f], marker="v", color="#555555", ms=6, ls="none",
                 label="minimum per zone" if first else None)
@@ -59,14 +60,14 @@ def _clearance_panel(ax: Axes, result: PlanResult, scale: LengthScale, smp: Floa
             ax.annotate(f"{name}\n{scale.fmt_vs(v, margin)}", (zat[name] / f, v / f), xytext=(0, 9),
                         textcoords="offset points", ha="center", va="bottom", fontsize=8, color="#333333",
                         bbox=_LABEL_BOX)
-    if "min_clearance_m" in m and math.isfinite(m["min_clearance_m"]):
-        x, y = m["min_clearance_at_m"] / f, m["min_clearance_m"] / f
-        gmin = scale.fmt_vs(m["min_clearance_m"], margin)
+    if c is not None and math.isfinite(c.min_clearance_m):
+        x, y = c.min_clearance_at_m / f, c.min_clearance_m / f
+        gmin = scale.fmt_vs(c.min_clearance_m, margin)
         ax.plot([x], [y], marker="*", ms=14, color="gold", mec="black", ls="none", zorder=6,
-                label=f"global minimum {gmin} ({m['min_clearance_zone']}) "
-                      f"at s = {scale.fmt(m['min_clearance_at_m'], 1)}")
+                label=f"global minimum {gmin} ({c.min_clearance_zone}) "
+                      f"at s = {scale.fmt(c.min_clearance_at_m, 1)}")
         if label_zones:
-            ax.annotate(f"{m['min_clearance_zone']}\n{gmin}", (x, y), xytext=(0, 9),
+            ax.annotate(f"{c.min_clearance_zone}\n{gmin}", (x, y), xytext=(0, 9),
                         textcoords="offset points", ha="center", va="bottom", fontsize=8, fontweight="bold",
                         bbox=_LABEL_BOX)
     ax.set_ylim(0.0, ymax)
@@ -113,8 +114,9 @@ def figure_clearance(result: PlanResult, *, flown_xy_m: FloatArray | None = None
         runs = sampled_runs(traj, draw_step(result))
         finite = clr[np.isfinite(clr)]
         full_top = max(float(finite.max()) if finite.size else 0.0, 2.0 * margin, 1e-9) / f * 1.32
-        zmin = m.get("zone_min_clearance_m", {})
-        zoom_top = max(4.0 * margin, 1.6 * float(m.get("min_clearance_m", margin) or margin), 1e-9) / f
+        c = m.clearances
+        zmin = c.zone_min_clearance_m if c is not None else {}
+        zoom_top = max(4.0 * margin, 1.6 * float((c.min_clearance_m if c is not None else margin) or margin), 1e-9) / f
         if zmin:
             near = [v for v in zmin.values() if v < 3.0 * margin]
             zoom_top = max(zoom_top, 1.5 * max(near, default=0.0) / f)

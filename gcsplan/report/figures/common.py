@@ -197,11 +197,12 @@ def flown_track(flown_xy_m: FloatArray | None) -> FloatArray | None:
 def status_title(result: PlanResult, scale: LengthScale) -> str:
     """A one-line summary (solved) or the failure reason (failed)."""
     m = result.metrics
-    if result.solved and "length_m" in m:
-        extra = (m["length_m"] / m["straight_line_m"] - 1.0) * 100.0 if m["straight_line_m"] > 0 else 0.0
-        clr = scale.fmt_vs(m["min_clearance_m"], result.problem.margin_m)
-        return (f"length {scale.fmt(m['length_m'])} (straight line {scale.fmt(m['straight_line_m'])}, "
-                f"+{extra:.1f} %), min clearance {clr} to {m['min_clearance_zone']}")
+    if result.solved and m.path is not None and m.clearances is not None:
+        straight = m.search.straight_line_m
+        extra = (m.path.length_m / straight - 1.0) * 100.0 if straight > 0 else 0.0
+        clr = scale.fmt_vs(m.clearances.min_clearance_m, result.problem.margin_m)
+        return (f"length {scale.fmt(m.path.length_m)} (straight line {scale.fmt(straight)}, "
+                f"+{extra:.1f} %), min clearance {clr} to {m.clearances.min_clearance_zone}")
     return wrap(f"FAILED ({result.status.value}): {result.failure_reason}")
 
 

@@ -199,25 +199,25 @@ class MapDraw:
 
     def min_clearance(self) -> None:
         """The point of minimum clearance and the gap to the zone boundary."""
-        m = self.result.metrics
+        c = self.result.metrics.clearances
         traj = self.result.trajectory
-        if traj is None or not has_zones(self.result) or "min_clearance_at_m" not in m:
+        if traj is None or not has_zones(self.result) or c is None:
             return
-        pose = traj.pose_at(float(m["min_clearance_at_m"]))
-        zone = next((z for z in self.result.problem.zones if z.name == m["min_clearance_zone"]), None)
+        pose = traj.pose_at(float(c.min_clearance_at_m))
+        zone = next((z for z in self.result.problem.zones if z.name == c.min_clearance_zone), None)
         if zone is not None:
             d = math.hypot(pose.x_m - zone.x_m, pose.y_m - zone.y_m)
             bx = zone.x_m + (pose.x_m - zone.x_m) * zone.radius_m / d
             by = zone.y_m + (pose.y_m - zone.y_m) * zone.radius_m / d
         else:
-            poly = next(p for p in problem_polygons(self.result.problem) if p.name == m["min_clearance_zone"])
+            poly = next(p for p in problem_polygons(self.result.problem) if p.name == c.min_clearance_zone)
             _, q = _poly.point_boundary_distance(_poly.counter_clockwise(poly.array), np.array([pose.x_m]),
                                                  np.array([pose.y_m]))
             bx, by = float(q[0, 0]), float(q[0, 1])
         xy = self.xy(np.array([[pose.x_m, pose.y_m], [bx, by]]))
         self.ax.plot(xy[:, 0], xy[:, 1], color="black", lw=1.6, zorder=8)
         self.ax.plot([xy[0, 0]], [xy[0, 1]], marker="*", ms=13, color="gold", mec="black", zorder=9, ls="none")
-        clr = self.scale.fmt_vs(float(m["min_clearance_m"]), self.result.problem.margin_m)
+        clr = self.scale.fmt_vs(float(c.min_clearance_m), self.result.problem.margin_m)
         self.handles.append(Line2D([], [], marker="*", ms=11, color="gold", mec="black", ls="none",
                                    label=f"min clearance {clr}"))
 
@@ -333,7 +333,7 @@ class _MapLayers:
         md.via_points()
         md.min_clearance()
         md.endpoints(arrow_m)
-        draw_wind_arrow(md.ax, self.result.metrics, geo=md.geo)
+        draw_wind_arrow(md.ax, self.result.metrics.wind, geo=md.geo)
 
 
 def figure_local(

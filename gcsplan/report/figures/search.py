@@ -111,9 +111,9 @@ def figure_search(result: PlanResult) -> Figure:
             axis.xaxis.set_major_locator(MaxNLocator(nbins=6, integer=True, steps=[1, 2, 5, 10]))
             axis.xaxis.set_major_formatter(FuncFormatter(_thousands))
             axis.set_xlim(0, max(n - 1, 1))
-        m = result.metrics
-        title = fig.suptitle(f"{result.mission.name}: weighted kinematic A*: {m['expanded_nodes']:,} expanded, "
-                             f"{m['generated_nodes']:,} generated, OPEN {m['open_size_at_end']:,} at the end"
+        s = result.metrics.search
+        title = fig.suptitle(f"{result.mission.name}: weighted kinematic A*: {s.expanded_nodes:,} expanded, "
+                             f"{s.generated_nodes:,} generated, OPEN {s.open_size_at_end:,} at the end"
                              + ("" if result.solved else "\n" + wrap(f"FAILED ({result.status.value}): "
                                                                       f"{result.failure_reason}", 120)))
         # the map gets its height from the map's extent (as the figure does), the plots below ~3 in

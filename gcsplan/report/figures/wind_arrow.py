@@ -9,12 +9,12 @@ gets the label only. Nothing is drawn for a plan without wind.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
-from typing import Any
 
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 from matplotlib.transforms import offset_copy
+
+from gcsplan.metrics import WindMeasures
 
 #: colour of the wind arrow and its label
 WIND_COLOR = "#225ea8"
@@ -23,22 +23,22 @@ _LENGTH_PT = 34.0
 _CENTRE = (0.93, 0.87)
 
 
-def wind_label(metrics: Mapping[str, Any]) -> str:
+def wind_label(wind: WindMeasures) -> str:
     """``'wind 10 m/s\\nfrom 270°'``."""
-    return f"wind {float(metrics['wind_speed_m_s']):g} m/s\nfrom {float(metrics['wind_from_deg']):g}°"
+    return f"wind {wind.wind_speed_m_s:g} m/s\nfrom {wind.wind_from_deg:g}°"
 
 
-def draw_wind_arrow(ax: Axes, metrics: Mapping[str, Any], *, geo: bool) -> None:
-    """The wind arrow and label on a map axes (module doc); nothing without ``wind_speed_m_s``."""
-    if "wind_speed_m_s" not in metrics:
+def draw_wind_arrow(ax: Axes, wind: WindMeasures | None, *, geo: bool) -> None:
+    """The wind arrow and label on a map axes (module doc); nothing without wind."""
+    if wind is None:
         return
-    speed = float(metrics["wind_speed_m_s"])
+    speed = float(wind.wind_speed_m_s)
     if speed > 0.0:
         if geo:
-            to = math.radians(float(metrics["wind_from_deg"]) + 180.0)
+            to = math.radians(float(wind.wind_from_deg) + 180.0)
             dx, dy = math.sin(to), math.cos(to)
         else:
-            we, wn = float(metrics["wind_east_m_s"]), float(metrics["wind_north_m_s"])
+            we, wn = float(wind.wind_east_m_s), float(wind.wind_north_m_s)
             dx, dy = we / math.hypot(we, wn), wn / math.hypot(we, wn)
         half = 0.5 * _LENGTH_PT
         fig = ax.figure if isinstance(ax.figure, Figure) else ax.figure.figure  # a subfigure's root figure
@@ -46,7 +46,7 @@ def draw_wind_arrow(ax: Axes, metrics: Mapping[str, Any], *, geo: bool) -> None:
         ax.annotate("", xy=_CENTRE, xycoords=tip, xytext=(-_LENGTH_PT * dx, -_LENGTH_PT * dy),
                     textcoords="offset points", zorder=11, gid="wind",
                     arrowprops={"arrowstyle": "-|>", "color": WIND_COLOR, "lw": 2.4, "mutation_scale": 18})
-    ax.annotate(wind_label(metrics) if speed > 0.0 else "calm", xy=_CENTRE, xycoords="axes fraction",
+    ax.annotate(wind_label(wind) if speed > 0.0 else "calm", xy=_CENTRE, xycoords="axes fraction",
                 xytext=(0.0, -0.5 * _LENGTH_PT - 6.0), textcoords="offset points", ha="center", va="top",
                 fontsize=8.5, color=WIND_COLOR, fontweight="bold", zorder=11,
                 bbox={"boxstyle": "round", "facecolor": "white", "alpha": 0.8, "edgecolor": "none"})
