@@ -1,0 +1,65 @@
+"""The summary tables the command line prints: a plan's rows and a two-column table on stdout."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+from gcsplan.result import PlanResult
+from gcsplan.units import KM_THRESHOLD_M, format_length_m
+
+
+def fmt_length(value_m: float, scale_m: float) -> str:
+    """A length in km when the aircraft's scale is large, else in metres (``inf m`` when there is none)."""
+    if math.isfinite(value_m):
+        return format_length_m(value_m, scale_m)
+    return f"{value_m} {'km' if scale_m >= KM_THRESHOLD_M else 'm'}"
+
+
+def plan_summary(result: PlanResult) -> list[tuple[str, str]]:
+    """Rows of the compact plan summary."""
+    m = result.metrics
+    r = result.mission.aircraft.min_turn_radius_m
+    rows: list[tuple[str, str]] = []
+    verified = " (verified)" if result.solved else ""
+    rows.append(("status", f"{result.status.value}{verified}"))
+    if not result.solved:
+        rows.append(("reason", result.failure_reason))
+    if m.path is not None and m.clearances is not None:
+        rows.append((
+            "length",
+            f"{fmt_length(m.path.length_m, r)} (straight line {fmt_length(m.search.straight_line_m, r)}, "
+            f"ratio {m.path.length_over_straight:.4f})",
+        ))
+        if m.wind is not None:
+            from gcsplan.report.wind_section import wind_summary
+            from gcsplan.units import length_scale
+
+            rows.append(("wind", wind_summary(m, length_scale(r, metre_digits=2), r) or ""))
+        c = m.clearances
+        rows.append((
+            "min clearance",
+            f"{fmt_length(c.min_clearance_m, r)} to {c.min_clearance_zone} at "
+            f"{fmt_length(c.min_clearance_at_m, r)} along track "
+            f"(margin {fmt_length(result.mission.safety_margin_m, r)})",
+        ))
+        near = [
+            f"{k} {v}" for k, v in c.zone_pass_side.items()
+            if c.zone_min_clearance_m[k] < 3.0 * r + result.mission.safety_margin_m
+        ]
+        if near:
+            rows.append(("route", "passes " + ", ".join(near)))
+    s = m.search
+    rows.append(("search",
+                 f"{s.expanded_nodes} expanded, {s.generated_nodes} generated, OPEN {s.open_size_at_end} at end"))
+    total_s = m.timings.total_time_s if m.timings is not None else float("nan")
+    rows.append(("time", f"planning {s.planning_time_s * 1e3:.1f} ms, total {total_s * 1e3:.1f} ms"))
+    return rows
+
+
+def print_rows(title: str, rows: Sequence[tuple[str, str]]) -> None:
+    """A two-column table on stdout."""
+    print(title)
+    width = max((len(k) for k, _ in rows), default=0)
+    for k, v in rows:
+        print(f"  {k.ljust(width)}  {v}")
