@@ -1,5 +1,8 @@
 """Fingerprint the outputs of every example mission under every autopilot profile.
 
+Missions are named relative to the repository (``trajectory.json`` records the path it was given), so two
+clones in different folders give the same fingerprints.
+
 A refactoring must leave ``mission.plan``, ``mission.waypoints``, ``trajectory.geojson`` and the geometry
 of ``trajectory.json`` byte-identical. This tool plans each packaged example mission (``missions/*.yaml``)
 for each profile with ``gcsplan plan --no-figures`` and prints one SHA-256 per file; ``trajectory.json``
@@ -40,7 +43,7 @@ def fingerprints(missions: list[Path]) -> dict[str, str]:
         for mission in missions:
             for profile in PROFILES:
                 folder = Path(tmp) / f"{mission.stem}-{profile}"
-                cmd = [sys.executable, "-m", "gcsplan", "--quiet", "plan", str(mission), "-o", str(folder),
+                cmd = [sys.executable, "-m", "gcsplan", "--quiet", "plan", str(mission.relative_to(REPO)), "-o", str(folder),
                        "--autopilot", profile, "--no-figures"]
                 done = subprocess.run(cmd, capture_output=True, text=True, cwd=REPO, check=False)
                 key = f"{mission.stem}/{profile}"
