@@ -62,7 +62,7 @@ class PlannerConfig:
 
     @classmethod
     def for_radius(cls, min_turn_radius_m: float, **overrides: object) -> PlannerConfig:
-        """Paper defaults with every length-like value scaled by ``min_turn_radius_m`` (design.md §2)."""
+        """Paper defaults with every length-like value scaled by ``min_turn_radius_m`` (paper §4.1 proportions)."""
         r = float(min_turn_radius_m)
         base: dict[str, object] = {
             "primitive_length_m": PRIMITIVE_LENGTH_PER_RADIUS * r,

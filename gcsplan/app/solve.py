@@ -102,7 +102,7 @@ def compute_metrics(
     mission: Mission, problem: PlanningProblem, config: PlannerConfig, search: SearchResult,
     trajectory: Trajectory | None, report: VerificationReport | None,
 ) -> dict[str, Any]:
-    """The metrics block of trajectory.json (design.md §4)."""
+    """The metrics block of trajectory.json (docs/export.md)."""
     straight = math.hypot(problem.goal.x_m - problem.start.x_m, problem.goal.y_m - problem.start.y_m)
     m: dict[str, Any] = {
         "straight_line_m": straight,

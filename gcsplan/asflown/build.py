@@ -54,7 +54,7 @@ __all__ = [
     "zones_of",
 ]
 
-#: ArduPilot's default fence storage holds this many circles (formats.md §0)
+#: ArduPilot's default fence storage holds this many circles (observed on ArduPlane SITL 4.7.0-dev)
 ARDUPILOT_FENCE_CIRCLES = 51
 
 

@@ -1,6 +1,6 @@
 """QGroundControl ``.plan`` files (JSON), written from a :class:`~gcsplan.mavlink.items.MissionPackage`.
 
-What QGC and MAVSDK require (formats.md §1, §3.5, §8.9): ``fileType`` "Plan", ``version`` 1, a
+What QGC and MAVSDK's plan importer require: ``fileType`` "Plan", ``version`` 1, a
 ``groundStation`` string, ``mission`` version 2 with ``firmwareType`` (MAV_AUTOPILOT),
 ``vehicleType`` (MAV_TYPE), ``cruiseSpeed``, ``plannedHomePosition`` [lat, lon, AMSL alt] and
 ``items``; ``geoFence`` version 2 (a version-1 fence is silently dropped by QGC) and

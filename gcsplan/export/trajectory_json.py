@@ -1,4 +1,4 @@
-"""The ``trajectory.json`` document (design.md §4).
+"""The ``trajectory.json`` document (``gcsplan.trajectory/2``; docs/export.md).
 
 Geometry is rounded to fixed precision (1e-6 m, 1e-12 rad, 1e-10 deg) so the same plan gives the
 same bytes; measured times appear only in fields ending in ``_time_s``.

@@ -1,6 +1,6 @@
 """QGC WPL 110 files (``mission.waypoints``, the ArduPilot / Mission Planner text format).
 
-Format (formats.md §2): the header ``QGC WPL 110``, then one line per item with 12 tab-separated
+Format (as QGC and pymavlink read it): the header ``QGC WPL 110``, then one line per item with 12 tab-separated
 fields ``seq current frame command p1 p2 p3 p4 lat lon alt autocontinue``, ``\\n`` line ends, no
 blank or comment lines (QGC rejects them). Row 0 is home (QGC and ArduPilot read it as the planned
 home): an ArduPilot package's home placeholder is that row; for PX4 and generic packages a home

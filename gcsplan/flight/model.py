@@ -23,7 +23,8 @@ The model (ArduPilot sources: ``AP_L1_Control.cpp``, ``ArduPlane/commands_logic.
   heading; the ground velocity is V·u(ψ) + W, and L1 = ζ·T·|v_g|/π, η, the lateral acceleration K|v_g|²/L1,
   the "past B" rule, the loiter law and the switching distance all use the ground velocity (as
   ``AP_L1_Control`` does with ``groundspeed_vector()``). Nothing was refitted for wind: against SITL in 5–10
-  m/s winds the track RMS is 0.19–0.30 m (/tmp/sitlwork/wind/WIND.md). Still air is bit-identical.
+  m/s winds the track RMS is 0.19–0.30 m (``tests/fixtures/sitl_wind_flights``; ``tests/test_tracking_wind.py``
+  bounds it at 1 m). Still air is bit-identical.
 
 Calibration (``tools/calibrate_tracking.py`` against ``tests/fixtures/sitl_flights``): RATE_LAG_S = 0.05 s,
 K_TURN = 0.746, EAS2TAS² = 1.053 and the ground speed 23.11 m/s at AIRSPEED_CRUISE 22 m/s (factor 1.0505);

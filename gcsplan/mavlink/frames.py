@@ -3,7 +3,7 @@
 The one definition used by the file readers (:mod:`gcsplan.export`), the read-back comparison
 and storage model (:mod:`gcsplan.upload`) and the simulated vehicle (:mod:`gcsplan.testvehicle`).
 common.xml calls each ``MAV_FRAME_*_INT`` a "synonymous replacement" of the frame without the
-suffix; ArduPilot reports the frame without it (formats.md §0).
+suffix; ArduPilot reports the frame without it (observed on ArduPlane SITL: 6 -> 3, 5 -> 0, 11 -> 10).
 """
 
 from __future__ import annotations

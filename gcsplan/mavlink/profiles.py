@@ -1,6 +1,6 @@
 """Autopilot profiles: how one mission is encoded for ArduPilot, PX4 or a generic MAVLink vehicle.
 
-A profile owns what differs between autopilots (formats.md §4, design.md §5):
+A profile owns what differs between autopilots (docs/export.md, Profiles):
 
 =====================  ==========================  ==========================  =========================
                        ``ardupilot``               ``px4``                     ``generic``

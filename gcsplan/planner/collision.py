@@ -2,7 +2,7 @@
 
 The checks are closed-form: distance from a zone centre to a line segment or a circular arc, so
 no part of a segment can enter the inflated zone between sample points (the paper's 0.8 km
-sampled check is a known flaw, design.md §2).
+sampled check can miss an entry between samples; docs/method.md).
 """
 
 from __future__ import annotations

@@ -173,7 +173,7 @@ def _json_text(value: object) -> str:
     return json.dumps(_plain(value), sort_keys=True, allow_nan=False, ensure_ascii=False)
 
 
-#: planner settings whose default is proportional to the minimum turn radius (design.md §2)
+#: planner settings whose default is proportional to the minimum turn radius (the paper's section 4.1 proportions)
 _SCALED = frozenset({"primitive_length_m", "cell_m", "collision_step_m", "output_step_m", "connect_distance_m",
                      "region_margin_m"})
 

@@ -1,8 +1,8 @@
 """Find, start and stop an ArduPlane SITL process; stopped by pid on every exit path.
 
 :func:`find_binary` looks for ``arduplane`` (``--sitl PATH``, then ``$GCSPLAN_ARDUPLANE``, then
-``../shared/sitl/bin/arduplane`` relative to the repository and to the working directory).
-:func:`start_sitl` runs it through the shared ``start_sitl.sh`` next to the binary (``X/start_sitl.sh``
+``arduplane`` on ``PATH``).
+:func:`start_sitl` runs it through a ``start_sitl.sh`` next to the binary (``X/start_sitl.sh``
 for ``X/bin/arduplane``) or, without that script, directly as a child process; its MAVLink is TCP
 ``127.0.0.1:5760 + 10 N`` for instance N. Every started process is registered: :func:`sitl_running`
 stops it by pid in a ``finally`` and turns SIGTERM / SIGHUP into an orderly exit, and an ``atexit``
@@ -66,8 +66,7 @@ def _repo_root() -> Path:
 def find_binary(path: str | os.PathLike[str] | None = None) -> Path:
     """The arduplane binary to run.
 
-    ``path`` (``--sitl``) wins, then ``$GCSPLAN_ARDUPLANE``, then ``../shared/sitl/bin/arduplane``
-    relative to the repository root and to the working directory.
+    ``path`` (``--sitl``) wins, then ``$GCSPLAN_ARDUPLANE``, then ``arduplane`` on ``PATH``.
 
     Raises
     ------

@@ -27,9 +27,9 @@ __all__ = ["FlightRun", "fly_package", "has_takeoff", "upload_when_ready", "with
 
 #: MAV_FRAME_GLOBAL_RELATIVE_ALT_INT
 _FRAME_REL_INT = 6
-#: ground speed of the SITL plane at AIRSPEED_CRUISE 22 (REPORT.md: 23.1 m/s), for time budgets
+#: ground speed of the SITL plane at AIRSPEED_CRUISE 22 (measured: 23.1 m/s), for time budgets
 _BUDGET_SPEED_M_S = 20.0
-#: ArduPlane SITL's mission storage, home included (formats.md §0)
+#: ArduPlane SITL's mission storage, home included (656 items are refused with MAV_MISSION_NO_SPACE)
 _CAPACITY = 655
 
 

@@ -2,7 +2,7 @@
 
 mavsdk's MissionRawServer can neither announce another autopilot nor refuse an upload, so these
 two are a vehicle of their own (heartbeat, upload, download, clear, AUTOPILOT_VERSION). It models
-what a ground station sees of the real firmware (formats.md §0, §4, §5.3, §6):
+what a ground station sees of the real firmware (observed on ArduPlane SITL, tests/fixtures/sitl_storage/):
 
 - heartbeat at 1 Hz with ``MAV_TYPE_FIXED_WING`` and ``MAV_AUTOPILOT_ARDUPILOTMEGA`` or
   ``MAV_AUTOPILOT_PX4``;
@@ -224,7 +224,7 @@ class PymavlinkVehicle:
     def _on_float_item(self, msg: Any, gcs: tuple[int, int]) -> None:
         upload = self._upload
         if upload is not None and upload.gcs == gcs:
-            # Only MISSION_ITEM_INT is supported here (formats.md §6: use the INT variant).
+            # Only MISSION_ITEM_INT is supported here (the mission protocol says: use the INT variant).
             self._ack(gcs, mavlink2.MAV_MISSION_UNSUPPORTED, int(msg.mission_type))
             self._abort(upload, "float MISSION_ITEM received")
 

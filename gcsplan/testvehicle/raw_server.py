@@ -2,7 +2,7 @@
 
 A mavsdk instance configured as an autopilot component accepts and serves missions, fences and
 rally points and announces itself as a generic autopilot (``MAV_AUTOPILOT_GENERIC``); it has no
-item limit and never changes what it stores (formats.md §3.6).
+item limit and never changes what it stores (observed with mavsdk 4.1.0).
 """
 
 from __future__ import annotations

@@ -14,8 +14,8 @@ simulated vehicle returns), ``tolerates`` the read-back check, which accepts eve
 produces and, where the firmware may differ in detail, a little more (e.g. any value within the
 last whole metre, not only the floor).
 
-The ArduPilot rules follow what ArduPlane SITL was observed to store (formats.md §0) and AP_Mission
-(§4.2); the PX4 rules are inferred from its source (§4.3), not observed. :func:`model_differences`
+The ArduPilot rules follow what ArduPlane SITL was observed to store (tests/fixtures/sitl_storage/) and
+AP_Mission's source; the PX4 rules are inferred from its source, not observed. :func:`model_differences`
 checks the model against recorded (sent, stored) pairs of a real vehicle.
 
 Storage names are the profile names (:class:`gcsplan.settings.Autopilot`): ``generic`` stores
@@ -232,7 +232,7 @@ _PX4 = Autopilot.PX4
 #: (storage, command, "param1".."param4") → rule; a field without a rule is stored as sent.
 FIELD_RULES: Mapping[tuple[Autopilot, int, str], FieldRule] = MappingProxyType(
     {
-        # formats.md §0 (observed on ArduPlane SITL) and §4.2 (AP_Mission storage).
+        # observed on ArduPlane SITL (tests/fixtures/sitl_storage/) and AP_Mission's storage.
         (_AP, _WAYPOINT, "param1"): FieldRule("ArduPilot does not store NAV_WAYPOINT param1 (hold)", _zero, _ignored),
         (_AP, _WAYPOINT, "param2"): FieldRule(
             "ArduPilot stores NAV_WAYPOINT param2 as whole metres 0–255", _store_whole_m_0_255, _whole_m_0_255
@@ -270,7 +270,7 @@ FIELD_RULES: Mapping[tuple[Autopilot, int, str], FieldRule] = MappingProxyType(
         (_AP, _TAKEOFF, "param2"): FieldRule("ArduPilot does not store NAV_TAKEOFF param2", _zero, None),
         (_AP, _TAKEOFF, "param3"): FieldRule("ArduPilot does not store NAV_TAKEOFF param3", _zero, None),
         (_AP, _TAKEOFF, "param4"): FieldRule("ArduPilot does not store NAV_TAKEOFF param4 (yaw)", _zero, _ignored),
-        # PX4 navigator mission_item (formats.md §4.3; inferred from source, not observed).
+        # PX4 navigator mission_item (inferred from source, not observed).
         (_PX4, _WAYPOINT, "param3"): FieldRule("PX4 does not store NAV_WAYPOINT param3", _zero, _ignored),
         (_PX4, _WAYPOINT, "param4"): FieldRule("PX4 stores yaw in radians (degree round trip)", _kept, _within_1e3),
         (_PX4, _TAKEOFF, "param4"): FieldRule("PX4 stores yaw in radians (degree round trip)", _kept, _within_1e3),

@@ -2,7 +2,7 @@
 
 Exact distances in the local plane: points to a segment (line or arc), a straight leg to circles and
 polygons, points to every zone; the merged segment list both sides measure against; and the
-distance between ArduPilot's flat-map straight leg and the local-plane chord (formats.md §5.1).
+distance between ArduPilot's flat-map straight leg and the local-plane chord (``Location::get_distance_NE``).
 """
 
 from __future__ import annotations

@@ -38,7 +38,7 @@ lives in :mod:`gcsplan.waypoints.corners`; vertices the model does not need are 
 Straight legs
 -------------
 ArduPilot flies a leg as a straight line on a local flat-earth map built from the two end points'
-latitude and longitude (formats.md §5.1), which is not the straight line of the planning plane.
+latitude and longitude (``Location::get_distance_NE``), which is not the straight line of the planning plane.
 Legs whose flat-map line strays more than ``flat_map_tolerance_m`` from the planned line are split
 into equal parts.
 """

@@ -1,4 +1,4 @@
-"""The ``geoFence`` of a QGroundControl ``.plan``: its exclusion circles and polygons (formats.md §1.4).
+"""The ``geoFence`` of a QGroundControl ``.plan``: its exclusion circles and polygons.
 
 Circles are ``{"circle": {"center": [lat, lon], "radius": m}, "inclusion": false, ...}`` and polygons
 ``{"polygon": [[lat, lon], ...], "inclusion": false, ...}``. Inclusion fences (the area to stay inside)
