@@ -12,7 +12,7 @@ A plan's :class:`PlanMetrics` gathers one record per stage that measured somethi
 - :class:`Replans` - re-planning for the as-flown margin; ``infeasible_zones_m`` - the zones that made the
   mission infeasible as flown.
 
-:meth:`PlanMetrics.as_dict` is the ``metrics`` block of ``trajectory.json`` (design.md §4 names its keys):
+:meth:`PlanMetrics.as_dict` is the ``metrics`` block of ``trajectory.json`` (docs/export.md names its keys):
 the one place the records become string keys.
 """
 
@@ -206,7 +206,7 @@ class PlanMetrics:
     infeasible_zones_m: Mapping[str, float] | None = field(default=None)
 
     def as_dict(self) -> dict[str, Any]:
-        """The flat ``metrics`` block of ``trajectory.json`` (keys of design.md §4 and later contracts)."""
+        """The flat ``metrics`` block of ``trajectory.json`` (its keys: docs/export.md)."""
         out: dict[str, Any] = {}
         for part in (self.search, self.path, self.clearances, self.timings):
             if part is not None:

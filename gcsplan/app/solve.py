@@ -102,7 +102,7 @@ def compute_metrics(
     mission: Mission, problem: PlanningProblem, config: PlannerConfig, search: SearchResult,
     trajectory: Trajectory | None, report: VerificationReport | None,
 ) -> PlanMetrics:
-    """The search's statistics and, for a verified trajectory, its measures and clearances (design.md §4)."""
+    """The search's statistics and, for a verified trajectory, its measures and clearances (docs/export.md)."""
     straight = math.hypot(problem.goal.x_m - problem.start.x_m, problem.goal.y_m - problem.start.y_m)
     stats = SearchStats(straight_line_m=straight, expanded_nodes=search.expanded_nodes,
                         generated_nodes=search.generated_nodes, open_size_at_end=search.open_size_at_end,
