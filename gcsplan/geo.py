@@ -1,6 +1,7 @@
 """The local east-north frame: azimuthal equidistant projection centred on the mission start.
 
-The only module that imports pyproj. By default the Earth is a sphere of 6371 km (paper Eq. 3).
+The planner side's only module that imports pyproj (the mission readers' great circles are
+:mod:`gcsplan.mission.sphere`). By default the Earth is a sphere of 6371 km (paper Eq. 3).
 Points are ``(east_m, north_m)``; geodetic values are passed by keyword.
 """
 

@@ -32,9 +32,6 @@ from gcsplan.units import BoolArray, FloatArray
 
 IntArray = npt.NDArray[np.int64]
 
-#: relative tolerance of the orientation tests of segment intersection
-_EPS = 1e-12
-
 
 def as_vertices(vertices: object) -> FloatArray:
     """An (n, 2) float array of vertices (a copy)."""
@@ -59,54 +56,6 @@ def edges(vertices: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray, Flo
     v = vertices
     w = np.roll(v, -1, axis=0)
     return v[:, 0].copy(), v[:, 1].copy(), w[:, 0].copy(), w[:, 1].copy()
-
-
-def first_crossing(vertices: FloatArray) -> tuple[int, int] | None:
-    """The first pair of edges (i, j) that cross or touch other than at their shared vertex, or None.
-
-    Adjacent edges only fail when they fold back onto each other (collinear, opposite directions).
-    """
-    x0, y0, x1, y1 = edges(vertices)
-    n = x0.shape[0]
-    for i in range(n):
-        for j in range(i + 1, n):
-            adjacent = j == i + 1 or (i == 0 and j == n - 1)
-            if adjacent:
-                # shared vertex: they fail only when collinear and overlapping
-                a = (x1[i] - x0[i], y1[i] - y0[i])
-                b = (x1[j] - x0[j], y1[j] - y0[j])
-                cr = a[0] * b[1] - a[1] * b[0]
-                dot = a[0] * b[0] + a[1] * b[1]
-                scale = math.hypot(*a) * math.hypot(*b)
-                if abs(cr) <= _EPS * scale and dot < 0:
-                    return i, j
-                continue
-            if _segments_touch(x0[i], y0[i], x1[i], y1[i], x0[j], y0[j], x1[j], y1[j]):
-                return i, j
-    return None
-
-
-def _orient(ax: float, ay: float, bx: float, by: float, cx: float, cy: float) -> float:
-    return (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
-
-
-def _segments_touch(ax: float, ay: float, bx: float, by: float, cx: float, cy: float, dx: float, dy: float) -> bool:
-    scale = max(abs(bx - ax), abs(by - ay), abs(dx - cx), abs(dy - cy), 1e-300) ** 2
-    o1 = _orient(ax, ay, bx, by, cx, cy)
-    o2 = _orient(ax, ay, bx, by, dx, dy)
-    o3 = _orient(cx, cy, dx, dy, ax, ay)
-    o4 = _orient(cx, cy, dx, dy, bx, by)
-    tol = _EPS * scale
-    if ((o1 > tol and o2 < -tol) or (o1 < -tol and o2 > tol)) and (
-            (o3 > tol and o4 < -tol) or (o3 < -tol and o4 > tol)):
-        return True
-
-    def on(px: float, py: float, qx: float, qy: float, rx: float, ry: float, o: float) -> bool:
-        return abs(o) <= tol and min(px, qx) - 1e-12 <= rx <= max(px, qx) + 1e-12 and \
-            min(py, qy) - 1e-12 <= ry <= max(py, qy) + 1e-12
-
-    return (on(ax, ay, bx, by, cx, cy, o1) or on(ax, ay, bx, by, dx, dy, o2)
-            or on(cx, cy, dx, dy, ax, ay, o3) or on(cx, cy, dx, dy, bx, by, o4))
 
 
 # --------------------------------------------------------------------------------------------
@@ -338,15 +287,28 @@ def annulus_polygon_clearance(cx_m: float, cy_m: float, radius_lo_m: float, radi
 
 def offset_outline(vertices: FloatArray, distance_m: float, *, max_step_rad: float = math.radians(3.0)
                    ) -> FloatArray:
-    """The outline at ``distance_m`` outside a counter-clockwise polygon, (M, 2), for display.
+    """The outline at ``distance_m`` outside a polygon, (M, 2), counter-clockwise, not closed, for display.
 
     Edges are moved out along their normals; convex vertices get round arcs (sampled every
-    ``max_step_rad``), concave vertices the intersection of the neighbouring offset edges.
+    ``max_step_rad``), concave vertices the intersection of the neighbouring offset edges (a mitre).
+    Where that outline crosses itself (a notch or a gap narrower than twice the margin), it is shapely's
+    ``buffer`` of the polygon instead (round joins, the same arc sampling): its outer ring, since the
+    pockets a margin closes off are not drawn.
     """
     v = counter_clockwise(vertices)
-    n = v.shape[0]
     if distance_m <= 0:
         return v.copy()
+    out = _mitred_outline(v, distance_m, max_step_rad)
+    import shapely  # only outputs with polygons load it
+
+    if shapely.LinearRing(out).is_simple:
+        return out
+    return _buffered_outline(v, distance_m, max_step_rad)
+
+
+def _mitred_outline(v: FloatArray, distance_m: float, max_step_rad: float) -> FloatArray:
+    """The offset outline of counter-clockwise vertices with round convex and mitred concave corners."""
+    n = v.shape[0]
     d = np.roll(v, -1, axis=0) - v  # edge i: v[i] -> v[i+1]
     ln = np.hypot(d[:, 0], d[:, 1])
     nrm = np.column_stack([d[:, 1], -d[:, 0]]) / ln[:, None]  # outward for ccw
@@ -371,6 +333,18 @@ def offset_outline(vertices: FloatArray, distance_m: float, *, max_step_rad: flo
             cos_half = float(bis @ nrm[i])
             out.append(v[i] + distance_m / max(cos_half, 1e-6) * bis)
     return np.asarray(out, dtype=np.float64)
+
+
+def _buffered_outline(v: FloatArray, distance_m: float, max_step_rad: float) -> FloatArray:
+    """The outer ring of shapely's round-joined buffer of the polygon, counter-clockwise, not closed."""
+    import shapely
+
+    region = shapely.Polygon(v).buffer(distance_m, quad_segs=max(1, math.ceil(0.5 * math.pi / max_step_rad)))
+    if isinstance(region, shapely.MultiPolygon):  # an outline that is not simple itself: its largest part
+        region = max(region.geoms, key=lambda g: g.area)
+    ring = np.asarray(region.exterior.coords, dtype=np.float64)[:-1, :2]
+    return ring if signed_area(ring) > 0 else ring[::-1].copy()
+
 
 # --------------------------------------------------------------------------------------------
 # compiled loops

@@ -13,13 +13,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-import numpy as np
 import yaml
 
-from gcsplan import polygon_geometry as polygon
 from gcsplan.errors import MissionFileError
 from gcsplan.errors import show_value as _show
 from gcsplan.mission.export_options import ExportOptions, parse_export_options
+from gcsplan.mission.outline import has_area, outline_problem, plane_view
 from gcsplan.mission.route import (
     ALT_RANGE_M,
     CarriedItem,
@@ -351,23 +350,23 @@ def _polygon_vertices(rd: _Reader, value: object, path: str) -> tuple[tuple[floa
         verts.pop()
     if len(verts) < 3:
         raise rd.fail(path, f"needs at least 3 distinct vertices, got {len(verts)}")
+    first: dict[tuple[float, float], int] = {}
     for j, v in enumerate(verts):
-        for k in range(j):
-            if verts[k] == v:
-                raise rd.fail(f"{path}[{j}]", f"repeats vertex {k} ({v[0]:g}, {v[1]:g}); vertices must be distinct")
+        k = first.setdefault(v, j)
+        if k != j:
+            raise rd.fail(f"{path}[{j}]", f"repeats vertex {k} ({v[0]:g}, {v[1]:g}); vertices must be distinct")
     # planar checks on an equirectangular view (the polygon is small against the Earth)
-    lat0 = math.radians(sum(v[0] for v in verts) / len(verts))
-    lon_ref = verts[0][1]
-    xy = np.array([[((v[1] - lon_ref + 180.0) % 360.0 - 180.0) * math.cos(lat0), v[0]] for v in verts])
-    rel = xy[1:] - xy[0]
-    spread = float(np.abs(rel[:-1, 0] * rel[1:, 1] - rel[:-1, 1] * rel[1:, 0]).sum())  # 0 when collinear
-    extent = float(np.ptp(xy, axis=0).max())
-    if not spread > 1e-12 * max(extent, 1e-9) ** 2:
+    xy, _ = plane_view(verts)
+    if not has_area(xy):
         raise rd.fail(path, "has zero area (all vertices on one line); the polygon must enclose an area")
-    cross = polygon.first_crossing(xy)
-    if cross is not None:
-        raise rd.fail(path + ":", f"edges {cross[0]} and {cross[1]} cross; the polygon must be simple "
-                            f"(edge i runs from vertex i to vertex i+1)")
+    problem = outline_problem(xy)
+    if problem is not None:
+        if problem.edges is None:
+            kind = problem.reason.split("[", 1)[0].strip().lower() or "invalid outline"
+            raise rd.fail(path + ":", f"{kind}; the polygon must be simple")
+        i, j = problem.edges
+        raise rd.fail(path + ":", f"edges {i} and {j} cross; the polygon must be simple "
+                                  f"(edge i runs from vertex i to vertex i+1)")
     return tuple(verts)
 
 

@@ -33,6 +33,7 @@ from gcsplan.errors import MissionFileError
 from gcsplan.errors import show_value as _show
 from gcsplan.mission.load import Mission, parse_mission, read_text_file
 from gcsplan.mission.route import CarriedItem
+from gcsplan.mission.sphere import bearing_deg
 
 #: MAV_CMD of mission items that are points of the route when they carry a position
 POSITIONAL_COMMANDS = {16: "NAV_WAYPOINT", 17: "NAV_LOITER_UNLIM", 18: "NAV_LOITER_TURNS", 19: "NAV_LOITER_TIME",
@@ -82,22 +83,6 @@ class RepairOptions:
     cruise_speed_m_s: float | None = None
     start_heading_deg: float | None = None
     goal_heading_deg: float | None = None
-
-
-def bearing_deg(lat1_deg: float, lon1_deg: float, lat2_deg: float, lon2_deg: float, *, final: bool = False
-                ) -> float:
-    """The initial (or, with ``final``, the arrival) great-circle bearing from point 1 to point 2, compass deg.
-
-    >>> round(bearing_deg(0.0, 0.0, 0.0, 1.0), 9), round(bearing_deg(0.0, 0.0, 1.0, 0.0), 9)
-    (90.0, 0.0)
-    """
-    if final:
-        return (bearing_deg(lat2_deg, lon2_deg, lat1_deg, lon1_deg) + 180.0) % 360.0
-    p1, p2 = math.radians(lat1_deg), math.radians(lat2_deg)
-    dl = math.radians(lon2_deg - lon1_deg)
-    y = math.sin(dl) * math.cos(p2)
-    x = math.cos(p1) * math.sin(p2) - math.sin(p1) * math.cos(p2) * math.cos(dl)
-    return round(math.degrees(math.atan2(y, x)) % 360.0, 9) % 360.0
 
 
 def _read_document(source: str) -> dict[str, Any]:

@@ -17,12 +17,13 @@ from pathlib import Path
 from typing import TypeGuard
 
 import numpy as np
-import shapely
-from shapely.geometry import LineString, Polygon
 
-from gcsplan import polygon_geometry as polygon
 from gcsplan.errors import MissionFileError, show_value
 from gcsplan.mission.load import NoFlyPolygon, NoFlyZone
+from gcsplan.mission.outline import OutlineProblem, from_plane, has_area, outline_problem, plane_view
+
+__all__ = ["Collector", "LeftOutZone", "PendingCircle", "PendingRing", "ZoneFileResult", "ZoneFormat", "from_plane",
+           "is_number", "plane_view", "show", "unique_name"]
 
 
 class ZoneFormat(StrEnum):
@@ -183,27 +184,25 @@ class Collector:
         if dropped > 0:
             self.note(f"{z.where}: {dropped} repeated vertex(es) dropped")
         xy, lat0 = plane_view(verts)
-        rel = xy[1:] - xy[0]
-        spread = float(np.abs(rel[:-1, 0] * rel[1:, 1] - rel[:-1, 1] * rel[1:, 0]).sum())  # 0 when collinear
-        extent = float(np.ptp(xy, axis=0).max())
-        if not spread > 1e-12 * max(extent, 1e-9) ** 2:
+        if not has_area(xy):
             raise self.fail(z.where, "has zero area (all vertices on one line); a zone must enclose an area")
-        reason = shapely.is_valid_reason(Polygon(xy))
-        if reason != "Valid Geometry":
-            raise self.fail(z.where + ":", self._crossing_message(xy, lat0, verts[0][1], reason))
+        problem = outline_problem(xy)
+        if problem is not None:
+            raise self.fail(z.where + ":", self._crossing_message(xy, lat0, verts[0][1], problem))
         return NoFlyPolygon(name=self.unique(z.name, z.where), vertices_deg=tuple(verts))
 
     @staticmethod
-    def _crossing_message(xy: np.ndarray, lat0: float, lon_ref: float, reason: str) -> str:
-        """Where a polygon crosses itself, from our exact edge test and shapely's reason."""
+    def _crossing_message(xy: np.ndarray, lat0: float, lon_ref: float, problem: OutlineProblem) -> str:
+        """Where a polygon crosses itself: the first crossing pair of edges and shapely's reason."""
+        from shapely.geometry import LineString
+
         where = ""
-        m = re.search(r"\[([-+0-9.eE]+) ([-+0-9.eE]+)", reason)
+        m = re.search(r"\[([-+0-9.eE]+) ([-+0-9.eE]+)", problem.reason)
         if m:
             lat, lon = from_plane(float(m.group(1)), float(m.group(2)), lat0, lon_ref)
             where = f" near ({lat:.6f}, {lon:.6f}) lat/lon"
-        cross = polygon.first_crossing(xy)
-        if cross is not None:
-            i, j = cross
+        if problem.edges is not None:
+            i, j = problem.edges
             n = len(xy)
             hit = LineString([xy[i], xy[(i + 1) % n]]).intersection(LineString([xy[j], xy[(j + 1) % n]]))
             if not hit.is_empty:
@@ -212,7 +211,7 @@ class Collector:
                 where = f" at ({lat:.6f}, {lon:.6f}) lat/lon"
             return (f"edges {i} and {j} cross{where}; a self-intersecting outline is refused "
                     f"(edge i runs from vertex i to vertex i+1)")
-        kind = reason.split("[", 1)[0].strip().lower() or "invalid outline"
+        kind = problem.reason.split("[", 1)[0].strip().lower() or "invalid outline"
         return f"{kind}{where}; the outline must be simple, so it is refused"
 
 
@@ -224,22 +223,3 @@ def unique_name(name: str, used: set[str]) -> str:
         out = f"{name} ({k})"
     used.add(out)
     return out
-
-
-def plane_view(verts: Sequence[tuple[float, float]]) -> tuple[np.ndarray, float]:
-    """An equirectangular (east, north) view of (lat, lon) vertices in degrees, for planar checks.
-
-    Longitudes are unwrapped around the first vertex (a polygon may cross the antimeridian) and scaled
-    by the cosine of the mean latitude. Returns the (n, 2) array and that latitude (radians).
-    """
-    lat0 = math.radians(sum(v[0] for v in verts) / len(verts))
-    lon_ref = verts[0][1]
-    xy = np.array([[((v[1] - lon_ref + 180.0) % 360.0 - 180.0) * math.cos(lat0), v[0]] for v in verts],
-                  dtype=np.float64)
-    return xy, lat0
-
-
-def from_plane(x: float, y: float, lat0: float, lon_ref: float) -> tuple[float, float]:
-    """Inverse of :func:`plane_view` for one point: (lat_deg, lon_deg)."""
-    lon = lon_ref + x / math.cos(lat0)
-    return y, (lon + 180.0) % 360.0 - 180.0

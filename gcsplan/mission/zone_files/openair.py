@@ -25,7 +25,7 @@ from typing import Any
 
 from aerofiles.openair import Reader  # type: ignore[import-untyped]
 
-from gcsplan import polygon_geometry as polygon
+from gcsplan.mission.outline import signed_area
 from gcsplan.mission.zone_files import arcs
 from gcsplan.mission.zone_files._common import Collector, PendingCircle, PendingRing, plane_view
 from gcsplan.mission.zone_files.altitude import AltitudeLimit, band_excludes, parse_limit
@@ -154,7 +154,7 @@ def _shape(elements: list[dict[str, Any]], label: str, name: str, col: Collector
     for e in elements:
         _check_element(e, col)
     exact = _outline(elements, col, ring_clockwise=None)
-    clockwise = polygon.signed_area(plane_view(exact)[0]) < 0.0
+    clockwise = signed_area(plane_view(exact)[0]) < 0.0
     verts = _outline(elements, col, ring_clockwise=clockwise)
     where = f"{label} outline (lines {elements[0]['lineno']}-{elements[-1]['lineno']})"
     n_arcs = sum(1 for e in elements if e["type"] == "arc")
