@@ -67,3 +67,61 @@ def test_true_heading_at_the_centre_is_the_grid_heading():
     f = LocalFrame(47.0, 8.0)
     yaw = f.true_heading_to_grid_yaw_rad(lat_deg=47.0, lon_deg=8.0, heading_deg=90.0)
     assert yaw == pytest.approx(0.0, abs=1e-9)
+
+
+# --------------------------------------------------------------------------------------------
+# the mission readers' great circles (gcsplan.mission.sphere: pyproj Geod on a sphere)
+# --------------------------------------------------------------------------------------------
+
+
+def _haversine_m(lat0: float, lon0: float, lat1: float, lon1: float, r: float) -> float:
+    p0, p1, dl = math.radians(lat0), math.radians(lat1), math.radians(lon1 - lon0)
+    h = math.sin((p1 - p0) / 2) ** 2 + math.cos(p0) * math.cos(p1) * math.sin(dl / 2) ** 2
+    return 2.0 * math.asin(min(1.0, math.sqrt(h))) * r
+
+
+def _initial_bearing_deg(lat0: float, lon0: float, lat1: float, lon1: float) -> float:
+    p0, p1, dl = math.radians(lat0), math.radians(lat1), math.radians(lon1 - lon0)
+    y = math.sin(dl) * math.cos(p1)
+    x = math.cos(p0) * math.sin(p1) - math.sin(p0) * math.cos(p1) * math.cos(dl)
+    return math.degrees(math.atan2(y, x)) % 360.0
+
+
+def _angle_deg(a: float, b: float) -> float:
+    return abs((a - b + 180.0) % 360.0 - 180.0)
+
+
+@given(lat, lon, st.floats(0.0, 359.99), st.floats(1.0, 50_000.0), st.sampled_from([6_371_000.0, 6.0e6, 6.5e6]))
+def test_sphere_destination_against_the_spherical_formulas(lat0, lon0, bearing, dist, radius):
+    from gcsplan.mission import sphere
+
+    la, lo = sphere.destination(lat0, lon0, bearing, dist, radius)
+    assert -180.0 <= lo < 180.0
+    assert _haversine_m(lat0, lon0, la, lo, radius) == pytest.approx(dist, rel=1e-9, abs=1e-6)
+    assert _angle_deg(_initial_bearing_deg(lat0, lon0, la, lo), bearing) < 1e-6
+    d, b = sphere.distance_bearing(lat0, lon0, la, lo, radius)
+    assert d == pytest.approx(dist, rel=1e-9, abs=1e-6) and 0.0 <= b < 360.0 and _angle_deg(b, bearing) < 1e-6
+
+
+def test_sphere_destinations_are_the_single_destinations():
+    from gcsplan.mission import sphere
+
+    bearings = [0.0, 33.3, 90.0, 181.5, 359.0]
+    distances = [10.0, 900.0, 1852.0, 12_000.0, 5.5]
+    many = sphere.destinations(47.4, 179.99, bearings, distances)
+    assert many == [sphere.destination(47.4, 179.99, b, d) for b, d in zip(bearings, distances, strict=True)]
+    assert sphere.destinations(47.4, 8.5, [], []) == []
+
+
+def test_sphere_bearing_deg():
+    from gcsplan.mission import sphere
+
+    assert sphere.bearing_deg(0.0, 0.0, 0.0, 1.0) == 90.0 and sphere.bearing_deg(0.0, 0.0, 1.0, 0.0) == 0.0
+    assert sphere.bearing_deg(47.0, 8.0, 47.0, 8.0) == 0.0 and sphere.distance_bearing(47.0, 8.0, 47.0, 8.0) == (0, 0)
+    # the arrival bearing of a great circle from the equator north-east: steeper than the start
+    start = sphere.bearing_deg(0.0, 0.0, 40.0, 40.0)
+    arrival = sphere.bearing_deg(0.0, 0.0, 40.0, 40.0, final=True)
+    assert start == pytest.approx(_initial_bearing_deg(0.0, 0.0, 40.0, 40.0), abs=1e-8)
+    assert arrival == pytest.approx((_initial_bearing_deg(40.0, 40.0, 0.0, 0.0) + 180.0) % 360.0, abs=1e-8)
+    assert arrival > start + 10.0
+    assert round(start, 9) == start  # rounded to 1e-9 deg

@@ -52,3 +52,38 @@ def test_plan_imports_matplotlib_only_for_figures(tmp_path: Path, figures: bool)
     # the zone-file readers (fastkml, shapely) load only with zone files, and numba's BLAS probe does not
     # import SciPy
     assert {"pymavlink", "fastkml", "shapely", "scipy.linalg"}.isdisjoint(mods)
+
+
+def _run(code: str) -> list[str]:
+    proc = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True, text=True, check=True)
+    out: list[str] = json.loads(proc.stdout.strip().splitlines()[-1])
+    return out
+
+
+_LOADED = "print(json.dumps(sorted(m for m in ('numba', 'shapely', 'pyproj', 'scipy') if m in sys.modules)))\n"
+
+
+def test_import_of_the_mission_package_loads_no_numba():
+    """``import gcsplan.mission`` (and so ``gcsplan validate``) loads no numba: passes once ``gcsplan/__init__``
+    imports the pipeline lazily (issue 17, item 4); the mission package's own side is the test below."""
+    assert "numba" not in _run("import json, sys\nimport gcsplan.mission\n" + _LOADED)
+
+
+def test_the_mission_package_itself_imports_no_numba():
+    """Every module of ``gcsplan.mission`` loads without numba, polygons and zone files included; shapely and
+    pyproj load only for the missions that need them. ``gcsplan/__init__`` is bypassed (a bare package)."""
+    bare = ("import json, sys, types\n"
+            "pkg = types.ModuleType('gcsplan'); pkg.__path__ = ['gcsplan']; sys.modules['gcsplan'] = pkg\n")
+    plain = _run(bare + "import gcsplan.mission\n"
+                 "gcsplan.mission.load_mission('missions/paper-nfz.yaml')\n" + _LOADED)
+    assert plain == []
+    polygons = _run(bare + "import gcsplan.mission\n"
+                    "m = gcsplan.mission.load_mission('missions/uav-polygons.yaml')\n"
+                    "assert m.polygons\n" + _LOADED)
+    assert polygons == ["shapely"]
+    everything = _run(bare + "import gcsplan.mission, gcsplan.mission.qgc_repair, gcsplan.mission.zone_files.read\n"
+                      "from gcsplan.mission.zone_files import arcs\n"
+                      "assert arcs.destination(47.0, 8.0, 90.0, 100.0)[0] < 47.0\n"
+                      "m = gcsplan.mission.load_mission('missions/uav-route.yaml')\n"
+                      "assert m.polygons and m.zone_files\n" + _LOADED)
+    assert "numba" not in everything and "pyproj" in everything

@@ -106,6 +106,27 @@ def test_zone_names_must_be_unique(tmp_path: Path):
         load_mission(write_mission(tmp_path, data))
 
 
+@pytest.mark.parametrize(("vertices", "expected"), [
+    # a repeat of an earlier, not the previous, vertex: named by its first occurrence
+    ([[47.01, 8.0], [47.01, 8.01], [47.02, 8.01], [47.02, 8.0], [47.01, 8.01]],
+     r"m\.yaml: no_fly_zones\[1\]\.vertices\[4\] repeats vertex 1 \(47\.01, 8\.01\); vertices must be distinct$"),
+    # a spike: edge 1 folds back onto edge 0
+    ([[47.01, 8.0], [47.01, 8.02], [47.01, 8.01], [47.02, 8.0]],
+     r"m\.yaml: no_fly_zones\[1\]\.vertices: edges 0 and 1 cross; the polygon must be simple \(edge i runs from "
+     r"vertex i to vertex i\+1\)$"),
+    # a vertex on a non-adjacent edge (touching, not crossing)
+    ([[47.01, 8.0], [47.01, 8.02], [47.02, 8.02], [47.01, 8.01], [47.02, 8.0]],
+     r"no_fly_zones\[1\]\.vertices: edges 0 and 2 cross; the polygon must be simple"),
+    ([[47.01, 8.0], [47.01, 8.01], [47.01, 8.02]], r"no_fly_zones\[1\]\.vertices has zero area \(all vertices on "
+                                                   r"one line\); the polygon must enclose an area$"),
+])
+def test_polygon_outline_errors(tmp_path: Path, vertices: list[list[float]], expected: str):
+    data = small_mission()
+    data["no_fly_zones"].append({"name": "p", "vertices": vertices})
+    with pytest.raises(MissionFileError, match=expected):
+        load_mission(write_mission(tmp_path, data))
+
+
 def test_primitive_whose_largest_turn_is_below_one_heading_bin_is_rejected(tmp_path: Path):
     # R = 150 m, 72 bins of 5 deg: a 10 m primitive turns 3.8 deg at most
     data = small_mission(planner={"primitive_length_m": 10.0, "cell_m": 5.0})

@@ -131,6 +131,87 @@ def test_offset_outline_is_at_the_margin() -> None:
     assert not geom.points_inside(ELL, out[:, 0], out[:, 1]).any()
 
 
+#: a comb (counter-clockwise): two 4 m wide notches, far narrower than twice a 10 m margin
+COMB = np.array([[0.0, 0.0], [100.0, 0.0], [100.0, 60.0], [70.0, 60.0], [70.0, 10.0], [66.0, 10.0], [66.0, 60.0],
+                 [34.0, 60.0], [34.0, 10.0], [30.0, 10.0], [30.0, 60.0], [0.0, 60.0]])
+
+
+def _ring_is_simple(out: np.ndarray) -> bool:
+    import shapely
+
+    return bool(shapely.LinearRing(out).is_simple)
+
+
+def test_offset_outline_of_a_narrow_notch_does_not_cross_itself() -> None:
+    mitred = geom._mitred_outline(COMB, 10.0, math.radians(3.0))
+    assert not _ring_is_simple(mitred)  # the mitres of the notches loop back over the comb
+    out = geom.offset_outline(COMB, 10.0)
+    assert _ring_is_simple(out) and geom.signed_area(out) > 0
+    d, _ = geom.point_boundary_distance(COMB, out[:, 0], out[:, 1])
+    # round joins: the vertices are on the margin's arcs, or where two chords of them meet (a chord of a 3 deg
+    # step lies within 10 * (1 - cos 1.5 deg) = 3.4 mm of its arc)
+    assert np.all(d >= 10.0 * math.cos(math.radians(1.5)) - 1e-9) and np.all(d <= 10.0 + 1e-9)
+    assert not geom.points_inside(COMB, out[:, 0], out[:, 1]).any()
+    # the notches are filled: over them the outline stays above the comb's top (y = 60) by nearly the margin
+    top = out[(out[:, 0] > 31.0) & (out[:, 0] < 69.0)]
+    assert top.size and np.all(top[:, 1] >= 60.0 + math.sqrt(10.0**2 - 2.0**2) - 1e-2)
+
+
+def test_offset_outline_keeps_the_mitred_outline_where_it_is_simple() -> None:
+    for poly in (SQUARE, ELL, ELL[::-1]):
+        out = geom.offset_outline(poly, 5.0)
+        assert np.array_equal(out, geom._mitred_outline(geom.counter_clockwise(poly), 5.0, math.radians(3.0)))
+    assert np.array_equal(geom.offset_outline(ELL, 0.0), ELL)
+
+
+def _first_crossing_all_pairs(xy: np.ndarray) -> tuple[int, int] | None:
+    """The definition: every pair (i < j) in order; adjacent edges fail when they fold back onto each other."""
+    from gcsplan.mission import outline
+
+    n = len(xy)
+    e = [(*xy[i], *xy[(i + 1) % n]) for i in range(n)]
+    for i in range(n):
+        for j in range(i + 1, n):
+            if j == i + 1 or (i == 0 and j == n - 1):
+                ax, ay, bx, by = e[i][2] - e[i][0], e[i][3] - e[i][1], e[j][2] - e[j][0], e[j][3] - e[j][1]
+                cr, dot = ax * by - ay * bx, ax * bx + ay * by
+                if abs(cr) <= 1e-12 * math.hypot(ax, ay) * math.hypot(bx, by) and dot < 0:
+                    return i, j
+            elif outline._segments_touch(*e[i], *e[j]):
+                return i, j
+    return None
+
+
+def test_first_crossing_is_the_first_of_all_pairs() -> None:
+    from gcsplan.mission import outline
+
+    rng = np.random.default_rng(17)
+    found = 0
+    for t in range(400):
+        n = int(rng.integers(4, 12))
+        xy = rng.integers(0, 5, size=(n, 2)).astype(float) if t % 2 else rng.random((n, 2))
+        if len({tuple(p) for p in xy.tolist()}) != n:
+            continue
+        expected = _first_crossing_all_pairs(xy)
+        assert outline.first_crossing(xy) == expected
+        found += expected is not None
+        # shapely and the pair test agree on whether the outline is simple
+        assert (outline.outline_problem(xy) is None) == (expected is None)
+    assert found > 50
+
+
+def test_a_1000_vertex_polygon_is_checked_without_comparing_every_pair() -> None:
+    ang = np.linspace(0.0, 2.0 * math.pi, 1000, endpoint=False)
+    r = 0.01 * (1.0 + 0.3 * np.random.default_rng(3).random(1000))
+    verts = [[47.4 + float(a), 8.6 + float(b)] for a, b in zip(r * np.sin(ang), r * np.cos(ang), strict=True)]
+    m = _mission([{"name": "big", "vertices": verts}])
+    assert len(m.polygons[0].vertices_deg) == 1000
+    verts[495], verts[505] = verts[505], verts[495]  # edges 494 and 498 meet first (as the all-pairs loop found)
+    with pytest.raises(MissionFileError, match=r"no_fly_zones\[0\]\.vertices: edges 494 and 498 cross; the polygon "
+                                               r"must be simple \(edge i runs from vertex i to vertex i\+1\)"):
+        _mission([{"name": "big", "vertices": verts}])
+
+
 # --------------------------------------------------------------------------------------------
 # mission file
 # --------------------------------------------------------------------------------------------

@@ -1,8 +1,8 @@
 """What every zone-file reader shares: the result types, the collector and the checks of one zone.
 
 A reader turns its format into *pending zones* (:class:`PendingCircle`, :class:`PendingRing`) and hands
-them to a :class:`Collector`, which checks each one (coordinates, radius, a simple outline with an area),
-names it uniquely within the file and builds the mission's own zone types
+them to a :class:`Collector`, which checks each one (coordinates, radius, a simple outline with an area:
+:mod:`gcsplan.mission.outline`), names it uniquely within the file and builds the mission's own zone types
 (:class:`~gcsplan.mission.load.NoFlyZone`, :class:`~gcsplan.mission.load.NoFlyPolygon`).
 """
 
@@ -21,9 +21,6 @@ import numpy as np
 from gcsplan.errors import MissionFileError, show_value
 from gcsplan.mission.load import NoFlyPolygon, NoFlyZone
 from gcsplan.mission.outline import OutlineProblem, from_plane, has_area, outline_problem, plane_view
-
-__all__ = ["Collector", "LeftOutZone", "PendingCircle", "PendingRing", "ZoneFileResult", "ZoneFormat", "from_plane",
-           "is_number", "plane_view", "show", "unique_name"]
 
 
 class ZoneFormat(StrEnum):

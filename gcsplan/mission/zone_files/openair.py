@@ -25,9 +25,9 @@ from typing import Any
 
 from aerofiles.openair import Reader  # type: ignore[import-untyped]
 
-from gcsplan.mission.outline import signed_area
+from gcsplan.mission.outline import plane_view, signed_area
 from gcsplan.mission.zone_files import arcs
-from gcsplan.mission.zone_files._common import Collector, PendingCircle, PendingRing, plane_view
+from gcsplan.mission.zone_files._common import Collector, PendingCircle, PendingRing
 from gcsplan.mission.zone_files.altitude import AltitudeLimit, band_excludes, parse_limit
 
 #: a DB end point further than this from the start point's circle gets a note
