@@ -1,4 +1,4 @@
-"""Mission files: loading, validation and the frozen mission types (imports no planner and no export)."""
+"""Mission files: loading, validation and the frozen mission types (imports no planner, no export and no numba)."""
 
 from gcsplan.mission.load import (
     AircraftLimits,

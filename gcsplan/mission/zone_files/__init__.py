@@ -19,7 +19,8 @@ if TYPE_CHECKING:
     from gcsplan.mission.zone_files.read import detect_format, read_zone_file, read_zone_files
 
 #: every name is imported on first use: the package (and its altitude rules, which every mission's load
-#: uses) costs nothing until a zone file is read (the readers import shapely, fastkml, aerofiles)
+#: uses) costs nothing until a zone file is read (the readers import fastkml and aerofiles; shapely loads with
+#: the first polygon)
 _LAZY = {"LeftOutZone": "_common", "ZoneFileResult": "_common", "ZoneFormat": "_common",
          "detect_format": "read", "read_zone_file": "read", "read_zone_files": "read"}
 
