@@ -340,7 +340,7 @@ def _buffered_outline(v: FloatArray, distance_m: float, max_step_rad: float) -> 
     import shapely
 
     region = shapely.Polygon(v).buffer(distance_m, quad_segs=max(1, math.ceil(0.5 * math.pi / max_step_rad)))
-    if isinstance(region, shapely.MultiPolygon):  # an outline that is not simple itself: its largest part
+    if isinstance(region, shapely.MultiPolygon):  # vertices that are not simple in the local plane: the largest part
         region = max(region.geoms, key=lambda g: g.area)
     ring = np.asarray(region.exterior.coords, dtype=np.float64)[:-1, :2]
     return ring if signed_area(ring) > 0 else ring[::-1].copy()
