@@ -12,6 +12,7 @@
 
 from __future__ import annotations
 
+import copy
 import json
 import math
 import os
@@ -26,6 +27,7 @@ from gcsplan import polygon_geometry as _poly
 from gcsplan.app.solve import build_problem
 from gcsplan.errors import MissionFileError
 from gcsplan.mission import Mission, load_mission
+from gcsplan.mission.plan_file import loads_plan_file
 from gcsplan.mission.qgc_repair import PlanRoute, RepairOptions, mission_from_plan
 from gcsplan.mission.route import add_zone_files
 from gcsplan.planner.problem import PlanningProblem
@@ -137,21 +139,21 @@ def carry_plan_extras(plan_path: Path, route: PlanRoute, mission: Mission) -> di
     """
     from gcsplan.export.atomic import write_atomic
 
-    doc: dict[str, Any] = json.loads(plan_path.read_text(encoding="utf-8"))
-    src = route.document
-    fence_in = src.get("geoFence")
-    if isinstance(fence_in, dict):
+    written = loads_plan_file(plan_path.read_text(encoding="utf-8"), str(plan_path))
+    doc = dict(written.document)
+    src = route.plan
+    if src.geofence is not None and written.geofence is not None:
         own = [f for f in mission.zone_files if Path(f.source).resolve() == Path(route.mission.source).resolve()]
         n_circles = sum(len(f.circles) for f in own)
         n_polygons = sum(len(f.polygons) for f in own)
-        fence = json.loads(json.dumps(fence_in))
+        fence = copy.deepcopy(src.document["geoFence"])
         fence.setdefault("circles", [])
         fence.setdefault("polygons", [])
-        fence["circles"] += doc["geoFence"]["circles"][n_circles:]
-        fence["polygons"] += doc["geoFence"]["polygons"][n_polygons:]
+        fence["circles"] += written.document["geoFence"]["circles"][n_circles:]
+        fence["polygons"] += written.document["geoFence"]["polygons"][n_polygons:]
         doc["geoFence"] = fence
-    if isinstance(src.get("rallyPoints"), dict):
-        doc["rallyPoints"] = src["rallyPoints"]
+    if src.rally is not None:
+        doc["rallyPoints"] = src.document["rallyPoints"]
     write_atomic(plan_path, json.dumps(doc, indent=4, sort_keys=True, allow_nan=False) + "\n")
     return doc
 

@@ -41,12 +41,21 @@ from gcsplan.mavlink.definitions import (
 from gcsplan.mavlink.frames import GLOBAL_FRAMES
 from gcsplan.mavlink.items import MISSION_TYPE_FENCE, MissionPackage, RawItem
 from gcsplan.mavlink.profiles import get_profile
+from gcsplan.mission.plan_file import (
+    GEOFENCE_VERSION,
+    MISSION_VERSION,
+    PLAN_FILE_VERSION,
+    PlanComplexItem,
+    PlanFile,
+    PlanHome,
+    PlanMission,
+    PlanSimpleItem,
+    loads_plan_file,
+    missing,
+)
 from gcsplan.settings import Autopilot
 from gcsplan.units import deg_e7_to_deg, deg_to_deg_e7
 
-PLAN_FILE_VERSION = 1
-MISSION_VERSION = 2
-GEOFENCE_VERSION = 2
 RALLY_VERSION = 2
 FENCE_CIRCLE_VERSION = 1
 FENCE_POLYGON_VERSION = 1
@@ -195,11 +204,13 @@ def read_plan(path: str | os.PathLike[str]) -> MissionPackage:
 def loads_plan(text: str, path: str | os.PathLike[str] = "mission.plan") -> MissionPackage:
     """Parse ``.plan`` text into a MissionPackage; ``path`` names it in messages and the package.
 
-    The profile comes from ``mission.firmwareType`` (3 ArduPilot, 12 PX4, 0 generic); for
-    ArduPilot a home item built from ``plannedHomePosition`` becomes seq 0; DO_JUMP targets
-    (``doJumpId``) are renumbered to sequence numbers; fence circles and polygons become
-    mission_type FENCE items; rally points are not uploaded (warning). Item 0 is made the single
-    ``current`` item.
+    The text is read by :func:`gcsplan.mission.plan_file.loads_plan_file`; an upload further needs
+    ``version``, ``mission`` with ``version``, ``firmwareType``, ``plannedHomePosition`` and ``items``
+    (``SimpleItem`` only), and a ``geoFence`` of version 2 with ``circles`` and ``polygons``. The profile
+    comes from ``mission.firmwareType`` (3 ArduPilot, 12 PX4, 0 generic); for ArduPilot a home item built
+    from ``plannedHomePosition`` becomes seq 0; DO_JUMP targets (``doJumpId``) are renumbered to sequence
+    numbers; fence circles and polygons become mission_type FENCE items; rally points are not uploaded
+    (warning). Item 0 is made the single ``current`` item.
 
     Raises
     ------
@@ -207,23 +218,23 @@ def loads_plan(text: str, path: str | os.PathLike[str] = "mission.plan") -> Miss
         Naming the file, the field and the offending value.
     """
     file = Path(path)
-    try:
-        doc = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise MissionFileError(f"{file}: line {exc.lineno} column {exc.colno}: not valid JSON: {exc.msg}") from exc
-    mission, profile, home = _plan_header(doc, file)
-    raw_items = _need(mission, "items", list, "mission.", file)
-    cruise = mission.get("cruiseSpeed", 0.0)
-    cruise_m_s = float(cruise) if isinstance(cruise, int | float) and not isinstance(cruise, bool) else 0.0
+    plan = loads_plan_file(text, str(file))
+    mission, profile, home = _plan_header(plan, file)
+    if mission.items is None:
+        raise missing(str(file), "mission.items")
+    cruise_m_s = mission.cruise_speed_m_s if mission.cruise_speed_m_s is not None else 0.0
     offset = 1 if get_profile(profile).has_home_item else 0
-    parsed: list[RawItem] = [_home_item(*home)] if offset else []
+    parsed: list[RawItem] = [_home_item(home)] if offset else []
     jump_ids: dict[int, int] = {}
-    for index, entry in enumerate(raw_items):
-        jump_id = entry.get("doJumpId") if isinstance(entry, dict) else None
-        item = _plan_item(entry, f"mission.items[{index}].", len(parsed), file)
-        if isinstance(jump_id, int) and not isinstance(jump_id, bool):
-            jump_ids[jump_id] = len(parsed)
-        parsed.append(item)
+    for entry in mission.items:
+        if isinstance(entry, PlanComplexItem):
+            raise MissionFileError(
+                f"{file}: {entry.where}.type {entry.complex_item_type or entry.type!r} is not supported; only "
+                "SimpleItem items can be uploaded (convert complex items to waypoints in QGroundControl first)"
+            )
+        if entry.do_jump_id is not None:
+            jump_ids[entry.do_jump_id] = len(parsed)
+        parsed.append(_plan_item(entry, len(parsed), file))
     if not parsed:
         raise MissionFileError(f"{file}: mission.items is empty; nothing to upload")
     for index, item in enumerate(parsed):
@@ -236,112 +247,70 @@ def loads_plan(text: str, path: str | os.PathLike[str] = "mission.plan") -> Miss
             parsed[index] = replace(item, param1=float(target))
     parsed[0] = replace(parsed[0], current=1)
 
-    fence_items, warnings = _plan_fence(doc, file)
-    rally = doc.get("rallyPoints")
-    if isinstance(rally, dict) and rally.get("points"):
-        warnings.append(f"{len(rally['points'])} rally points in {file.name} are not uploaded")
+    fence_items, warnings = _plan_fence(plan, file)
+    if plan.rally is not None and plan.rally.points:
+        warnings.append(f"{len(plan.rally.points)} rally points in {file.name} are not uploaded")
     return MissionPackage(
         profile=profile,
         items=tuple(parsed),
         fence=tuple(fence_items),
-        home_lat_deg=home[0],
-        home_lon_deg=home[1],
-        home_alt_m=home[2],
+        home_lat_deg=home.lat_deg,
+        home_lon_deg=home.lon_deg,
+        home_alt_m=home.alt_amsl_m,
         cruise_speed_m_s=cruise_m_s,
         name=file.stem,
         warnings=tuple(warnings),
     )
 
 
-def _need(obj: Any, key: str, kind: type | tuple[type, ...], where: str, file: Path) -> Any:
-    """``obj[key]``, which must exist and be of ``kind`` (a bool is not a number)."""
-    if not isinstance(obj, dict) or key not in obj:
-        raise MissionFileError(f"{file}: {where}{key} is missing")
-    value = obj[key]
-    if isinstance(value, bool) and kind is not bool and (kind is int or kind is float or kind == (int, float)):
-        raise MissionFileError(f"{file}: {where}{key} must be a number, got {value!r}")
-    if not isinstance(value, kind):
-        names = kind.__name__ if isinstance(kind, type) else "/".join(k.__name__ for k in kind)
-        raise MissionFileError(f"{file}: {where}{key} must be {names}, got {value!r}")
-    return value
-
-
-def _number(value: Any, where: str, file: Path, *, allow_null: bool) -> float:
-    """A JSON number as float (``null`` → NaN when ``allow_null``)."""
-    if value is None and allow_null:
-        return math.nan
-    if isinstance(value, bool) or not isinstance(value, int | float):
-        raise MissionFileError(f"{file}: {where} must be a number{' or null' if allow_null else ''}, got {value!r}")
-    return float(value)
-
-
-def _plan_header(doc: Any, file: Path) -> tuple[dict[str, Any], Autopilot, tuple[float, float, float]]:
-    """(mission object, profile, planned home) after checking the file and mission versions."""
-    if not isinstance(doc, dict):
-        raise MissionFileError(f"{file}: top level must be a JSON object")
-    if doc.get("fileType") != "Plan":
-        raise MissionFileError(f"{file}: fileType must be 'Plan', got {doc.get('fileType')!r}")
-    version = _need(doc, "version", int, "", file)
-    if version != PLAN_FILE_VERSION:
-        raise MissionFileError(f"{file}: version must be 1, got {version!r}")
-    mission = _need(doc, "mission", dict, "", file)
-    mversion = _need(mission, "version", int, "mission.", file)
-    if mversion != MISSION_VERSION:
-        raise MissionFileError(f"{file}: mission.version must be 2, got {mversion!r}")
-    firmware = _need(mission, "firmwareType", (int, float), "mission.", file)
-    profile = _PLAN_FIRMWARE.get(int(firmware)) if float(firmware).is_integer() else None
+def _plan_header(plan: PlanFile, file: Path) -> tuple[PlanMission, Autopilot, PlanHome]:
+    """(mission, profile, planned home): what an upload needs of the file and mission headers."""
+    source = str(file)
+    if plan.version is None:
+        raise missing(source, "version")
+    if plan.mission is None:
+        raise missing(source, "mission")
+    mission = plan.mission
+    if mission.version is None:
+        raise missing(source, "mission.version")
+    if mission.firmware_type is None:
+        raise missing(source, "mission.firmwareType")
+    profile = _PLAN_FIRMWARE.get(mission.firmware_type)
     if profile is None:
         raise MissionFileError(
-            f"{file}: mission.firmwareType must be 0 (generic), 3 (ArduPilot) or 12 (PX4), got {firmware!r}"
+            f"{file}: mission.firmwareType must be 0 (generic), 3 (ArduPilot) or 12 (PX4), "
+            f"got {mission.firmware_type!r}"
         )
-    home = _need(mission, "plannedHomePosition", list, "mission.", file)
-    if len(home) != 3:
-        raise MissionFileError(f"{file}: mission.plannedHomePosition must be [lat, lon, alt], got {home!r}")
-    lat, lon, alt = (
-        _number(v, f"mission.plannedHomePosition[{i}]", file, allow_null=False) for i, v in enumerate(home)
-    )
-    return mission, profile, (lat, lon, alt)
+    if mission.home is None:
+        raise missing(source, "mission.plannedHomePosition")
+    return mission, profile, mission.home
 
 
-def _home_item(lat_deg: float, lon_deg: float, alt_m: float) -> RawItem:
+def _home_item(home: PlanHome) -> RawItem:
     return RawItem(
         seq=0,
         frame=MAV_FRAME_GLOBAL,
         command=MAV_CMD_NAV_WAYPOINT,
         current=1,
-        x=deg_to_deg_e7(lat_deg),
-        y=deg_to_deg_e7(lon_deg),
-        z=alt_m,
+        x=deg_to_deg_e7(home.lat_deg),
+        y=deg_to_deg_e7(home.lon_deg),
+        z=home.alt_amsl_m,
     )
 
 
-def _plan_item(entry: Any, where: str, seq: int, file: Path) -> RawItem:
+def _plan_item(entry: PlanSimpleItem, seq: int, file: Path) -> RawItem:
     """One ``SimpleItem`` as the RawItem at ``seq``."""
-    kind = _need(entry, "type", str, where, file)
-    if kind != "SimpleItem":
-        detail = entry.get("complexItemType", kind) if isinstance(entry, dict) else kind
-        raise MissionFileError(
-            f"{file}: {where}type {detail!r} is not supported; only SimpleItem items can be uploaded "
-            "(convert complex items to waypoints in QGroundControl first)"
-        )
-    command = _need(entry, "command", int, where, file)
-    frame = _need(entry, "frame", int, where, file)
-    auto = _need(entry, "autoContinue", bool, where, file)
-    params = _need(entry, "params", list, where, file)
-    if len(params) != 7:
-        raise MissionFileError(f"{file}: {where}params must have 7 entries, got {len(params)}")
-    p = [_number(v, f"{where}params[{i}]", file, allow_null=True) for i, v in enumerate(params)]
-    if frame in GLOBAL_FRAMES:
+    where, p = entry.where, entry.params
+    if entry.frame in GLOBAL_FRAMES:
         for i, name in ((4, "latitude"), (5, "longitude"), (6, "altitude")):
             if not math.isfinite(p[i]):
-                raise MissionFileError(f"{file}: {where}params[{i}] ({name}) must be a number, got null")
+                raise MissionFileError(f"{file}: {where}.params[{i}] ({name}) must be a number, got null")
         if not -90.0 <= p[4] <= 90.0:
-            raise MissionFileError(f"{file}: {where}params[4] (latitude) must be in -90..90, got {p[4]}")
+            raise MissionFileError(f"{file}: {where}.params[4] (latitude) must be in -90..90, got {p[4]}")
         if not -180.0 <= p[5] <= 180.0:
-            raise MissionFileError(f"{file}: {where}params[5] (longitude) must be in -180..180, got {p[5]}")
-    return file_item(
-        seq=seq, frame=frame, command=command, autocontinue=int(auto), params=p[:4], lat=p[4], lon=p[5], alt=p[6]
-    )
+            raise MissionFileError(f"{file}: {where}.params[5] (longitude) must be in -180..180, got {p[5]}")
+    return file_item(seq=seq, frame=entry.frame, command=entry.command, autocontinue=int(entry.auto_continue),
+                     params=p[:4], lat=p[4], lon=p[5], alt=p[6])
 
 
 def _fence_item(seq: int, command: int, param1: float, lat: float, lon: float) -> RawItem:
@@ -356,53 +325,36 @@ def _fence_item(seq: int, command: int, param1: float, lat: float, lon: float) -
     )
 
 
-def _plan_fence(doc: dict[str, Any], file: Path) -> tuple[list[RawItem], list[str]]:
+def _plan_fence(plan: PlanFile, file: Path) -> tuple[list[RawItem], list[str]]:
     """The ``geoFence`` circles and polygons as FENCE items, and warnings for what is not uploaded."""
-    geofence = _need(doc, "geoFence", dict, "", file)
-    version = geofence.get("version")
-    if version != GEOFENCE_VERSION:
+    source = str(file)
+    geofence = plan.geofence
+    if geofence is None:
+        raise missing(source, "geoFence")
+    if geofence.version != GEOFENCE_VERSION:
         raise MissionFileError(
-            f"{file}: geoFence.version must be 2, got {version!r} (QGroundControl silently ignores other "
+            f"{file}: geoFence.version must be 2, got {geofence.version!r} (QGroundControl silently ignores other "
             "versions, so these fences would not be flown)"
         )
+    if geofence.circles is None:
+        raise missing(source, "geoFence.circles")
+    if geofence.polygons is None:
+        raise missing(source, "geoFence.polygons")
     items: list[RawItem] = []
-    warnings: list[str] = []
-    circles = _need(geofence, "circles", list, "geoFence.", file)
-    for index, entry in enumerate(circles):
-        where = f"geoFence.circles[{index}]."
-        inclusion = _need(entry, "inclusion", bool, where, file)
-        circle = _need(entry, "circle", dict, where, file)
-        center = _need(circle, "center", list, where + "circle.", file)
-        if len(center) < 2:
-            raise MissionFileError(f"{file}: {where}circle.center must be [lat, lon], got {center!r}")
-        lat = _number(center[0], f"{where}circle.center[0]", file, allow_null=False)
-        lon = _number(center[1], f"{where}circle.center[1]", file, allow_null=False)
-        radius = _number(
-            _need(circle, "radius", (int, float), where + "circle.", file),
-            where + "circle.radius",
-            file,
-            allow_null=False,
-        )
-        if not radius > 0:
-            raise MissionFileError(f"{file}: {where}circle.radius must be > 0, got {radius}")
-        command = MAV_CMD_NAV_FENCE_CIRCLE_INCLUSION if inclusion else MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION
-        items.append(_fence_item(len(items), command, radius, lat, lon))
-    polygons = _need(geofence, "polygons", list, "geoFence.", file)
-    for index, entry in enumerate(polygons):
-        where = f"geoFence.polygons[{index}]."
-        inclusion = _need(entry, "inclusion", bool, where, file)
-        vertices = _need(entry, "polygon", list, where, file)
-        if len(vertices) < 3:
-            raise MissionFileError(f"{file}: {where}polygon needs at least 3 vertices, got {len(vertices)}")
+    for c in geofence.circles:
+        if not c.radius_m > 0:
+            raise MissionFileError(f"{file}: geoFence.circles[{c.index}].circle.radius must be > 0, got {c.radius_m}")
+        command = MAV_CMD_NAV_FENCE_CIRCLE_INCLUSION if c.inclusion else MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION
+        items.append(_fence_item(len(items), command, c.radius_m, c.lat_deg, c.lon_deg))
+    for p in geofence.polygons:
+        if len(p.vertices_deg) < 3:
+            raise MissionFileError(
+                f"{file}: geoFence.polygons[{p.index}].polygon needs at least 3 vertices, got {len(p.vertices_deg)}"
+            )
         command = (
-            MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION if inclusion else MAV_CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION
+            MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION if p.inclusion else MAV_CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION
         )
-        for v_index, vertex in enumerate(vertices):
-            if not isinstance(vertex, list) or len(vertex) < 2:
-                raise MissionFileError(f"{file}: {where}polygon[{v_index}] must be [lat, lon], got {vertex!r}")
-            lat = _number(vertex[0], f"{where}polygon[{v_index}][0]", file, allow_null=False)
-            lon = _number(vertex[1], f"{where}polygon[{v_index}][1]", file, allow_null=False)
-            items.append(_fence_item(len(items), command, float(len(vertices)), lat, lon))
-    if "breachReturn" in geofence:
-        warnings.append("geoFence.breachReturn is not uploaded")
+        for lat, lon in p.vertices_deg:
+            items.append(_fence_item(len(items), command, float(len(p.vertices_deg)), lat, lon))
+    warnings = ["geoFence.breachReturn is not uploaded"] if geofence.has_breach_return else []
     return items, warnings

@@ -20,11 +20,9 @@ non-global frame (MISSION_ITEM_INT carries them as integers).
 
 from __future__ import annotations
 
-import json
 import math
 import os
 import re
-from collections.abc import Mapping
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
@@ -32,6 +30,14 @@ from typing import Any
 from gcsplan.errors import MissionFileError
 from gcsplan.errors import show_value as _show
 from gcsplan.mission.load import Mission, parse_mission, read_text_file
+from gcsplan.mission.plan_file import (
+    PlanComplexItem,
+    PlanFile,
+    PlanMissionItem,
+    PlanSimpleItem,
+    loads_plan_file,
+    missing,
+)
 from gcsplan.mission.route import CarriedItem
 
 #: MAV_CMD of mission items that are points of the route when they carry a position
@@ -63,10 +69,10 @@ class PlanItem:
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class PlanRoute:
-    """The mission made from a ``.plan``, the input document, its route items and what was not placed."""
+    """The mission made from a ``.plan``, the input plan, its route items and what was not placed."""
 
     mission: Mission
-    document: dict[str, Any]
+    plan: PlanFile
     items: tuple[PlanItem, ...]
     not_placed: tuple[str, ...]
     notes: tuple[str, ...]
@@ -100,49 +106,17 @@ def bearing_deg(lat1_deg: float, lon1_deg: float, lat2_deg: float, lon2_deg: flo
     return round(math.degrees(math.atan2(y, x)) % 360.0, 9) % 360.0
 
 
-def _read_document(source: str) -> dict[str, Any]:
-    text = read_text_file(source, "utf-8-sig")
-    try:
-        doc = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise MissionFileError(f"{source}: not valid JSON at line {exc.lineno}, column {exc.colno}: {exc.msg}"
-                               ) from None
-    if not isinstance(doc, dict) or doc.get("fileType") != "Plan":
-        raise MissionFileError(f"{source}: fileType must be 'Plan' (a QGroundControl plan), got "
-                               f"{_show(doc.get('fileType') if isinstance(doc, dict) else doc)}")
-    if not isinstance(doc.get("mission"), Mapping):
-        raise MissionFileError(f"{source}: mission must be a mapping with items, got {_show(doc.get('mission'))}")
-    return doc
+def _finite(value: float) -> float | None:
+    return value if math.isfinite(value) else None
 
 
-def _number(value: object) -> float | None:
-    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
-        return None
-    return float(value)
-
-
-def _home(source: str, mission: Mapping[str, Any]) -> tuple[float, float, float] | None:
-    home = mission.get("plannedHomePosition")
-    if home is None:
-        return None
-    vals = [_number(v) for v in home] if isinstance(home, list) and len(home) == 3 else []
-    if len(vals) != 3 or any(v is None for v in vals):
-        raise MissionFileError(f"{source}: mission.plannedHomePosition must be [lat, lon, altitude AMSL], "
-                               f"got {_show(home)}")
-    lat, lon, alt = (float(v) for v in vals if v is not None)
-    return lat, lon, alt
-
-
-def _carried(where: str, cmd: object, frame: object, params: list[Any], point: int,
-             autocontinue: object) -> CarriedItem | str:
+def _carried(where: str, item: PlanSimpleItem, point: int) -> CarriedItem | str:
     """A non-positional item to carry after route point ``point``, or why it cannot be carried."""
-    if not isinstance(cmd, int) or isinstance(cmd, bool) or cmd < _FIRST_NON_NAV_COMMAND:
+    cmd, frame = item.command, item.frame
+    if cmd < _FIRST_NON_NAV_COMMAND:
         return (f"{where}: MAV_CMD {cmd} is a navigation command without a position; not carried into the "
                 f"repaired mission (it would change the flight)")
-    if not isinstance(frame, int) or isinstance(frame, bool):
-        raise MissionFileError(f"{where}.frame must be a MAV_FRAME number, got {_show(frame)}")
-    vals = [_number(v) for v in params]
-    p = [0.0 if v is None else v for v in vals]
+    p = [v if math.isfinite(v) else 0.0 for v in item.params]
     if frame in _GLOBAL_FRAMES:
         x, y = round(p[4] * 1e7), round(p[5] * 1e7)
     elif p[4] == int(p[4]) and p[5] == int(p[5]):
@@ -151,42 +125,37 @@ def _carried(where: str, cmd: object, frame: object, params: list[Any], point: i
         return (f"{where}: MAV_CMD {cmd} has param5/param6 {p[4]:g}, {p[5]:g}, not whole numbers in frame {frame}; "
                 f"not carried into the repaired mission")
     return CarriedItem(point=point, where=where, command=cmd, frame=frame, params=(p[0], p[1], p[2], p[3]), x=x,
-                       y=y, z=p[6], autocontinue=0 if autocontinue is False else 1)
+                       y=y, z=p[6], autocontinue=1 if item.auto_continue else 0)
 
 
-def _route_items(source: str, items: object, home_alt_m: float
+def _route_items(source: str, items: tuple[PlanMissionItem, ...], home_alt_m: float
                  ) -> tuple[list[PlanItem], list[str], list[str], list[CarriedItem]]:
     """The positional items, the items not placed (one line each), notes about altitudes, the carried items."""
-    if not isinstance(items, list):
-        raise MissionFileError(f"{source}: mission.items must be a list, got {_show(items)}")
     route: list[PlanItem] = []
     not_placed: list[str] = []
     notes: list[str] = []
     carried: list[CarriedItem] = []
-    for i, it in enumerate(items):
-        where = f"mission.items[{i}]"
-        if not isinstance(it, Mapping):
-            raise MissionFileError(f"{source}: {where} must be a mapping, got {_show(it)}")
-        if it.get("type") != "SimpleItem":
-            not_placed.append(f"{where}: {it.get('type')} {it.get('complexItemType', '')}".rstrip()
+    for it in items:
+        where = it.where
+        if isinstance(it, PlanComplexItem):
+            not_placed.append(f"{where}: {it.type} {it.complex_item_type or ''}".rstrip()
                               + " (complex items are not carried into the repaired mission)")
             continue
-        cmd, params, frame = it.get("command"), it.get("params"), it.get("frame")
-        if not isinstance(params, list) or len(params) != 7:
-            raise MissionFileError(f"{source}: {where}.params must be a list of 7 values, got {_show(params)}")
-        lat, lon, alt = _number(params[4]), _number(params[5]), _number(params[6])
+        cmd, frame = it.command, it.frame
+        lat, lon, alt = _finite(it.params[4]), _finite(it.params[5]), _finite(it.params[6])
         if cmd not in POSITIONAL_COMMANDS or lat is None or lon is None or (lat == 0.0 and lon == 0.0):
-            got = _carried(f"{source}: {where}", cmd, frame, params, max(0, len(route) - 1), it.get("autoContinue"))
+            got = _carried(where, it, max(0, len(route) - 1))
             if isinstance(got, str):
-                not_placed.append(got.removeprefix(f"{source}: "))
+                not_placed.append(got)
             else:
-                carried.append(replace(got, where=where))
+                carried.append(got)
             continue
         if not (-90.0 <= lat <= 90.0 and -180.0 <= lon <= 180.0):
             raise MissionFileError(f"{source}: {where}.params[4:6] must be a latitude and longitude in degrees, "
                                    f"got {lat:g}, {lon:g}")
         if alt is None:
-            raise MissionFileError(f"{source}: {where}.params[6] must be an altitude in metres, got {_show(params[6])}")
+            raise MissionFileError(f"{source}: {where}.params[6] must be an altitude in metres, got "
+                                   f"{_show(None if math.isnan(it.params[6]) else it.params[6])}")
         if frame in _AMSL_FRAMES:
             alt -= home_alt_m
         elif frame in _TERRAIN_FRAMES:
@@ -194,7 +163,7 @@ def _route_items(source: str, items: object, home_alt_m: float
         elif frame not in _RELATIVE_FRAMES:
             raise MissionFileError(f"{source}: {where}.frame must be a global frame (0, 3, 10 or their _INT "
                                    f"forms), got {_show(frame)}")
-        route.append(PlanItem(where=where, command=int(cmd), lat_deg=lat, lon_deg=lon, altitude_m=alt))
+        route.append(PlanItem(where=where, command=cmd, lat_deg=lat, lon_deg=lon, altitude_m=alt))
     return route, not_placed, notes, carried
 
 
@@ -216,19 +185,24 @@ def mission_from_plan(path: str | os.PathLike[str], options: RepairOptions) -> P
         missing, or any value is invalid (the message names the file, the item and the value).
     """
     source = str(path)
-    doc = _read_document(source)
-    m = doc["mission"]
+    plan = loads_plan_file(read_text_file(source, "utf-8-sig"), source)
+    m = plan.mission
+    if m is None:
+        raise missing(source, "mission")
     radius = _require(options.min_turn_radius_m, "--min-turn-radius-m", source)
     margin = _require(options.safety_margin_m, "--safety-margin-m", source)
-    home = _home(source, m)
-    items, not_placed, notes, carried = _route_items(source, m.get("items"), home[2] if home else 0.0)
+    home = m.home
+    if m.items is None:
+        raise missing(source, "mission.items")
+    items, not_placed, notes, carried = _route_items(source, m.items, home.alt_amsl_m if home else 0.0)
     if len(items) < 2:
         raise MissionFileError(f"{source}: mission.items has {len(items)} positional item(s); a route needs at "
                                f"least 2 (the first is the start, the last the goal)")
-    speed = options.cruise_speed_m_s if options.cruise_speed_m_s is not None else _number(m.get("cruiseSpeed"))
-    if speed is None or speed <= 0:
-        raise MissionFileError(f"{source}: mission.cruiseSpeed must be a speed in m/s > 0, got "
-                               f"{_show(m.get('cruiseSpeed'))}; or give --cruise-speed-m-s")
+    speed = options.cruise_speed_m_s if options.cruise_speed_m_s is not None else m.cruise_speed_m_s
+    if speed is None or not math.isfinite(speed) or speed <= 0:
+        given = "nothing (null)" if m.cruise_speed_m_s is None else f"{m.cruise_speed_m_s:g}"
+        raise MissionFileError(f"{source}: mission.cruiseSpeed must be a speed in m/s > 0, got {given}; "
+                               f"or give --cruise-speed-m-s")
     a, b, z = items[0], items[1], items[-1]
     y = items[-2]
     start_h = options.start_heading_deg
@@ -253,11 +227,11 @@ def mission_from_plan(path: str | os.PathLike[str], options: RepairOptions) -> P
         "altitude_m": altitude,
         "aircraft": {"min_turn_radius_m": radius, "cruise_speed_m_s": speed},
         "safety_margin_m": margin,
-        "zones_from": [str(Path(source).resolve())] if doc.get("geoFence") is not None else [],
-        "export": {"home_altitude_amsl_m": home[2]} if home is not None else {},
+        "zones_from": [str(Path(source).resolve())] if plan.geofence is not None else [],
+        "export": {"home_altitude_amsl_m": home.alt_amsl_m} if home is not None else {},
     }
     mission = replace(parse_mission(data, source), carried_items=tuple(carried))
-    return PlanRoute(mission=mission, document=doc, items=tuple(items), not_placed=tuple(not_placed),
+    return PlanRoute(mission=mission, plan=plan, items=tuple(items), not_placed=tuple(not_placed),
                      notes=tuple(notes), carried=tuple(carried))
 
 
