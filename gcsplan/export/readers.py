@@ -1,7 +1,8 @@
 """Upload sources that are not mission YAML: a file back into a :class:`~gcsplan.mavlink.items.MissionPackage`.
 
 :func:`load_package_file` picks the reader by extension: a QGroundControl ``.plan``
-(:func:`gcsplan.export.qgc_plan.read_plan`) or a QGC WPL 110 ``.waypoints`` / ``.txt``
+(:func:`gcsplan.export.qgc_plan.loads_plan`, which reads it with the one ``.plan`` reader,
+:mod:`gcsplan.mission.plan_file`) or a QGC WPL 110 ``.waypoints`` / ``.txt``
 (:func:`gcsplan.export.wpl.read_wpl`). The CLI reads the file here and hands the package to
 :mod:`gcsplan.upload`, which knows no file formats.
 """

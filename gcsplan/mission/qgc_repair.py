@@ -1,5 +1,6 @@
 """A QGroundControl ``.plan`` read as a mission to repair (``gcsplan plan their.plan --min-turn-radius-m R ...``).
 
+The file is read and checked by :mod:`gcsplan.mission.plan_file`; this module makes the route of it.
 The plan's positional mission items (waypoints, loiters, take-off and landing points with a position)
 become the route: the first is the start, the last the goal, the ones between are via points passed
 exactly, with the heading chosen by the planner. The start heading defaults to the bearing of the
@@ -110,9 +111,9 @@ def _finite(value: float) -> float | None:
     return value if math.isfinite(value) else None
 
 
-def _carried(where: str, item: PlanSimpleItem, point: int) -> CarriedItem | str:
+def _carried(item: PlanSimpleItem, point: int) -> CarriedItem | str:
     """A non-positional item to carry after route point ``point``, or why it cannot be carried."""
-    cmd, frame = item.command, item.frame
+    where, cmd, frame = item.where, item.command, item.frame
     if cmd < _FIRST_NON_NAV_COMMAND:
         return (f"{where}: MAV_CMD {cmd} is a navigation command without a position; not carried into the "
                 f"repaired mission (it would change the flight)")
@@ -144,7 +145,7 @@ def _route_items(source: str, items: tuple[PlanMissionItem, ...], home_alt_m: fl
         cmd, frame = it.command, it.frame
         lat, lon, alt = _finite(it.params[4]), _finite(it.params[5]), _finite(it.params[6])
         if cmd not in POSITIONAL_COMMANDS or lat is None or lon is None or (lat == 0.0 and lon == 0.0):
-            got = _carried(where, it, max(0, len(route) - 1))
+            got = _carried(it, max(0, len(route) - 1))
             if isinstance(got, str):
                 not_placed.append(got)
             else:
