@@ -18,6 +18,7 @@ from importlib import resources
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from gcsplan import __version__
 from gcsplan.app.pipeline import PlanOutcome, plan, plan_and_export
 from gcsplan.errors import GcsplanError, UploadError
 from gcsplan.mission import Mission, load_mission
@@ -493,6 +494,7 @@ def build_parser(command_name: str | None = None) -> argparse.ArgumentParser:
         return command_name is None or command_name == name
     p = argparse.ArgumentParser(prog="gcsplan", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--version", action="version", version=f"gcsplan {__version__}")
     p.add_argument("--debug", action="store_true", help="show tracebacks on errors")
     p.add_argument("-q", "--quiet", action="store_true", help="print nothing but errors")
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
@@ -538,7 +540,7 @@ def build_parser(command_name: str | None = None) -> argparse.ArgumentParser:
     sf = command("fly", "fly a mission in ArduPlane SITL and score the flight against the plan", _cmd_fly)
     sf.add_argument("file", help="mission YAML (planned and exported first), mission.plan or mission.waypoints")
     sf.add_argument("--sitl", metavar="PATH", help="the arduplane binary (default $GCSPLAN_ARDUPLANE, else "
-                                                   "../shared/sitl/bin/arduplane)")
+                                                   "arduplane on PATH)")
     sf.add_argument("--speedup", type=_number(float, "a speed-up in (0, 100]", lambda v: 0 < v <= 100), default=10.0,
                     metavar="N", help="simulation speed-up (default 10)")
     sf.add_argument("--instance", type=COUNT, metavar="N", help="SITL instance, TCP port 5760+10N (default: the "

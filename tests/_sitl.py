@@ -1,9 +1,9 @@
 """Helpers for the tests against ArduPlane SITL: the binary (or a clean skip), a SITL per test, a lossy relay.
 
-The binary is :func:`gcsplan.sitl.process.find_binary`'s (``$GCSPLAN_ARDUPLANE``, else
-``../shared/sitl/bin/arduplane`` relative to the repository); without one every ``sitl`` test is
-skipped with that reason. SITL instances 0-4 are the tests' (ports 5760-5800); each test or module
-starts its own and stops it by pid when done.
+The binary is the one ``$GCSPLAN_ARDUPLANE`` names (checked by :func:`gcsplan.sitl.process.find_binary`;
+``.ci/run`` sets it); without it, or when it names no executable, every ``sitl`` test is skipped with that
+reason. SITL instances 0-4 and 7 are the tests' (ports 5760-5800, 5830); each test or module starts its
+own and stops it by pid when done.
 
 :class:`LossyTcpRelay` puts a delaying, lossy link between a ground station (UDP, ``udpout://``) and
 SITL's MAVLink TCP port: the TCP stream is cut into whole MAVLink frames, and every frame in either
@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import contextlib
 import json
+import os
 import socket
 from collections.abc import Iterator
 from pathlib import Path
@@ -23,7 +24,7 @@ from typing import Any
 import pytest
 
 from gcsplan.mavlink.items import MissionPackage, RawItem
-from gcsplan.sitl.process import SitlError, SitlProcess, find_binary, sitl_running
+from gcsplan.sitl.process import ENV_BINARY, SitlError, SitlProcess, find_binary, sitl_running
 from tests._sim import DelayLine
 
 FIXTURES = Path(__file__).parent / "fixtures" / "sitl_storage"
@@ -31,24 +32,23 @@ FIXTURES = Path(__file__).parent / "fixtures" / "sitl_storage"
 STORAGE_HOME = (47.3977419, 8.5455938, 488.0, 0.0)
 
 
-def sitl_binary() -> Path | None:
-    """The arduplane binary, or None."""
+def _lookup() -> tuple[Path | None, str]:
+    """(the binary ``$GCSPLAN_ARDUPLANE`` names, "") or (None, why not)."""
+    if not os.environ.get(ENV_BINARY):
+        return None, f"no ArduPlane SITL: set ${ENV_BINARY} to an arduplane binary to run the sitl tests"
     try:
-        return find_binary()
-    except SitlError:
-        return None
-
-
-def _skip_reason() -> str:
-    try:
-        find_binary()
+        return find_binary(), ""
     except SitlError as exc:
-        return f"no ArduPlane SITL: {exc}"
-    return ""
+        return None, f"no ArduPlane SITL: {exc}"
+
+
+def sitl_binary() -> Path | None:
+    """The arduplane binary ``$GCSPLAN_ARDUPLANE`` names, or None."""
+    return _lookup()[0]
 
 
 #: skip a test cleanly, with the reason, when there is no binary
-NEEDS_SITL = pytest.mark.skipif(sitl_binary() is None, reason=_skip_reason() or "no SITL")
+NEEDS_SITL = pytest.mark.skipif(sitl_binary() is None, reason=_lookup()[1] or "no SITL")
 #: mark a module's tests: ``pytestmark = SITL``
 SITL = [pytest.mark.sitl, NEEDS_SITL]
 

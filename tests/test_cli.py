@@ -290,3 +290,86 @@ def test_missions_copy_copies_them_and_never_overwrites_a_changed_file(tmp_path:
     assert main(["missions", "--copy", str(dest)]) == 1
     assert "exists and differs" in capsys.readouterr().err
     assert (dest / "paper-nfz.yaml").read_text() == "# mine\n"
+
+
+def test_version_flag_prints_the_one_version(capsys: pytest.CaptureFixture[str]):
+    import re
+
+    import gcsplan
+
+    with pytest.raises(SystemExit) as info:
+        main(["--version"])
+    assert info.value.code == 0
+    assert capsys.readouterr().out == f"gcsplan {gcsplan.__version__}\n"
+    # one source: pyproject reads it from gcsplan/__init__.py's literal line (setuptools attr, no import)
+    pyproject = (REPO / "pyproject.toml").read_text(encoding="utf-8")
+    assert re.search(r'^dynamic = \["version"\]$', pyproject, re.M)
+    assert re.search(r'^version = \{ attr = "gcsplan.__version__" \}$', pyproject, re.M)
+    assert not re.search(r'^version = "', pyproject, re.M)
+    init = (REPO / "gcsplan" / "__init__.py").read_text(encoding="utf-8")
+    assert re.findall(r'^__version__ = "([^"]+)"$', init, re.M) == [gcsplan.__version__]
+    p = subprocess.run([sys.executable, "-m", "gcsplan", "--version"], capture_output=True, text=True, cwd=REPO,
+                       timeout=120)
+    assert (p.returncode, p.stdout, p.stderr) == (0, f"gcsplan {gcsplan.__version__}\n", "")
+
+
+def _fly_beside(tmp_path: Path, sidecar: str | None) -> tuple[Path, Path, Path]:
+    """A .plan with ``sidecar`` as trajectory.json beside it, and a stand-in binary that leaves a mark if run."""
+    plan = tmp_path / "mission.plan"
+    plan.write_text((REPO / "tests" / "golden" / "export-small.plan").read_text(encoding="utf-8"), encoding="utf-8")
+    if sidecar is not None:
+        (tmp_path / "trajectory.json").write_text(sidecar, encoding="utf-8")
+    mark = tmp_path / "binary-ran"
+    binary = tmp_path / "arduplane"
+    binary.write_text(f"#!/bin/sh\ntouch '{mark}'\nexit 3\n")
+    binary.chmod(0o755)
+    return plan, binary, mark
+
+
+@pytest.mark.parametrize(("sidecar", "why"), [
+    ('{"mission": {"safety_margin_m": 50', "not valid JSON (Expecting"),
+    ("\xff\xfe", "not valid JSON"),
+    ("[1, 2]", "mission must be an object, got missing"),
+    ('{"mission": {"min_turn_radius_m": 150}}', "mission.safety_margin_m must be a number >= 0, got missing"),
+    ('{"mission": {"safety_margin_m": "50", "min_turn_radius_m": 150}}',
+     "mission.safety_margin_m must be a number >= 0, got '50'"),
+    ('{"mission": {"safety_margin_m": 50, "min_turn_radius_m": -1}}',
+     "mission.min_turn_radius_m must be a number > 0, got -1"),
+])
+def test_fly_with_a_corrupt_trajectory_json_is_an_error_naming_it(tmp_path: Path, sidecar: str, why: str,
+                                                                   capsys: pytest.CaptureFixture[str]):
+    plan, binary, mark = _fly_beside(tmp_path, sidecar)
+    assert main(["fly", str(plan), "--sitl", str(binary), "-o", str(tmp_path / "out")]) == 1
+    err = capsys.readouterr().err.splitlines()
+    assert err[-1].startswith(f"error: {tmp_path / 'trajectory.json'}: {why}"), err
+    assert [e for e in err if e.startswith("error")] == err[-1:]
+    assert not mark.exists(), "nothing was flown"
+
+
+def test_fly_reads_a_good_trajectory_json_then_starts_the_sitl(tmp_path: Path, capsys: pytest.CaptureFixture[str]):
+    good = {"mission": {"safety_margin_m": 50, "min_turn_radius_m": 150}}
+    plan, binary, mark = _fly_beside(tmp_path, json.dumps(good))
+    assert main(["fly", str(plan), "--sitl", str(binary), "-o", str(tmp_path / "out")]) == 1
+    err = capsys.readouterr().err
+    assert "margin 50 m" in err
+    assert "error: arduplane exited during start-up with status 3" in err
+    assert mark.exists()
+
+
+def test_report_of_a_windy_plan_says_what_is_modelled(tmp_path: Path):
+    p = write_mission(tmp_path, small_mission())
+    out = tmp_path / "o"
+    assert main(["--quiet", "plan", str(p), "--wind", "6@90", "-o", str(out)]) == 0
+    report = (out / "report.md").read_text(encoding="utf-8")
+    wind = report[report.index("## Wind"):]
+    wind = wind[:wind.find("\n## ", 1) if "\n## " in wind[1:] else len(wind)]
+    assert "**Planned with the conservative ground radius** R_g" in wind  # the wind in the planning
+    assert "**Verifier, in this wind**" in wind
+    assert ("**As flown, in this wind**: the as-flown simulation of the exported mission (its margin check and the "
+            "pre-compensation of the waypoints) flies the calibrated ArduPlane tracking model in this wind") in wind
+    assert "`gcsplan fly` flies ArduPlane SITL in it" in wind
+    for stale in ("still in still air", "does not model the wind", "Not yet"):
+        assert stale not in report
+    calm = tmp_path / "calm"
+    assert main(["--quiet", "plan", str(p), "-o", str(calm)]) == 0
+    assert "## Wind" not in (calm / "report.md").read_text(encoding="utf-8")

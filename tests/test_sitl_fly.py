@@ -25,6 +25,9 @@ from tests._sitl import NEEDS_SITL
 
 SHORT = Path(__file__).parent / "fixtures" / "sitl_short.yaml"
 REPO = Path(__file__).resolve().parents[1]
+#: pytest-timeout for a test that flies SITL (the global limit is 300 s; a flight takes 1-2 min at speed-up 20
+#: on an idle machine, several on a loaded one)
+FLIGHT_TIMEOUT_S = 900
 
 
 def _gone(pid: int, within_s: float = 5.0) -> bool:
@@ -38,6 +41,7 @@ def _gone(pid: int, within_s: float = 5.0) -> bool:
 
 @pytest.mark.sitl
 @NEEDS_SITL
+@pytest.mark.timeout(FLIGHT_TIMEOUT_S)
 def test_short_flight_keeps_the_margin(tmp_path: Path) -> None:
     out = tmp_path / "short"
     outcome = fly_source(SHORT, outdir=out, options=FlyOptions(speedup=20.0, instance=1, progress=False))
@@ -62,6 +66,7 @@ def test_short_flight_keeps_the_margin(tmp_path: Path) -> None:
 
 @pytest.mark.sitl
 @NEEDS_SITL
+@pytest.mark.timeout(FLIGHT_TIMEOUT_S)
 def test_flight_in_wind_keeps_the_margin_and_drifts_downwind(tmp_path: Path) -> None:
     """``--wind 8@270`` (from the west) on the eastbound short mission: a tailwind all the way."""
     from gcsplan.wind import Wind
@@ -92,6 +97,7 @@ def test_flight_in_wind_keeps_the_margin_and_drifts_downwind(tmp_path: Path) -> 
 
 @pytest.mark.sitl
 @NEEDS_SITL
+@pytest.mark.timeout(FLIGHT_TIMEOUT_S)
 @pytest.mark.parametrize(("sig", "code"), [(signal.SIGTERM, 143), (signal.SIGINT, 130)])
 def test_signal_stops_sitl(tmp_path: Path, sig: int, code: int) -> None:
     proc = subprocess.Popen(
@@ -128,7 +134,7 @@ def test_missing_binary_is_one_line(tmp_path: Path) -> None:
     assert "Traceback" not in p.stderr
 
 
-def test_env_binary_wins_over_the_shared_one(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+def test_env_binary_is_checked(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     fake = tmp_path / "arduplane"
     fake.write_text("#!/bin/sh\n")
     fake.chmod(0o755)

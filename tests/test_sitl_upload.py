@@ -22,7 +22,8 @@ from gcsplan.upload.storage import model_differences
 from tests._sim import make_package
 from tests._sitl import SITL, STORAGE_HOME, LossyTcpRelay, sitl
 
-pytestmark = SITL
+#: pytest-timeout: the module's SITL boots in the first test, and the lossy relay runs at speed-up 1
+pytestmark = [*SITL, pytest.mark.timeout(600)]
 
 INSTANCE = 0
 RELAY_INSTANCE = 3

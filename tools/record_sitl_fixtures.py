@@ -13,6 +13,16 @@ read mission and fence back with pymavlink (an independent parser) and write the
 
 The tests without SITL (tests/test_sitl_storage_model.py) check gcsplan's storage model and the
 simulated vehicle against these files. Run: ``python3 tools/record_sitl_fixtures.py`` (about 30 s).
+
+``--flights`` records the held-out flights instead: tests/fixtures/sitl_flights_holdout/*.json
+(``gcsplan.sitlflight/1``, the format of tests/fixtures/sitl_flights/ that gcsplan.flight.record reads),
+missions the tracking model was NOT calibrated on (:data:`HOLDOUT`: other turn radii, headings and places,
+and a polygon scene). Each is flown through the product's path (:func:`gcsplan.app.fly.fly_source`:
+planned from the climb-out end, exported for ardupilot, NAV_TAKEOFF at the start, SITL started with
+``--instance`` at speed-up 10 and stopped by pid however the flight ends) and kept at 2 Hz. Polygon zones
+go to ``meta.polygon_zones`` ([lat_deg, lon_deg] vertices, edges straight in the plane of
+``origin_lat_lon_deg``); ``meta.mission_yaml`` keeps the circles, as the calibration records do. Run:
+``GCSPLAN_ARDUPLANE=.../arduplane python3 tools/record_sitl_fixtures.py --flights`` (about 1 min a flight).
 """
 
 from __future__ import annotations
@@ -39,6 +49,44 @@ from tests._sim import make_package
 from tests._sitl import FIXTURES, STORAGE_HOME
 
 E7 = 10_000_000
+HOLDOUT_DIR = Path(__file__).resolve().parents[1] / "tests" / "fixtures" / "sitl_flights_holdout"
+#: kept samples per second of a flight record (the calibration records' rate)
+RECORD_HZ = 2.0
+
+#: held-out missions: none of these scenes, radii or headings is among the calibration flights
+#: (rnd2/5/11/14, uav-airfield, construct_uav9 at R_min 150 m near 47.47 N 8.42 E; synthetic arc, S-turn, loiter)
+HOLDOUT: dict[str, dict[str, Any]] = {
+    "ho_r200_north": {
+        "description": "held-out: R_min 200 m, northbound, three circles (near Bern)",
+        "start": {"lat_deg": 46.9300, "lon_deg": 7.4400, "heading_deg": 0.0},
+        "goal": {"lat_deg": 46.9620, "lon_deg": 7.4450, "heading_deg": 20.0},
+        "aircraft": {"min_turn_radius_m": 200, "cruise_speed_m_s": 22}, "safety_margin_m": 60,
+        "no_fly_zones": [{"name": "a", "lat_deg": 46.9430, "lon_deg": 7.4400, "radius_m": 220},
+                         {"name": "b", "lat_deg": 46.9520, "lon_deg": 7.4510, "radius_m": 180},
+                         {"name": "c", "lat_deg": 46.9560, "lon_deg": 7.4360, "radius_m": 150}],
+    },
+    "ho_r250_west": {
+        "description": "held-out: R_min 250 m, westbound, two circles (near Lausanne)",
+        "start": {"lat_deg": 46.5500, "lon_deg": 6.6500, "heading_deg": 270.0},
+        "goal": {"lat_deg": 46.5420, "lon_deg": 6.6020, "heading_deg": 240.0},
+        "aircraft": {"min_turn_radius_m": 250, "cruise_speed_m_s": 22}, "safety_margin_m": 50,
+        "no_fly_zones": [{"name": "a", "lat_deg": 46.5495, "lon_deg": 6.6310, "radius_m": 260},
+                         {"name": "b", "lat_deg": 46.5440, "lon_deg": 6.6160, "radius_m": 200}],
+    },
+    "ho_r120_southwest": {
+        "description": "held-out: R_min 120 m, south-westbound, three circles (near Geneva)",
+        "start": {"lat_deg": 46.2400, "lon_deg": 6.1500, "heading_deg": 225.0},
+        "goal": {"lat_deg": 46.2200, "lon_deg": 6.1180, "heading_deg": 200.0},
+        "aircraft": {"min_turn_radius_m": 120, "cruise_speed_m_s": 22}, "safety_margin_m": 40,
+        "no_fly_zones": [{"name": "a", "lat_deg": 46.2330, "lon_deg": 6.1390, "radius_m": 150},
+                         {"name": "b", "lat_deg": 46.2260, "lon_deg": 6.1330, "radius_m": 120},
+                         {"name": "c", "lat_deg": 46.2270, "lon_deg": 6.1230, "radius_m": 140}],
+    },
+    "ho_polygons": {
+        "description": "held-out: the packaged uav-polygons scene (two polygons and a circle, start heading 60)",
+        "packaged": "uav-polygons.yaml",
+    },
+}
 
 
 def planned_package(mission_name: str) -> MissionPackage:
@@ -142,14 +190,111 @@ def raw_count_refusal(port: int, count: int) -> dict[str, Any]:
     return {"count": count, "mission_ack": ack, "statustext": texts, "mission_stored_after": items_document(stored)}
 
 
+def _holdout_yaml(name: str) -> dict[str, Any]:
+    """The mission YAML document of a held-out flight."""
+    import yaml
+
+    spec = HOLDOUT[name]
+    if "packaged" in spec:
+        from gcsplan.cli import packaged_missions
+
+        path = next(p for p in packaged_missions() if p.name == spec["packaged"])
+        doc: dict[str, Any] = yaml.safe_load(path.read_text(encoding="utf-8"))
+        doc["description"] = spec["description"]
+    else:
+        doc = {k: v for k, v in spec.items()}
+        doc["altitude_m"] = 100
+    doc["name"] = name
+    doc.setdefault("export", {})["home_altitude_amsl_m"] = 400
+    return doc
+
+
+def _flight_items(items: tuple[RawItem, ...]) -> list[dict[str, Any]]:
+    return [{"alt": it.z, "autocontinue": it.autocontinue, "command": it.command, "frame": it.frame,
+             "lat": it.lat_deg, "lon": it.lon_deg, "param1": it.param1, "param2": it.param2, "param3": it.param3,
+             "param4": it.param4} for it in items]
+
+
+def record_holdout(name: str, *, instance: int, workdir: Path, meta: dict[str, Any]) -> dict[str, Any]:
+    """Fly one held-out mission in SITL and return its ``gcsplan.sitlflight/1`` document."""
+    import yaml
+
+    from gcsplan.app.fly import FlyOptions, fly_source
+    from gcsplan.flight.record import FORMAT
+
+    doc = _holdout_yaml(name)
+    src = workdir / f"{name}.yaml"
+    src.write_text(yaml.safe_dump(doc, sort_keys=False), encoding="utf-8")
+    outcome = fly_source(src, outdir=workdir / name, options=FlyOptions(instance=instance, speedup=10.0,
+                                                                         progress=False))
+    run, scene = outcome.run, outcome.scene
+    tr = run.track
+    keep, nxt = [], -1.0
+    for i, t in enumerate(tr.t_s):
+        if t >= nxt - 1e-6:
+            keep.append(i)
+            nxt = float(t) + 1.0 / RECORD_HZ
+    circles = [z for z in doc["no_fly_zones"] if "vertices" not in z]
+    polygons = [{"name": z["name"], "vertices": z["vertices"]} for z in doc["no_fly_zones"] if "vertices" in z]
+    return {
+        "format": FORMAT, "name": name,
+        "source": f"ArduPlane SITL ({meta['firmware']}), speedup {run.speedup:g}, instance {run.instance}",
+        "origin_lat_lon_deg": [scene.frame.origin_lat_deg, scene.frame.origin_lon_deg],
+        "home": [run.package.home_lat_deg, run.package.home_lon_deg, run.package.home_alt_m, scene.heading_deg],
+        "items_sent": _flight_items(run.package.items), "items_readback": _flight_items(run.stored_mission),
+        "fence_sent": _flight_items(run.package.fence), "fence_readback": _flight_items(run.stored_fence),
+        "params": dict(run.params),
+        "track": {"t": [round(float(tr.t_s[i]), 3) for i in keep],
+                  "lat": [round(float(tr.lat_deg[i]), 8) for i in keep],
+                  "lon": [round(float(tr.lon_deg[i]), 8) for i in keep],
+                  "ve": [round(float(tr.ve_m_s[i]), 3) for i in keep],
+                  "vn": [round(float(tr.vn_m_s[i]), 3) for i in keep],
+                  "roll_deg": [round(float(tr.roll_deg[i]), 2) for i in keep],
+                  "mc": [int(tr.seq[i]) for i in keep]},
+        "track_hz": int(RECORD_HZ),
+        "meta": {**meta, "kind": "holdout", "mission": name, "mode": "fly",
+                 "mission_yaml": {**{k: v for k, v in doc.items() if k != "export"}, "no_fly_zones": circles},
+                 "polygon_zones": polygons,
+                 "fly_score": {"rms_from_predicted_m": outcome.score.rms_from_predicted_m,
+                               "clearance_error_m": outcome.score.clearance_error_m,
+                               "flown_min_clearance_m": outcome.score.flown.min_clearance_m}},
+    }
+
+
+def record_holdouts(names: list[str], *, instance: int, outdir: Path, meta: dict[str, Any]) -> None:
+    """Record the held-out flights ``names`` one after the other (one SITL at a time)."""
+    import tempfile
+
+    outdir.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(prefix="gcsplan-holdout-") as tmp:
+        for name in names:
+            t0 = time.monotonic()
+            doc = record_holdout(name, instance=instance, workdir=Path(tmp), meta=meta)
+            path = outdir / f"{name}.json"
+            write_atomic(path, dumps_json(doc))
+            print(f"wrote {path} ({path.stat().st_size} bytes, {len(doc['track']['t'])} samples, "
+                  f"{time.monotonic() - t0:.0f} s)", file=sys.stderr)
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--instance", type=int, default=5)
-    ap.add_argument("-o", "--outdir", type=Path, default=FIXTURES)
+    ap.add_argument("-o", "--outdir", type=Path, default=None,
+                    help=f"default {FIXTURES} ({HOLDOUT_DIR} with --flights)")
+    ap.add_argument("--flights", nargs="*", metavar="NAME", default=None,
+                    help=f"record the held-out flights (default all: {', '.join(HOLDOUT)}) instead of the storage")
     args = ap.parse_args()
     binary = find_binary()
     meta = {"binary_sha256": hashlib.sha256(binary.read_bytes()).hexdigest()[:16],
             "firmware": "ArduPlane V4.7.0-dev (ArduPilot 90700977), SITL defaults plane.parm, wiped eeprom"}
+    if args.flights is not None:
+        unknown = sorted(set(args.flights) - set(HOLDOUT))
+        if unknown:
+            ap.error(f"unknown held-out flight(s) {', '.join(unknown)}; known: {', '.join(HOLDOUT)}")
+        record_holdouts(args.flights or list(HOLDOUT), instance=args.instance, outdir=args.outdir or HOLDOUT_DIR,
+                        meta=meta)
+        return 0
+    args.outdir = args.outdir or FIXTURES
     docs: dict[str, dict[str, Any]] = {}
     with sitl_running(STORAGE_HOME, binary=binary, instance=args.instance, speedup=10.0) as proc:
         upload_when_ready(make_package("ardupilot", 2), proc.url)  # storage is ready some seconds after boot

@@ -269,16 +269,49 @@ def _scene_from_file(path: Path, outdir: Path | None, say: Callable[[str], None]
 
 
 def _sidecar(path: Path, notes: list[str]) -> tuple[float, float | None]:
-    """(margin, R_min) from a ``trajectory.json`` next to the file (gcsplan's output folder), else (0, None)."""
+    """(margin, R_min) from a ``trajectory.json`` next to the file (gcsplan's output folder), else (0, None).
+
+    Raises
+    ------
+    GcsplanError
+        When that file is there but unreadable, not JSON, or without a finite ``mission.safety_margin_m``
+        >= 0 and ``mission.min_turn_radius_m`` > 0: scoring the flight against a margin of 0 instead would
+        hide the mistake.
+    """
     side = path.parent / "trajectory.json"
-    try:
-        m = json.loads(side.read_text(encoding="utf-8"))["mission"]
-        margin, radius = float(m["safety_margin_m"]), float(m["min_turn_radius_m"])
-    except (OSError, ValueError, KeyError, TypeError):
+    if not side.exists():
         notes.append("no trajectory.json beside the file: the margin is taken as 0 (clearance to the fence)")
         return 0.0, None
+    expected = ("expected gcsplan's trajectory.json with mission.safety_margin_m (>= 0) and "
+                "mission.min_turn_radius_m (> 0); remove it to score against the fence alone (margin 0)")
+    try:
+        doc = json.loads(side.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError) as exc:
+        raise GcsplanError(f"{side}: cannot be read ({' '.join(str(exc).split())}); {expected}") from exc
+    except ValueError as exc:
+        raise GcsplanError(f"{side}: not valid JSON ({' '.join(str(exc).split())}); {expected}") from exc
+    mission = doc.get("mission") if isinstance(doc, dict) else None
+    if not isinstance(mission, dict):
+        raise GcsplanError(f"{side}: mission must be an object, got {_shown(mission)}; {expected}")
+    values: list[float] = []
+    for key, low_ok in (("safety_margin_m", True), ("min_turn_radius_m", False)):
+        v = mission.get(key)
+        if (not isinstance(v, int | float) or isinstance(v, bool) or not math.isfinite(v)
+                or not (v >= 0 if low_ok else v > 0)):
+            raise GcsplanError(f"{side}: mission.{key} must be a number {'>= 0' if low_ok else '> 0'}, got "
+                               f"{_shown(v)}; {expected}")
+        values.append(float(v))
+    margin, radius = values
     notes.append(f"margin {margin:g} m and R_min {radius:g} m from {side}")
     return margin, radius
+
+
+def _shown(value: Any) -> str:
+    """A value for a one-line error (``missing`` for None, long texts cut)."""
+    if value is None:
+        return "missing"
+    text = " ".join(repr(value).split())
+    return text if len(text) <= 60 else text[:57] + "..."
 
 
 def _track_local(scene: Scene, run: FlightRun) -> FloatArray:

@@ -12,10 +12,6 @@ from typing import Any
 from gcsplan.result import PlanResult
 from gcsplan.units import LengthScale, yaw_rad_to_heading_deg
 
-#: what the outputs say while the as-flown simulation does not model the wind
-ASFLOWN_NOTE = ("the as-flown simulation of the exported mission (and its margin check) is still in still air: "
-                "it does not model the wind yet")
-
 
 def _f(metrics: Mapping[str, Any], key: str) -> float:
     v = metrics.get(key)
@@ -77,5 +73,10 @@ def wind_section(result: PlanResult, metrics: Mapping[str, Any], scale: LengthSc
             f"- **Verifier, in this wind**: the largest ground-track curvature is {ratio:.4f} × what the aircraft "
             f"can fly at that ground course (κ_max(χ) = (V / R_min) √(V² − w_c²) / V_g², checked exactly on every "
             f"arc): {verdict}.")
-    lines.append(f"- Not yet in: {ASFLOWN_NOTE}.")
+    if w > 0:
+        lines.append(
+            "- **As flown, in this wind**: the as-flown simulation of the exported mission (its margin check and the "
+            "pre-compensation of the waypoints) flies the calibrated ArduPlane tracking model in this wind (ground "
+            "velocity = air velocity + wind), and `gcsplan fly` flies ArduPlane SITL in it (SIM_WIND_SPD / "
+            "SIM_WIND_DIR, no turbulence).")
     return lines

@@ -2,8 +2,9 @@
 
 Modules (imported explicitly; importing this package loads nothing else):
 
-* :mod:`~gcsplan.sitl.process` - find the ``arduplane`` binary, start it (the shared
-  ``start_sitl.sh`` or directly), stop it by pid on every exit path, :class:`~gcsplan.sitl.process.SitlError`;
+* :mod:`~gcsplan.sitl.process` - find the ``arduplane`` binary (``--sitl``, ``$GCSPLAN_ARDUPLANE``, PATH),
+  start it with ArduPilot's ``plane.parm`` defaults found beside it, stop it by pid on every exit path,
+  :class:`~gcsplan.sitl.process.SitlError`;
 * :mod:`~gcsplan.sitl.flight` - the pymavlink ground station: heartbeat, parameters, read-back of
   what the vehicle stores, arm, AUTO, the recorded track;
 * :mod:`~gcsplan.sitl.run` - one flight of a mission package (upload through :mod:`gcsplan.upload`);

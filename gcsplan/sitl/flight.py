@@ -190,8 +190,9 @@ def arm_and_auto(mav: Any, *, timeout_s: float = 60.0) -> list[str]:
 class FlightTrack:
     """A recorded flight, one row per GLOBAL_POSITION_INT (simulated time ``t_s``).
 
-    ``roll_deg`` is the latest ATTITUDE, ``seq`` the latest MISSION_CURRENT at that time;
-    ``statustext`` holds (time, text) pairs; ``loiter_reached_s`` when the last item became active.
+    ``roll_deg`` is the latest ATTITUDE, ``seq`` the latest MISSION_CURRENT at that time; ``ve_m_s`` and
+    ``vn_m_s`` the ground velocity east and north (GLOBAL_POSITION_INT ``vy``, ``vx``); ``statustext``
+    holds (time, text) pairs; ``loiter_reached_s`` when the last item became active.
     """
 
     t_s: FloatArray
@@ -200,6 +201,8 @@ class FlightTrack:
     alt_m: FloatArray
     roll_deg: FloatArray
     seq: np.ndarray[Any, np.dtype[np.int64]]
+    ve_m_s: FloatArray = field(default_factory=lambda: np.zeros(0))
+    vn_m_s: FloatArray = field(default_factory=lambda: np.zeros(0))
     statustext: list[tuple[float, str]] = field(default_factory=list)
     loiter_reached_s: float = math.nan
     wall_time_s: float = 0.0
@@ -228,7 +231,7 @@ def record_flight(
     ``flight timeout …`` after ``sim_timeout_s`` of simulated or ``wall_timeout_s`` of wall time.
     """
     _request_streams(mav, hz)
-    cols: dict[str, list[float]] = {k: [] for k in ("t", "lat", "lon", "alt", "roll", "seq")}
+    cols: dict[str, list[float]] = {k: [] for k in ("t", "lat", "lon", "alt", "roll", "seq", "ve", "vn")}
     texts: list[tuple[float, str]] = []
     roll, seq, t_now, t_loiter = 0.0, -1, 0.0, math.nan
     t_first: float | None = None
@@ -259,7 +262,8 @@ def record_flight(
             t_now = m.time_boot_ms * 1e-3
             t_first = t_now if t_first is None else t_first
             for key, value in (("t", t_now), ("lat", m.lat * 1e-7), ("lon", m.lon * 1e-7),
-                               ("alt", m.relative_alt * 1e-3), ("roll", roll), ("seq", seq)):
+                               ("alt", m.relative_alt * 1e-3), ("roll", roll), ("seq", seq), ("ve", m.vy * 1e-2),
+                               ("vn", m.vx * 1e-2)):
                 cols[key].append(value)
             if progress is not None and t_now >= next_report:
                 progress(t_now, seq)
@@ -273,5 +277,6 @@ def record_flight(
     return FlightTrack(
         t_s=np.array(cols["t"]), lat_deg=np.array(cols["lat"]), lon_deg=np.array(cols["lon"]),
         alt_m=np.array(cols["alt"]), roll_deg=np.array(cols["roll"]), seq=np.array(cols["seq"], dtype=np.int64),
-        statustext=texts, loiter_reached_s=t_loiter, wall_time_s=time.monotonic() - w0,
+        ve_m_s=np.array(cols["ve"]), vn_m_s=np.array(cols["vn"]), statustext=texts, loiter_reached_s=t_loiter,
+        wall_time_s=time.monotonic() - w0,
     )

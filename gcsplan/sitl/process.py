@@ -1,13 +1,23 @@
 """Find, start and stop an ArduPlane SITL process; stopped by pid on every exit path.
 
-:func:`find_binary` looks for ``arduplane`` (``--sitl PATH``, then ``$GCSPLAN_ARDUPLANE``, then
-``../shared/sitl/bin/arduplane`` relative to the repository and to the working directory).
-:func:`start_sitl` runs it through the shared ``start_sitl.sh`` next to the binary (``X/start_sitl.sh``
-for ``X/bin/arduplane``) or, without that script, directly as a child process; its MAVLink is TCP
+:func:`find_binary` finds ``arduplane``: ``--sitl PATH``, then ``$GCSPLAN_ARDUPLANE``, then ``arduplane``
+on ``PATH``; nothing else. :func:`start_sitl` runs the binary directly, as a child of this process (so it
+also ends when this process dies: ArduPilot's SITL polls its parent every step), with the arguments
+ArduPilot's ``sim_vehicle.py`` would give it: ``--model plane``, ``--speedup``, ``--home``, ``-I N``, the
+defaults file(s) (:func:`defaults_file`, then any extra ``.parm`` files), ``-w`` (wiped eeprom: start from
+the defaults) and ``--serial0 tcp:0`` (boot without waiting for a client); its MAVLink is TCP
 ``127.0.0.1:5760 + 10 N`` for instance N. Every started process is registered: :func:`sitl_running`
 stops it by pid in a ``finally`` and turns SIGTERM / SIGHUP into an orderly exit, and an ``atexit``
 hook stops whatever is still registered when the interpreter ends. Only pids this module started
-are ever signalled, and only while ``/proc/PID/cmdline`` still names ``arduplane``.
+are ever signalled, and only while ``/proc/PID/cmdline`` still names the binary.
+
+The defaults: ArduPilot's ``plane.parm`` for the ``plane`` model (``Tools/autotest/models/plane.parm`` of
+the ArduPilot source, GPLv3, which ``sim_vehicle.py -v ArduPlane`` loads) holds what the SITL plane needs
+to arm and fly as gcsplan's tracking model was calibrated (INS calibration offsets, rate-loop gains,
+``NAVL1_PERIOD 15``, ``AIRSPEED_CRUISE 22``, ...). It is not shipped with gcsplan; :func:`defaults_file`
+finds it beside the binary: ``<bin>/../defaults/plane.parm`` (a packaged SITL: ``X/bin/arduplane`` with
+``X/defaults/plane.parm``) or ``<bin>/../../../Tools/autotest/models/plane.parm`` (a binary built in an
+ArduPilot tree, ``build/sitl/bin/arduplane``). Without it the binary starts from its built-in defaults.
 """
 
 from __future__ import annotations
@@ -15,7 +25,9 @@ from __future__ import annotations
 import atexit
 import contextlib
 import os
+import shutil
 import signal
+import socket
 import subprocess
 import tempfile
 import threading
@@ -32,6 +44,7 @@ __all__ = [
     "ENV_BINARY",
     "SitlError",
     "SitlProcess",
+    "defaults_file",
     "find_binary",
     "free_instance",
     "port_listening",
@@ -43,8 +56,11 @@ __all__ = [
 
 #: environment variable naming the arduplane binary
 ENV_BINARY = "GCSPLAN_ARDUPLANE"
-#: the shared SITL's binary, relative to the repository (and to the working directory)
-SHARED_BINARY = Path("..") / "shared" / "sitl" / "bin" / "arduplane"
+#: the binary's name looked up on PATH
+BINARY_NAME = "arduplane"
+#: where :func:`defaults_file` looks for ``plane.parm``, relative to the binary's folder
+DEFAULTS_BESIDE_BINARY = (Path("..") / "defaults" / "plane.parm",
+                          Path("..") / ".." / ".." / "Tools" / "autotest" / "models" / "plane.parm")
 BASE_PORT = 5760
 #: instances tried by :func:`free_instance` when none is given
 DEFAULT_INSTANCES = tuple(range(10))
@@ -59,20 +75,13 @@ def port_of(instance: int) -> int:
     return BASE_PORT + 10 * instance
 
 
-def _repo_root() -> Path:
-    return Path(__file__).resolve().parents[2]
-
-
 def find_binary(path: str | os.PathLike[str] | None = None) -> Path:
-    """The arduplane binary to run.
-
-    ``path`` (``--sitl``) wins, then ``$GCSPLAN_ARDUPLANE``, then ``../shared/sitl/bin/arduplane``
-    relative to the repository root and to the working directory.
+    """The arduplane binary to run: ``path`` (``--sitl``), else ``$GCSPLAN_ARDUPLANE``, else ``arduplane`` on PATH.
 
     Raises
     ------
     SitlError
-        Naming where it looked, when no executable was found.
+        When the given file is missing or not executable, or when none of the three names one.
     """
     if path is not None or os.environ.get(ENV_BINARY):
         given = Path(path if path is not None else os.environ[ENV_BINARY]).expanduser()
@@ -82,14 +91,20 @@ def find_binary(path: str | os.PathLike[str] | None = None) -> Path:
         if not os.access(given, os.X_OK):
             raise SitlError(f"ArduPlane SITL binary is not executable: {origin} {given}")
         return given.resolve()
-    tried = []
-    for base in (_repo_root(), Path.cwd()):
-        cand = (base / SHARED_BINARY).resolve()
-        tried.append(str(cand))
-        if cand.is_file() and os.access(cand, os.X_OK):
-            return cand
-    raise SitlError(f"ArduPlane SITL binary not found: give --sitl PATH or set ${ENV_BINARY} "
-                    f"(looked in {', '.join(dict.fromkeys(tried))})")
+    on_path = shutil.which(BINARY_NAME)
+    if on_path is not None:
+        return Path(on_path).resolve()
+    raise SitlError(f"ArduPlane SITL binary not found: give --sitl PATH, set ${ENV_BINARY} to the binary, or put "
+                    f"{BINARY_NAME} on PATH")
+
+
+def defaults_file(binary: Path) -> Path | None:
+    """ArduPilot's ``plane.parm`` beside ``binary`` (see the module docstring), or None."""
+    for rel in DEFAULTS_BESIDE_BINARY:
+        cand = binary.parent / rel
+        if cand.is_file():
+            return cand.resolve()
+    return None
 
 
 def port_listening(port: int) -> bool:
@@ -141,7 +156,7 @@ class SitlProcess:
 
     def stop(self) -> None:
         """Stop it by pid (SIGTERM, then SIGKILL) and forget it."""
-        stop_pid(self.pid)
+        stop_pid(self.pid, binary=self.binary)
         _REGISTRY.pop(self.pid, None)
 
 
@@ -149,11 +164,13 @@ _REGISTRY: dict[int, SitlProcess] = {}
 _LOCK = threading.Lock()
 
 
-def _is_arduplane(pid: int) -> bool:
+def _is_arduplane(pid: int, binary: Path | None = None) -> bool:
+    """``/proc/PID/cmdline`` names arduplane (or starts with ``binary``, a binary of another name)."""
     try:
-        return b"arduplane" in Path(f"/proc/{pid}/cmdline").read_bytes()
+        cmdline = Path(f"/proc/{pid}/cmdline").read_bytes()
     except OSError:
         return False
+    return b"arduplane" in cmdline or (binary is not None and cmdline.split(b"\0")[0] == os.fsencode(binary))
 
 
 def _running(pid: int) -> bool:
@@ -164,10 +181,13 @@ def _running(pid: int) -> bool:
     return not any(line.startswith("State:") and "Z" in line.split()[1:2] for line in status.splitlines())
 
 
-def stop_pid(pid: int, *, grace_s: float = 3.0) -> None:
-    """SIGTERM ``pid`` if it is an arduplane process, then SIGKILL after ``grace_s``; reaps our children."""
+def stop_pid(pid: int, *, grace_s: float = 3.0, binary: Path | None = None) -> None:
+    """SIGTERM ``pid`` if it is an arduplane process (or runs ``binary``), then SIGKILL after ``grace_s``.
+
+    Reaps our children.
+    """
     for sig, wait_s in ((signal.SIGTERM, grace_s), (signal.SIGKILL, 2.0)):
-        if not _running(pid) or not _is_arduplane(pid):
+        if not _running(pid) or not _is_arduplane(pid, binary):
             break
         with contextlib.suppress(ProcessLookupError, PermissionError):
             os.kill(pid, sig)
@@ -178,11 +198,6 @@ def stop_pid(pid: int, *, grace_s: float = 3.0) -> None:
             time.sleep(0.05)
     with contextlib.suppress(ChildProcessError, OSError):
         os.waitpid(pid, os.WNOHANG)
-
-
-def _stop_pidfile(path: Path) -> None:
-    with contextlib.suppress(OSError, ValueError):
-        stop_pid(int(path.read_text().strip()))
 
 
 def _stop_registered() -> None:
@@ -198,32 +213,62 @@ def _home_text(home: tuple[float, float, float, float]) -> str:
     return f"{lat:.8f},{lon:.8f},{alt:.2f},{hdg % 360.0:.2f}"
 
 
-def _defaults_file(binary: Path) -> Path | None:
-    cand = binary.parent.parent / "defaults" / "plane.parm"
-    return cand if cand.is_file() else None
+def sitl_arguments(binary: Path, *, home: str, instance: int, speedup: float,
+                   extra_defaults: Sequence[str] = ()) -> list[str]:
+    """The command line of one SITL from wiped eeprom (what ``sim_vehicle.py -v ArduPlane`` would run).
 
-
-def _start_direct(binary: Path, home: str, instance: int, speedup: float, run_dir: Path,
-                  extra_defaults: Sequence[str], timeout_s: float) -> int:
-    """Run arduplane as our own child (it exits with its parent); return its pid once the port listens."""
-    args = [str(binary), "--model", "plane", "--speedup", f"{speedup:g}", "--home", home, "-I", str(instance),
-            "-w", "--serial0", "tcp:0"]
-    defaults = [str(p) for p in ([_defaults_file(binary)] if _defaults_file(binary) else [])] + list(extra_defaults)
+    ``--defaults`` lists :func:`defaults_file` (when found) then ``extra_defaults``, applied in that order.
+    """
+    found = defaults_file(binary)
+    defaults = ([str(found)] if found is not None else []) + [str(p) for p in extra_defaults]
+    args = [str(binary), "--model", "plane", "--speedup", f"{speedup:g}", "--home", home, "-I", str(instance)]
     if defaults:
         args += ["--defaults", ",".join(defaults)]
-    with (run_dir / "sitl.log").open("ab") as log:
-        child = subprocess.Popen(args, cwd=run_dir, stdin=subprocess.DEVNULL, stdout=log, stderr=log)
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        if child.poll() is not None:
-            raise SitlError(f"arduplane exited during start-up with status {child.returncode}; see "
-                            f"{run_dir / 'sitl.log'}")
-        if port_listening(port_of(instance)):
-            return child.pid
-        time.sleep(0.1)
-    child.kill()
-    child.wait(5)
-    raise SitlError(f"arduplane did not open TCP port {port_of(instance)} within {timeout_s:g} s")
+    # SERIAL0 (MAVLink, TCP 5760+10N): the firmware's own default "tcp:0:wait" halts the boot until a client
+    # connects; "tcp:0" boots at once and a client may connect (and reconnect) at any time
+    return [*args, "-w", "--serial0", "tcp:0"]
+
+
+def _accepts(port: int) -> bool:
+    """True when a TCP connect to ``127.0.0.1:port`` succeeds (closed at once; SITL then takes the next client)."""
+    try:
+        with socket.create_connection(("127.0.0.1", port), timeout=3.0):
+            return True
+    except OSError:
+        return False
+
+
+def _start_direct(args: list[str], instance: int, run_dir: Path, timeout_s: float) -> int:
+    """Run arduplane as our own child; return its pid once its MAVLink port accepts connections.
+
+    Its own session (``setsid``): a Ctrl-C at the terminal reaches this process, whose ``finally`` stops it.
+    """
+    log_path = run_dir / "sitl.log"
+    stamp = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
+    with log_path.open("ab") as log:
+        log.write(f"# {stamp} {' '.join(args)}\n".encode())
+        log.flush()
+        child = subprocess.Popen(args, cwd=run_dir, stdin=subprocess.DEVNULL, stdout=log, stderr=log,
+                                 start_new_session=True)
+    port = port_of(instance)
+    try:
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            if child.poll() is not None:
+                tail = " | ".join(s.strip() for s in log_path.read_text(errors="replace").splitlines()[-5:]
+                                  if s.strip())
+                raise SitlError(f"arduplane exited during start-up with status {child.returncode}; see {log_path}"
+                                f"{': ' + tail if tail else ''}")
+            if port_listening(port) and _accepts(port):
+                return child.pid
+            time.sleep(0.1)
+        raise SitlError(f"arduplane did not accept connections on TCP 127.0.0.1:{port} within {timeout_s:g} s; "
+                        f"see {log_path}")
+    except BaseException:  # failed or interrupted while starting: stop it
+        if child.poll() is None:
+            child.kill()
+            child.wait(5)
+        raise
 
 
 def start_sitl(
@@ -238,10 +283,13 @@ def start_sitl(
 ) -> SitlProcess:
     """Start one SITL from default parameters (wiped eeprom) at ``home`` = (lat, lon, alt AMSL m, heading deg).
 
+    The command line is :func:`sitl_arguments`; the run folder (default: a new temporary one) holds the
+    eeprom, ArduPilot's logs and ``sitl.log`` (its stdout and stderr).
+
     Raises
     ------
     SitlError
-        The port is busy, the start script failed, or arduplane did not come up within ``timeout_s``.
+        The port is busy, or arduplane exited or did not accept connections within ``timeout_s``.
     """
     port = port_of(instance)
     if port_listening(port):
@@ -249,26 +297,10 @@ def start_sitl(
                         "there; choose another --instance")
     run = Path(run_dir) if run_dir is not None else Path(tempfile.mkdtemp(prefix=f"gcsplan-sitl{instance}-"))
     run.mkdir(parents=True, exist_ok=True)
-    script = binary.parent.parent / "start_sitl.sh"
+    args = sitl_arguments(binary, home=_home_text(home), instance=instance, speedup=speedup,
+                          extra_defaults=extra_defaults)
     with _LOCK:
-        if script.is_file() and os.access(script, os.X_OK):
-            env = dict(os.environ, SITL_HOME=_home_text(home), RUN_DIR=str(run), SITL_SPEEDUP=f"{speedup:g}",
-                       SITL_INSTANCE=str(instance), SITL_WIPE="1", SITL_START_TIMEOUT=str(int(timeout_s)),
-                       SITL_BIN=str(binary))
-            if extra_defaults:
-                env["SITL_EXTRA_DEFAULTS"] = ",".join(extra_defaults)
-            try:
-                p = subprocess.run([str(script)], env=env, capture_output=True, text=True, timeout=timeout_s + 30)
-            except BaseException:  # interrupted while starting: stop what the script may have started
-                _stop_pidfile(run / "sitl.pid")
-                raise
-            lines = p.stdout.strip().splitlines()
-            if p.returncode != 0 or not lines or not lines[-1].isdigit():
-                why = " ".join(p.stderr.split())[-400:] or f"exit status {p.returncode}"
-                raise SitlError(f"SITL did not start ({script}): {why}")
-            pid = int(lines[-1])
-        else:
-            pid = _start_direct(binary, _home_text(home), instance, speedup, run, extra_defaults, timeout_s)
+        pid = _start_direct(args, instance, run.resolve(), timeout_s)
         proc = SitlProcess(pid=pid, instance=instance, port=port, run_dir=run, binary=binary)
         _REGISTRY[pid] = proc
     return proc

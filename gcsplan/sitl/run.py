@@ -20,7 +20,7 @@ from typing import Any
 from gcsplan.mavlink.definitions import MAV_CMD_NAV_LOITER_UNLIM, MAV_CMD_NAV_TAKEOFF, MAV_CMD_NAV_WAYPOINT
 from gcsplan.mavlink.items import MISSION_TYPE_FENCE, MissionPackage, RawItem
 from gcsplan.sitl.flight import FlightTrack, arm_and_auto, connect, download_items, read_params, record_flight
-from gcsplan.sitl.process import SitlError, SitlProcess, sitl_running
+from gcsplan.sitl.process import SitlError, SitlProcess, defaults_file, sitl_running
 from gcsplan.upload.report import UploadReport
 
 __all__ = ["FlightRun", "fly_package", "has_takeoff", "upload_when_ready", "with_takeoff"]
@@ -145,6 +145,11 @@ def fly_package(
     home = (pkg.home_lat_deg, pkg.home_lon_deg, pkg.home_alt_m, home_heading_deg)
     t0 = time.monotonic()
     say(f"starting ArduPlane SITL instance {instance} (speed-up {speedup:g}) at {home[0]:.6f}, {home[1]:.6f}")
+    found = defaults_file(binary)
+    say(f"defaults {found}" if found is not None else
+        f"no plane.parm beside {binary} (looked for ../defaults/plane.parm and ../../../Tools/autotest/models/"
+        "plane.parm): the binary's built-in parameter defaults apply, which the tracking model was not calibrated "
+        "for")
     with sitl_running(home, binary=binary, instance=instance, speedup=speedup, run_dir=run_dir,
                       extra_defaults=extra_defaults) as proc:
         say(f"SITL pid {proc.pid} on {proc.url}; uploading {len(pkg.items)} mission and {len(pkg.fence)} fence items")
