@@ -1,9 +1,16 @@
 """The as-flown model checked against what the real autopilot recorded (ArduPlane SITL flights).
 
-``tests/fixtures/sitl_flights/*.json`` are flights of the shared ArduPlane SITL (V4.7.0-dev, its default
-parameters): the items as sent and as read back, the parameters the vehicle reported and the flown track at
+``tests/fixtures/sitl_flights/*.json`` are flights of ArduPlane SITL (V4.7.0-dev, its ``plane.parm``
+defaults): the items as sent and as read back, the parameters the vehicle reported and the flown track at
 2 Hz. Each is replayed with :class:`gcsplan.flight.model.TrackingModel` from the recorded state at the join
-(first planned waypoint reached) and compared with the flight.
+(first planned waypoint reached) and compared with the flight. These are the flights the model was
+calibrated on (``tools/calibrate_tracking.py``), so ``test_calibration_fit_*`` checks the fit, in sample.
+
+``tests/fixtures/sitl_flights_holdout/*.json`` are flights the model has never seen (recorded by
+``tools/record_sitl_fixtures.py --flights`` through ``gcsplan fly``'s path: other places, start headings
+and turn radii 120, 200 and 250 m, and a scene of polygons, which no calibration flight had). The
+held-out test checks the prediction on them against what :mod:`gcsplan.flight.model` claims from the
+calibration (track RMS 0.23-0.42 m, minimum clearance error -0.69...+0.12 m), with a stated margin.
 """
 
 from __future__ import annotations
@@ -11,12 +18,16 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from gcsplan.flight.model import TrackingModel
-from gcsplan.flight.record import SITL_PARAMETERS, compare, load_record
+from gcsplan.flight.record import SITL_PARAMETERS, FlightRecord, compare, load_record, replay
+from gcsplan.waypoints.legs import point_clearances_m
+from gcsplan.zones import CircleZone, PolygonZone
 
 FIXTURES = sorted((Path(__file__).parent / "fixtures" / "sitl_flights").glob("*.json"))
+HOLDOUT = sorted((Path(__file__).parent / "fixtures" / "sitl_flights_holdout").glob("*.json"))
 #: flown-vs-simulated track RMS after the join (measured 0.21-0.39 m on missions, 0.85 m on the loiter)
 RMS_BOUND_M = 1.0
 #: predicted minus flown minimum clearance (issue 10 target +-3 m; measured -0.37...+0.48 m)
@@ -28,7 +39,7 @@ def test_fixtures_are_present_and_small() -> None:
     assert sum(p.stat().st_size for p in FIXTURES) < 1_000_000
 
 
-@pytest.mark.parametrize("path", FIXTURES, ids=lambda p: p.stem)
+@pytest.mark.parametrize("path", FIXTURES + HOLDOUT, ids=lambda p: p.stem)
 def test_defaults_are_what_the_sitl_reports(path: Path) -> None:
     rec = load_record(path)
     default = TrackingModel()
@@ -37,7 +48,8 @@ def test_defaults_are_what_the_sitl_reports(path: Path) -> None:
 
 
 @pytest.mark.parametrize("path", FIXTURES, ids=lambda p: p.stem)
-def test_model_follows_the_recorded_flight(path: Path) -> None:
+def test_calibration_fit_follows_the_recorded_flight(path: Path) -> None:
+    """In sample: the flights the model constants were fitted on."""
     rec = load_record(path)
     cmp = compare(rec, rec.model())
     assert cmp.rms_m <= RMS_BOUND_M, f"{rec.name}: track RMS {cmp.rms_m:.2f} m"
@@ -63,3 +75,72 @@ def test_precompensated_mission_kept_the_margin_in_sitl() -> None:
     assert cmp.flown_min_clearance_m >= rec.margin_m
     # while the same plan as plain resampled waypoints was predicted well inside the margin
     assert rec.raw["meta"]["baseline_min_clearance_m"] < rec.margin_m - 5.0
+
+
+# --- held out: flights the model was not calibrated on ------------------------------------------------------------
+
+#: what gcsplan/flight/model.py claims from the calibration flights
+CLAIMED_RMS_M = (0.23, 0.42)
+CLAIMED_CLEARANCE_ERROR_M = (-0.69, 0.12)
+#: the margin allowed on data the model has not seen: the RMS may exceed the claimed range by half of its top, the
+#: clearance error leave it by 0.5 m either way (held-out measured: see the README of the fixtures folder)
+HOLDOUT_RMS_BOUND_M = 1.5 * CLAIMED_RMS_M[1]
+HOLDOUT_CLEARANCE_ERROR_M = (CLAIMED_CLEARANCE_ERROR_M[0] - 0.5, CLAIMED_CLEARANCE_ERROR_M[1] + 0.5)
+
+
+def _zones(rec: FlightRecord) -> tuple[tuple[CircleZone, ...], tuple[PolygonZone, ...]]:
+    """The record's circles and its polygons (``meta.polygon_zones``) in the record's plane."""
+    circles = tuple(CircleZone(name=f"c{i}", x_m=float(x), y_m=float(y), radius_m=float(r))
+                    for i, (x, y, r) in enumerate(rec.zones))
+    polygons = []
+    for z in rec.raw["meta"].get("polygon_zones", []):
+        lat, lon = np.array(z["vertices"], dtype=np.float64).T
+        e, n = rec.frame.to_local(lat_deg=lat, lon_deg=lon)
+        polygons.append(PolygonZone(name=z["name"], vertices_m=tuple(zip(map(float, e), map(float, n), strict=True))))
+    return circles, tuple(polygons)
+
+
+def holdout_measures(rec: FlightRecord) -> tuple[float, float, float]:
+    """(track RMS, flown min clearance, predicted minus flown min clearance) after the join, polygons included."""
+    model = rec.model()
+    cmp = compare(rec, model)
+    sim = replay(rec, model).track_xy_m
+    circles, polygons = _zones(rec)
+    k = rec.join_index
+
+    def clearance(x: np.ndarray, y: np.ndarray) -> float:
+        return float(point_clearances_m(x, y, circles, polygons).min())
+
+    flown = clearance(rec.x_m[k:], rec.y_m[k:])
+    return cmp.rms_m, flown, clearance(sim[:, 0], sim[:, 1]) - flown
+
+
+def test_holdout_flights_are_present_small_and_not_calibration_flights() -> None:
+    assert len(HOLDOUT) >= 4
+    assert sum(p.stat().st_size for p in HOLDOUT) < 400_000
+    assert not {p.stem for p in HOLDOUT} & {p.stem for p in FIXTURES}
+    recs = [load_record(p) for p in HOLDOUT]
+    radii = {r.raw["meta"]["mission_yaml"]["aircraft"]["min_turn_radius_m"] for r in recs}
+    assert len(radii) >= 3, radii
+    assert any(r.raw["meta"]["polygon_zones"] for r in recs)
+    for r in recs:
+        assert r.raw["meta"]["kind"] == "holdout"
+        assert r.join_index > 0 and r.t_s[-1] - r.t_s[r.join_index] > 60.0  # a real flight after the join
+
+
+@pytest.mark.parametrize("path", HOLDOUT, ids=lambda p: p.stem)
+def test_model_predicts_a_held_out_flight(path: Path) -> None:
+    rec = load_record(path)
+    rms, flown, error = holdout_measures(rec)
+    assert rms <= HOLDOUT_RMS_BOUND_M, f"{rec.name}: track RMS {rms:.2f} m"
+    assert HOLDOUT_CLEARANCE_ERROR_M[0] <= error <= HOLDOUT_CLEARANCE_ERROR_M[1], (
+        f"{rec.name}: predicted minus flown min clearance {error:+.2f} m (flown {flown:.2f} m)")
+    assert flown >= rec.margin_m  # gcsplan's exported mission kept the margin in SITL
+
+
+def test_the_holdout_check_can_fail() -> None:
+    """The old L1 = R/4 model misses a held-out flight by far more than the bounds allow."""
+    rec = load_record(HOLDOUT[0])
+    l1 = 150.0 / 4
+    wrong = compare(rec, TrackingModel(l1_period_s=math.pi * l1 / (0.75 * TrackingModel().speed_m_s)))
+    assert wrong.rms_m > HOLDOUT_RMS_BOUND_M

@@ -1,6 +1,7 @@
 """Calibrate the ArduPlane tracking model against the recorded SITL flights and print the fit.
 
 usage: python3 tools/calibrate_tracking.py [FIXTURE.json ...]   (default: tests/fixtures/sitl_flights/*.json)
+       python3 tools/calibrate_tracking.py --holdout              (the held-out table, nothing fitted)
 
 The firmware parameters come from each record (what the vehicle reported). Fitted are the model constants
 of :mod:`gcsplan.flight.model` that no parameter gives: ``k_turn`` (course rate per g·tan(roll)/V),
@@ -8,6 +9,10 @@ of :mod:`gcsplan.flight.model` that no parameter gives: ``k_turn`` (course rate 
 with the ground speed measured from the tracks after the join. The cost is the mean over flights of the
 flown-vs-simulated track RMS after the join (coordinate search with golden sections, two sweeps). The
 table compares the fitted constants with the defaults the product uses.
+
+The held-out flights (``tests/fixtures/sitl_flights_holdout``, recorded by ``tools/record_sitl_fixtures.py
+--flights``) are never fitted on: ``--holdout`` prints their table with the product's defaults (the test
+``tests/test_tracking_model.py::test_model_predicts_a_held_out_flight`` bounds the same numbers, polygons included).
 """
 
 from __future__ import annotations
@@ -80,6 +85,11 @@ def table(records: Sequence[FlightRecord], model: TrackingModel) -> str:
 
 
 def main(argv: Sequence[str]) -> int:
+    if list(argv) == ["--holdout"]:
+        held = [load_record(p) for p in sorted((ROOT / "tests" / "fixtures" / "sitl_flights_holdout").glob("*.json"))]
+        print(f"{len(held)} held-out flights, the product's defaults (TrackingModel()), circles only:")
+        print(table(held, TrackingModel()))
+        return 0
     paths = [Path(a) for a in argv] or sorted((ROOT / "tests" / "fixtures" / "sitl_flights").glob("*.json"))
     records = [load_record(p) for p in paths]
     t0 = time.perf_counter()
