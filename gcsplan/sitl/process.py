@@ -158,9 +158,14 @@ class SitlProcess:
         """Stop it by pid (SIGTERM, then SIGKILL) and forget it."""
         stop_pid(self.pid, binary=self.binary)
         _REGISTRY.pop(self.pid, None)
+        child = _CHILDREN.pop(self.pid, None)
+        if child is not None:
+            child.poll()  # reaped by stop_pid: the Popen learns it, and never warns it was left running
 
 
 _REGISTRY: dict[int, SitlProcess] = {}
+#: the Popen of each started arduplane, kept until it is stopped
+_CHILDREN: dict[int, subprocess.Popen[bytes]] = {}
 _LOCK = threading.Lock()
 
 
@@ -260,6 +265,7 @@ def _start_direct(args: list[str], instance: int, run_dir: Path, timeout_s: floa
                 raise SitlError(f"arduplane exited during start-up with status {child.returncode}; see {log_path}"
                                 f"{': ' + tail if tail else ''}")
             if port_listening(port) and _accepts(port):
+                _CHILDREN[child.pid] = child
                 return child.pid
             time.sleep(0.1)
         raise SitlError(f"arduplane did not accept connections on TCP 127.0.0.1:{port} within {timeout_s:g} s; "
