@@ -43,8 +43,8 @@ def fingerprints(missions: list[Path]) -> dict[str, str]:
         for mission in missions:
             for profile in PROFILES:
                 folder = Path(tmp) / f"{mission.stem}-{profile}"
-                cmd = [sys.executable, "-m", "gcsplan", "--quiet", "plan", str(mission.relative_to(REPO)), "-o", str(folder),
-                       "--autopilot", profile, "--no-figures"]
+                cmd = [sys.executable, "-m", "gcsplan", "--quiet", "plan", str(mission.relative_to(REPO)),
+                       "-o", str(folder), "--autopilot", profile, "--no-figures"]
                 done = subprocess.run(cmd, capture_output=True, text=True, cwd=REPO, check=False)
                 key = f"{mission.stem}/{profile}"
                 out[f"{key}/exit"] = str(done.returncode)

@@ -12,11 +12,6 @@ from gcsplan.metrics import PlanMetrics, WindMeasures
 from gcsplan.result import PlanResult
 from gcsplan.units import LengthScale, yaw_rad_to_heading_deg
 
-#: what the outputs say of the exported mission's flight in the wind (what the flight model does)
-ASFLOWN_WIND_NOTE = ("the as-flown simulation of the exported mission flies it in this wind (the flight model, "
-                     "validated against ArduPlane SITL in 5-10 m/s winds) and its margin check judges that flight; "
-                     "`gcsplan fly --wind` flies it in SITL in the same wind")
-
 
 def _seconds(t: float) -> str:
     return f"{t:.1f} s" if math.isfinite(t) else "n/a"
@@ -81,5 +76,10 @@ def wind_section(result: PlanResult, scale: LengthScale) -> list[str]:
             f"- **Verifier, in this wind**: the largest ground-track curvature is {ratio:.4f} × what the aircraft "
             f"can fly at that ground course (κ_max(χ) = (V / R_min) √(V² − w_c²) / V_g², checked exactly on every "
             f"arc): {verdict}.")
-    lines.append(f"- **As flown**: {ASFLOWN_WIND_NOTE}.")
+    if w > 0:
+        lines.append(
+            "- **As flown, in this wind**: the as-flown simulation of the exported mission (its margin check and the "
+            "pre-compensation of the waypoints) flies the calibrated ArduPlane tracking model in this wind (ground "
+            "velocity = air velocity + wind), and `gcsplan fly` flies ArduPlane SITL in it (SIM_WIND_SPD / "
+            "SIM_WIND_DIR, no turbulence).")
     return lines
