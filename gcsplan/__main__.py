@@ -4,19 +4,20 @@ from __future__ import annotations
 
 import sys
 
-from gcsplan.planner._numba_blas import skip_cffi_support
-from gcsplan.process import freeze_heap, pause_collection
+from gcsplan.process import claim_process, freeze_heap, pause_collection
 
 
 def console() -> int:
     """Run the ``gcsplan`` command line (``sys.argv``) with the process's garbage-collector policy.
 
-    The collector is off for the command and the heap is frozen before exit (see :mod:`gcsplan.process`;
-    long-running commands turn it back on once started). :func:`gcsplan.cli.main` itself, called from
-    Python, leaves the collector alone.
+    The console owns its process, so it may change what a library import must not
+    (:func:`gcsplan.process.claim_process`): the collector is off for the command and the heap is frozen
+    before exit (see :mod:`gcsplan.process`; long-running commands turn it back on once started), and
+    numba loads without its SciPy BLAS and CFFI probes (:mod:`gcsplan.planner._numba_blas`).
+    :func:`gcsplan.cli.main` itself, called from Python, changes none of this.
     """
+    claim_process()
     pause_collection()
-    skip_cffi_support()  # numba without cffi/pycparser (gcsplan.planner._numba_blas)
     from gcsplan.cli import main
 
     try:

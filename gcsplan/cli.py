@@ -153,7 +153,8 @@ def _plan_command(args: argparse.Namespace) -> tuple[Mission, PlanOutcome, list[
         mission = dataclasses.replace(mission, planner=dataclasses.replace(mission.planner, mode=args.mode))
     outdir = Path(args.output) if args.output else default_outdir(mission)
     outcome = plan_and_export(mission, outdir, autopilot=args.autopilot, figures=not args.no_figures,
-                              progress=not args.quiet, notes=inp.notes, count_profiles=args.count_profiles)
+                              progress=not args.quiet, notes=inp.notes, count_profiles=args.count_profiles,
+                              figures_in_background=True)
     rows = outcome_rows(outcome)
     r = mission.aircraft.min_turn_radius_m
     rows[-1:-1] = pr.input_rows(inp, outcome.result.metrics.get("route_legs"), lambda v: fmt_length(v, r))

@@ -6,10 +6,13 @@ again and again while they are made, and once more at exit, and finds nothing to
 about 70 objects of cyclic garbage, everything else is freed by reference counting. That walking is about
 a quarter of the CPU time of a whole ``gcsplan plan`` of the paper mission.
 
-- :func:`collection_paused` keeps the collector off while a block runs (``import gcsplan`` uses it), then
-  puts it back as it was: library use sees no difference.
-- The console entry point (:func:`gcsplan.__main__.console`) turns it off for the whole command and
-  :func:`freeze_heap` at the end, so the interpreter's last collections at exit skip what is there.
+- A library import changes nothing here: ``import gcsplan`` is lazy and leaves the collector alone.
+  :func:`collection_paused` keeps the collector off while a block runs (the figures use it), then puts
+  it back as it was: library use sees no difference.
+- The console entry point (:func:`gcsplan.__main__.console`), which owns its process, says so
+  (:func:`claim_process`), turns the collector off for the whole command and :func:`freeze_heap` at the
+  end, so the interpreter's last collections at exit skip what is there. Only in such a process does
+  :mod:`gcsplan.planner._numba_blas` leave numba's start-up probes out.
 - A command that runs long (a batch, an upload, a flight, the simulated vehicle) calls
   :func:`resume_collection` once it has started: what start-up made is frozen (never walked again) and
   the collector is back on for what the command makes. It does nothing when the collector is on, so
@@ -21,6 +24,19 @@ from __future__ import annotations
 import contextlib
 import gc
 from collections.abc import Iterator
+
+_claimed = False
+
+
+def claim_process() -> None:
+    """Say that the ``gcsplan`` console entry point owns this process (it may then change process-wide state)."""
+    global _claimed
+    _claimed = True
+
+
+def process_claimed() -> bool:
+    """True in a process run by the console entry point (:func:`claim_process`); False for library use."""
+    return _claimed
 
 
 @contextlib.contextmanager

@@ -17,8 +17,9 @@ HEAVY = ("matplotlib", "mavsdk", "pymavlink", "grpc", "asyncio", "fastkml", "sha
 def _imported_after(argv: list[str]) -> set[str]:
     code = (
         "import json, sys\n"
-        "from gcsplan.cli import main\n"
-        f"rc = main({argv!r})\n"
+        f"sys.argv = ['gcsplan', *{argv!r}]\n"
+        "from gcsplan.__main__ import console\n"  # the command as run: the console owns its process
+        "rc = console()\n"
         f"print(json.dumps([rc, sorted(m for m in {HEAVY!r} if m in sys.modules)]))\n"
     )
     proc = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True, text=True, check=True)

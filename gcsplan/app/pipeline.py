@@ -114,6 +114,7 @@ def plan_and_export(
     progress: bool = False,
     notes: Sequence[str] = (),
     count_profiles: bool = False,
+    figures_in_background: bool = False,
 ) -> PlanOutcome:
     """Plan, verify and write every output of ``gcsplan plan`` into ``outdir``.
 
@@ -140,6 +141,10 @@ def plan_and_export(
     count_profiles : bool
         Also build the other profiles to count their items (``gcsplan plan --count-profiles``; each is
         a whole build, so it is off by default and ``mission_items_by_profile`` holds ``autopilot`` only).
+    figures_in_background : bool
+        Draw the figures in forked processes on the cores the planning leaves free
+        (:mod:`gcsplan.report.forked`; ``gcsplan plan`` does). Off by default: this process draws them
+        and forks nothing. The figures are the same bytes either way.
 
     Returns
     -------
@@ -156,11 +161,12 @@ def plan_and_export(
 
     outdir = Path(outdir)
     warm_up()  # load the compiled kernels in this thread, outside the measured planning time
-    # figures: a drawer forked now imports matplotlib on another core while this process plans
-    with background_figures(figures) as drawer:
+    # figures in background: a drawer forked now imports matplotlib on another core while this process plans
+    with background_figures(figures and figures_in_background) as drawer:
         outcome = _plan_and_write(mission, outdir, autopilot, progress=progress, count_profiles=count_profiles)
         if figures:
-            outcome.written.extend(_write_figures_and_report(outcome, outdir, notes, drawer))
+            outcome.written.extend(_write_figures_and_report(outcome, outdir, notes, drawer,
+                                                             processes=None if figures_in_background else 1))
     return outcome
 
 
@@ -201,10 +207,12 @@ def _plan_and_write(mission: Mission, outdir: Path, autopilot: Autopilot | str, 
 
 
 def _write_figures_and_report(outcome: PlanOutcome, outdir: Path, notes: Sequence[str] = (),
-                              drawer: BackgroundFigures | None = None) -> list[Path]:
+                              drawer: BackgroundFigures | None = None, processes: int | None = None
+                              ) -> list[Path]:
     """Figures and ``report.md`` of a plan; returns the report and (when drawn) the figures folder.
 
-    ``drawer`` (forked before the planning) draws the figures when given, else this process does.
+    ``drawer`` (forked before the planning) draws the figures when given, else this process does, on
+    ``processes`` (:func:`gcsplan.report.figures.draw_figures`; 1 forks nothing).
     """
     from gcsplan.report.markdown import write_report
 
@@ -218,7 +226,7 @@ def _write_figures_and_report(outcome: PlanOutcome, outdir: Path, notes: Sequenc
     else:
         from gcsplan.report.figures import draw_figures
 
-        figs = draw_figures(outcome.result, outdir, waypoints_latlon=waypoints, flown_xy_m=flown)
+        figs = draw_figures(outcome.result, outdir, waypoints_latlon=waypoints, flown_xy_m=flown, processes=processes)
     warnings = list(export.warnings) if export is not None else []
     if outcome.error is not None:
         warnings.append(f"mission export refused: {outcome.error}")

@@ -11,15 +11,19 @@ any BLAS call: no ``np.dot``, ``@`` or ``np.linalg``).
 probe says "no BLAS" without importing SciPy; the mask is removed right after, so SciPy (and numba's
 real linear algebra, which calls ``ensure_blas`` again when a function uses it) works normally in
 the rest of the process. If SciPy or numba's arraymath is already imported, it does nothing.
+:func:`skip_cffi_support` uses the same mask (:func:`import_masking`) for numba's CFFI support.
 
-:func:`skip_cffi_support` uses the same mask (:func:`import_masking`) for numba's CFFI support, in the
-console process only.
+Both change numba for the whole process (``np.correlate`` without BLAS, no CFFI typing), so they act
+only in a process the console entry point owns (:func:`gcsplan.process.claim_process`): a library
+import of gcsplan masks nothing, and numba probes BLAS and CFFI as it always does.
 """
 
 from __future__ import annotations
 
 import importlib
 import sys
+
+from gcsplan.process import process_claimed
 
 _BLAS = "scipy.linalg.cython_blas"
 
@@ -39,9 +43,16 @@ def import_masking(module: str, masked: str) -> None:
 
 
 def defer_blas_probe() -> None:
-    """Import ``numba.np.arraymath`` without importing SciPy (see the module docstring)."""
+    """In the console's process, load numba without its SciPy and CFFI probes (see the module docstring).
+
+    Called before numba's first load (``gcsplan.planner``'s import, the search's warm-up). Does nothing
+    for library use (:func:`gcsplan.process.process_claimed` is False) or once numba has loaded.
+    """
+    if not process_claimed():
+        return
     if "scipy.linalg" not in sys.modules:
         import_masking("numba.np.arraymath", _BLAS)
+    skip_cffi_support()
 
 
 def skip_cffi_support() -> None:
@@ -49,8 +60,8 @@ def skip_cffi_support() -> None:
 
     numba's first compile or cache load installs its typing registries, among them CFFI support,
     which builds a ``cffi.FFI()`` and so imports cffi and pycparser (about 30 ms) when cffi is
-    installed (often, for ``cryptography``). No kernel of gcsplan calls a CFFI function. Only the
-    console entry point (:func:`gcsplan.__main__.console`), which owns its process, calls this;
+    installed (often, for ``cryptography``). No kernel of gcsplan calls a CFFI function. Only
+    :func:`defer_blas_probe` calls this, in a process the console entry point owns;
     ``cffi`` itself still imports normally afterwards.
     """
     import_masking("numba.core.typing.cffi_utils", "cffi")

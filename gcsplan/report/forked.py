@@ -1,18 +1,22 @@
 """Figures drawn by forked processes on the cores the planning leaves free (without importing matplotlib here).
 
 Drawing a plan's five figures costs about 0.3 s to import matplotlib and about 1 s of CPU to draw, and
-the planning and exporting before it use one core. With two or more cores and ``fork``:
+the planning and exporting before it use one core. Only when the caller asks (``gcsplan plan`` does,
+:func:`gcsplan.app.pipeline.plan_and_export` with ``figures_in_background``), with two or more cores and
+``fork``:
 
-- :class:`BackgroundFigures` forks a *drawer* before the planning: it imports matplotlib while this
-  process plans and exports, then receives the plan (pickled through a pipe), draws the figures and
-  reports the paths it wrote. This process never imports matplotlib.
-- :func:`gcsplan.report.figures.draw_figures` forks once more inside the drawer (or wherever it runs),
-  so figures 3 and 5 are drawn beside 1, 2 and 4.
+- :class:`BackgroundFigures` starts a *drawer* (a ``multiprocessing`` process of the ``fork`` context)
+  before the planning: it imports matplotlib while this process plans and exports, then receives the
+  plan (pickled through a :func:`multiprocessing.Pipe`), draws the figures and reports the paths it
+  wrote. This process never imports matplotlib.
+- :func:`gcsplan.report.figures.draw_figures` forks once more (:func:`fork_child`) inside the drawer (or
+  wherever it runs), so figures 3 and 5 are drawn beside 1, 2 and 4.
 
 The PNG bytes are the same either way: the same code draws the same objects. A drawer that fails, is
-killed or cannot start costs only time: :meth:`BackgroundFigures.draw` then draws in this process, so a
-real error (a full disk, say) is raised here as usual. Where a fork is not safe or would only compete
-for the cores (:func:`figure_processes`) everything is drawn in the calling process.
+killed, cannot start, or does not take the plan or answer within :data:`DRAWER_TIMEOUT_S` costs only
+time: it is killed and :meth:`BackgroundFigures.draw` draws in this process, so a real error (a full
+disk, say) is raised here as usual. Where a fork is not safe or would only compete for the cores
+(:func:`figure_processes`) everything is drawn in the calling process.
 """
 
 from __future__ import annotations
@@ -22,12 +26,12 @@ import json
 import multiprocessing
 import os
 import pickle
-import select
 import signal
 import sys
 import threading
-import time
 from collections.abc import Callable, Iterator
+from multiprocessing.connection import Connection
+from multiprocessing.process import BaseProcess
 from pathlib import Path
 from types import TracebackType
 from typing import TYPE_CHECKING, Any
@@ -39,8 +43,6 @@ if TYPE_CHECKING:
 
 #: how long the drawer may take to take the plan, and then to draw the figures (they take about 1 s)
 DRAWER_TIMEOUT_S = 300.0
-#: bytes written to a pipe at a time (at most what a pipe takes, so a write never blocks after select)
-PIPE_CHUNK = 4096
 
 
 def figure_processes(requested: int | None = None) -> int:
@@ -63,39 +65,47 @@ def figure_processes(requested: int | None = None) -> int:
     return 2 if cores >= 2 else 1
 
 
-def fork_child(work: Callable[[], None]) -> int | None:
-    """Run ``work`` in a forked child that exits 0 when it returned; the child's pid (None: no fork).
+def _child_main(work: Callable[[], None]) -> None:
+    """The body of a child of :func:`fork_child`: Ctrl-C ends it at once, a failure is its exit code 1."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+    try:
+        work()
+    except Exception:  # the parent redoes the work and raises the real error there
+        raise SystemExit(1) from None
+
+
+def fork_child(work: Callable[[], None], *, name: str = "gcsplan-figures") -> BaseProcess | None:
+    """Run ``work`` in a forked ``multiprocessing`` child that exits 0 when it returned (None: no fork).
 
     The child never returns into the caller's code and never runs the parent's exit handlers; Ctrl-C
-    ends it at once (the parent sees the interrupt itself).
+    ends it at once (the parent sees the interrupt itself). Wait for it with :func:`child_succeeded`.
     """
     sys.stdout.flush()
     sys.stderr.flush()
+    child = multiprocessing.get_context("fork").Process(target=_child_main, args=(work,), name=name)
     try:
-        pid = os.fork()
+        child.start()
     except OSError:
         return None
-    if pid == 0:
-        code = 1
-        try:
-            signal.signal(signal.SIGINT, signal.SIG_DFL)
-            work()
-            code = 0
-        finally:
-            os._exit(code)
-    return pid
+    return child
 
 
-def child_succeeded(pid: int) -> bool:
-    """Wait for a child of :func:`fork_child`; True when it exited 0. An interrupted wait kills it first."""
+def child_succeeded(child: BaseProcess, timeout_s: float | None = None) -> bool:
+    """Wait for a child of :func:`fork_child`; True when it exited 0.
+
+    A child still running after ``timeout_s`` (None: no limit) is killed (False); an interrupted wait
+    kills it first and re-raises.
+    """
     try:
-        _, status = os.waitpid(pid, 0)
+        child.join(timeout_s)
     except BaseException:
-        with contextlib.suppress(ProcessLookupError):
-            os.kill(pid, signal.SIGKILL)
-        os.waitpid(pid, 0)
+        child.kill()
+        child.join()
         raise
-    return os.waitstatus_to_exitcode(status) == 0
+    if child.exitcode is None:  # still running after the timeout
+        child.kill()
+        child.join()
+    return child.exitcode == 0
 
 
 def remove_partial(folder: Path, names: list[str]) -> None:
@@ -106,74 +116,77 @@ def remove_partial(folder: Path, names: list[str]) -> None:
             tmp.unlink(missing_ok=True)
 
 
-def _read_all(fd: int, timeout_s: float | None = None) -> bytes | None:
-    """Everything up to end of file on ``fd``; None when ``timeout_s`` passes first."""
-    deadline = None if timeout_s is None else time.monotonic() + timeout_s
-    chunks: list[bytes] = []
-    while True:
-        if deadline is not None:
-            ready, _, _ = select.select([fd], [], [], max(0.0, deadline - time.monotonic()))
-            if not ready:
-                return None
-        chunk = os.read(fd, 1 << 20)
-        if not chunk:
-            return b"".join(chunks)
-        chunks.append(chunk)
+def _drawer(jobs: Connection, replies: Connection, processes: int) -> None:
+    """The drawer's body: import matplotlib, wait for the plan, draw, answer with the paths."""
+    from gcsplan.report.figures import draw_figures  # matplotlib, while the parent plans
+
+    try:
+        data = jobs.recv_bytes()
+    except EOFError:  # the parent gave up (error, Ctrl-C): nothing to draw
+        return
+    job: dict[str, Any] = pickle.loads(data)
+    paths = draw_figures(job.pop("result"), job.pop("outdir"), processes=processes, **job)
+    replies.send_bytes(json.dumps([str(p) for p in paths]).encode())
 
 
-def _write_all(fd: int, data: bytes, timeout_s: float | None = None) -> bool:
-    """Write all of ``data`` to ``fd``; False when ``timeout_s`` passes first (the reader stopped reading)."""
-    deadline = None if timeout_s is None else time.monotonic() + timeout_s
-    view = memoryview(data)
-    while view:
-        if deadline is not None:
-            _, ready, _ = select.select([], [fd], [], max(0.0, deadline - time.monotonic()))
-            if not ready:
-                return False
-        view = view[os.write(fd, view[:PIPE_CHUNK]):]
-    return True
+def _send_within(conn: Connection, data: bytes, timeout_s: float) -> threading.Thread | None:
+    """Start sending ``data`` on ``conn`` in a thread; the thread when still sending after ``timeout_s``.
+
+    None means the whole message was written. A drawer that stops reading leaves the thread blocked
+    until the drawer is killed (the write then fails at once).
+    """
+    failed: list[BaseException] = []
+
+    def send() -> None:
+        try:
+            conn.send_bytes(data)
+        except OSError as exc:  # the drawer is gone
+            failed.append(exc)
+
+    sender = threading.Thread(target=send, name="gcsplan-figures-send", daemon=True)
+    sender.start()
+    sender.join(timeout_s)
+    if sender.is_alive() or failed:
+        return sender
+    return None
 
 
 class BackgroundFigures:
-    """A drawer process forked before the planning (see the module docstring); a context manager.
+    """A drawer process started before the planning (see the module docstring); a context manager.
 
     Use :meth:`start` (None when figures are better drawn here), then :meth:`draw` once the plan is
     ready; leaving the ``with`` block without :meth:`draw` (an error, Ctrl-C) ends the drawer.
     """
 
-    def __init__(self, pid: int, job_fd: int, reply_fd: int) -> None:
-        self._pid: int | None = pid
-        self._job_fd: int | None = job_fd
-        self._reply_fd: int | None = reply_fd
+    def __init__(self, process: BaseProcess, jobs: Connection, replies: Connection) -> None:
+        self._process: BaseProcess | None = process
+        self._pid: int | None = process.pid
+        self._jobs: Connection | None = jobs
+        self._replies: Connection | None = replies
 
     @classmethod
     def start(cls, processes: int | None = None) -> BackgroundFigures | None:
-        """Fork the drawer when :func:`figure_processes` says 2; None otherwise (or when fork fails)."""
+        """Start the drawer when :func:`figure_processes` says 2; None otherwise (or when fork fails)."""
         if figure_processes(processes) < 2:
             return None
-        job_r, job_w = os.pipe()
-        reply_r, reply_w = os.pipe()
+        inner = figure_processes()  # what the drawer's own draw_figures uses, decided here as a raw fork did
+        ctx = multiprocessing.get_context("fork")
+        job_r, job_w = ctx.Pipe(duplex=False)
+        reply_r, reply_w = ctx.Pipe(duplex=False)
 
         def drawer() -> None:
-            os.close(job_w)
-            os.close(reply_r)
-            from gcsplan.report.figures import draw_figures  # matplotlib, while the parent plans
+            job_w.close()
+            reply_r.close()
+            _drawer(job_r, reply_w, inner)
 
-            data = _read_all(job_r)
-            if not data:  # the parent gave up (error, Ctrl-C): nothing to draw
-                return
-            job: dict[str, Any] = pickle.loads(data)
-            paths = draw_figures(job.pop("result"), job.pop("outdir"), **job)
-            _write_all(reply_w, json.dumps([str(p) for p in paths]).encode())
-
-        pid = fork_child(drawer)
-        os.close(job_r)
-        os.close(reply_w)
-        if pid is None:
-            os.close(job_w)
-            os.close(reply_r)
+        process = fork_child(drawer, name="gcsplan-figure-drawer")
+        job_r.close()
+        reply_w.close()
+        if process is None:
+            job_w.close()
+            reply_r.close()
             return None
-        return cls(pid, job_w, reply_r)
+        return cls(process, job_w, reply_r)
 
     def draw(self, result: PlanResult, outdir: Path, *, waypoints_latlon: FloatArray | None = None,
              flown_xy_m: FloatArray | None = None) -> list[Path]:
@@ -184,21 +197,21 @@ class BackgroundFigures:
         job = {"result": result, "outdir": Path(outdir), "waypoints_latlon": waypoints_latlon,
                "flown_xy_m": flown_xy_m}
         paths: list[Path] | None = None
-        if self._job_fd is not None and self._reply_fd is not None and self._pid is not None:
-            sent = False
-            with contextlib.suppress(OSError):  # the drawer is gone: it is reaped below, then we draw here
-                sent = _write_all(self._job_fd, pickle.dumps(job, protocol=pickle.HIGHEST_PROTOCOL),
-                                  DRAWER_TIMEOUT_S)
-            os.close(self._job_fd)
-            self._job_fd = None
-            reply = _read_all(self._reply_fd, DRAWER_TIMEOUT_S) if sent else None
-            os.close(self._reply_fd)
-            self._reply_fd = None
-            pid, self._pid = self._pid, None
+        if self._jobs is not None and self._replies is not None and self._process is not None:
+            process, self._process, self._pid = self._process, None, None
+            stuck = _send_within(self._jobs, pickle.dumps(job, protocol=pickle.HIGHEST_PROTOCOL),
+                                 DRAWER_TIMEOUT_S)
+            reply: bytes | None = None
+            if stuck is None:
+                with contextlib.suppress(EOFError, OSError):  # EOF: the drawer ended without answering
+                    if self._replies.poll(DRAWER_TIMEOUT_S):
+                        reply = self._replies.recv_bytes()
             if reply is None:  # a drawer that hangs is stopped; its figures are drawn here
-                with contextlib.suppress(ProcessLookupError):
-                    os.kill(pid, signal.SIGKILL)
-            if child_succeeded(pid) and reply:
+                process.kill()
+            if stuck is not None:
+                stuck.join()  # the drawer is gone: the blocked write fails at once
+            self._close_pipes()
+            if child_succeeded(process) and reply:
                 paths = [Path(p) for p in json.loads(reply)]
         if paths is None:
             from gcsplan.report.figures import FIGURE_NAMES, draw_figures
@@ -208,17 +221,21 @@ class BackgroundFigures:
             paths = draw_figures(result, outdir, waypoints_latlon=waypoints_latlon, flown_xy_m=flown_xy_m)
         return paths
 
+    def _close_pipes(self) -> None:
+        for conn in (self._jobs, self._replies):
+            if conn is not None:
+                conn.close()
+        self._jobs = self._replies = None
+
     def close(self) -> None:
         """End the drawer if it is still waiting for a plan (it exits on the closed pipe) and reap it."""
-        if self._job_fd is not None:
-            os.close(self._job_fd)
-            self._job_fd = None
-        if self._pid is not None:
-            pid, self._pid = self._pid, None
-            child_succeeded(pid)
-        if self._reply_fd is not None:
-            os.close(self._reply_fd)
-            self._reply_fd = None
+        if self._jobs is not None:
+            self._jobs.close()
+            self._jobs = None
+        if self._process is not None:
+            process, self._process, self._pid = self._process, None, None
+            child_succeeded(process, DRAWER_TIMEOUT_S)
+        self._close_pipes()
 
     def __enter__(self) -> BackgroundFigures:
         return self
