@@ -14,6 +14,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 import gcsplan.planner._kernels as kernels_pkg
 
 # segment_is_free (collision.py) inlines segment_point_distance (geometry.py)
@@ -53,3 +55,53 @@ def test_editing_a_callee_in_another_file_invalidates_the_cached_caller(tmp_path
     geometry.write_text(src.replace(line, "        return 0.0 * math.sqrt(ex * ex + ey * ey)\n"))
     # the line now "touches" the zone: a stale cached caller would still say free
     assert _run(tmp_path) == ("False", 0, 1)
+
+
+
+#: numba's private caching API as a numba release might change it, then the PROBE kernel
+RENAMED = {
+    # the module is gone: `from numba.core.caching import ...` raises ImportError in gcsplan's _cache
+    "module": """
+import sys, numba, numba.core.caching
+real, sys.modules["numba.core.caching"] = sys.modules["numba.core.caching"], None
+import gcsplan.planner._kernels._cache
+sys.modules["numba.core.caching"] = real  # numba itself keeps its copy
+""",
+    # a class is renamed
+    "class": """
+import numba, numba.core.caching
+del numba.core.caching.CompileResultCacheImpl
+""",
+    # the cache implementation keeps its locator under another name
+    "attribute": """
+import numba.core.caching as caching
+init = caching.CacheImpl.__init__
+def renamed(self, py_func):
+    init(self, py_func)
+    self._where = self.__dict__.pop("_locator")
+caching.CacheImpl.__init__ = renamed
+caching.CacheImpl.locator = property(lambda self: vars(self).get("_where", vars(self).get("_locator")))
+""",
+}
+
+
+@pytest.mark.parametrize("change", sorted(RENAMED))
+def test_a_renamed_private_numba_api_falls_back_to_numbas_own_cache(tmp_path: Path, change: str) -> None:
+    code = ("import warnings\n" + RENAMED[change] + "warnings.simplefilter('error')\n" + PROBE
+            + "from gcsplan.planner._kernels import _cache\n"
+            + "print(_cache._PackageCache is None, collision.segment_is_free._cache.__class__.__name__)\n")
+    env = dict(os.environ, PYTHONPATH=str(Path(kernels_pkg.__file__).parents[3]),
+               NUMBA_CACHE_DIR=str(tmp_path / "numba-cache"))
+    env.pop("NUMBA_DISABLE_JIT", None)
+
+    def run() -> list[str]:
+        proc = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=300)
+        assert proc.returncode == 0, proc.stderr
+        assert proc.stderr == "", "the fallback warns of nothing"
+        return proc.stdout.split()
+
+    first = run()
+    assert first[:3] == ["True", "0", "1"], "compiled and saved by numba's own cache=True"
+    assert first[4] == "FunctionCache", "numba's own cache, not the package-keyed one"
+    assert first[3] == ("True" if change in ("module", "class") else "False")
+    assert run()[:3] == ["True", "1", "0"], "loaded from numba's own cache"

@@ -8,8 +8,6 @@ import sys
 
 import pytest
 
-pytest.importorskip("scipy")
-
 #: after the probe (console or library), numba's BLAS answer, np.dot in a kernel, and what is in sys.modules
 CODE = """
 import json, sys
@@ -32,6 +30,7 @@ print(json.dumps([probe_imported_scipy_linalg, bool(arraymath._HAVE_BLAS), value
 
 
 def _run(claim: str) -> list[object]:
+    pytest.importorskip("scipy")
     out = subprocess.run([sys.executable, "-c", CODE.format(claim=claim)], capture_output=True, text=True,
                          check=True, timeout=300)
     result: list[object] = json.loads(out.stdout.strip().splitlines()[-1])
@@ -52,3 +51,11 @@ def test_a_library_import_leaves_numbas_blas_probe_alone() -> None:
     assert have_blas is True, "numba found SciPy's BLAS as it does without gcsplan"
     assert value == 11.0 and blas_loaded is True
     assert masked == [], "a library import masks no module"
+
+
+def test_a_renamed_numba_module_skips_nothing_and_breaks_nothing() -> None:
+    from gcsplan.planner._numba_blas import import_masking
+
+    masked = "gcsplan_test_masked_module"
+    import_masking("numba.np.module_a_numba_release_renamed", masked)  # no ImportError
+    assert masked not in sys.modules, "the mask is removed"

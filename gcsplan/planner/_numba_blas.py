@@ -31,13 +31,16 @@ _BLAS = "scipy.linalg.cython_blas"
 def import_masking(module: str, masked: str) -> None:
     """Import ``module`` while an import of ``masked`` raises ImportError; afterwards ``masked`` imports normally.
 
-    Does nothing when either is imported already (the answer ``module`` keeps is then the real one).
+    Does nothing when either is imported already (the answer ``module`` keeps is then the real one), nor
+    when ``module`` (a private module of numba) cannot be imported so: numba then probes as usual.
     """
     if module in sys.modules or masked in sys.modules:
         return
     sys.modules[masked] = None  # type: ignore[assignment]  # an import of it raises ImportError
     try:
         importlib.import_module(module)
+    except ImportError:  # a numba that renamed the module, or needs what is masked: nothing is skipped
+        pass
     finally:
         del sys.modules[masked]
 

@@ -8,6 +8,10 @@ package is keyed on a hash of the source of *all* the package's modules: any edi
 directory is the one numba would choose (``__pycache__`` next to the file, ``NUMBA_CACHE_DIR``, ...);
 numba's global behaviour, and so the caching of the user's own functions, is untouched: only the
 dispatchers made by :func:`jit` get the package-keyed cache.
+
+That cache is built on numba's private ``numba.core.caching``. Every use of it is guarded: a numba that
+renamed or changed it gives the kernels numba's own ``cache=True`` (no warning, no error), so a numba
+release can cost a stale-cache guarantee but never a command.
 """
 
 from __future__ import annotations
@@ -38,18 +42,29 @@ def package_source_hash(directory: Path = PACKAGE_DIR) -> str:
 #: the stamp of every cached kernel of this package
 SOURCE_HASH = package_source_hash()
 
-try:
-    from numba.core.caching import CompileResultCacheImpl, FunctionCache, _CacheLocator
-except ImportError:  # pragma: no cover - a numba without these internals: compile in every process
-    _PackageCache: Any = None
-else:
 
-    class _PackageStampLocator(_CacheLocator):  # type: ignore[misc]
+def _package_cache_class() -> Any:
+    """numba's ``FunctionCache`` with the package hash in its source stamp; None when numba's private caching
+    API (``numba.core.caching``: ``CompileResultCacheImpl``, ``FunctionCache``, the ``_locator`` of an
+    implementation) is not the one this was written for. numba has no public API for a cache key, and a
+    numba release may rename these: the kernels then use numba's own ``cache=True`` (see :func:`jit`).
+    """
+    try:
+        from numba.core.caching import CompileResultCacheImpl, FunctionCache
+    except ImportError:  # numba moved or renamed its caching module or classes
+        return None
+
+    class _PackageStampLocator:
         """numba's own locator for the function, with the package hash added to its source stamp."""
 
         def __init__(self, inner: Any) -> None:
             self._inner = inner
             self._py_file = getattr(inner, "_py_file", "")
+
+        def __getattr__(self, name: str) -> Any:  # whatever else a numba release asks of a locator
+            if name == "_inner":
+                raise AttributeError(name)
+            return getattr(self._inner, name)
 
         def ensure_cache_path(self) -> None:
             self._inner.ensure_cache_path()
@@ -66,15 +81,39 @@ else:
     class _PackageCacheImpl(CompileResultCacheImpl):  # type: ignore[misc]
         def __init__(self, py_func: Callable[..., Any]) -> None:
             super().__init__(py_func)  # type: ignore[no-untyped-call]
+            if "_locator" not in vars(self):  # numba keeps the locator elsewhere now: not this numba
+                raise TypeError("numba's cache implementation has no _locator")
             self._locator = _PackageStampLocator(self._locator)
 
-    class _PackageCache(FunctionCache):  # type: ignore[no-redef,misc]
+    class _PackageCache(FunctionCache):  # type: ignore[misc]
         _impl_class = _PackageCacheImpl
+
+    return _PackageCache
+
+
+#: the package-keyed cache class, or None when this numba's private caching API is not the known one
+_PackageCache: Any = _package_cache_class()
+
+
+def _package_cached(dispatcher: Any) -> bool:
+    """Give ``dispatcher`` the package-keyed cache; False when this numba does not take it."""
+    if _PackageCache is None or not hasattr(dispatcher, "_cache"):
+        return False
+    try:
+        cache = _PackageCache(dispatcher.py_func)
+    except Exception:  # a numba whose cache internals changed (signature, attributes): its own cache instead
+        return False
+    dispatcher._cache = cache
+    return True
 
 
 def jit(fn: F) -> F:
-    """``numba.njit(fastmath=False, nogil=True)`` with the package-keyed on-disk cache."""
+    """``numba.njit(fastmath=False, nogil=True)`` with the package-keyed on-disk cache.
+
+    Where numba's private caching API is not the known one (:func:`_package_cache_class`), numba's own
+    ``cache=True``: keyed on the kernel's file only, but every kernel still compiles, caches and runs.
+    """
     dispatcher = numba.njit(fastmath=False, nogil=True)(fn)
-    if _PackageCache is not None:
-        dispatcher._cache = _PackageCache(dispatcher.py_func)  # type: ignore[attr-defined]
-    return cast(F, dispatcher)
+    if _package_cached(dispatcher):
+        return cast(F, dispatcher)
+    return cast(F, numba.njit(fastmath=False, nogil=True, cache=True)(fn))
