@@ -7,7 +7,8 @@ back, logs what it received and runs until interrupted. Modules:
 * :mod:`~gcsplan.testvehicle.model` - what is emulated of each autopilot (limits, timing, which
   items it refuses); what it stores of an item is :mod:`gcsplan.upload.storage`, shared with the
   read-back;
-* :mod:`~gcsplan.testvehicle.transports` - UDP, TCP and serial links (mavsdk-style URLs);
+* :mod:`~gcsplan.testvehicle.transports` - UDP, TCP and serial links (mavsdk-style URLs, on pymavlink's
+  ``mavutil``);
 * :mod:`~gcsplan.testvehicle.pymavlink_vehicle` - the ``ardupilot`` / ``px4`` vehicle;
 * :mod:`~gcsplan.testvehicle.raw_server` - the ``generic`` vehicle, mavsdk's MissionRawServer;
 * :mod:`~gcsplan.testvehicle.run` - :func:`run_sim_vehicle`, :func:`start_sim_vehicle_in_thread`;

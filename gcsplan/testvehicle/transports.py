@@ -1,24 +1,32 @@
-"""Transports of the simulated vehicle: the vehicle end of a mavsdk connection URL.
+"""Transports of the simulated vehicle: the vehicle end of a mavsdk connection URL, on pymavlink's ``mavutil``.
 
-``udpin://HOST:PORT`` binds and answers the last sender, ``udpout://HOST:PORT`` sends to a fixed
-peer, ``tcpin://`` listens for one ground station at a time, ``tcpout://`` connects (and
-reconnects), ``serial:///dev/ttyUSB0:57600`` uses pyserial. :func:`open_transport` parses the URL.
+:func:`open_transport` parses the mavsdk-style URL and opens the matching ``mavutil`` connection
+(:func:`pymavlink.mavutil.mavlink_connection`); the vehicle uses it as a byte link (it encodes and
+parses MAVLink 2 itself, :mod:`gcsplan.testvehicle.pymavlink_vehicle`):
+
+- ``udpin://HOST:PORT`` (``udpin:``) binds and answers the last sender;
+- ``udpout://HOST:PORT`` (``udpout:``) sends to a fixed peer;
+- ``tcpin://HOST:PORT`` (``tcpin:``) listens for one ground station at a time;
+- ``tcpout://HOST:PORT`` (``tcp:``) connects, and reconnects once a second while there is no peer;
+- ``serial:///dev/ttyUSB0:57600`` (the device and ``baud``) uses pyserial.
 """
 
 from __future__ import annotations
 
-import contextlib
 import logging
-import select
+import os
 import socket
 import time
-from typing import Protocol
+from typing import Any, Protocol
 
 from gcsplan.testvehicle.model import SimVehicleError
 
 __all__ = ["MavlinkWriter", "SerialTransport", "TcpTransport", "Transport", "UdpTransport", "open_transport"]
 
 _LOG = logging.getLogger("gcsplan.testvehicle")
+
+#: bytes read from a link at a time (more than a UDP datagram of MAVLink holds)
+_READ_SIZE = 65535
 
 
 class Transport(Protocol):
@@ -46,136 +54,143 @@ def _split_host_port(url: str, rest: str) -> tuple[str, int]:
     return host, port
 
 
+def _connect(device: str, **options: Any) -> Any:
+    """``mavutil.mavlink_connection(device, ...)`` (pymavlink is imported only when a link is opened)."""
+    from pymavlink import mavutil
+
+    return mavutil.mavlink_connection(device, **options)
+
+
+def _read(conn: Any, timeout_s: float) -> bytes | None:
+    """What ``conn`` has within ``timeout_s``; None when nothing came (``b""``: the peer closed a stream)."""
+    if not conn.select(timeout_s):
+        return None
+    data = conn.recv(_READ_SIZE)
+    if isinstance(data, str):  # mavutil's "nothing to read now" (a datagram error, a connection accepted)
+        return None
+    return bytes(data)
+
+
 class UdpTransport:
     """UDP: ``udpin`` binds and answers the last sender, ``udpout`` sends to a fixed peer."""
 
-    def __init__(self, sock: socket.socket, peer: tuple[str, int] | None, label: str) -> None:
-        self._sock = sock
-        self._peer = peer
-        self._fixed_peer = peer is not None
+    def __init__(self, conn: Any, label: str, *, last_sender: bool) -> None:
+        self._conn = conn
         self._label = label
+        self._last_sender = last_sender
 
     @classmethod
     def bind(cls, host: str, port: int) -> UdpTransport:
-        sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         try:
-            sock.bind((host, port))
+            conn = _connect(f"udpin:{host}:{port}")
         except OSError as exc:
-            sock.close()
             raise SimVehicleError(f"cannot bind UDP {host}:{port}: {exc}") from exc
-        bound_host, bound_port = sock.getsockname()[:2]
-        return cls(sock, None, f"udpin://{bound_host}:{bound_port}")
+        bound_host, bound_port = conn.port.getsockname()[:2]
+        return cls(conn, f"udpin://{bound_host}:{bound_port}", last_sender=True)
 
     @classmethod
     def connect(cls, host: str, port: int) -> UdpTransport:
-        sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-        sock.bind(("0.0.0.0" if host not in ("127.0.0.1", "localhost") else "127.0.0.1", 0))
-        return cls(sock, (socket.gethostbyname(host), port), f"udpout://{host}:{port}")
+        try:
+            address = socket.gethostbyname(host)
+        except OSError as exc:
+            raise SimVehicleError(f"cannot resolve the UDP peer {host}: {exc}") from exc
+        return cls(_connect(f"udpout:{address}:{port}"), f"udpout://{host}:{port}", last_sender=False)
 
     @property
     def port(self) -> int:
-        return int(self._sock.getsockname()[1])
+        return int(self._conn.port.getsockname()[1])
 
     def recv(self, timeout_s: float) -> bytes | None:
-        ready, _, _ = select.select([self._sock], [], [], timeout_s)
-        if not ready:
-            return None
-        try:
-            data, addr = self._sock.recvfrom(65535)
-        except (ConnectionRefusedError, ConnectionResetError):
-            return None  # ICMP port unreachable from an earlier send: peer not there yet
-        if not self._fixed_peer:
-            self._peer = (addr[0], addr[1])
-        return data
+        data = _read(self._conn, timeout_s)
+        clients = self._conn.clients
+        if data and self._last_sender and len(clients) > 1:  # mavutil answers every sender; we, the last
+            alive = self._conn.clients_last_alive
+            last = max(clients, key=lambda address: alive.get(address, 0.0))
+            self._conn.clients = {last}
+            self._conn.clients_last_alive = {last: alive.get(last, 0.0)}
+        return data or None
 
     def send(self, data: bytes) -> None:
-        if self._peer is None:
-            return  # udpin: nobody has talked to us yet
-        with contextlib.suppress(OSError):
-            self._sock.sendto(data, self._peer)
+        self._conn.write(data)  # udpin: nobody has talked to us yet -> nothing is sent; errors are dropped
 
     def close(self) -> None:
-        self._sock.close()
+        self._conn.close()
 
     def describe(self) -> str:
         return self._label
 
 
 class TcpTransport:
-    """TCP: ``tcpin`` listens for one ground station at a time, ``tcpout`` connects."""
+    """TCP: ``tcpin`` listens for one ground station at a time, ``tcpout`` connects (and reconnects)."""
 
     def __init__(self, host: str, port: int, *, listen: bool) -> None:
         self._host = host
         self._port = port
         self._listen = listen
-        self._server: socket.socket | None = None
-        self._conn: socket.socket | None = None
+        self._conn: Any = None
         self._next_connect = 0.0
         if listen:
-            server = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
-            server.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
             try:
-                server.bind((host, port))
+                self._conn = _connect(f"tcpin:{host}:{port}")
             except OSError as exc:
-                server.close()
                 raise SimVehicleError(f"cannot listen on TCP {host}:{port}: {exc}") from exc
-            server.listen(1)
-            self._server = server
 
     def _ensure(self, timeout_s: float) -> bool:
+        """tcpout: a connection, trying once a second; tcpin: always (mavutil accepts in its recv)."""
         if self._conn is not None:
             return True
-        if self._server is not None:
-            ready, _, _ = select.select([self._server], [], [], timeout_s)
-            if ready:
-                self._conn, _ = self._server.accept()
-                _LOG.info("ground station connected over TCP")
-            return self._conn is not None
         now = time.monotonic()
         if now < self._next_connect:
             time.sleep(min(timeout_s, self._next_connect - now))
             return False
         try:
-            sock = socket.create_connection((self._host, self._port), timeout=1.0)
+            self._conn = _connect(f"tcp:{self._host}:{self._port}", retries=0)  # one attempt
         except OSError:
             self._next_connect = now + 1.0
             return False
-        self._conn = sock
         _LOG.info("connected to TCP %s:%d", self._host, self._port)
         return True
+
+    def _peer_closed(self) -> None:
+        _LOG.info("TCP peer closed the connection")
+        conn = self._conn
+        if self._listen:  # back to listening (what mavutil's tcpin does on a read error)
+            conn.port.close()
+            conn.port = None
+            conn.fd = conn.listen.fileno()
+        else:
+            conn.close()
+            self._conn = None
 
     def recv(self, timeout_s: float) -> bytes | None:
         if not self._ensure(timeout_s):
             return None
-        assert self._conn is not None
-        ready, _, _ = select.select([self._conn], [], [], timeout_s)
-        if not ready:
-            return None
+        connected = self._conn.port is not None
         try:
-            data = self._conn.recv(65535)
+            data = _read(self._conn, timeout_s)
         except OSError:
             data = b""
-        if not data:
-            _LOG.info("TCP peer closed the connection")
-            self._conn.close()
-            self._conn = None
+        if not connected:
+            if self._conn.port is not None:
+                _LOG.info("ground station connected over TCP")
+            return data or None
+        if data == b"":  # readable and nothing to read: the peer is gone
+            self._peer_closed()
             return None
         return data
 
     def send(self, data: bytes) -> None:
-        if self._conn is None:
+        if self._conn is None or self._conn.port is None:
             return
         try:
-            self._conn.sendall(data)
+            self._conn.write(data)
         except OSError:
-            self._conn.close()
-            self._conn = None
+            self._peer_closed()
 
     def close(self) -> None:
         if self._conn is not None:
             self._conn.close()
-        if self._server is not None:
-            self._server.close()
+            self._conn = None
 
     def describe(self) -> str:
         return f"{'tcpin' if self._listen else 'tcpout'}://{self._host}:{self._port}"
@@ -192,24 +207,22 @@ class SerialTransport:
                 "a serial sim-vehicle needs pyserial (pip install pyserial); "
                 "or use --autopilot generic, which uses mavsdk's serial support"
             ) from exc
+        if ":" in device or os.path.isfile(device):  # mavutil would open a UDP link or read a log file
+            raise SimVehicleError(f"cannot open serial port {device}: not a serial device")
         try:
-            self._port = serial.Serial(device, baud, timeout=0)
-        except Exception as exc:  # pyserial raises SerialException (an OSError subclass)
+            self._conn = _connect(device, baud=baud)
+        except (OSError, serial.SerialException) as exc:  # SerialException is an OSError subclass
             raise SimVehicleError(f"cannot open serial port {device}: {exc}") from exc
         self._label = f"serial://{device}:{baud}"
 
     def recv(self, timeout_s: float) -> bytes | None:
-        ready, _, _ = select.select([self._port.fileno()], [], [], timeout_s)
-        if not ready:
-            return None
-        data = self._port.read(4096)
-        return bytes(data) if data else None
+        return _read(self._conn, timeout_s) or None
 
     def send(self, data: bytes) -> None:
-        self._port.write(data)
+        self._conn.write(data)
 
     def close(self) -> None:
-        self._port.close()
+        self._conn.close()
 
     def describe(self) -> str:
         return self._label
