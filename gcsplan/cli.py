@@ -19,7 +19,6 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from gcsplan import __version__
-from gcsplan.app.pipeline import PlanOutcome, plan, plan_and_export
 from gcsplan.errors import GcsplanError, UploadError
 from gcsplan.mission import Mission, load_mission
 from gcsplan.process import resume_collection
@@ -27,6 +26,7 @@ from gcsplan.report.summary import fmt_length, plan_summary, print_rows
 from gcsplan.settings import Autopilot, PlannerMode
 
 if TYPE_CHECKING:
+    from gcsplan.app.pipeline import PlanOutcome
     from gcsplan.mavlink.items import MissionPackage
     from gcsplan.upload.report import UploadReport
     from gcsplan.wind import Wind
@@ -85,6 +85,7 @@ def _cmd_validate(args: argparse.Namespace) -> int:
 def _plan_command(args: argparse.Namespace) -> tuple[Mission, PlanOutcome, list[tuple[str, str]]]:
     """The part `plan` and `run` share: load, plan, write, and the summary rows."""
     from gcsplan.app import repair as pr
+    from gcsplan.app.pipeline import plan_and_export
     from gcsplan.mission.qgc_repair import RepairOptions
 
     options = RepairOptions(**{k: getattr(args, k) for k in RepairOptions.__dataclass_fields__})
@@ -233,6 +234,7 @@ def _cmd_upload(args: argparse.Namespace) -> int:
 
     path = Path(args.file)
     if path.suffix.lower() in (".yaml", ".yml"):
+        from gcsplan.app.pipeline import plan
         from gcsplan.asflown.build import build_mission
 
         mission = load_mission(path)

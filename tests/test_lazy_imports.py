@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 
 REPO = Path(__file__).resolve().parent.parent
-HEAVY = ("matplotlib", "mavsdk", "pymavlink", "grpc", "asyncio", "fastkml", "shapely", "scipy.linalg")
+HEAVY = ("matplotlib", "mavsdk", "pymavlink", "grpc", "asyncio", "fastkml", "shapely", "scipy.linalg", "numba")
 
 
 def _imported_after(argv: list[str]) -> set[str]:
@@ -34,8 +34,9 @@ def test_import_of_the_cli_is_light():
     assert proc.stdout.strip() == "[]"
 
 
-def test_validate_imports_no_figure_or_vehicle_library():
+def test_validate_imports_no_figure_or_vehicle_library_and_no_numba():
     assert _imported_after(["validate", str(REPO / "missions" / "paper-nfz.yaml")]) == set()
+    assert _imported_after(["validate", str(REPO / "missions" / "uav-polygons.yaml")]) <= {"shapely"}
 
 
 @pytest.mark.parametrize("figures", [False, True])
@@ -53,6 +54,7 @@ def test_plan_imports_matplotlib_only_for_figures(tmp_path: Path, figures: bool)
     # the zone-file readers (fastkml, shapely) load only with zone files, and numba's BLAS probe does not
     # import SciPy
     assert {"pymavlink", "fastkml", "shapely", "scipy.linalg"}.isdisjoint(mods)
+    assert "numba" in mods  # the planner's kernels (a check that this test sees what a command loads)
 
 
 def _run(code: str) -> list[str]:
@@ -65,8 +67,8 @@ _LOADED = "print(json.dumps(sorted(m for m in ('numba', 'shapely', 'pyproj', 'sc
 
 
 def test_import_of_the_mission_package_loads_no_numba():
-    """``import gcsplan.mission`` (and so ``gcsplan validate``) loads no numba: passes once ``gcsplan/__init__``
-    imports the pipeline lazily (issue 17, item 4); the mission package's own side is the test below."""
+    """``import gcsplan.mission`` loads no numba (``gcsplan/__init__`` is lazy; the mission package imports no
+    compiled code: its own side is the test below, ``gcsplan validate`` is tested above)."""
     assert "numba" not in _run("import json, sys\nimport gcsplan.mission\n" + _LOADED)
 
 

@@ -198,7 +198,7 @@ def stage_times(mission_path: Path, outdir: Path, repeat: int, upload: bool) -> 
     import gcsplan.app.pipeline as pipeline
     from gcsplan.mission import load_mission
 
-    pipeline.plan_and_export(load_mission(mission_path), outdir, figures=True)  # warm-up
+    pipeline.plan_and_export(load_mission(mission_path), outdir, figures=True, figures_in_background=True)  # warm-up
     runs: list[dict[str, float]] = []
     pkg = None
     for _ in range(repeat):
@@ -207,7 +207,7 @@ def stage_times(mission_path: Path, outdir: Path, repeat: int, upload: bool) -> 
         mission = load_mission(mission_path)
         t1 = time.perf_counter()
         with wrapped(timer):
-            outcome = pipeline.plan_and_export(mission, outdir, figures=True)
+            outcome = pipeline.plan_and_export(mission, outdir, figures=True, figures_in_background=True)
         t2 = time.perf_counter()
         tot = dict(timer.totals)
         m = outcome.result.metrics.as_dict()

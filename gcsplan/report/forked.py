@@ -218,7 +218,8 @@ class BackgroundFigures:
 
             folder = Path(outdir) / "figures"
             remove_partial(folder, [f"{stem}.png" for stem in FIGURE_NAMES.values()])
-            paths = draw_figures(result, outdir, waypoints_latlon=waypoints_latlon, flown_xy_m=flown_xy_m)
+            paths = draw_figures(result, outdir, waypoints_latlon=waypoints_latlon, flown_xy_m=flown_xy_m,
+                                 processes=None)
         return paths
 
     def _close_pipes(self) -> None:

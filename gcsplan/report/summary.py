@@ -4,9 +4,12 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
-from gcsplan.result import PlanResult
 from gcsplan.units import KM_THRESHOLD_M, format_length_m
+
+if TYPE_CHECKING:  # the command line imports this module before it knows whether it will plan
+    from gcsplan.result import PlanResult
 
 
 def fmt_length(value_m: float, scale_m: float) -> str:

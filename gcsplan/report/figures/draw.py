@@ -39,7 +39,7 @@ def draw_figures(
     waypoints_latlon: FloatArray | None = None,
     flown_xy_m: FloatArray | None = None,
     extra: Mapping[str, object] | None = None,
-    processes: int | None = None,
+    processes: int | None = 1,
 ) -> list[Path]:
     """Draw every figure that applies to ``result`` into ``outdir/figures/`` and return the paths.
 
@@ -62,9 +62,9 @@ def draw_figures(
         Facts (e.g. item count, as-flown minimum clearance) shown in a box on figure 1, formatted by
         their key's unit suffix.
     processes : int, optional
-        1 draws every figure in this process, 2 forks a child for figures 3 and 5; default
-        :func:`gcsplan.report.forked.figure_processes` decides (2 on Linux with two or more cores, no
-        other thread, outside worker processes).
+        1 (the default: a library call forks nothing) draws every figure in this process, 2 forks a child
+        for figures 3 and 5; None lets :func:`gcsplan.report.forked.figure_processes` decide (2 on Linux
+        with two or more cores, no other thread, outside worker processes), as the command line does.
 
     Returns
     -------
