@@ -69,7 +69,7 @@ class FlyOptions:
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
-class Scene:
+class FlightScene:
     """What the flight is scored against, in one local plane."""
 
     frame: LocalFrame
@@ -93,7 +93,7 @@ class Scene:
 class FlyOutcome:
     """A flight, its score and the files written."""
 
-    scene: Scene
+    scene: FlightScene
     run: FlightRun
     score: FlightScore
     written: tuple[Path, ...]
@@ -149,7 +149,7 @@ def climbout_mission(mission: Mission) -> tuple[Mission, float]:
 
 
 def _scene_from_yaml(path: Path, outdir: Path | None, say: Callable[[str], None], wind: Wind | None
-                     ) -> tuple[Scene, Path]:
+                     ) -> tuple[FlightScene, Path]:
     mission = load_mission(path)
     if wind is not None:
         from gcsplan.mission.wind import with_wind
@@ -177,7 +177,7 @@ def _scene_from_yaml(path: Path, outdir: Path | None, say: Callable[[str], None]
     pred_xy, pred_dt, pred_goal = flight.track_xy_m, flight.time_step_s, flight.goal_index
     if built.model.wind_speed_m_s > 0.0:
         pred_xy, pred_dt, pred_goal = _predicted_after_drift(result, built, pkg, climb_m)
-    scene = Scene(
+    scene = FlightScene(
         frame=frame, package=pkg, zones=tuple(result.problem.zones), polygons=_polygons(result),
         margin_m=mission.safety_margin_m, min_turn_radius_m=mission.aircraft.min_turn_radius_m,
         planned_xy_m=np.vstack([home[None, :], samples]), goal_xy_yaw=(goal.x_m, goal.y_m, goal.yaw_rad),
@@ -230,7 +230,7 @@ def _fence_zones(pkg: MissionPackage, frame: LocalFrame) -> tuple[tuple[CircleZo
 
 
 def _scene_from_file(path: Path, outdir: Path | None, say: Callable[[str], None], wind: Wind | None
-                     ) -> tuple[Scene, Path]:
+                     ) -> tuple[FlightScene, Path]:
     from gcsplan.export.readers import load_package_file
     from gcsplan.sitl.predict import predict_track
 
@@ -260,10 +260,11 @@ def _scene_from_file(path: Path, outdir: Path | None, say: Callable[[str], None]
                                          cruise_speed_m_s=pkg.cruise_speed_m_s or 22.0, wind=wind)
     if wind is not None:
         notes.append(f"wind {wind.label()}: predicted with the tracking model in that wind")
-    scene = Scene(frame=frame, package=pkg, zones=zones, polygons=polys, margin_m=margin, min_turn_radius_m=radius,
-                  planned_xy_m=np.vstack([climb, xy]), goal_xy_yaw=(float(xy[-1, 0]), float(xy[-1, 1]), last),
-                  predicted_xy_m=pred, predicted_dt_s=dt, predicted_goal_index=goal_index,
-                  heading_deg=heading, notes=tuple(notes), wind=wind)
+    scene = FlightScene(frame=frame, package=pkg, zones=zones, polygons=polys, margin_m=margin,
+                        min_turn_radius_m=radius, planned_xy_m=np.vstack([climb, xy]),
+                        goal_xy_yaw=(float(xy[-1, 0]), float(xy[-1, 1]), last),
+                        predicted_xy_m=pred, predicted_dt_s=dt, predicted_goal_index=goal_index,
+                        heading_deg=heading, notes=tuple(notes), wind=wind)
     say(f"{path}: {len(pkg.items)} mission items, {len(pkg.fence)} fence items, margin {margin:g} m")
     return scene, out
 
@@ -314,7 +315,7 @@ def _shown(value: Any) -> str:
     return text if len(text) <= 60 else text[:57] + "..."
 
 
-def _track_local(scene: Scene, run: FlightRun) -> FloatArray:
+def _track_local(scene: FlightScene, run: FlightRun) -> FloatArray:
     e, n = scene.frame.to_local(lat_deg=run.track.lat_deg, lon_deg=run.track.lon_deg)
     return np.column_stack([e, n])
 
@@ -361,7 +362,7 @@ def fly_source(path: str | Path, *, outdir: str | Path | None = None, options: F
     return FlyOutcome(scene=scene, run=run, score=score, written=tuple(written))
 
 
-def _closest(scene: Scene, xy: FloatArray) -> tuple[float, float] | None:
+def _closest(scene: FlightScene, xy: FloatArray) -> tuple[float, float] | None:
     from gcsplan.waypoints.legs import point_clearances_m
 
     if not (scene.zones or scene.polygons) or not xy.shape[0]:
@@ -370,7 +371,7 @@ def _closest(scene: Scene, xy: FloatArray) -> tuple[float, float] | None:
     return float(xy[k, 0]), float(xy[k, 1])
 
 
-def _wind_document(scene: Scene, run: FlightRun, xy: FloatArray) -> dict[str, Any]:
+def _wind_document(scene: FlightScene, run: FlightRun, xy: FloatArray) -> dict[str, Any]:
     """The wind flown and the flight time from the climb-out end to the goal, predicted and flown."""
     from gcsplan.sitl.wind import goal_pass_time_s
 
@@ -387,7 +388,7 @@ def _wind_document(scene: Scene, run: FlightRun, xy: FloatArray) -> dict[str, An
     return out
 
 
-def _write_outputs(out: Path, scene: Scene, run: FlightRun, score: FlightScore, xy: FloatArray) -> list[Path]:
+def _write_outputs(out: Path, scene: FlightScene, run: FlightRun, score: FlightScore, xy: FloatArray) -> list[Path]:
     from gcsplan.report.figures.flown import write_flown_figure
     from gcsplan.report.flight import append_flight_section, flight_section
     from gcsplan.sitl.record import flight_document, flown_feature, merge_feature
