@@ -22,7 +22,7 @@ sweep). At a convex vertex the clearance is therefore decided by the point-arc d
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 import numpy.typing as npt
@@ -519,18 +519,68 @@ points_against: Any = njit(cache=True)(_points_against)
 line_against: Any = njit(cache=True)(_line_against)
 
 
-def _polygons_clear(vertices: FloatArray, starts: IntArray, boxes: FloatArray, leg: bool, ax: float, ay: float,
-                    bx: float, by: float, px: FloatArray, py: FloatArray, frac: FloatArray, slack: FloatArray,
-                    lo: int, hi: int, col0: int, margin: float, keep: float) -> bool:
-    """The polygon checks of :class:`gcsplan.waypoints.simplify.Simplifier`: every checked point and, for a
-    leg, the leg A→B itself keep each polygon's need ``margin + keep * min(slack[lo:hi, col0 + p])``.
+class CheckedShape(NamedTuple):
+    """What one check of :class:`gcsplan.waypoints.simplify.Simplifier` tests (:func:`polygons_clear`,
+    :func:`gcsplan.waypoints._kernels.simplify_check`): with ``leg`` the leg A→B and its points
+    ``A + leg_fractions * (B - A)``, else the points (``px_m``, ``py_m``)."""
 
-    Polygon p has the vertices ``starts[p]:starts[p + 1]`` and ``boxes[p]`` = (x0, x1, y0, y1, far): its
-    bounding box and the distance beyond which it cannot refuse anything (its check is skipped). The
-    points are ``A + frac * (B - A)`` for a leg, else (px, py); an empty section passes the points. A point
-    keeps a need when its signed distance (negative inside) is >= it; the leg when its boundary distance
-    (negated when A lies inside) is.
+    leg: bool
+    ax_m: float
+    ay_m: float
+    bx_m: float
+    by_m: float
+    px_m: FloatArray
+    py_m: FloatArray
+    leg_fractions: FloatArray
+
+
+class SlackWindow(NamedTuple):
+    """The path samples a check stands beside (rows ``lo:hi``) and the need they set: each obstacle's
+    ``margin_m + keep * min(slack_m[lo:hi, column])``, ``slack_m`` (N, Z) the clearance beyond the margin of
+    every sample to every obstacle (the circles first, then the polygons)."""
+
+    slack_m: FloatArray
+    lo: int
+    hi: int
+    margin_m: float
+    keep: float
+
+
+class PolygonSet(NamedTuple):
+    """Polygons packed for :func:`polygons_clear`: polygon p has the vertices ``vertices[starts[p]:starts[p + 1]]``,
+    ``boxes[p]`` = (x0, x1, y0, y1, far) its bounding box and the distance beyond which it cannot refuse anything
+    (its check is skipped), and its slack in column ``first_column + p``."""
+
+    vertices: FloatArray
+    starts: IntArray
+    boxes: FloatArray
+    first_column: int
+
+
+def _polygons_clear(polygons: PolygonSet, shape: CheckedShape, window: SlackWindow) -> bool:
+    """The polygon checks of :class:`gcsplan.waypoints.simplify.Simplifier`: every checked point of ``shape``
+    and, for a leg, the leg A→B itself keep each polygon's need of ``window`` (:class:`SlackWindow`).
+
+    An empty window passes the points. A point keeps a need when its signed distance (negative inside) is >=
+    it; the leg when its boundary distance (negated when A lies inside) is.
     """
+    vertices = polygons.vertices
+    starts = polygons.starts
+    boxes = polygons.boxes
+    col0 = polygons.first_column
+    leg = shape.leg
+    ax = shape.ax_m
+    ay = shape.ay_m
+    bx = shape.bx_m
+    by = shape.by_m
+    px = shape.px_m
+    py = shape.py_m
+    frac = shape.leg_fractions
+    slack = window.slack_m
+    lo = window.lo
+    hi = window.hi
+    margin = window.margin_m
+    keep = window.keep
     npol = starts.shape[0] - 1
     if leg:
         ux = bx - ax

@@ -10,7 +10,7 @@ import pytest
 from gcsplan import polygon_geometry as geom
 from gcsplan.asflown import precompensate as pc
 from gcsplan.planner.state_space import Pose2, Segment
-from gcsplan.polygon_geometry import polygons_clear
+from gcsplan.polygon_geometry import CheckedShape, PolygonSet, SlackWindow, polygons_clear
 from gcsplan.trajectory import Trajectory
 from gcsplan.verify import verify_trajectory
 from gcsplan.waypoints import resample as rs
@@ -124,8 +124,10 @@ def test_simplifier_polygon_check_matches_numpy() -> None:
                     ok = False
             for far in (math.inf, 0.0):  # never skipped; skipped where the boxes are apart (not exact)
                 boxes = np.array([(v[:, 0].min(), v[:, 0].max(), v[:, 1].min(), v[:, 1].max(), far) for v in polys])
-                got = polygons_clear(pv, starts, boxes, leg, ax, ay, bx, by, px, py, frac, slack, lo, hi, 1,
-                                     margin, keep)
+                got = polygons_clear(
+                    PolygonSet(vertices=pv, starts=starts, boxes=boxes, first_column=1),
+                    CheckedShape(leg=leg, ax_m=ax, ay_m=ay, bx_m=bx, by_m=by, px_m=px, py_m=py, leg_fractions=frac),
+                    SlackWindow(slack_m=slack, lo=lo, hi=hi, margin_m=margin, keep=keep))
                 if far == math.inf:
                     assert got == ok
                 elif ok:

@@ -11,10 +11,13 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+import numpy as np
 import pytest
 
-from gcsplan.flight.model import TrackingModel
+from gcsplan.flight._kernels import FlightParams
+from gcsplan.flight.model import FlownWaypoint, TrackingModel, simulate
 from gcsplan.flight.record import SITL_PARAMETERS, compare, load_record
+from gcsplan.settings import Autopilot
 
 FIXTURES = sorted((Path(__file__).parent / "fixtures" / "sitl_flights").glob("*.json"))
 #: flown-vs-simulated track RMS after the join (measured 0.21-0.39 m on missions, 0.85 m on the loiter)
@@ -63,3 +66,37 @@ def test_precompensated_mission_kept_the_margin_in_sitl() -> None:
     assert cmp.flown_min_clearance_m >= rec.margin_m
     # while the same plan as plain resampled waypoints was predicted well inside the margin
     assert rec.raw["meta"]["baseline_min_clearance_m"] < rec.margin_m - 5.0
+
+
+@pytest.mark.parametrize("rule", ["ardupilot", "px4", "generic"])
+def test_kernel_params_carry_each_model_field_under_its_name(rule: str) -> None:
+    # every field a distinct value, so that a field built from the wrong one shows
+    names = ("speed_m_s", "l1_period_s", "l1_damping", "l1_xtrack_i", "wp_radius_m", "wp_loiter_radius_m",
+             "roll_limit_deg", "roll_time_constant_s", "roll_rate_max_deg_s", "rate_lag_s", "k_turn", "nav_period_s",
+             "step_s", "past_b_s", "gravity_m_s2", "wind_east_m_s", "wind_north_m_s")
+    values = {name: 10.0 + 1.25 * i for i, name in enumerate(names)}
+    values.update(wind_east_m_s=1.5, wind_north_m_s=-2.5, acceptance_radius_m=33.0)
+    model = TrackingModel(rule=Autopilot(rule), eas2tas=1.02, **values)
+    params = model.kernel_params()
+    for name in names:
+        assert getattr(params, name) == getattr(model, name), name
+        assert type(getattr(params, name)) is float, name
+    assert params.eas2tas_sq == model.eas2tas_sq
+    assert params.acceptance_radius_m == model.vehicle_acceptance_m == 33.0
+    assert params.bank_command_delay_s == 0.0
+    assert params.rule == {"ardupilot": 0, "px4": 1, "generic": 2}[rule]
+    assert set(FlightParams._fields) == {*names, "eas2tas_sq", "acceptance_radius_m", "bank_command_delay_s", "rule"}
+
+
+def test_simulate_returns_the_kernel_track_by_name() -> None:
+    model = TrackingModel(wind_east_m_s=3.0, wind_north_m_s=1.0)
+    wps = [FlownWaypoint(x_m=600.0, y_m=0.0), FlownWaypoint(x_m=1200.0, y_m=400.0)]
+    flight = simulate(wps, start_xy_yaw=(0.0, 0.0, 0.0), model=model, loiter=None, path_length_m=1300.0)
+    assert flight.goal_index > 0
+    # the yaw is the ground course (in wind it differs from the air heading), the positions east/north
+    step = np.diff(flight.track_xy_m[: flight.goal_index], axis=0)
+    course = np.arctan2(step[:, 1], step[:, 0])
+    err = np.angle(np.exp(1j * (course - flight.yaw_rad[1: flight.goal_index])))
+    assert float(np.abs(err).max()) < 0.02
+    assert flight.active_index[0] == 0 and flight.active_index[flight.goal_index] == 2
+    assert np.isclose(flight.track_xy_m[flight.goal_index, 0], 1200.0, atol=150.0)

@@ -26,7 +26,7 @@ import numpy as np
 import numpy.typing as npt
 
 from gcsplan import polygon_geometry as _poly
-from gcsplan.flight._kernels import assign, project_track, violations
+from gcsplan.flight._kernels import PathFrame, Stations, assign, project_track, violations
 from gcsplan.flight.model import FlownLoiter, FlownWaypoint, SimulatedFlight, TrackingModel, simulate
 from gcsplan.units import FloatArray
 from gcsplan.waypoints.legs import clearances, obstacle_distances
@@ -218,6 +218,11 @@ def _squeezes(path: PathSamples, band: Band) -> tuple[Squeeze, ...]:
     return tuple(out)
 
 
+def _frame(path: PathSamples) -> PathFrame:
+    """The path samples as the projection kernel reads them."""
+    return PathFrame(x_m=path.x, y_m=path.y, nx=path.nx, ny=path.ny)
+
+
 def _stuck(flight: SimulatedFlight, path: PathSamples, zones: FloatArray, clearance_m: float,
            back: int, fwd: int, polygons: Sequence[FloatArray] = ()) -> tuple[tuple[float, int, float], ...]:
     """(station, zone, deficit) of every run of flown points closer than the clearance."""
@@ -225,7 +230,7 @@ def _stuck(flight: SimulatedFlight, path: PathSamples, zones: FloatArray, cleara
     tr = flight.track_xy_m[:nm]
     if not zones.shape[0] + len(polygons) or not tr.shape[0]:
         return ()
-    jj, _ = project_track(tr[:, 0].copy(), tr[:, 1].copy(), path.x, path.y, path.nx, path.ny, back, fwd)
+    jj = project_track(tr[:, 0].copy(), tr[:, 1].copy(), _frame(path), back, fwd).sample_index
     d = obstacle_distances(tr[:, 0].copy(), tr[:, 1].copy(), zones, polygons)
     bad = np.nonzero(d.min(axis=1) < clearance_m)[0]
     out = []
@@ -275,6 +280,8 @@ def precompensate(
     fwd = int(max(40.0, 4.0 * model.speed_m_s * model.step_s / max(path.step_m, 1e-9) + 10))
     eps = st.inner_per_radius * r
     movable_b = np.asarray(movable, dtype=np.bool_)
+    frame = _frame(path)
+    stations = Stations(station_m=station_m, movable=movable_b)
     corridor = False
     rounds = 0
     baseline = math.nan
@@ -290,9 +297,9 @@ def precompensate(
         clr, zj, _ = clearances(tx, ty, zones, polygons)
         if rounds == 0:
             baseline = clr
-        jj, dd = project_track(tx, ty, path.x, path.y, path.nx, path.ny, back, fwd)
-        need_l, need_r = violations(jj, dd, lo_t, hi_t, 0.0, path.s.size)
-        viol = max(float(need_l.max(initial=0.0)), float(need_r.max(initial=0.0)))
+        proj = project_track(tx, ty, frame, back, fwd)
+        need = violations(proj, lo_t, hi_t, 0.0)
+        viol = max(float(need.left_m.max(initial=0.0)), float(need.right_m.max(initial=0.0)))
         gm, ge = goal_pass(fl, goal_xy_yaw)
         clr_ok = clr >= clearance_m and fl.goal_index >= 0
         goal_ok = gm <= st.goal_tolerance_per_radius * r and ge <= st.goal_heading_tolerance_deg
@@ -301,9 +308,9 @@ def precompensate(
         if clr_ok and not goal_ok and not corridor:
             corridor = True
             lo_t, hi_t = lo_c, hi_c
-        nl, nr = violations(jj, dd, lo_t, hi_t, eps, path.s.size)
+        need = violations(proj, lo_t, hi_t, eps)
         w = st.window_l1 * l1
-        d = assign(nl, path.s, station_m, movable_b, w, w) - assign(nr, path.s, station_m, movable_b, w, w)
+        d = assign(need.left_m, path.s, stations, w, w) - assign(need.right_m, path.s, stations, w, w)
         d[~movable_b] = 0.0
         if not np.any(d != 0.0):
             break

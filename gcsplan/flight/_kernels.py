@@ -3,23 +3,147 @@
 
 :func:`fly_kernel` is the calibrated ArduPlane AUTO model of :mod:`gcsplan.flight.model` (port of the
 SITL calibration's ``trackmodel``; NED internally: n = north, e = east, course clockwise from north, roll
-positive right; in a steady wind ``P[19:21]`` (north, east m/s of the air mass) the course integrated is the
-air-relative heading and the ground velocity adds the wind, validated against ArduPlane SITL in 5–10 m/s
-winds: track RMS 0.19–0.30 m). :func:`project_track`, :func:`violations` and :func:`assign` serve
-:mod:`gcsplan.asflown.precompensate`. The parameter vector ``P`` is built by
-:meth:`gcsplan.flight.model.TrackingModel.kernel_vector` (its order is documented there).
+positive right; in a steady wind (:attr:`FlightParams.wind_north_m_s`, :attr:`FlightParams.wind_east_m_s`:
+the air mass's velocity) the course integrated is the air-relative heading and the ground velocity adds the
+wind, validated against ArduPlane SITL in 5–10 m/s winds: track RMS 0.19–0.30 m). :func:`project_track`,
+:func:`violations` and :func:`assign` serve :mod:`gcsplan.asflown.precompensate`.
+
+The kernels take and return named records (:class:`typing.NamedTuple`, which numba compiles as structs):
+:class:`FlightParams` (built by :meth:`gcsplan.flight.model.TrackingModel.kernel_params`), the waypoint list
+:class:`FlightPlan` and the initial state :class:`FlightState` in, the track :class:`FlightTrack` out; the
+path samples :class:`PathFrame` and the :class:`Projection` of a track onto them, the :class:`Needs` and the
+waypoints' :class:`Stations` of the pre-compensation.
 """
 
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
+import numpy.typing as npt
 from numba import njit
+
+from gcsplan.units import FloatArray
+
+IntArray = npt.NDArray[np.int64]
+BoolArray = npt.NDArray[np.bool_]
 
 KIND_WP = 0
 KIND_LOITER = 1
-#: the gravity of the kinematic law is P[17]; this module has no other constants
+#: the gravity of the kinematic law is FlightParams.gravity_m_s2; this module has no other constants
+
+
+class FlightParams(NamedTuple):
+    """The vehicle's parameters as :func:`fly_kernel` reads them (see :class:`gcsplan.flight.model.TrackingModel`).
+
+    ``eas2tas_sq`` scales WP_RADIUS and the loiter radius; ``rule`` is the switching rule (0 ArduPlane, 1 PX4,
+    2 generic); ``acceptance_radius_m`` is the vehicle acceptance radius in force (PX4, generic);
+    ``bank_command_delay_s`` delays the demanded bank (a transport delay, whole steps).
+    """
+
+    speed_m_s: float
+    l1_period_s: float
+    l1_damping: float
+    l1_xtrack_i: float
+    wp_radius_m: float
+    wp_loiter_radius_m: float
+    eas2tas_sq: float
+    roll_limit_deg: float
+    roll_time_constant_s: float
+    roll_rate_max_deg_s: float
+    rate_lag_s: float
+    k_turn: float
+    nav_period_s: float
+    step_s: float
+    bank_command_delay_s: float
+    rule: int
+    acceptance_radius_m: float
+    gravity_m_s2: float
+    past_b_s: float
+    wind_north_m_s: float
+    wind_east_m_s: float
+
+
+class FlightPlan(NamedTuple):
+    """The mission as the vehicle holds it, one row per navigation item (NED: north, east metres).
+
+    ``kind`` is :data:`KIND_WP` or :data:`KIND_LOITER`; ``acceptance_m`` the item's param2 (0 = none);
+    ``loiter_radius_m`` the stored loiter radius (<= 1: WP_LOITER_RAD) and ``loiter_direction`` +1 clockwise,
+    -1 counter-clockwise.
+    """
+
+    kind: IntArray
+    north_m: FloatArray
+    east_m: FloatArray
+    acceptance_m: FloatArray
+    loiter_radius_m: FloatArray
+    loiter_direction: FloatArray
+
+
+class FlightState(NamedTuple):
+    """The vehicle's state at the start: the item flown to, the start of its leg, position, course and bank.
+
+    ``crosstrack``: the leg from (``prev_north_m``, ``prev_east_m``) is cross-tracked (False: flown from the
+    current position, as after NAV_TAKEOFF); ``course_rad`` is the air heading clockwise from north and
+    ``roll_rad`` the bank (positive right).
+    """
+
+    item_index: int
+    prev_north_m: float
+    prev_east_m: float
+    crosstrack: bool
+    north_m: float
+    east_m: float
+    course_rad: float
+    roll_rad: float
+
+
+class FlightTrack(NamedTuple):
+    """The flight of :func:`fly_kernel`, one row per step (after it): NED position, air heading, bank.
+
+    ``nav_roll_rad`` is the bank demanded by navigation, ``active_index`` the item flown to and
+    ``ground_course_rad`` the course of the ground velocity (the air heading in still air).
+    """
+
+    time_s: FloatArray
+    north_m: FloatArray
+    east_m: FloatArray
+    course_rad: FloatArray
+    roll_rad: FloatArray
+    nav_roll_rad: FloatArray
+    active_index: IntArray
+    ground_course_rad: FloatArray
+
+
+class PathFrame(NamedTuple):
+    """Samples of the planned path as :func:`project_track` reads them: positions and unit left normals."""
+
+    x_m: FloatArray
+    y_m: FloatArray
+    nx: FloatArray
+    ny: FloatArray
+
+
+class Projection(NamedTuple):
+    """Each track point's nearest path sample and its signed offset along that sample's left normal."""
+
+    sample_index: IntArray
+    offset_m: FloatArray
+
+
+class Needs(NamedTuple):
+    """Per path sample: the largest move to the left and to the right (both >= 0) its flown points need."""
+
+    left_m: FloatArray
+    right_m: FloatArray
+
+
+class Stations(NamedTuple):
+    """The waypoints as :func:`assign` reads them: the path station each stands for and whether it may move."""
+
+    station_m: FloatArray
+    movable: BoolArray
 
 
 @njit(cache=True)
@@ -42,11 +166,19 @@ def _turn_angle_deg(kind, wn, we, i, pn, pe):
 
 
 @njit(cache=True)
-def fly_kernel(kind, wn, we, p2, rad, ldir, i0, pn0, pe0, xt0, n0, e0, chi0, phi0, P, duration):
-    V = P[0]; period = P[1]; zeta = P[2]; xi_gain = P[3]; wp_radius = P[4]; loit_def = P[5]
-    e2t2 = P[6]; roll_lim = math.radians(P[7]); tcon = P[8]; rmax = math.radians(P[9])
-    tau_r = P[10]; k_turn = P[11]; nav_dt = P[12]; dt = P[13]; delay = P[14]
-    rule = int(P[15]); acc_rad = P[16]; Gv = P[17]; past_b = P[18]; wnd_n = P[19]; wnd_e = P[20]
+def fly_kernel(plan, state, P, duration):
+    """Fly ``plan`` (:class:`FlightPlan`) from ``state`` (:class:`FlightState`) with the vehicle ``P``
+    (:class:`FlightParams`) for ``duration`` seconds: the :class:`FlightTrack`."""
+    kind = plan.kind; wn = plan.north_m; we = plan.east_m; p2 = plan.acceptance_m; rad = plan.loiter_radius_m
+    ldir = plan.loiter_direction
+    i0 = state.item_index; pn0 = state.prev_north_m; pe0 = state.prev_east_m; xt0 = state.crosstrack
+    n0 = state.north_m; e0 = state.east_m; chi0 = state.course_rad; phi0 = state.roll_rad
+    V = P.speed_m_s; period = P.l1_period_s; zeta = P.l1_damping; xi_gain = P.l1_xtrack_i
+    wp_radius = P.wp_radius_m; loit_def = P.wp_loiter_radius_m; e2t2 = P.eas2tas_sq
+    roll_lim = math.radians(P.roll_limit_deg); tcon = P.roll_time_constant_s; rmax = math.radians(P.roll_rate_max_deg_s)
+    tau_r = P.rate_lag_s; k_turn = P.k_turn; nav_dt = P.nav_period_s; dt = P.step_s; delay = P.bank_command_delay_s
+    rule = P.rule; acc_rad = P.acceptance_radius_m; Gv = P.gravity_m_s2; past_b = P.past_b_s
+    wnd_n = P.wind_north_m_s; wnd_e = P.wind_east_m_s
     # steady wind (the air mass's velocity): V is then the true airspeed, chi the air-relative heading, and
     # every quantity ArduPlane's L1 controller takes from the ground-speed vector uses v_g = V u(chi) + W
     windy = wnd_n != 0.0 or wnd_e != 0.0
@@ -213,12 +345,17 @@ def fly_kernel(kind, wn, we, p2, rad, ldir, i0, pn0, pe0, xt0, n0, e0, chi0, phi
         T[k] = (k + 1) * dt; N[k] = n; E[k] = e; C[k] = chi; R[k] = phi; NR[k] = nav_roll
         A[k] = i
         GC[k] = math.atan2(V * math.sin(chi) + wnd_e, V * math.cos(chi) + wnd_n) if windy else chi
-    return T, N, E, C, R, NR, A, GC
+    return FlightTrack(T, N, E, C, R, NR, A, GC)
 
 
 @njit(cache=True)
-def project_track(tx, ty, px, py, nx, ny, back, fwd):  # pragma: no cover - numba
-    """Monotone nearest-sample projection of a track onto path samples: (sample index, signed offset)."""
+def project_track(tx, ty, path, back, fwd):  # pragma: no cover - numba
+    """Monotone nearest-sample projection of the track (tx, ty) onto the :class:`PathFrame` ``path``.
+
+    Each point searches the samples from ``back`` before to ``fwd`` after the previous point's; the
+    :class:`Projection`.
+    """
+    px = path.x_m; py = path.y_m; nx = path.nx; ny = path.ny
     M = tx.shape[0]
     K = px.shape[0]
     J = np.empty(M, dtype=np.int64)
@@ -237,12 +374,16 @@ def project_track(tx, ty, px, py, nx, ny, back, fwd):  # pragma: no cover - numb
         j = bj
         J[m] = j
         D[m] = (tx[m] - px[j]) * nx[j] + (ty[m] - py[j]) * ny[j]
-    return J, D
+    return Projection(J, D)
 
 
 @njit(cache=True)
-def violations(J, D, lo, hi, eps, K):  # pragma: no cover - numba
-    """Per sample: largest needed move to the left (+) and to the right (+) from the flown offsets."""
+def violations(projection, lo, hi, eps):  # pragma: no cover - numba
+    """The :class:`Needs` of the path samples: the flown offsets of the :class:`Projection` against the band
+    ``[lo + eps, hi - eps]`` (one value per path sample)."""
+    J = projection.sample_index
+    D = projection.offset_m
+    K = lo.shape[0]
     need_left = np.zeros(K)
     need_right = np.zeros(K)
     for m in range(J.shape[0]):
@@ -253,17 +394,20 @@ def violations(J, D, lo, hi, eps, K):  # pragma: no cover - numba
         b = D[m] - (hi[k] - eps)
         if b > need_right[k]:
             need_right[k] = b
-    return need_left, need_right
+    return Needs(need_left, need_right)
 
 
 @njit(cache=True)
-def assign(values, s, station, movable, half_back, half_fwd):  # pragma: no cover - numba
-    """Per waypoint: the largest value of the samples it is responsible for.
+def assign(values, s, waypoints, half_back, half_fwd):  # pragma: no cover - numba
+    """Per waypoint of the :class:`Stations` ``waypoints``: the largest value of the samples (``values`` at the
+    path stations ``s``) it is responsible for.
 
     A sample belongs to every movable waypoint whose station lies in [s - fwd, s + back] (the
     waypoints that shape the track there); a sample with none in reach belongs to the nearest movable
     waypoint before and after it (the ends of the leg it lies on).
     """
+    station = waypoints.station_m
+    movable = waypoints.movable
     n = station.shape[0]
     out = np.zeros(n)
     K = s.shape[0]

@@ -45,7 +45,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from gcsplan.flight._kernels import KIND_LOITER, KIND_WP, fly_kernel
+from gcsplan.flight._kernels import KIND_LOITER, KIND_WP, FlightParams, FlightPlan, FlightState, FlightTrack, fly_kernel
 from gcsplan.settings import Autopilot
 from gcsplan.units import G_M_S2, FloatArray
 
@@ -67,6 +67,8 @@ NAV_PERIOD_S = 0.1
 STEP_S = 0.02
 #: AP_L1_Control: "more than 3 s of flight past B: fly to B"
 PAST_B_S = 3.0
+#: a transport delay on the demanded bank the kernel can model; the calibrated model has none
+BANK_COMMAND_DELAY_S = 0.0
 
 #: measured (15 SITL flights in 0-10 m/s, tools/bench_wind_flown.py): NAV_TAKEOFF holds the heading, so the
 #: point where the climb ends moves with the wind by W_along x 10.8 s along the start heading and W_across x
@@ -194,15 +196,20 @@ class TrackingModel:
             return self.vehicle_acceptance_m
         return item_acceptance_m if item_acceptance_m > 0 else self.vehicle_acceptance_m
 
-    def kernel_vector(self) -> FloatArray:
-        """The parameter vector of :func:`~gcsplan.flight._kernels.fly_kernel`, in its order."""
-        return np.array([
-            self.speed_m_s, self.l1_period_s, self.l1_damping, self.l1_xtrack_i, self.wp_radius_m,
-            self.wp_loiter_radius_m, self.eas2tas_sq, self.roll_limit_deg, self.roll_time_constant_s,
-            self.roll_rate_max_deg_s, self.rate_lag_s, self.k_turn, self.nav_period_s, self.step_s, 0.0,
-            float(_RULES[self.rule]), self.vehicle_acceptance_m, self.gravity_m_s2, self.past_b_s,
-            self.wind_north_m_s, self.wind_east_m_s,
-        ], dtype=np.float64)
+    def kernel_params(self) -> FlightParams:
+        """The parameters as :func:`~gcsplan.flight._kernels.fly_kernel` reads them."""
+        return FlightParams(
+            speed_m_s=float(self.speed_m_s), l1_period_s=float(self.l1_period_s), l1_damping=float(self.l1_damping),
+            l1_xtrack_i=float(self.l1_xtrack_i), wp_radius_m=float(self.wp_radius_m),
+            wp_loiter_radius_m=float(self.wp_loiter_radius_m), eas2tas_sq=float(self.eas2tas_sq),
+            roll_limit_deg=float(self.roll_limit_deg), roll_time_constant_s=float(self.roll_time_constant_s),
+            roll_rate_max_deg_s=float(self.roll_rate_max_deg_s), rate_lag_s=float(self.rate_lag_s),
+            k_turn=float(self.k_turn), nav_period_s=float(self.nav_period_s), step_s=float(self.step_s),
+            bank_command_delay_s=BANK_COMMAND_DELAY_S, rule=_RULES[self.rule],
+            acceptance_radius_m=float(self.vehicle_acceptance_m), gravity_m_s2=float(self.gravity_m_s2),
+            past_b_s=float(self.past_b_s), wind_north_m_s=float(self.wind_north_m_s),
+            wind_east_m_s=float(self.wind_east_m_s),
+        )
 
     def scaled(self, min_turn_radius_m: float, speed_m_s: float) -> TrackingModel:
         """The dynamically similar aircraft flying R_min ``min_turn_radius_m`` at ``speed_m_s`` (module doc).
@@ -380,12 +387,16 @@ def simulate(
     x0, y0, yaw0 = start_xy_yaw
     px, py = prev_xy_m if prev_xy_m is not None else (x0, y0)
     chi0 = 0.5 * math.pi - yaw0 if model.wind_speed_m_s == 0.0 else heading_for_course(model, yaw0)
-    _, n_arr, e_arr, _, r_arr, _, act, course = fly_kernel(
-        np.array(kinds, dtype=np.int64), np.array(ys, dtype=np.float64), np.array(xs, dtype=np.float64),
-        np.array(p2, dtype=np.float64), np.array(rad, dtype=np.float64), np.array(ldir, dtype=np.float64),
-        0, float(py), float(px), bool(crosstrack_first_leg), float(y0), float(x0), chi0,
-        math.radians(start_roll_deg),
-        model.kernel_vector(), float(duration_s))
+    plan = FlightPlan(
+        kind=np.array(kinds, dtype=np.int64), north_m=np.array(ys, dtype=np.float64),
+        east_m=np.array(xs, dtype=np.float64), acceptance_m=np.array(p2, dtype=np.float64),
+        loiter_radius_m=np.array(rad, dtype=np.float64), loiter_direction=np.array(ldir, dtype=np.float64))
+    state = FlightState(item_index=0, prev_north_m=float(py), prev_east_m=float(px),
+                        crosstrack=bool(crosstrack_first_leg), north_m=float(y0), east_m=float(x0),
+                        course_rad=float(chi0), roll_rad=math.radians(start_roll_deg))
+    flown: FlightTrack = fly_kernel(plan, state, model.kernel_params(), float(duration_s))
+    n_arr, e_arr, r_arr, act, course = (flown.north_m, flown.east_m, flown.roll_rad, flown.active_index,
+                                        flown.ground_course_rad)
     gw = n_wp - 1 if goal_waypoint is None else goal_waypoint
     passed = np.nonzero(act > gw)[0]
     goal_index = int(passed[0]) if passed.size else -1

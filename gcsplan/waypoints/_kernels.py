@@ -1,29 +1,53 @@
 """Numba kernel of the resampler's vertex removal (untyped numba code).
 
 :func:`simplify_check` is one removal check of :class:`gcsplan.waypoints.simplify.Simplifier` against the
-circular zones.
+circular zones. It reads named records (:class:`typing.NamedTuple`, compiled by numba as structs): the
+geometry checked (:class:`gcsplan.polygon_geometry.CheckedShape`, shared with the polygon check
+:func:`gcsplan.polygon_geometry.polygons_clear`), the window of path samples and the needs it sets
+(:class:`gcsplan.polygon_geometry.SlackWindow`) and the planned path's samples (:class:`SampledPath`).
 """
 
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
 
+from gcsplan.units import FloatArray
+
+
+class SampledPath(NamedTuple):
+    """The planned path's samples as :func:`simplify_check` reads them, and how near a check must stay.
+
+    A replacing leg's largest distance to the samples of the window must stay within ``tolerance_m``; a
+    checked point must lie within ``near_m`` of one of them.
+    """
+
+    x_m: FloatArray
+    y_m: FloatArray
+    tolerance_m: float
+    near_m: float
+
 
 @njit(cache=True)
-def simplify_check(leg, ax, ay, bx, by, qx0, qy0, qx1, qy1, nq, lo, hi, sx, sy, slack, zones, margin, keep, tol,
-                   thr, frac):  # pragma: no cover - numba
+def simplify_check(shape, window, path, zones):  # pragma: no cover - numba
     """One check of :class:`gcsplan.waypoints.simplify.Simplifier` against the circles: the deviation or -1.
 
-    ``leg``: the leg A→B replacing a vertex (its largest distance to the samples ``lo:hi`` must stay within
-    ``tol``; its points at the fractions ``frac`` are checked; the leg itself must keep each circle's
-    need). Else the ``nq`` (1 or 2) corner points ``q``. A checked point must lie within ``thr`` of a
-    sample and keep ``margin + keep * min(slack)`` (over the samples) from every circle (first columns of
-    ``slack``). Returns the deviation (0 for corners) when every check passes, else -1. The minimum slack
-    is computed only where a clearance falls below its bound ``margin + keep * slack[lo]`` (``keep >= 0``).
+    ``shape`` (:class:`~gcsplan.polygon_geometry.CheckedShape`): with ``leg`` the leg A→B replacing a
+    vertex (its largest distance to the samples ``lo:hi`` of ``window`` must stay within the path's
+    ``tolerance_m``; its points at ``leg_fractions`` are checked; the leg itself must keep each circle's
+    need), else the corner points (``px_m``, ``py_m``). A checked point must lie within ``near_m`` of a
+    sample of ``path`` (:class:`SampledPath`) and keep ``margin_m + keep * min(slack_m)`` (over the
+    window's samples) from every circle of ``zones`` ((Z, 3) x, y, radius: the first columns of
+    ``slack_m``). Returns the deviation (0 for corners) when every check passes, else -1. The minimum slack
+    is computed only where a clearance falls below its bound ``margin_m + keep * slack_m[lo]`` (``keep >= 0``).
     """
+    leg = shape.leg; ax = shape.ax_m; ay = shape.ay_m; bx = shape.bx_m; by = shape.by_m  # noqa: E702
+    cx = shape.px_m; cy = shape.py_m; frac = shape.leg_fractions  # noqa: E702
+    lo = window.lo; hi = window.hi; slack = window.slack_m; margin = window.margin_m; keep = window.keep  # noqa: E702
+    sx = path.x_m; sy = path.y_m; tol = path.tolerance_m; thr = path.near_m  # noqa: E702
     dev = 0.0
     ux = bx - ax
     uy = by - ay
@@ -41,7 +65,7 @@ def simplify_check(leg, ax, ay, bx, by, qx0, qy0, qx1, qy1, nq, lo, hi, sx, sy, 
             return -1.0
         npts = frac.shape[0]
     else:
-        npts = nq
+        npts = cx.shape[0]
     if hi <= lo:
         return dev
     px = np.empty(npts)
@@ -53,8 +77,8 @@ def simplify_check(leg, ax, ay, bx, by, qx0, qy0, qx1, qy1, nq, lo, hi, sx, sy, 
             py[i] = ay + frac[i] * uy
             start = lo + min(span - 1, int(frac[i] * span))
         else:
-            px[i] = qx0 if i == 0 else qx1
-            py[i] = qy0 if i == 0 else qy1
+            px[i] = cx[i]
+            py[i] = cy[i]
             start = lo + span // 2
         # some sample within thr (hypot(dx, dy) >= max(|dx|, |dy|)); any order finds the same answer
         near = False

@@ -15,10 +15,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from gcsplan.polygon_geometry import polygons_clear
+from gcsplan.polygon_geometry import CheckedShape, PolygonSet, SlackWindow, polygons_clear
 from gcsplan.trajectory import Trajectory
 from gcsplan.units import FloatArray, wrap_to_pi
-from gcsplan.waypoints._kernels import simplify_check
+from gcsplan.waypoints._kernels import SampledPath, simplify_check
 from gcsplan.waypoints.corners import ResampleSettings, corner_model
 from gcsplan.waypoints.legs import point_clearances, polygon_vertices, zone_arrays
 from gcsplan.zones import CircleZone, PolygonZone
@@ -27,7 +27,6 @@ Vertex = tuple[float, float, str, float, float, float]
 """A resampled vertex on its way to a waypoint: x, y, role, s, curvature, radius."""
 
 _NO_POINTS = np.zeros(0)
-_NO_VERTEX: Vertex = (0.0, 0.0, "", 0.0, 0.0, 0.0)
 
 #: where a replacing leg is checked, as fractions of its length
 _LEG_FRACTIONS = np.linspace(0.0, 1.0, 9)
@@ -75,11 +74,11 @@ class Simplifier:
         self.step = float(np.median(np.diff(samples.s))) if samples.s.shape[0] > 1 else 0.0
         # what the compiled checks read
         self._s = samples.s.tolist()
-        self._x = np.ascontiguousarray(samples.x, dtype=np.float64)
-        self._y = np.ascontiguousarray(samples.y, dtype=np.float64)
         self._slack = np.ascontiguousarray(samples.slack, dtype=np.float64).reshape(len(self._s), -1)
         self._zones = np.ascontiguousarray(np.column_stack([self.zx, self.zy, self.zr]), dtype=np.float64)
-        self._thr = self.tol + 0.5 * self.step
+        self._path = SampledPath(x_m=np.ascontiguousarray(samples.x, dtype=np.float64),
+                                 y_m=np.ascontiguousarray(samples.y, dtype=np.float64), tolerance_m=float(self.tol),
+                                 near_m=float(self.tol + 0.5 * self.step))
         # a polygon whose bounding box lies farther than every need it can have (+ a rounding allowance) from
         # the checked points cannot refuse them: its exact checks are skipped
         nz = len(self.zx)
@@ -89,33 +88,37 @@ class Simplifier:
               + 1e-9 * float(np.abs(v).max())) if self.keep >= 0.0 else math.inf)
             for p, v in enumerate(self.pverts)
         ], dtype=np.float64).reshape(-1, 5)
-        # the polygons' vertices one after the other, polygon p from row _starts[p] (compiled checks)
-        self._pv = np.ascontiguousarray(np.vstack(self.pverts) if self.pverts else np.zeros((0, 2)), dtype=np.float64)
-        self._starts = np.cumsum([0] + [v.shape[0] for v in self.pverts], dtype=np.int64)
+        # the polygons' vertices one after the other, polygon p from row starts[p] (compiled checks)
+        packed = np.vstack(self.pverts) if self.pverts else np.zeros((0, 2))
+        self._polygons = PolygonSet(
+            vertices=np.ascontiguousarray(packed, dtype=np.float64),
+            starts=np.cumsum([0] + [v.shape[0] for v in self.pverts], dtype=np.int64), boxes=self._far,
+            first_column=nz)
 
     def _section(self, s0: float, s1: float) -> slice:
         lo = bisect.bisect_left(self._s, min(s0, s1))
         hi = bisect.bisect_right(self._s, max(s0, s1))
         return slice(max(0, lo - 1), min(len(self._s), hi + 1))
 
-    def _polygons_ok(self, leg: bool, pa: Vertex, pb: Vertex, px: FloatArray, py: FloatArray, sec: slice) -> bool:
-        """The polygons' checks (the circles are checked by :func:`simplify_check`): the points (px, py), or
-        for a leg its points at ``_LEG_FRACTIONS`` and the leg A→B itself, keep each polygon's need."""
+    def _window(self, sec: slice) -> SlackWindow:
+        """The samples of ``sec`` and the needs they set."""
+        return SlackWindow(slack_m=self._slack, lo=sec.start, hi=sec.stop, margin_m=self.margin, keep=self.keep)
+
+    def _polygons_ok(self, shape: CheckedShape, window: SlackWindow) -> bool:
+        """The polygons' checks (the circles are checked by :func:`simplify_check`): the points of ``shape``,
+        and for a leg the leg A→B itself, keep each polygon's need."""
         if not self.pverts:
             return True
-        ok: bool = polygons_clear(
-            self._pv, self._starts, self._far, leg, pa[0], pa[1], pb[0], pb[1], px, py, _LEG_FRACTIONS, self._slack,
-            sec.start, sec.stop, len(self.zx), self.margin, self.keep)
+        ok: bool = polygons_clear(self._polygons, shape, window)
         return ok
 
     def _points_ok(self, px: FloatArray, py: FloatArray, sec: slice) -> bool:
         """Points of the modelled flown path: near the planned path and clear of zones."""
-        n = px.shape[0]
-        ok: bool = simplify_check(
-            False, 0.0, 0.0, 0.0, 0.0, float(px[0]), float(py[0]), float(px[n - 1]), float(py[n - 1]), n, sec.start,
-            sec.stop, self._x, self._y, self._slack, self._zones, self.margin, self.keep, self.tol, self._thr,
-            _LEG_FRACTIONS) >= 0.0
-        return ok and self._polygons_ok(False, _NO_VERTEX, _NO_VERTEX, px, py, sec)
+        shape = CheckedShape(leg=False, ax_m=0.0, ay_m=0.0, bx_m=0.0, by_m=0.0, px_m=px, py_m=py,
+                             leg_fractions=_LEG_FRACTIONS)
+        window = self._window(sec)
+        ok: bool = simplify_check(shape, window, self._path, self._zones) >= 0.0
+        return ok and self._polygons_ok(shape, window)
 
     def _corner_points(self, a: int, b: int, c: int) -> tuple[FloatArray, FloatArray]:
         """Modelled apex and overshoot points of the corner at b (legs a→b→c)."""
@@ -145,13 +148,13 @@ class Simplifier:
         pa, pb = self.pts[a], self.pts[b]
         if math.hypot(pb[0] - pa[0], pb[1] - pa[1]) < self.settings.min_leg_m:
             return None
-        sec = self._section(pa[3], pb[3])
-        dev: float = simplify_check(
-            True, pa[0], pa[1], pb[0], pb[1], 0.0, 0.0, 0.0, 0.0, 0, sec.start, sec.stop, self._x, self._y, self._slack,
-            self._zones, self.margin, self.keep, self.tol, self._thr, _LEG_FRACTIONS)
+        shape = CheckedShape(leg=True, ax_m=pa[0], ay_m=pa[1], bx_m=pb[0], by_m=pb[1], px_m=_NO_POINTS, py_m=_NO_POINTS,
+                             leg_fractions=_LEG_FRACTIONS)
+        window = self._window(self._section(pa[3], pb[3]))
+        dev: float = simplify_check(shape, window, self._path, self._zones)
         if dev < 0.0:
             return None
-        if not self._polygons_ok(True, pa, pb, _NO_POINTS, _NO_POINTS, sec):
+        if not self._polygons_ok(shape, window):
             return None
         # the corners at a and b change
         self.alive[j] = False
