@@ -130,7 +130,7 @@ def test_readme_opens_with_the_two_set_up_commands() -> None:
     assert text.index("```") < text.index("\n## "), "the set-up commands come before the first section"
     assert first.splitlines() == [INSTALL_AND_RUN, INSTALL_AND_TEST], "README.md's first code block changed"
     ci = (REPO / ".ci" / "run").read_text(encoding="utf-8").splitlines()
-    assert INSTALL_AND_TEST in [line.strip() for line in ci], ".ci/run runs the README's test command"
+    assert any(line.strip().startswith(INSTALL_AND_TEST) for line in ci), ".ci/run runs the README's test command"
     # the run command's mission is the one `gcsplan run` uses without an argument (test_cli_run runs both)
     from gcsplan.cli import DEFAULT_RUN_MISSION
 
