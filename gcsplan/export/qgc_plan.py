@@ -211,6 +211,10 @@ def loads_plan(text: str, path: str | os.PathLike[str] = "mission.plan") -> Miss
         doc = json.loads(text)
     except json.JSONDecodeError as exc:
         raise MissionFileError(f"{file}: line {exc.lineno} column {exc.colno}: not valid JSON: {exc.msg}") from exc
+    except RecursionError:
+        raise MissionFileError(f"{file}: not readable JSON: it is nested too deeply") from None
+    except ValueError as exc:  # a number of more than 4300 digits
+        raise MissionFileError(f"{file}: not readable JSON: {str(exc).split(';')[0]}") from None
     mission, profile, home = _plan_header(doc, file)
     raw_items = _need(mission, "items", list, "mission.", file)
     cruise = mission.get("cruiseSpeed", 0.0)
@@ -238,8 +242,11 @@ def loads_plan(text: str, path: str | os.PathLike[str] = "mission.plan") -> Miss
 
     fence_items, warnings = _plan_fence(doc, file)
     rally = doc.get("rallyPoints")
-    if isinstance(rally, dict) and rally.get("points"):
-        warnings.append(f"{len(rally['points'])} rally points in {file.name} are not uploaded")
+    points = rally.get("points") if isinstance(rally, dict) else None
+    if points is not None and not isinstance(points, list):
+        raise MissionFileError(f"{file}: rallyPoints.points must be a list, got {points!r}")
+    if points:
+        warnings.append(f"{len(points)} rally points in {file.name} are not uploaded")
     return MissionPackage(
         profile=profile,
         items=tuple(parsed),
@@ -300,7 +307,15 @@ def _plan_header(doc: Any, file: Path) -> tuple[dict[str, Any], Autopilot, tuple
     lat, lon, alt = (
         _number(v, f"mission.plannedHomePosition[{i}]", file, allow_null=False) for i, v in enumerate(home)
     )
+    _lat_lon(lat, lon, "mission.plannedHomePosition", file)
     return mission, profile, (lat, lon, alt)
+
+
+def _lat_lon(lat: float, lon: float, where: str, file: Path) -> None:
+    """Check a latitude and longitude in degrees (finite, -90..90 and -180..180)."""
+    if not (-90.0 <= lat <= 90.0 and -180.0 <= lon <= 180.0):
+        raise MissionFileError(f"{file}: {where} must be a latitude in -90..90 and a longitude in -180..180, "
+                               f"got {lat:g}, {lon:g}")
 
 
 def _home_item(lat_deg: float, lon_deg: float, alt_m: float) -> RawItem:
@@ -377,6 +392,7 @@ def _plan_fence(doc: dict[str, Any], file: Path) -> tuple[list[RawItem], list[st
             raise MissionFileError(f"{file}: {where}circle.center must be [lat, lon], got {center!r}")
         lat = _number(center[0], f"{where}circle.center[0]", file, allow_null=False)
         lon = _number(center[1], f"{where}circle.center[1]", file, allow_null=False)
+        _lat_lon(lat, lon, f"{where}circle.center", file)
         radius = _number(
             _need(circle, "radius", (int, float), where + "circle.", file),
             where + "circle.radius",
@@ -402,6 +418,7 @@ def _plan_fence(doc: dict[str, Any], file: Path) -> tuple[list[RawItem], list[st
                 raise MissionFileError(f"{file}: {where}polygon[{v_index}] must be [lat, lon], got {vertex!r}")
             lat = _number(vertex[0], f"{where}polygon[{v_index}][0]", file, allow_null=False)
             lon = _number(vertex[1], f"{where}polygon[{v_index}][1]", file, allow_null=False)
+            _lat_lon(lat, lon, f"{where}polygon[{v_index}]", file)
             items.append(_fence_item(len(items), command, float(len(vertices)), lat, lon))
     if "breachReturn" in geofence:
         warnings.append("geoFence.breachReturn is not uploaded")

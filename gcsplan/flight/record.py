@@ -22,6 +22,7 @@ from typing import Any
 
 import numpy as np
 
+from gcsplan.errors import MissionFileError, show_value
 from gcsplan.flight.model import FlownLoiter, FlownWaypoint, SimulatedFlight, TrackingModel, simulate
 from gcsplan.geo import LocalFrame
 from gcsplan.mavlink.definitions import MAV_CMD_NAV_LOITER_UNLIM, MAV_CMD_NAV_TAKEOFF, MAV_CMD_NAV_WAYPOINT
@@ -75,38 +76,91 @@ class FlightRecord:
         return replace(b, **vals)
 
 
+def _field(obj: object, key: str, where: str, kind: type | tuple[type, ...], expected: str, source: str) -> Any:
+    """``obj[key]``, which must be a ``kind``; :class:`MissionFileError` ``"FILE: where.key must be ..., got ..."``."""
+    value = obj.get(key) if isinstance(obj, dict) else None
+    if not isinstance(value, kind) or isinstance(value, bool):
+        raise MissionFileError(f"{source}: {where}{key} must be {expected}, got {show_value(value)}")
+    return value
+
+
+def _numbers(obj: object, key: str, where: str, source: str, length: int | None = None) -> list[float]:
+    """``obj[key]``: a list of numbers (of ``length`` when given)."""
+    values = _field(obj, key, where, list, "a list of numbers", source)
+    if any(isinstance(v, bool) or not isinstance(v, int | float) for v in values) or (
+            length is not None and len(values) != length):
+        size = f"{length} " if length is not None else ""
+        raise MissionFileError(f"{source}: {where}{key} must be a list of {size}numbers, got "
+                               f"{values if len(values) <= 4 else show_value(values)}")
+    return [float(v) for v in values]
+
+
 def load_record(path: Path | str) -> FlightRecord:
-    """Read a ``gcsplan.sitlflight/1`` file."""
-    raw = json.loads(Path(path).read_text(encoding="utf-8"))
-    if raw.get("format") != FORMAT:
-        raise ValueError(f"{path}: format must be {FORMAT!r}, got {raw.get('format')!r}")
-    lat0, lon0 = raw["origin_lat_lon_deg"]
-    frame = LocalFrame(float(lat0), float(lon0))
+    """Read a ``gcsplan.sitlflight/1`` file.
+
+    Raises
+    ------
+    MissionFileError
+        When the file cannot be read or a field is missing or of the wrong type (naming the file and the field).
+    """
+    source = str(path)
+    try:
+        raw = json.loads(Path(path).read_text(encoding="utf-8"))
+    except RecursionError:
+        raise MissionFileError(f"{source}: not a readable {FORMAT} file: it is nested too deeply") from None
+    except (OSError, ValueError) as exc:
+        raise MissionFileError(f"{source}: not a readable {FORMAT} file: {' '.join(str(exc).split())}") from None
+    if not isinstance(raw, dict) or raw.get("format") != FORMAT:
+        raise MissionFileError(f"{source}: format must be {FORMAT!r}, got "
+                               f"{show_value(raw.get('format') if isinstance(raw, dict) else raw)}")
+    lat0, lon0 = _numbers(raw, "origin_lat_lon_deg", "", source, 2)
+    frame = LocalFrame(lat0, lon0)
     wps: list[FlownWaypoint] = []
     loiter: FlownLoiter | None = None
-    for it in raw["items_readback"][FIRST_MISSION_ITEM:]:
-        x, y = frame.to_local(lat_deg=float(it["lat"]), lon_deg=float(it["lon"]))
-        if it["command"] == MAV_CMD_NAV_WAYPOINT:
-            wps.append(FlownWaypoint(x_m=float(x), y_m=float(y), acceptance_m=float(it["param2"])))
-        elif it["command"] == MAV_CMD_NAV_LOITER_UNLIM:
-            r = abs(float(it["param3"]))
-            loiter = FlownLoiter(x_m=float(x), y_m=float(y), radius_m=r, planned_radius_m=r,
-                                 ccw=float(it["param3"]) < 0)
-    tr = raw["track"]
-    tx, ty = frame.to_local(lat_deg=np.array(tr["lat"]), lon_deg=np.array(tr["lon"]))
+    for i, it in enumerate(_field(raw, "items_readback", "", list, "a list", source)):
+        if i < FIRST_MISSION_ITEM:
+            continue
+        where = f"items_readback[{i}]."
+        cmd = _field(it, "command", where, int, "a MAV_CMD number", source)
+        vals = {k: float(_field(it, k, where, int | float, "a number", source)) for k in ("lat", "lon", "param2",
+                                                                                          "param3")}
+        x, y = frame.to_local(lat_deg=vals["lat"], lon_deg=vals["lon"])
+        if cmd == MAV_CMD_NAV_WAYPOINT:
+            wps.append(FlownWaypoint(x_m=float(x), y_m=float(y), acceptance_m=vals["param2"]))
+        elif cmd == MAV_CMD_NAV_LOITER_UNLIM:
+            r = abs(vals["param3"])
+            loiter = FlownLoiter(x_m=float(x), y_m=float(y), radius_m=r, planned_radius_m=r, ccw=vals["param3"] < 0)
+    tr = _field(raw, "track", "", dict, "a mapping", source)
+    cols = {k: np.array(_numbers(tr, k, "track.", source), dtype=np.float64)
+            for k in ("t", "lat", "lon", "ve", "vn", "roll_deg", "mc")}
+    if len({c.size for c in cols.values()}) != 1:
+        raise MissionFileError(f"{source}: track.t, lat, lon, ve, vn, roll_deg and mc must have one length, got "
+                               + ", ".join(str(c.size) for c in cols.values()))
+    tx, ty = frame.to_local(lat_deg=cols["lat"], lon_deg=cols["lon"])
     zones: list[tuple[float, float, float]] = []
     margin = 0.0
-    mission = raw.get("meta", {}).get("mission_yaml")
+    meta = raw.get("meta", {})
+    mission = meta.get("mission_yaml") if isinstance(meta, dict) else None
     if mission:
-        for z in mission.get("no_fly_zones", []):
-            zx, zy = frame.to_local(lat_deg=float(z["lat_deg"]), lon_deg=float(z["lon_deg"]))
-            zones.append((float(zx), float(zy), float(z["radius_m"])))
-        margin = float(mission.get("safety_margin_m", 0.0))
+        if not isinstance(mission, dict):
+            raise MissionFileError(f"{source}: meta.mission_yaml must be a mapping, got {show_value(mission)}")
+        zs = mission.get("no_fly_zones", [])
+        if not isinstance(zs, list):
+            raise MissionFileError(f"{source}: meta.mission_yaml.no_fly_zones must be a list, got {show_value(zs)}")
+        for j, z in enumerate(zs):
+            where = f"meta.mission_yaml.no_fly_zones[{j}]."
+            zlat, zlon, zr = (float(_field(z, k, where, int | float, "a number", source))
+                              for k in ("lat_deg", "lon_deg", "radius_m"))
+            zx, zy = frame.to_local(lat_deg=zlat, lon_deg=zlon)
+            zones.append((float(zx), float(zy), zr))
+        margin = float(_field(mission, "safety_margin_m", "meta.mission_yaml.", int | float, "a number", source)
+                       if "safety_margin_m" in mission else 0.0)
+    params = _field(raw, "params", "", dict, "a mapping of numbers", source)
     return FlightRecord(
-        name=str(raw["name"]), frame=frame, params={k: float(v) for k, v in raw["params"].items()},
-        waypoints=tuple(wps), loiter=loiter, t_s=np.array(tr["t"], dtype=np.float64), x_m=tx, y_m=ty,
-        vx_m_s=np.array(tr["ve"], dtype=np.float64), vy_m_s=np.array(tr["vn"], dtype=np.float64),
-        roll_deg=np.array(tr["roll_deg"], dtype=np.float64), mission_current=np.array(tr["mc"], dtype=np.float64),
+        name=str(_field(raw, "name", "", str, "a string", source)), frame=frame,
+        params={str(k): float(_field(params, k, "params.", int | float, "a number", source)) for k in params},
+        waypoints=tuple(wps), loiter=loiter, t_s=cols["t"], x_m=tx, y_m=ty, vx_m_s=cols["ve"], vy_m_s=cols["vn"],
+        roll_deg=cols["roll_deg"], mission_current=cols["mc"],
         zones=np.array(zones, dtype=np.float64).reshape(-1, 3), margin_m=margin, raw=raw,
     )
 

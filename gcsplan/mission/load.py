@@ -396,8 +396,15 @@ def load_mission(path: str | os.PathLike[str]) -> Mission:
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
-        problem = getattr(exc, "problem", None) or str(exc)
+        position = getattr(exc, "position", None)  # a yaml.reader.ReaderError (a character YAML does not allow)
+        if mark is None and isinstance(position, int):
+            where = f" at character {position + 1}"
+        problem = (getattr(exc, "problem", None) or str(exc)).split("\n")[0]
         raise MissionFileError(f"{source}: not valid YAML{where}: {problem}") from None
+    except RecursionError:
+        raise MissionFileError(f"{source}: not readable YAML: it is nested too deeply") from None
+    except ValueError as exc:  # a number of more than 4300 digits
+        raise MissionFileError(f"{source}: not readable YAML: {str(exc).split(';')[0]}") from None
     if data is None:
         raise MissionFileError(f"{source}: the file is empty; expected a mission mapping")
     return parse_mission(data, source)

@@ -107,6 +107,10 @@ def _read_document(source: str) -> dict[str, Any]:
     except json.JSONDecodeError as exc:
         raise MissionFileError(f"{source}: not valid JSON at line {exc.lineno}, column {exc.colno}: {exc.msg}"
                                ) from None
+    except RecursionError:
+        raise MissionFileError(f"{source}: not readable JSON: it is nested too deeply") from None
+    except ValueError as exc:  # a number of more than 4300 digits
+        raise MissionFileError(f"{source}: not readable JSON: {str(exc).split(';')[0]}") from None
     if not isinstance(doc, dict) or doc.get("fileType") != "Plan":
         raise MissionFileError(f"{source}: fileType must be 'Plan' (a QGroundControl plan), got "
                                f"{_show(doc.get('fileType') if isinstance(doc, dict) else doc)}")
@@ -172,6 +176,8 @@ def _route_items(source: str, items: object, home_alt_m: float
                               + " (complex items are not carried into the repaired mission)")
             continue
         cmd, params, frame = it.get("command"), it.get("params"), it.get("frame")
+        if not isinstance(cmd, int) or isinstance(cmd, bool):
+            raise MissionFileError(f"{source}: {where}.command must be a MAV_CMD number, got {_show(cmd)}")
         if not isinstance(params, list) or len(params) != 7:
             raise MissionFileError(f"{source}: {where}.params must be a list of 7 values, got {_show(params)}")
         lat, lon, alt = _number(params[4]), _number(params[5]), _number(params[6])

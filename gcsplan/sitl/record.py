@@ -18,6 +18,7 @@ from typing import Any
 
 import numpy as np
 
+from gcsplan.errors import ExportError, show_value
 from gcsplan.export.geojson import MAX_TRACK_POINTS, dumps_geojson
 from gcsplan.mavlink.items import RawItem
 from gcsplan.sitl.run import FlightRun
@@ -106,13 +107,35 @@ def flown_feature(run: FlightRun, score: FlightScore) -> dict[str, Any]:
                            "kept_margin": f.kept_margin, "time_inside_margin_s": round(f.time_inside_margin_s, 2)}}
 
 
+def _no_constant(name: str) -> object:
+    raise ValueError(f"{name} is not a JSON number")
+
+
 def merge_feature(path: Path, feature: dict[str, Any]) -> str:
     """The text of ``path`` (a FeatureCollection, or a new one) with ``feature`` replacing any of its kind."""
     try:
-        doc = json.loads(Path(path).read_text(encoding="utf-8"))
+        doc = json.loads(Path(path).read_text(encoding="utf-8"), parse_constant=_no_constant)
     except FileNotFoundError:
         doc = {"type": "FeatureCollection", "features": []}
+    except RecursionError:
+        raise ExportError(f"{path}: cannot add the flown track: not readable JSON: it is nested too deeply") from None
+    except (OSError, ValueError) as exc:
+        raise ExportError(f"{path}: cannot add the flown track: not readable JSON: {' '.join(str(exc).split())}"
+                          ) from None
+    if not isinstance(doc, dict):
+        raise ExportError(f"{path}: must be a GeoJSON FeatureCollection (a mapping), got {show_value(doc)}")
+    features = doc.get("features", [])
+    if not isinstance(features, list):
+        raise ExportError(f"{path}: features must be a list (a GeoJSON FeatureCollection), got {show_value(features)}")
+
+    def kind_of(f: object) -> object:
+        props = f.get("properties") if isinstance(f, dict) else None
+        return props.get("kind") if isinstance(props, dict) else None
+
     kind = feature["properties"]["kind"]
-    doc["features"] = [f for f in doc.get("features", []) if f.get("properties", {}).get("kind") != kind]
+    doc["features"] = [f for f in features if kind_of(f) != kind]
     doc["features"].append(feature)
-    return dumps_geojson(doc)
+    try:
+        return dumps_geojson(doc)
+    except ValueError as exc:  # a number too large for a float in the file (1e999 reads as infinity)
+        raise ExportError(f"{path}: cannot add the flown track: {' '.join(str(exc).split())}") from None

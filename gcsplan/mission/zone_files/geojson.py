@@ -58,6 +58,10 @@ def parse_json(text: str, col: Collector) -> Any:
         return json.loads(text)
     except json.JSONDecodeError as exc:
         raise col.fail("", f"is not valid JSON at line {exc.lineno}, column {exc.colno}: {exc.msg}") from None
+    except RecursionError:
+        raise col.fail("", "is not readable JSON: it is nested too deeply") from None
+    except ValueError as exc:  # a number of more than 4300 digits
+        raise col.fail("", f"is not readable JSON: {str(exc).split(';')[0]}") from None
 
 
 def _check_crs(data: Mapping[str, Any], col: Collector) -> None:

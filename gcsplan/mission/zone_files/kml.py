@@ -14,6 +14,7 @@ from __future__ import annotations
 import io
 import logging
 import zipfile
+import zlib
 from collections.abc import Iterator
 from contextlib import contextmanager
 from typing import Any
@@ -23,6 +24,7 @@ from fastkml.exceptions import FastKMLError
 from fastkml.features import Placemark
 from lxml import etree  # type: ignore[import-untyped]  # a dependency of pymavlink and of fastkml's parser
 
+from gcsplan.errors import MissionFileError
 from gcsplan.mission.zone_files._common import Collector
 from gcsplan.mission.zone_files.geojson import pending_zones
 
@@ -37,7 +39,7 @@ def read_kml(data: bytes, col: Collector) -> None:
     try:
         root = etree.fromstring(data, parser=parser)
     except etree.XMLSyntaxError as exc:
-        raise col.fail(f"line {exc.lineno}:", f"not well-formed XML: {exc.msg}") from None
+        raise col.fail(f"line {exc.lineno}:", f"not well-formed XML: {(exc.msg or '').split(chr(10))[0]}") from None
     if not isinstance(root.tag, str) or not root.tag.endswith("kml"):
         raise col.fail("", f"is XML but not KML (its root element is <{etree.QName(root).localname}>, expected <kml>)")
     ns = root.tag[:-3]
@@ -52,13 +54,13 @@ def read_kml(data: bytes, col: Collector) -> None:
             with _quiet_fastkml():
                 placemark = Placemark.class_from_element(ns=ns, name_spaces=name_spaces, element=element,
                                                          strict=True)
-        except (FastKMLError, ValueError) as exc:
+                geometry = placemark.geometry
+                shape: Any = None if geometry is None else geometry.__geo_interface__
+        except (FastKMLError, ValueError, TypeError, IndexError, KeyError) as exc:  # fastkml's, on odd elements
             raise col.fail(where, f"cannot be read: {_one_line(exc.__cause__ or exc)}") from None
-        geometry = placemark.geometry
-        if geometry is None:
+        if shape is None:
             col.note(f"{where} has no geometry; skipped")
             continue
-        shape: Any = geometry.__geo_interface__
         col.add_parts(pending_zones(shape, where, name, None, col, points_hint="KML has no circles"), name)
     if count == 0:
         col.note("no Placemark found")
@@ -84,8 +86,12 @@ def _kml_from_kmz(data: bytes, col: Collector) -> bytes:
                 raise col.fail("", "is a zip file (KMZ) without a .kml file inside")
             main = "doc.kml" if "doc.kml" in names else names[0]
             return z.read(main)
-    except zipfile.BadZipFile as exc:
-        raise col.fail("", f"is not a valid KMZ (zip) file: {exc}") from None
+    except MissionFileError:
+        raise
+    # what zipfile raises on a damaged archive: bad headers, offsets, data, or what it cannot unpack
+    except (zipfile.BadZipFile, zipfile.LargeZipFile, zlib.error, EOFError, ValueError, NotImplementedError,
+            RuntimeError, OSError) as exc:
+        raise col.fail("", f"is not a valid KMZ (zip) file: {_one_line(exc)}") from None
 
 
 def _one_line(exc: BaseException) -> str:

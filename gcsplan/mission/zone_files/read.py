@@ -49,7 +49,7 @@ def _sniff(data: bytes) -> ZoneFormat | None:
     if head.startswith("{"):
         try:
             obj = json.loads(data.decode("utf-8-sig"))
-        except (UnicodeDecodeError, json.JSONDecodeError):
+        except (ValueError, RecursionError):  # not UTF-8, not JSON, a 5000-digit number, nested too deeply
             return None
         if isinstance(obj, dict) and (obj.get("fileType") == "Plan" or "geoFence" in obj):
             return ZoneFormat.QGC_PLAN
