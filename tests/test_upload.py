@@ -188,8 +188,13 @@ def test_readback_mismatch_is_an_error(sim_logs: Path) -> None:
 
 def test_no_vehicle_times_out_within_timeout_plus_2s() -> None:
     url = f"udpout://127.0.0.1:{free_udp_port()}"  # nothing listens there
+    started = time.monotonic()
     with pytest.raises(VehicleNotFoundError) as info:
         upload_package_sync(make_package("ardupilot", 5), url, timeout_s=2.0)
+    elapsed_s = time.monotonic() - started
+    # it waits the whole timeout for a heartbeat, and gives up within 2 s after it (mavsdk_server's start and stop
+    # included)
+    assert 2.0 <= elapsed_s <= 2.0 + 2.0, elapsed_s
     assert "within 2 s" in str(info.value)
     assert "no mission was sent" in info.value.vehicle_state and "unchanged" in info.value.vehicle_state
 
