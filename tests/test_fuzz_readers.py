@@ -41,8 +41,9 @@ FIX = REPO / "tests" / "fixtures"
 DEEP = 100_000  # far beyond Python's recursion limit
 DEEP_YAML = 800  # beyond it too for PyYAML (which is slow on deeper inputs)
 DEEP_FIELD_YAML = 30  # a YAML field nested deep, but not too deep to parse: the validator sees it
-FUZZ = settings(max_examples=int(os.environ.get('FUZZ_EXAMPLES', '100')), derandomize=True, deadline=None, database=None,
-                suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
+#: examples per hypothesis test (FUZZ_EXAMPLES=3000 for a longer hunt by hand)
+FUZZ = settings(max_examples=int(os.environ.get("FUZZ_EXAMPLES", "100")), derandomize=True, deadline=None,
+                database=None, suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
 
 _FEATURE = {"type": "Feature", "geometry": {"type": "LineString", "coordinates": [[8.0, 47.0], [8.1, 47.1]]},
             "properties": {"kind": "flown_sitl"}}
@@ -87,7 +88,8 @@ READERS = [
     Reader("zones kmz", read_zone_file, FIX / "zones" / "zones.kml", ".kmz", "binary"),
     Reader("zones openair", read_zone_file, FIX / "zones" / "airspace.txt", ".txt", "text"),
     Reader("zones plan geofence", read_zone_file, FIX / "zones" / "fence.plan", ".plan", "json"),
-    Reader("plan to repair", lambda p: mission_from_plan(p, RepairOptions(min_turn_radius_m=100.0, safety_margin_m=10.0)),
+    Reader("plan to repair",
+           lambda p: mission_from_plan(p, RepairOptions(min_turn_radius_m=100.0, safety_margin_m=10.0)),
            FIX / "repair" / "inspection.plan", ".plan", "json"),
     Reader("plan to upload", load_package_file, REPO / "tests" / "golden" / "export-small.plan", ".plan", "json"),
     Reader("waypoints to upload", load_package_file, REPO / "tests" / "golden" / "export-small.waypoints",
@@ -100,12 +102,12 @@ BY_NAME = {r.name: r for r in READERS}
 IDS = [r.name for r in READERS]
 
 
-class Bad(Exception):
+class BadAnswerError(Exception):
     """A reader's answer that breaks the contract."""
 
 
 def outcome(reader: Reader, path: Path) -> str:
-    """"ok", or "error" for a GcsplanError of one line naming the file; :class:`Bad` for anything else."""
+    """"ok", or "error" for a GcsplanError of one line naming the file; :class:`BadAnswerError` for anything else."""
     try:
         reader.load(path)
     except GcsplanError as exc:
@@ -113,13 +115,13 @@ def outcome(reader: Reader, path: Path) -> str:
         # a mission's error may name a zone file it lists (zones_from) instead: a file in the same folder
         named = path.name in msg or (reader.refers_to_files and msg.startswith(str(path.parent)))
         if "\n" in msg or not named:
-            raise Bad(f"{type(exc).__name__} message is not one line naming {path.name}: {msg!r}") from exc
+            raise BadAnswerError(f"{type(exc).__name__} message is not one line naming {path.name}: {msg!r}") from exc
         return "error"
-    except Exception as exc:  # noqa: BLE001 - the point of the test
+    except Exception as exc:  # any other exception is what this test is for
         where = [f"{Path(f.filename).name}:{f.lineno}" for f in traceback.extract_tb(exc.__traceback__)
                  if "/gcsplan/" in f.filename]
-        raise Bad(f"{type(exc).__name__}: {' '.join(str(exc).split())[:200]} (raised in {' < '.join(where[::-1][:3])})"
-                  ) from exc
+        text = " ".join(str(exc).split())[:200]
+        raise BadAnswerError(f"{type(exc).__name__}: {text} (raised in {' < '.join(where[::-1][:3])})") from exc
     return "ok"
 
 
@@ -140,8 +142,8 @@ class Workspace:
         path.write_bytes(data.encode("utf-8") if isinstance(data, str) else data)
         try:
             return outcome(self.reader, path)
-        except Bad as exc:
-            raise Bad(f"{self.reader.name}, {label}: {exc}") from None
+        except BadAnswerError as exc:
+            raise BadAnswerError(f"{self.reader.name}, {label}: {exc}") from None
 
 
 def _check_all(ws: Workspace, cases: Iterator[tuple[str, bytes | str]]) -> dict[str, int]:
@@ -151,7 +153,7 @@ def _check_all(ws: Workspace, cases: Iterator[tuple[str, bytes | str]]) -> dict[
     for label, data in cases:
         try:
             counts[ws.run(data, label)] += 1
-        except Bad as exc:
+        except BadAnswerError as exc:
             bad.append(str(exc))
     assert not bad, f"{len(bad)} inputs broke the contract; first ones:\n\n" + "\n\n".join(bad[:5])
     return counts

@@ -122,7 +122,7 @@ def load_record(path: Path | str) -> FlightRecord:
             continue
         where = f"items_readback[{i}]."
         cmd = _field(it, "command", where, int, "a MAV_CMD number", source)
-        vals = {k: float(_field(it, k, where, int | float, "a number", source)) for k in ("lat", "lon", "param2",
+        vals = {k: float(_field(it, k, where, (int, float), "a number", source)) for k in ("lat", "lon", "param2",
                                                                                           "param3")}
         x, y = frame.to_local(lat_deg=vals["lat"], lon_deg=vals["lon"])
         if cmd == MAV_CMD_NAV_WAYPOINT:
@@ -149,16 +149,16 @@ def load_record(path: Path | str) -> FlightRecord:
             raise MissionFileError(f"{source}: meta.mission_yaml.no_fly_zones must be a list, got {show_value(zs)}")
         for j, z in enumerate(zs):
             where = f"meta.mission_yaml.no_fly_zones[{j}]."
-            zlat, zlon, zr = (float(_field(z, k, where, int | float, "a number", source))
+            zlat, zlon, zr = (float(_field(z, k, where, (int, float), "a number", source))
                               for k in ("lat_deg", "lon_deg", "radius_m"))
             zx, zy = frame.to_local(lat_deg=zlat, lon_deg=zlon)
             zones.append((float(zx), float(zy), zr))
-        margin = float(_field(mission, "safety_margin_m", "meta.mission_yaml.", int | float, "a number", source)
+        margin = float(_field(mission, "safety_margin_m", "meta.mission_yaml.", (int, float), "a number", source)
                        if "safety_margin_m" in mission else 0.0)
     params = _field(raw, "params", "", dict, "a mapping of numbers", source)
     return FlightRecord(
         name=str(_field(raw, "name", "", str, "a string", source)), frame=frame,
-        params={str(k): float(_field(params, k, "params.", int | float, "a number", source)) for k in params},
+        params={str(k): float(_field(params, k, "params.", (int, float), "a number", source)) for k in params},
         waypoints=tuple(wps), loiter=loiter, t_s=cols["t"], x_m=tx, y_m=ty, vx_m_s=cols["ve"], vy_m_s=cols["vn"],
         roll_deg=cols["roll_deg"], mission_current=cols["mc"],
         zones=np.array(zones, dtype=np.float64).reshape(-1, 3), margin_m=margin, raw=raw,

@@ -1,4 +1,5 @@
-"""Invariants of Dubins paths (style.md §13): continuity between every segment, end pose, lower bound, rigid motions, scaling, optimality."""
+"""Invariants of Dubins paths (style.md §13): continuity between every segment, end pose, lower bound, rigid
+motions, scaling, optimality."""
 
 from __future__ import annotations
 
