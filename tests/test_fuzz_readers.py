@@ -307,6 +307,53 @@ def test_random_bytes_spliced_into_a_valid_file(name: str, fuzz_root: Path, data
 
 
 # --------------------------------------------------------------------------------------
+# trajectory.json beside a .plan flown in SITL: read for the margin and R_min, else a note and the defaults
+# --------------------------------------------------------------------------------------
+
+_SIDECAR = json.dumps({"mission": {"safety_margin_m": 30.0, "min_turn_radius_m": 150.0, "name": "m"}}).encode()
+
+
+def _sidecar_cases() -> Iterator[bytes]:
+    yield from (_SIDECAR[:k] for k in range(len(_SIDECAR)))
+    doc = json.loads(_SIDECAR)
+    for path in _paths(doc):
+        for value in REPLACEMENTS:
+            yield _dump(_replaced(doc, path, value), "json").encode()
+    yield from (b"[" * DEEP, b'{"mission": ' * DEEP, b'{"mission": {"safety_margin_m": 1' + b"0" * 400 + b"}}")
+
+
+def _check_sidecar(folder: Path, data: bytes) -> None:
+    from gcsplan.app.fly import _sidecar
+
+    (folder / "trajectory.json").write_bytes(data)
+    notes: list[str] = []
+    try:
+        margin, radius = _sidecar(folder / "mission.plan", notes)
+    except Exception as exc:  # any exception is what this test is for
+        raise AssertionError(f"trajectory.json {data[:120]!r}...: {type(exc).__name__}: {exc}") from exc
+    assert isinstance(margin, float) and (radius is None or isinstance(radius, float))
+    assert len(notes) == 1 and "\n" not in notes[0]
+
+
+def test_the_trajectory_json_beside_a_flown_plan_is_read_or_left_with_a_note(tmp_path: Path) -> None:
+    notes: list[str] = []
+    (tmp_path / "trajectory.json").write_bytes(_SIDECAR)
+    from gcsplan.app.fly import _sidecar
+
+    assert _sidecar(tmp_path / "mission.plan", notes) == (30.0, 150.0)
+    for data in _sidecar_cases():
+        _check_sidecar(tmp_path, data)
+
+
+@FUZZ
+@given(body=st.binary(max_size=300))
+def test_the_trajectory_json_beside_a_flown_plan_survives_random_bytes(fuzz_root: Path, body: bytes) -> None:
+    folder = fuzz_root / "sidecar"
+    folder.mkdir(exist_ok=True)
+    _check_sidecar(folder, b'{"mission": ' + body)
+
+
+# --------------------------------------------------------------------------------------
 # the command line: one line on stderr, exit 1, no traceback
 # --------------------------------------------------------------------------------------
 
@@ -337,6 +384,7 @@ def _corrupt(name: str) -> str:
     ("zones geojson", ("plan", "GOOD.yaml", "--zones", "BAD.geojson")),
     ("zones kml", ("plan", "GOOD.yaml", "--zones", "BAD.kml")),
     ("zones openair", ("plan", "GOOD.yaml", "--zones", "BAD.txt")),
+    ("zones plan geofence", ("plan", "GOOD.yaml", "--zones", "BAD.plan")),
     # the file is read before any link is opened (nothing listens on that loopback port anyway)
     ("waypoints to upload", ("upload", "BAD.waypoints", "--connect", "udpout://127.0.0.1:9")),
     ("plan to upload", ("upload", "BAD.plan", "--connect", "udpout://127.0.0.1:9")),

@@ -274,7 +274,7 @@ def _sidecar(path: Path, notes: list[str]) -> tuple[float, float | None]:
     try:
         m = json.loads(side.read_text(encoding="utf-8"))["mission"]
         margin, radius = float(m["safety_margin_m"]), float(m["min_turn_radius_m"])
-    except (OSError, ValueError, KeyError, TypeError):
+    except (OSError, ValueError, KeyError, TypeError, OverflowError, RecursionError):
         notes.append("no trajectory.json beside the file: the margin is taken as 0 (clearance to the fence)")
         return 0.0, None
     notes.append(f"margin {margin:g} m and R_min {radius:g} m from {side}")
