@@ -289,7 +289,7 @@ def _sidecar(path: Path, notes: list[str]) -> tuple[float, float | None]:
         doc = json.loads(side.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError) as exc:
         raise GcsplanError(f"{side}: cannot be read ({' '.join(str(exc).split())}); {expected}") from exc
-    except ValueError as exc:
+    except (ValueError, RecursionError) as exc:  # RecursionError: nested too deep for the parser
         raise GcsplanError(f"{side}: not valid JSON ({' '.join(str(exc).split())}); {expected}") from exc
     mission = doc.get("mission") if isinstance(doc, dict) else None
     if not isinstance(mission, dict):
@@ -297,11 +297,14 @@ def _sidecar(path: Path, notes: list[str]) -> tuple[float, float | None]:
     values: list[float] = []
     for key, low_ok in (("safety_margin_m", True), ("min_turn_radius_m", False)):
         v = mission.get(key)
-        if (not isinstance(v, int | float) or isinstance(v, bool) or not math.isfinite(v)
-                or not (v >= 0 if low_ok else v > 0)):
+        try:
+            f = float(v) if isinstance(v, int | float) and not isinstance(v, bool) else math.nan
+        except OverflowError:  # an integer beyond any float
+            f = math.inf
+        if not math.isfinite(f) or not (f >= 0 if low_ok else f > 0):
             raise GcsplanError(f"{side}: mission.{key} must be a number {'>= 0' if low_ok else '> 0'}, got "
                                f"{_shown(v)}; {expected}")
-        values.append(float(v))
+        values.append(f)
     margin, radius = values
     notes.append(f"margin {margin:g} m and R_min {radius:g} m from {side}")
     return margin, radius

@@ -283,6 +283,7 @@ def _plan_header(plan: PlanFile, file: Path) -> tuple[PlanMission, Autopilot, Pl
         )
     if mission.home is None:
         raise missing(source, "mission.plannedHomePosition")
+    _lat_lon(mission.home.lat_deg, mission.home.lon_deg, "mission.plannedHomePosition", file)
     return mission, profile, mission.home
 
 
@@ -311,6 +312,13 @@ def _plan_item(entry: PlanSimpleItem, seq: int, file: Path) -> RawItem:
             raise MissionFileError(f"{file}: {where}.params[5] (longitude) must be in -180..180, got {p[5]}")
     return file_item(seq=seq, frame=entry.frame, command=entry.command, autocontinue=int(entry.auto_continue),
                      params=p[:4], lat=p[4], lon=p[5], alt=p[6])
+
+
+def _lat_lon(lat: float, lon: float, where: str, file: Path) -> None:
+    """Check a latitude and longitude in degrees (finite, -90..90 and -180..180) before they become degE7."""
+    if not (-90.0 <= lat <= 90.0 and -180.0 <= lon <= 180.0):
+        raise MissionFileError(f"{file}: {where} must be a latitude in -90..90 and a longitude in -180..180, "
+                               f"got {lat:g}, {lon:g}")
 
 
 def _fence_item(seq: int, command: int, param1: float, lat: float, lon: float) -> RawItem:
@@ -344,6 +352,7 @@ def _plan_fence(plan: PlanFile, file: Path) -> tuple[list[RawItem], list[str]]:
     for c in geofence.circles:
         if not c.radius_m > 0:
             raise MissionFileError(f"{file}: geoFence.circles[{c.index}].circle.radius must be > 0, got {c.radius_m}")
+        _lat_lon(c.lat_deg, c.lon_deg, f"geoFence.circles[{c.index}].circle.center", file)
         command = MAV_CMD_NAV_FENCE_CIRCLE_INCLUSION if c.inclusion else MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION
         items.append(_fence_item(len(items), command, c.radius_m, c.lat_deg, c.lon_deg))
     for p in geofence.polygons:
@@ -354,7 +363,8 @@ def _plan_fence(plan: PlanFile, file: Path) -> tuple[list[RawItem], list[str]]:
         command = (
             MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION if p.inclusion else MAV_CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION
         )
-        for lat, lon in p.vertices_deg:
+        for v_index, (lat, lon) in enumerate(p.vertices_deg):
+            _lat_lon(lat, lon, f"geoFence.polygons[{p.index}].polygon[{v_index}]", file)
             items.append(_fence_item(len(items), command, float(len(p.vertices_deg)), lat, lon))
     warnings = ["geoFence.breachReturn is not uploaded"] if geofence.has_breach_return else []
     return items, warnings

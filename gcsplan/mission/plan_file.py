@@ -206,6 +206,10 @@ def loads_plan_file(text: str, source: str) -> PlanFile:
     except json.JSONDecodeError as exc:
         raise MissionFileError(f"{source}: line {exc.lineno} column {exc.colno}: not valid JSON: {exc.msg}"
                                ) from None
+    except RecursionError:
+        raise MissionFileError(f"{source}: not readable JSON: it is nested too deeply") from None
+    except ValueError as exc:  # a number of more than 4300 digits
+        raise MissionFileError(f"{source}: not readable JSON: {str(exc).split(';')[0]}") from None
     return plan_from_json(data, source)
 
 
