@@ -45,6 +45,10 @@ class VerificationReport:
     sampled_min_clearance_m: float = math.inf
 
 
+#: the relative precision below which an arc is measured as its chord (about 45 ulp of its radius)
+NEARLY_STRAIGHT = 1e-14
+
+
 def _end(x: float, y: float, yaw: float, k: float, length: float) -> tuple[float, float, float]:
     if k == 0.0:
         return x + length * math.cos(yaw), y + length * math.sin(yaw), yaw
@@ -57,11 +61,17 @@ def _end(x: float, y: float, yaw: float, k: float, length: float) -> tuple[float
 
 def _closest(x: float, y: float, yaw: float, k: float, length: float, cx: FloatArray, cy: FloatArray
              ) -> tuple[FloatArray, FloatArray]:
-    """Distance from each centre to the segment and the arc length of the closest point."""
-    if k == 0.0:
+    """Distance from each centre to the segment and the arc length of the closest point.
+
+    An arc so nearly straight that its centre's distance would lose more digits than the arc bulges
+    (sagitta ``|k| L² / 8`` within ``NEARLY_STRAIGHT * r``) is measured as its chord, less the sagitta: a
+    distance that is never larger than the true one, and within about 1e-7 L of it.
+    """
+    sagitta = abs(k) * length * length / 8.0
+    if k == 0.0 or sagitta <= NEARLY_STRAIGHT / abs(k):
         ux, uy = math.cos(yaw), math.sin(yaw)
         t = np.clip((cx - x) * ux + (cy - y) * uy, 0.0, length)
-        return np.hypot(cx - (x + t * ux), cy - (y + t * uy)), t
+        return np.hypot(cx - (x + t * ux), cy - (y + t * uy)) - sagitta, t
     r = 1.0 / abs(k)
     side = 1.0 if k > 0 else -1.0
     ox = x - side * r * math.sin(yaw)

@@ -145,13 +145,34 @@ def test_circle_clearance_is_the_exact_minimum_of_dense_sampling(data: st.DataOb
     assert rep.min_clearance_m == min(rep.zone_min_clearance_m.values())
 
 
-@pytest.mark.xfail(strict=True, reason="verify.check._closest takes only k == 0.0 as straight: for a curvature "
-                   "of ~1e-100 1/m the arc's centre is 1e100 m away and the closed form loses every digit")
 def test_a_nearly_straight_segment_gets_the_clearance_of_the_straight_line() -> None:
+    """Found by these properties: a curvature of ~1e-123 1/m put the arc's centre 4e122 m away and the closed
+    form lost every digit (-5 m reported for -4.16 m); such an arc is now measured as its chord."""
     traj = Trajectory([Segment(start=Pose2(0.0, 0.0, 1.0), curvature_1pm=2.4e-123, length_m=5.0)])
     zone = CircleZone(name="c", x_m=1.0, y_m=0.0, radius_m=5.0)
     rep = _verify(traj, zones=[zone])
-    assert rep.zone_min_clearance_m["c"] == pytest.approx(math.sin(1.0) - 5.0, abs=1e-9)  # the verifier: -5
+    assert rep.zone_min_clearance_m["c"] == pytest.approx(math.sin(1.0) - 5.0, abs=1e-9)
+
+
+@FAST
+@given(start=pose, k_1pm=st.floats(1e-12, 1e-5).flatmap(lambda v: st.sampled_from([v, -v])),
+       length_m=st.floats(50.0, 5000.0), cx=coord, cy=coord)
+def test_the_clearance_of_a_slightly_curved_arc_is_exact_against_dense_sampling(
+        start: tuple[float, float, float], k_1pm: float, length_m: float, cx: float, cy: float) -> None:
+    """Across the switch between the arc formula and the chord (very large radii), the clearance stays within
+    the sampling error of the truth and never above it."""
+    traj = Trajectory([Segment(start=Pose2(*start), curvature_1pm=k_1pm, length_m=length_m)])
+    zone = CircleZone(name="c", x_m=cx, y_m=cy, radius_m=1.0)
+    rep = _verify(traj, zones=[zone])
+    # the oracle: points on the arc by the chord form (exact for any curvature; the sampler's closed form, like
+    # the verifier's old one, loses digits at radii of 1e12 m)
+    x0, y0, yaw0 = start
+    s = np.arange(0.0, length_m + 0.05, 0.05).clip(max=length_m)
+    chord = 2.0 * np.sin(k_1pm * s / 2.0) / k_1pm
+    px, py = x0 + chord * np.cos(yaw0 + k_1pm * s / 2.0), y0 + chord * np.sin(yaw0 + k_1pm * s / 2.0)
+    sampled = float(np.hypot(px - cx, py - cy).min()) - 1.0
+    assert rep.zone_min_clearance_m["c"] <= sampled + 1e-6
+    assert rep.zone_min_clearance_m["c"] >= sampled - 0.05
 
 
 def _polygon_signed(poly: PolygonZone, pts: FloatArray) -> FloatArray:
