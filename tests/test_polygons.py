@@ -13,6 +13,8 @@ from pymavlink.dialects.v20 import common as mavlink2
 
 from gcsplan import polygon_geometry as geom
 from gcsplan.errors import MissionFileError
+from gcsplan.export import outline as outline_module
+from gcsplan.export.outline import offset_outline
 from gcsplan.export.qgc_plan import dumps_plan, plan_document
 from gcsplan.export.readers import load_package_file
 from gcsplan.export.wpl import dumps_wpl
@@ -125,7 +127,7 @@ def test_containment_and_signed_distance() -> None:
 
 
 def test_offset_outline_is_at_the_margin() -> None:
-    out = geom.offset_outline(ELL, 5.0)
+    out = offset_outline(ELL, 5.0)
     d, _ = geom.point_boundary_distance(ELL, out[:, 0], out[:, 1])
     assert np.all(d >= 5.0 - 1e-9) and np.all(d <= 5.0 / math.cos(math.radians(45.0)) + 1e-9)
     assert not geom.points_inside(ELL, out[:, 0], out[:, 1]).any()
@@ -143,9 +145,9 @@ def _ring_is_simple(out: np.ndarray) -> bool:
 
 
 def test_offset_outline_of_a_narrow_notch_does_not_cross_itself() -> None:
-    mitred = geom._mitred_outline(COMB, 10.0, math.radians(3.0))
+    mitred = outline_module._mitred_outline(COMB, 10.0, math.radians(3.0))
     assert not _ring_is_simple(mitred)  # the mitres of the notches loop back over the comb
-    out = geom.offset_outline(COMB, 10.0)
+    out = offset_outline(COMB, 10.0)
     assert _ring_is_simple(out) and geom.signed_area(out) > 0
     d, _ = geom.point_boundary_distance(COMB, out[:, 0], out[:, 1])
     # round joins: the vertices are on the margin's arcs, or where two chords of them meet (a chord of a 3 deg
@@ -159,9 +161,9 @@ def test_offset_outline_of_a_narrow_notch_does_not_cross_itself() -> None:
 
 def test_offset_outline_keeps_the_mitred_outline_where_it_is_simple() -> None:
     for poly in (SQUARE, ELL, ELL[::-1]):
-        out = geom.offset_outline(poly, 5.0)
-        assert np.array_equal(out, geom._mitred_outline(geom.counter_clockwise(poly), 5.0, math.radians(3.0)))
-    assert np.array_equal(geom.offset_outline(ELL, 0.0), ELL)
+        out = offset_outline(poly, 5.0)
+        assert np.array_equal(out, outline_module._mitred_outline(geom.counter_clockwise(poly), 5.0, math.radians(3.0)))
+    assert np.array_equal(offset_outline(ELL, 0.0), ELL)
 
 
 def _first_crossing_all_pairs(xy: np.ndarray) -> tuple[int, int] | None:

@@ -26,6 +26,7 @@ from typing import Any, TextIO
 import numpy as np
 
 from gcsplan import polygon_geometry as _poly
+from gcsplan.export.outline import offset_outline
 from gcsplan.geo import LocalFrame
 from gcsplan.mavlink.definitions import command_name
 from gcsplan.mavlink.items import MissionPackage
@@ -130,7 +131,7 @@ def geojson_document(
         ring[-1] = ring[0]
         feats.append(_feature({"type": "Polygon", "coordinates": [ring]}, kind="no_fly_zone", name=p.name,
                               shape="polygon", n_vertices=int(v.shape[0])))
-        o = _poly.offset_outline(v, margin_m)
+        o = offset_outline(v, margin_m)
         oring = _line(frame, np.append(o[:, 0], o[0, 0]), np.append(o[:, 1], o[0, 1]))
         oring[-1] = oring[0]
         feats.append(_feature({"type": "Polygon", "coordinates": [oring]}, kind="margin", name=p.name,

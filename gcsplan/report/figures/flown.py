@@ -16,6 +16,7 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Circle, Patch, Polygon
 
 from gcsplan import polygon_geometry as _poly
+from gcsplan.export.outline import offset_outline
 from gcsplan.report.figures.common import FLOWN_COLOR, MARGIN_COLOR, ZONE_EDGE, ZONE_FACE, figure_style, save_figure
 from gcsplan.units import FloatArray, length_scale
 from gcsplan.zones import CircleZone, PolygonZone
@@ -39,7 +40,7 @@ def _zones(ax: Axes, zones: Sequence[CircleZone], polygons: Sequence[PolygonZone
         v = _poly.counter_clockwise(np.asarray(p.vertices_m, dtype=float))
         ax.add_patch(Polygon(v / f, closed=True, facecolor=ZONE_FACE, edgecolor=ZONE_EDGE, alpha=0.5, lw=1.0))
         if margin_m > 0:
-            ring = _poly.offset_outline(v, margin_m) / f
+            ring = offset_outline(v, margin_m) / f
             ax.plot(np.r_[ring[:, 0], ring[:1, 0]], np.r_[ring[:, 1], ring[:1, 1]], ls="--", color=MARGIN_COLOR, lw=1.2)
 
 

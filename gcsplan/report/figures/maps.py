@@ -17,6 +17,7 @@ from matplotlib.patches import Circle, Patch, Polygon
 from numpy.typing import NDArray
 
 from gcsplan import polygon_geometry as _poly
+from gcsplan.export.outline import offset_outline
 from gcsplan.report.figures.common import (
     DPI,
     FLOWN_COLOR,
@@ -109,7 +110,7 @@ class MapDraw:
             v = _poly.counter_clockwise(poly.array)
             self.ax.add_patch(Polygon(self.xy(v), closed=True, facecolor=ZONE_FACE, edgecolor=ZONE_EDGE, alpha=0.55,
                                       lw=1.0, gid="zone"))
-            ring = self.xy(_poly.offset_outline(v, margin))
+            ring = self.xy(offset_outline(v, margin))
             ring = np.vstack([ring, ring[:1]])
             self.ax.plot(ring[:, 0], ring[:, 1], ls="--", color=ZONE_EDGE if hot else MARGIN_COLOR,
                          lw=2.2 if hot else 1.3, gid="margin")
