@@ -67,7 +67,7 @@ from gcsplan.waypoints.legs import (
     polygon_vertices,
     zone_arrays,
 )
-from gcsplan.waypoints.simplify import Simplifier, Vertex, path_samples
+from gcsplan.waypoints.simplify import Simplifier, Vertex, slack_samples
 from gcsplan.zones import CircleZone, PolygonZone
 
 __all__ = ["ArcPlacement", "MissionWaypoint", "ResampleSettings", "Resampling", "SwitchModel", "resample"]
@@ -409,7 +409,7 @@ def resample(
     if settings.simplify and len(clean) > 2:
         r_min = min((1.0 / abs(sg.curvature_1pm) for sg in segs if not sg.is_straight), default=trajectory.length_m)
         step = max(min(0.25 * settings.tolerance_m, 0.02 * r_min), 1e-6 * trajectory.length_m)
-        samples = path_samples(trajectory, zones, margin_m, step, polygons)
+        samples = slack_samples(trajectory, zones, margin_m, step, polygons)
         clean = Simplifier(clean, samples, zones, margin_m, settings, polygons).run()
     final, n_split, max_flat = _split_for_flat_map(frame, clean, settings)
     return Resampling(

@@ -33,8 +33,12 @@ _LEG_FRACTIONS = np.linspace(0.0, 1.0, 9)
 
 
 @dataclass(frozen=True, slots=True)
-class PathSamples:
-    """The planned path sampled at arc length ``s``: positions and the slack beyond the margin."""
+class SlackSamples:
+    """The planned path sampled at arc length ``s``: positions and the slack beyond the margin per zone.
+
+    (The as-flown pre-compensation samples the path with its normals instead:
+    :class:`gcsplan.asflown.precompensate.PathSamples`.)
+    """
 
     s: FloatArray
     x: FloatArray
@@ -42,19 +46,19 @@ class PathSamples:
     slack: FloatArray  # (N, Z): clearance beyond the margin per zone
 
 
-def path_samples(trajectory: Trajectory, zones: Sequence[CircleZone], margin_m: float, step_m: float,
-                 polygons: Sequence[PolygonZone] = ()) -> PathSamples:
+def slack_samples(trajectory: Trajectory, zones: Sequence[CircleZone], margin_m: float, step_m: float,
+                 polygons: Sequence[PolygonZone] = ()) -> SlackSamples:
     """Samples of ``trajectory`` every ``step_m`` with their slack to every zone, then every polygon."""
     smp = trajectory.sample(step_m)
     x, y = smp[:, 1], smp[:, 2]
     slack = point_clearances(x, y, *zone_arrays(zones), polygon_vertices(polygons)) - margin_m
-    return PathSamples(smp[:, 0].copy(), x.copy(), y.copy(), np.maximum(slack, 0.0))
+    return SlackSamples(smp[:, 0].copy(), x.copy(), y.copy(), np.maximum(slack, 0.0))
 
 
 class Simplifier:
     """Greedy removal of polygon vertices while the flown-path model stays within tolerance."""
 
-    def __init__(self, pts: list[Vertex], samples: PathSamples, zones: Sequence[CircleZone],
+    def __init__(self, pts: list[Vertex], samples: SlackSamples, zones: Sequence[CircleZone],
                  margin_m: float, settings: ResampleSettings, polygons: Sequence[PolygonZone] = ()) -> None:
         self.pts = pts
         self.smp = samples
