@@ -41,6 +41,18 @@ def show_value(value: object) -> str:
     return str(value)
 
 
+def show_field_value(value: object) -> str:
+    """:func:`show_value`, but a short list of scalars (a position) is shown whole.
+
+    >>> show_field_value([47.1, 8.5]), show_field_value([[1, 2]])
+    ('[47.1, 8.5]', 'a list')
+    """
+    if isinstance(value, list | tuple) and len(value) <= 4 and all(
+            isinstance(v, str | int | float | bool) or v is None for v in value):
+        return "[" + ", ".join(show_value(v) for v in value) + "]"
+    return show_value(value)
+
+
 class GcsplanError(Exception):
     """Root of every error gcsplan raises on purpose."""
 

@@ -33,7 +33,8 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, TypeGuard
 
-from gcsplan.errors import MissionFileError, show_value
+from gcsplan.errors import MissionFileError
+from gcsplan.errors import show_field_value as _show
 
 __all__ = [
     "GEOFENCE_VERSION",
@@ -349,14 +350,6 @@ def _rally(value: object, source: str) -> PlanRally:
 
 def _fail(source: str, where: str, message: str) -> MissionFileError:
     return MissionFileError(f"{source}: {where} {message}")
-
-
-def _show(value: object) -> str:
-    """:func:`gcsplan.errors.show_value`, but a short list of scalars (a position) is shown whole."""
-    if isinstance(value, list | tuple) and len(value) <= 4 and all(
-            isinstance(v, str | int | float | bool) or v is None for v in value):
-        return "[" + ", ".join(show_value(v) for v in value) + "]"
-    return show_value(value)
 
 
 def _is_number(value: object) -> TypeGuard[int | float]:

@@ -18,7 +18,8 @@ from typing import TypeGuard
 
 import numpy as np
 
-from gcsplan.errors import MissionFileError, show_value
+from gcsplan.errors import MissionFileError
+from gcsplan.errors import show_field_value as show
 from gcsplan.mission.load import NoFlyPolygon, NoFlyZone
 from gcsplan.mission.outline import OutlineProblem, from_plane, has_area, outline_problem, plane_view
 
@@ -81,14 +82,6 @@ class PendingRing:
     where: str
     name: str
     vertices_deg: tuple[tuple[float, float], ...]
-
-
-def show(value: object) -> str:
-    """:func:`gcsplan.errors.show_value`, but a short list of scalars (a position) is shown whole."""
-    if isinstance(value, list | tuple) and len(value) <= 4 and all(
-            isinstance(v, str | int | float | bool) or v is None for v in value):
-        return "[" + ", ".join(show_value(v) for v in value) + "]"
-    return show_value(value)
 
 
 def is_number(value: object) -> TypeGuard[int | float]:

@@ -19,7 +19,8 @@ import json
 from collections.abc import Mapping
 from typing import Any
 
-from gcsplan.mission.zone_files._common import Collector, PendingCircle, PendingRing, is_number, show
+from gcsplan.errors import show_field_value as show
+from gcsplan.mission.zone_files._common import Collector, PendingCircle, PendingRing, is_number
 
 GEOMETRY_TYPES = ("Point", "MultiPoint", "LineString", "MultiLineString", "Polygon", "MultiPolygon",
                   "GeometryCollection")

@@ -10,8 +10,9 @@ for is never dropped silently. Names are ``"<file name> circle <i>"`` and ``"<fi
 
 from __future__ import annotations
 
+from gcsplan.errors import show_field_value as show
 from gcsplan.mission.plan_file import GEOFENCE_VERSION, plan_from_json
-from gcsplan.mission.zone_files._common import Collector, PendingCircle, PendingRing, show
+from gcsplan.mission.zone_files._common import Collector, PendingCircle, PendingRing
 
 
 def read_qgc_plan(data: object, col: Collector) -> None:
