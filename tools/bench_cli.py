@@ -7,8 +7,11 @@ Usage::
     python tools/bench_cli.py --quick         # fewer repeats, 4 random scenes, batch of 20
     python tools/bench_cli.py --batch 0       # no batch throughput
 
-The **floor** is the wall time of ``python -c "import gcsplan.cli"`` in a fresh interpreter (median of
-``--repeat`` runs), measured in the same run; every other time is printed as a ratio to it.
+The **floor** is the wall time of ``python -c "import gcsplan.cli, gcsplan.app.pipeline"`` in a fresh
+interpreter (median of ``--repeat`` runs), measured in the same run; every other time is printed as a ratio
+to it. It is what a planning command cannot avoid loading (numpy, numba and the planner, pyproj, yaml): the
+set ``import gcsplan.cli`` loaded until the command line began to import the pipeline only when it plans
+(``gcsplan validate`` now loads no numba), so ratios compare with earlier runs.
 
 - **stages** (in one process, after a warm-up run, so the numba cache is loaded): load (``load_mission``),
   search and verify (the plan's own ``planning_time_s`` and ``verify_time_s``), the rest of
@@ -74,6 +77,9 @@ ORDER = ("load", "search", "verify", "plan (rest)", "resample", "as-flown", "bui
          "write trajectory.json", "write mission.plan", "write mission.waypoints", "write trajectory.geojson",
          "write (atomic file writes)", "figures", "report.md", "other", "upload (built-in vehicle)")
 
+
+#: the floor: what a planning command loads before it plans (module docstring)
+FLOOR_IMPORT = "import gcsplan.cli, gcsplan.app.pipeline"
 
 def small_uav_scene(rng: np.random.Generator, index: int) -> dict[str, Any]:
     """One random small-UAV mission (see the module docstring)."""
@@ -277,8 +283,8 @@ def main() -> int:
         subprocess.run([py, "-m", "gcsplan", "-q", "plan", str(missions["paper-nfz"]), "-o", str(tmp / "warm")],
                        cwd=ROOT, check=False, env=BENCH_ENV)
         interp = wall([py, "-c", "pass"], args.repeat + 2)
-        floor = wall([py, "-c", "import gcsplan.cli"], args.repeat + 2)
-        print(f"== floor: python -c 'import gcsplan.cli' {floor * 1e3:.0f} ms (interpreter alone {interp * 1e3:.0f} ms;"
+        floor = wall([py, "-c", FLOOR_IMPORT], args.repeat + 2)
+        print(f"== floor: python -c '{FLOOR_IMPORT}' {floor * 1e3:.0f} ms (interpreter alone {interp * 1e3:.0f} ms;"
               f" {env_note}) ==")
 
         # stages, in this process
