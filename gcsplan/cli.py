@@ -137,7 +137,8 @@ def _cmd_plan_batch(args: argparse.Namespace) -> int:
     resume_collection()  # a batch runs long and draws many figures: collect what it makes (gcsplan.process)
     t0 = time.perf_counter()
     jobs = [BatchJob(mission=str(p), output_root=args.output or "out", autopilot=args.autopilot, mode=args.mode,
-                     figures=not args.no_figures, wind=args.wind, zones=tuple(args.zones or ()),
+                     figures=not args.no_figures, figures_in_background=True, wind=args.wind,
+                     zones=tuple(args.zones or ()),
                      repair=RepairOptions(**{k: getattr(args, k) for k in RepairOptions.__dataclass_fields__}))
             for p in mission_paths(args.mission)]
     check_outdirs(jobs)

@@ -48,6 +48,9 @@ class BatchJob:
     autopilot: Autopilot = Autopilot.ARDUPILOT
     mode: PlannerMode | None = None
     figures: bool = True
+    #: draw the figures in a drawer forked before the planning (what the command line asks for); only a job
+    #: run in the calling process does, never one in a pool worker
+    figures_in_background: bool = False
     #: ``--wind``: overrides the missions' ``wind:`` (None: each mission's own)
     wind: Wind | None = None
     #: ``--zones``: zone files added to every mission
@@ -161,7 +164,8 @@ def run_job(job: BatchJob) -> JobResult:
         outdir.parent.mkdir(parents=True, exist_ok=True)
         staging = Path(tempfile.mkdtemp(prefix=f".{outdir.name}.", suffix=".partial", dir=outdir.parent))
         try:
-            outcome = plan_and_export(mission, staging, autopilot=job.autopilot, figures=job.figures, notes=inp.notes)
+            outcome = plan_and_export(mission, staging, autopilot=job.autopilot, figures=job.figures, notes=inp.notes,
+                                      figures_in_background=job.figures_in_background)
             if inp.route is not None and outcome.export is not None:
                 pr.carry_plan_extras(staging / "mission.plan", inp.route, mission)
             _commit(staging, outdir, outcome.export is not None)
@@ -246,7 +250,7 @@ def run_batch(jobs: Sequence[BatchJob], n_jobs: int | None = None,
     methods = multiprocessing.get_all_start_methods()
     context = multiprocessing.get_context("fork" if "fork" in methods else None)  # fork: kernels already loaded
     with ProcessPoolExecutor(max_workers=n, initializer=_warm_worker, mp_context=context) as pool:
-        futures = [pool.submit(run_job, job) for job in jobs]
+        futures = [pool.submit(run_job, dataclasses.replace(job, figures_in_background=False)) for job in jobs]
         out: list[JobResult] = []
         for job, fut in zip(jobs, futures, strict=True):
             try:
