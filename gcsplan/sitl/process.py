@@ -36,7 +36,7 @@ from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from types import FrameType
-from typing import Any
+from typing import Any, Protocol
 
 from gcsplan.errors import GcsplanError
 
@@ -49,9 +49,11 @@ __all__ = [
     "free_instance",
     "port_listening",
     "port_of",
+    "register_process",
     "sitl_running",
     "start_sitl",
     "stop_pid",
+    "unregister_process",
 ]
 
 #: environment variable naming the arduplane binary
@@ -157,16 +159,34 @@ class SitlProcess:
     def stop(self) -> None:
         """Stop it by pid (SIGTERM, then SIGKILL) and forget it."""
         stop_pid(self.pid, binary=self.binary)
-        _REGISTRY.pop(self.pid, None)
-        child = _CHILDREN.pop(self.pid, None)
-        if child is not None:
-            child.poll()  # reaped by stop_pid: the Popen learns it, and never warns it was left running
+        unregister_process(self.pid)
 
 
-_REGISTRY: dict[int, SitlProcess] = {}
-#: the Popen of each started arduplane, kept until it is stopped
+class _Stoppable(Protocol):
+    pid: int
+
+    def stop(self) -> None: ...
+
+
+_REGISTRY: dict[int, _Stoppable] = {}
+#: the Popen of each started simulator, kept until it is stopped
 _CHILDREN: dict[int, subprocess.Popen[bytes]] = {}
 _LOCK = threading.Lock()
+
+
+def register_process(proc: _Stoppable, child: subprocess.Popen[bytes] | None = None) -> None:
+    """Remember a started simulator (ArduPlane or PX4): stopped at interpreter exit if still running."""
+    _REGISTRY[proc.pid] = proc
+    if child is not None:
+        _CHILDREN[proc.pid] = child
+
+
+def unregister_process(pid: int) -> None:
+    """Forget a stopped simulator (its Popen learns it was reaped, and never warns it was left running)."""
+    _REGISTRY.pop(pid, None)
+    child = _CHILDREN.pop(pid, None)
+    if child is not None:
+        child.poll()
 
 
 def _is_arduplane(pid: int, binary: Path | None = None) -> bool:

@@ -273,6 +273,9 @@ FIELD_RULES: Mapping[tuple[Autopilot, int, str], FieldRule] = MappingProxyType(
         # PX4 navigator mission_item (inferred from source, not observed).
         (_PX4, _WAYPOINT, "param3"): FieldRule("PX4 does not store NAV_WAYPOINT param3", _zero, _ignored),
         (_PX4, _WAYPOINT, "param4"): FieldRule("PX4 stores yaw in radians (degree round trip)", _kept, _within_1e3),
+        (_PX4, _TAKEOFF, "param1"): FieldRule(
+            "PX4 does not store NAV_TAKEOFF param1 (pitch: fixed-wing PX4 climbs at FW_TKO_PITCH_MIN)", _zero, _ignored
+        ),
         (_PX4, _TAKEOFF, "param4"): FieldRule("PX4 stores yaw in radians (degree round trip)", _kept, _within_1e3),
     }
 )
