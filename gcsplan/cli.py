@@ -284,8 +284,9 @@ def _cmd_fly(args: argparse.Namespace) -> int:
 
     resume_collection()  # a flight in SITL runs for minutes (gcsplan.process)
 
-    options = FlyOptions(sitl=args.sitl, speedup=args.speedup, instance=args.instance, progress=not args.quiet,
-                         wind=args.wind)
+    options = FlyOptions(sitl=args.sitl, px4=args.px4, speedup=args.speedup, instance=args.instance,
+                         progress=not args.quiet, wind=args.wind,
+                         autopilot=None if args.autopilot is None else Autopilot(args.autopilot))
     outcome = fly_source(args.file, outdir=args.output, options=options)
     if not args.quiet:
         print_rows(f"gcsplan fly: {args.file}", outcome.rows())
@@ -486,20 +487,23 @@ def build_parser(command_name: str | None = None) -> argparse.ArgumentParser:
     if full("sim-vehicle"):
         _add_sim_vehicle_options(ss)
 
-    sf = command("fly", "fly a mission in ArduPlane SITL and score the flight against the plan", _cmd_fly)
+    sf = command("fly", "fly a mission in ArduPlane or PX4 SITL and score the flight against the plan", _cmd_fly)
     sf.add_argument("file", help="mission YAML (planned and exported first), mission.plan or mission.waypoints")
     sf.add_argument("--sitl", metavar="PATH", help="the arduplane binary (default $GCSPLAN_ARDUPLANE, else "
                                                    "arduplane on PATH)")
     sf.add_argument("--speedup", type=_number(float, "a speed-up in (0, 100]", lambda v: 0 < v <= 100), default=10.0,
                     metavar="N", help="simulation speed-up (default 10)")
-    sf.add_argument("--instance", type=COUNT, metavar="N", help="SITL instance, TCP port 5760+10N (default: the "
+    sf.add_argument("--instance", type=COUNT, metavar="N", help="SITL instance, TCP port 5760+10N (PX4: UDP 18570+N; default: the "
                                                                  "first free)")
     sf.add_argument("-o", "--output", help="output folder (default out/<mission name>/, or the file's folder)")
     sf.add_argument("--wind", type=WIND, metavar="SPEED@FROM",
                     help="SITL's steady wind, m/s @ compass degrees true it blows from (e.g. 10@270); a YAML "
                          "mission is planned in it (overrides its wind:)")
-    sf.add_argument("--autopilot", choices=[Autopilot.ARDUPILOT.value], default=Autopilot.ARDUPILOT.value,
-                    help="the autopilot flown (ArduPlane SITL: ardupilot)")
+    sf.add_argument("--autopilot", choices=[Autopilot.ARDUPILOT.value, Autopilot.PX4.value], default=None,
+                    help="the autopilot flown: ardupilot (ArduPlane SITL) or px4 (PX4 SITL, SIH fixed wing); default: "
+                         "ardupilot for a YAML mission, the file's profile for a .plan / .waypoints")
+    sf.add_argument("--px4", metavar="PATH", help="the PX4 SITL: the px4 binary or its folder (default $GCSPLAN_PX4, "
+                                                  "else px4 on PATH)")
 
     sv = command("validate", "check a mission file only", _cmd_validate)
     sv.add_argument("mission", help="mission YAML file")

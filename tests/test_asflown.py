@@ -62,7 +62,8 @@ def test_switching_rules() -> None:
     assert ap.switch_distance_m(math.radians(45), 0.0) == pytest.approx(d90 / 2)
     assert ap.switch_distance_m(math.radians(135), 0.0) == pytest.approx(d90)
     px4 = model(150.0, 20.0, "px4")
-    assert px4.switch_distance_m(0.1, 99.0) == px4.l1_distance_m  # item value ignored, L1 by default
+    # PX4: item value and turn ignored; max(NAV_ACC_RAD, NPFG_SW_DST_MLT x V x NPFG_PERIOD x NPFG_DAMPING)
+    assert px4.switch_distance_m(0.1, 99.0) == px4.switch_distance_m(2.0, 0.0) == pytest.approx(0.32 * 20.0 * 7.0)
     gen = model(150.0, 20.0, "generic")
     assert gen.switch_distance_m(0.1, 12.5) == 12.5
 

@@ -38,25 +38,35 @@ LAT0, LON0 = 47.47, 8.42
 T = TypeVar("T")
 
 
-def scene_yaml(seed: int) -> str:
-    """A random small-UAV scene: zones alternate sides of the start-goal line (S-turns)."""
+#: scene sizes per autopilot: (R_min m, cruise m/s, margin m, zone count range); PX4: the SIH airplane
+SIZES = {"ardupilot": (150.0, 22.0, 50.0, (8, 20)), "px4": (100.0, 14.0, 30.0, (11, 20))}
+
+
+def scene_yaml(seed: int, autopilot: str = "ardupilot") -> str:
+    """A random small-UAV scene: zones alternate sides of the start-goal line (S-turns).
+
+    ``autopilot`` px4 sizes it for the PX4 SIH airplane (R_min 100 m, 14 m/s, margin 30 m, 11-20 zones) with
+    the zone geometry scaled by 100/150.
+    """
+    radius, speed, margin, counts = SIZES[autopilot]
+    k = radius / 150.0
     rnd = random.Random(seed)
     fr = LocalFrame(LAT0, LON0)
     length = rnd.uniform(5000, 8000)
     brg = rnd.uniform(0, 2 * math.pi)
     gx, gy = length * math.cos(brg), length * math.sin(brg)
-    n = rnd.randint(8, 20)
+    n = rnd.randint(*counts)
     zones: list[tuple[float, float, float]] = []
     tries = 0
     while len(zones) < n and tries < 5000:
         tries += 1
         s = rnd.uniform(0.12, 0.88)
-        off = (-1) ** len(zones) * rnd.uniform(0, 700)
-        r = rnd.uniform(80, 350)
+        off = (-1) ** len(zones) * rnd.uniform(0, 700 * k)
+        r = rnd.uniform(80, 350) * k
         cx, cy = s * gx - off * math.sin(brg), s * gy + off * math.cos(brg)
         if math.hypot(cx, cy) < r + 700 or math.hypot(cx - gx, cy - gy) < r + 700:
             continue
-        if any(math.hypot(cx - a, cy - b) < r + c + 40 for a, b, c in zones):
+        if any(math.hypot(cx - a, cy - b) < r + c + 40 * k for a, b, c in zones):
             continue
         zones.append((cx, cy, r))
     h0 = (90 - math.degrees(brg) + rnd.uniform(-30, 30)) % 360
@@ -65,8 +75,8 @@ def scene_yaml(seed: int) -> str:
     lines = [f"name: bench{seed}", f"description: random small-UAV scene, seed {seed}",
              f"start: {{lat_deg: {LAT0}, lon_deg: {LON0}, heading_deg: {h0:.1f}}}",
              f"goal: {{lat_deg: {float(glat):.7f}, lon_deg: {float(glon):.7f}, heading_deg: {h1:.1f}}}",
-             "altitude_m: 120", "aircraft: {min_turn_radius_m: 150, cruise_speed_m_s: 22}",
-             "safety_margin_m: 50", "export: {home_altitude_amsl_m: 400}", "no_fly_zones:"]
+             "altitude_m: 120", f"aircraft: {{min_turn_radius_m: {radius:g}, cruise_speed_m_s: {speed:g}}}",
+             f"safety_margin_m: {margin:g}", "export: {home_altitude_amsl_m: 400}", "no_fly_zones:"]
     for k, (cx, cy, r) in enumerate(zones):
         la, lo = fr.to_geodetic(cx, cy)
         lines.append(f"  - {{name: z{k}, lat_deg: {float(la):.7f}, lon_deg: {float(lo):.7f}, radius_m: {r:.1f}}}")

@@ -1,7 +1,12 @@
 """Calibrate the ArduPlane tracking model against the recorded SITL flights and print the fit.
 
-usage: python3 tools/calibrate_tracking.py [FIXTURE.json ...]   (default: tests/fixtures/sitl_flights/*.json)
-       python3 tools/calibrate_tracking.py --holdout              (the held-out table, nothing fitted)
+usage: python3 tools/calibrate_tracking.py [--autopilot px4] [FIXTURE.json ...]
+           (default: tests/fixtures/sitl_flights/*.json; PX4: tests/fixtures/px4_flights/*.json)
+       python3 tools/calibrate_tracking.py [--autopilot px4] --holdout   (the held-out table, nothing fitted)
+
+PX4 (``--autopilot px4``, flights recorded by ``tools/record_px4_flights.py``): the NPFG model of
+:mod:`gcsplan.flight._npfg` with the parameters each record reports; fitted are the SIH airframe's roll lag
+``roll_time_constant_s`` and ``k_turn``, with the ground speed measured.
 
 The firmware parameters come from each record (what the vehicle reported). Fitted are the model constants
 of :mod:`gcsplan.flight.model` that no parameter gives: ``k_turn`` (course rate per g·tan(roll)/V),
@@ -29,10 +34,11 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from gcsplan.flight.model import TrackingModel  # noqa: E402
+from gcsplan.flight.model import PX4_DEFAULTS, TrackingModel  # noqa: E402
 from gcsplan.flight.record import FlightRecord, compare, load_record  # noqa: E402
 
 BOUNDS = {"k_turn": (0.6, 0.9), "rate_lag_s": (0.0, 0.2), "eas2tas": (1.0, 1.05)}
+PX4_BOUNDS = {"k_turn": (0.85, 1.2), "roll_time_constant_s": (0.05, 1.2)}
 
 
 def measured_ground_speed(records: Sequence[FlightRecord]) -> float:
@@ -64,11 +70,12 @@ def golden(f: Callable[[float], float], lo: float, hi: float, iters: int = 10) -
     return 0.5 * (a + b)
 
 
-def fit(records: Sequence[FlightRecord], start: TrackingModel) -> TrackingModel:
-    """Coordinate search over :data:`BOUNDS` (two sweeps)."""
+def fit(records: Sequence[FlightRecord], start: TrackingModel, bounds: dict[str, tuple[float, float]] = BOUNDS
+        ) -> TrackingModel:
+    """Coordinate search over ``bounds`` (two sweeps)."""
     model = start
     for _ in range(2):
-        for name, (lo, hi) in BOUNDS.items():
+        for name, (lo, hi) in bounds.items():
             best = golden(lambda v, n=name, m=model: cost(records, replace(m, **{n: v})), lo, hi)
             model = replace(model, **{name: best})
     return model
@@ -84,7 +91,36 @@ def table(records: Sequence[FlightRecord], model: TrackingModel) -> str:
     return "\n".join(rows)
 
 
+def main_px4(argv: Sequence[str]) -> int:
+    """The PX4 calibration (module docstring)."""
+    fixtures = ROOT / "tests" / "fixtures"
+    default = TrackingModel(rule="px4", **PX4_DEFAULTS)  # type: ignore[arg-type]
+    if list(argv) == ["--holdout"]:
+        held = [load_record(p) for p in sorted((fixtures / "px4_flights_holdout").glob("*.json"))]
+        print(f"{len(held)} held-out PX4 flights, the product's PX4 defaults:")
+        print(table(held, default))
+        return 0
+    paths = [Path(a) for a in argv] or sorted((fixtures / "px4_flights").glob("*.json"))
+    records = [load_record(p) for p in paths]
+    t0 = time.perf_counter()
+    v = measured_ground_speed(records)
+    start = replace(default, speed_m_s=v)
+    print(f"{len(records)} PX4 flights; ground speed after the join (median) {v:.2f} m/s "
+          f"(default {default.speed_m_s:.2f} m/s)")
+    print(f"defaults: k_turn {default.k_turn:.3f}, roll lag {default.roll_time_constant_s:.3f} s "
+          f"-> mean RMS {cost(records, start):.3f} m")
+    fitted = fit(records, start, PX4_BOUNDS)
+    print(f"fitted:   k_turn {fitted.k_turn:.3f}, roll lag {fitted.roll_time_constant_s:.3f} s -> mean RMS "
+          f"{cost(records, fitted):.3f} m ({time.perf_counter() - t0:.1f} s)")
+    print()
+    print("with the product's PX4 defaults:")
+    print(table(records, default))
+    return 0
+
+
 def main(argv: Sequence[str]) -> int:
+    if list(argv[:2]) == ["--autopilot", "px4"]:
+        return main_px4(argv[2:])
     if list(argv) == ["--holdout"]:
         held = [load_record(p) for p in sorted((ROOT / "tests" / "fixtures" / "sitl_flights_holdout").glob("*.json"))]
         print(f"{len(held)} held-out flights, the product's defaults (TrackingModel()), circles only:")

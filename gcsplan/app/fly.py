@@ -1,4 +1,4 @@
-"""``gcsplan fly``: fly a mission in ArduPlane SITL, score the flight and write it beside the plan.
+"""``gcsplan fly``: fly a mission in ArduPlane or PX4 SITL, score the flight and write it beside the plan.
 
 :func:`fly_source` takes a mission YAML (planned and exported first, with :func:`plan_and_export`)
 or a ``.plan`` / ``.waypoints`` file, and:
@@ -58,8 +58,11 @@ FLIGHT_FILE = "sitl_flight.json"
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class FlyOptions:
-    """How to fly: the binary (None: :func:`find_binary`), speed-up, instance (None: the first free)."""
+    """How to fly: the autopilot (None: ardupilot, or the profile of a ``.plan`` file), the binary (None:
+    :func:`find_binary` / :func:`~gcsplan.sitl.px4.find_px4`), speed-up, instance (None: the first free)."""
 
+    autopilot: Autopilot | None = None
+    px4: str | None = None
     sitl: str | None = None
     speedup: float = 10.0
     instance: int | None = None
@@ -101,7 +104,7 @@ class FlyOutcome:
     def rows(self) -> list[tuple[str, str]]:
         """Summary rows: the run, then quantity: predicted | flown."""
         r = self.run
-        out = [("vehicle", f"ArduPlane SITL instance {r.instance}, speed-up {r.speedup:g}, "
+        out = [("vehicle", f"{_vehicle_name(r)} instance {r.instance}, speed-up {r.speedup:g}, "
                            f"{r.track.t_s.shape[0]} samples over {self.score.duration_s:.0f} s simulated "
                            f"({r.track.wall_time_s:.0f} s wall)"),
                ("upload", f"{len(r.package.items)} mission + {len(r.package.fence)} fence items, read back: "
@@ -116,6 +119,10 @@ class FlyOutcome:
                                               f"max {self.score.max_from_predicted_m:.2f} m"))
         out.append(("wrote", ", ".join(str(p) for p in self.written)))
         return out
+
+
+def _vehicle_name(run: FlightRun) -> str:
+    return "PX4 SITL (SIH fixed wing)" if run.package.profile == Autopilot.PX4 else "ArduPlane SITL"
 
 
 def _say(enabled: bool) -> Callable[[str], None]:
@@ -148,13 +155,15 @@ def climbout_mission(mission: Mission) -> tuple[Mission, float]:
     return moved, climb_m
 
 
-def _scene_from_yaml(path: Path, outdir: Path | None, say: Callable[[str], None], wind: Wind | None
-                     ) -> tuple[FlightScene, Path]:
+def _scene_from_yaml(path: Path, outdir: Path | None, say: Callable[[str], None], wind: Wind | None,
+                     autopilot: Autopilot = Autopilot.ARDUPILOT) -> tuple[FlightScene, Path]:
     mission = load_mission(path)
     if wind is not None:
         from gcsplan.mission.wind import with_wind
 
         mission = with_wind(mission, wind)
+    if autopilot == Autopilot.PX4:
+        return _px4_scene_from_yaml(mission, outdir, say)
     moved, climb_m = climbout_mission(mission)
     out = outdir if outdir is not None else Path("out") / mission.name
     say(f"planning {mission.name} from the climb-out end ({climb_m:.0f} m along the start heading) into {out}")
@@ -190,6 +199,47 @@ def _scene_from_yaml(path: Path, outdir: Path | None, say: Callable[[str], None]
                   "tracking model in that wind; the prediction starts where the climb-out ends after its drift "
                   "with the wind (NAV_TAKEOFF holds the heading; drift measured in SITL)",)
                  if mission.wind is not None else ())),
+    )
+    return scene, out
+
+
+def _px4_scene_from_yaml(mission: Mission, outdir: Path | None, say: Callable[[str], None]
+                         ) -> tuple[FlightScene, Path]:
+    """A YAML mission for PX4: planned with ``export.takeoff`` (from the climb-out end, NAV_TAKEOFF at the plan's
+    start: PX4's runway take-off holds the line to it and ends at the altitude, then flies to the first waypoint,
+    the plan's start on the same line)."""
+    from gcsplan.asflown.build import export_options_of
+
+    opts = export_options_of(mission)
+    take = replace(mission, export=replace(opts, takeoff=True))
+    out = outdir if outdir is not None else Path("out") / mission.name
+    say(f"planning {mission.name} for PX4 (NAV_TAKEOFF, planned from the climb-out end) into {out}")
+    outcome = plan_and_export(take, out, autopilot=Autopilot.PX4, figures=True, progress=True)
+    if not outcome.result.solved:
+        raise GcsplanError(f"{mission.name}: {outcome.result.status.value}: {outcome.result.failure_reason}; "
+                           "nothing was flown")
+    if outcome.export is None:
+        raise GcsplanError(f"{mission.name}: the mission was not exported: {outcome.error}; nothing was flown")
+    result, built = outcome.result, outcome.export.built
+    pkg = replace(built.package, home_lat_deg=mission.start.lat_deg, home_lon_deg=mission.start.lon_deg)
+    frame = result.frame
+    home = np.array(frame.to_local(lat_deg=mission.start.lat_deg, lon_deg=mission.start.lon_deg), dtype=float)
+    assert result.trajectory is not None
+    samples = result.trajectory.sample(mission.aircraft.min_turn_radius_m / 100.0)[:, 1:3]
+    goal = result.problem.goal
+    flight = built.report.flight
+    climb_m = float(np.hypot(*(samples[0] - home)))
+    scene = FlightScene(
+        frame=frame, package=pkg, zones=tuple(result.problem.zones), polygons=_polygons(result),
+        margin_m=mission.safety_margin_m, min_turn_radius_m=mission.aircraft.min_turn_radius_m,
+        planned_xy_m=np.vstack([home[None, :], samples]), goal_xy_yaw=(goal.x_m, goal.y_m, goal.yaw_rad),
+        predicted_xy_m=flight.track_xy_m, predicted_dt_s=flight.time_step_s, predicted_goal_index=flight.goal_index,
+        heading_deg=mission.start.heading_deg, wind=mission.wind,
+        start_xy_m=(float(samples[0, 0]), float(samples[0, 1])),
+        notes=(f"planned from the climb-out end, {climb_m:.0f} m along the start heading; PX4's runway take-off "
+               "climbs on that line and ends at the mission altitude, then flies to the plan's start",
+               "PX4 parameter MIS_TKO_LAND_REQ set to 0 for the flight: the mission ends in a loiter, without the "
+               "landing PX4's fixed-wing default requires"),
     )
     return scene, out
 
@@ -269,6 +319,49 @@ def _scene_from_file(path: Path, outdir: Path | None, say: Callable[[str], None]
     return scene, out
 
 
+def _px4_scene_from_file(path: Path, outdir: Path | None, say: Callable[[str], None]) -> tuple[FlightScene, Path]:
+    """A ``px4`` ``.plan`` / ``.waypoints`` file: flown as stored, a NAV_TAKEOFF towards its first waypoint added
+    when it has none."""
+    from gcsplan.export.readers import load_package_file
+    from gcsplan.mavlink.definitions import MAV_CMD_NAV_TAKEOFF
+    from gcsplan.mavlink.items import RawItem
+    from gcsplan.sitl.predict import predict_track
+
+    pkg = load_package_file(path)
+    if pkg.profile != Autopilot.PX4:
+        raise GcsplanError(f"{path}: encoded for {pkg.profile}; PX4 SITL flies px4 missions (plan it again with "
+                           "--autopilot px4)")
+    out = outdir if outdir is not None else path.parent
+    frame = LocalFrame(pkg.home_lat_deg, pkg.home_lon_deg)
+    wps = [it for it in pkg.items if it.command == MAV_CMD_NAV_WAYPOINT]
+    if not wps:
+        raise GcsplanError(f"{path}: no NAV_WAYPOINT to fly")
+    notes = [f"flown from {path}", *(f"PX4 parameter {k} set to {v:g} for the flight" for k, v in
+                                     {"MIS_TKO_LAND_REQ": 0.0}.items())]
+    if not pkg.items or pkg.items[0].command != MAV_CMD_NAV_TAKEOFF:
+        first = wps[0]
+        takeoff = RawItem(seq=0, frame=first.frame, command=MAV_CMD_NAV_TAKEOFF, current=1, x=first.x, y=first.y,
+                          z=first.z)
+        rest = [replace(it, seq=i + 1, current=0) for i, it in enumerate(pkg.items)]
+        pkg = replace(pkg, items=(takeoff, *rest))
+        notes.append(f"the file has no NAV_TAKEOFF: one to {first.z:g} m towards the first waypoint was inserted")
+    xy = np.array([frame.to_local(lat_deg=w.lat_deg, lon_deg=w.lon_deg) for w in wps], dtype=float)
+    margin, radius = _sidecar(path, notes)
+    zones, polys = _fence_zones(pkg, frame)
+    radius = radius or next((abs(it.param3) for it in reversed(pkg.items) if it.command == 17 and it.param3), 100.0)
+    yaw = math.atan2(xy[0, 1], xy[0, 0]) if np.hypot(*xy[0]) > 1.0 else 0.0
+    last = math.atan2(xy[-1, 1] - xy[-2, 1], xy[-1, 0] - xy[-2, 0]) if len(xy) > 1 else yaw
+    pred, dt, goal_index = predict_track(pkg.items, frame, start_xy_yaw=(0.0, 0.0, yaw), min_turn_radius_m=radius,
+                                         cruise_speed_m_s=pkg.cruise_speed_m_s or 14.0, autopilot=Autopilot.PX4)
+    scene = FlightScene(frame=frame, package=pkg, zones=zones, polygons=polys, margin_m=margin,
+                        min_turn_radius_m=radius, planned_xy_m=np.vstack([np.zeros((1, 2)), xy]),
+                        goal_xy_yaw=(float(xy[-1, 0]), float(xy[-1, 1]), last), predicted_xy_m=pred,
+                        predicted_dt_s=dt, predicted_goal_index=goal_index,
+                        heading_deg=(90.0 - math.degrees(yaw)) % 360.0, notes=tuple(notes))
+    say(f"{path}: {len(pkg.items)} mission items, {len(pkg.fence)} fence items, margin {margin:g} m")
+    return scene, out
+
+
 def _sidecar(path: Path, notes: list[str]) -> tuple[float, float | None]:
     """(margin, R_min) from a ``trajectory.json`` next to the file (gcsplan's output folder), else (0, None).
 
@@ -334,10 +427,21 @@ def fly_source(path: str | Path, *, outdir: str | Path | None = None, options: F
         :class:`~gcsplan.errors.UploadError`), as one line.
     """
     say = _say(options.progress)
-    binary = find_binary(options.sitl)
     src = Path(path)
     out = Path(outdir) if outdir is not None else None
-    if src.suffix.lower() in (".yaml", ".yml"):
+    yaml_file = src.suffix.lower() in (".yaml", ".yml")
+    autopilot = options.autopilot
+    if autopilot is None and not yaml_file:
+        from gcsplan.export.readers import load_package_file
+
+        autopilot = Autopilot(load_package_file(src).profile)
+    autopilot = autopilot or Autopilot.ARDUPILOT
+    if autopilot == Autopilot.GENERIC:
+        raise GcsplanError("gcsplan fly flies ardupilot (ArduPlane SITL) or px4 (PX4 SITL) missions, not generic ones")
+    if autopilot == Autopilot.PX4:
+        return _fly_px4(src, out, options, say)
+    binary = find_binary(options.sitl)
+    if yaml_file:
         scene, out = _scene_from_yaml(src, out, say, options.wind)
     else:
         scene, out = _scene_from_file(src, out, say, options.wind)
@@ -356,13 +460,43 @@ def fly_source(path: str | Path, *, outdir: str | Path | None = None, options: F
     takeoff_seq = next(it.seq for it in scene.package.items if it.command == MAV_CMD_NAV_TAKEOFF)
     # the mission part: from the first planned waypoint reached (the climb-out joined) to the closing loiter
     mask = (run.track.seq > takeoff_seq + 1) & (run.track.seq < len(scene.package.items) - 1)
-    score = score_flight(xy, run.track.t_s, zones=scene.zones, polygons=scene.polygons, margin_m=scene.margin_m,
-                         planned_xy_m=scene.planned_xy_m, mission_mask=mask if mask.any() else None,
-                         goal_xy_yaw=scene.goal_xy_yaw, predicted_xy_m=scene.predicted_xy_m,
-                         predicted_dt_s=scene.predicted_dt_s, predicted_goal_index=scene.predicted_goal_index,
-                         scale_m=scene.min_turn_radius_m)
+    score = _score(scene, run, xy, mask)
     written = _write_outputs(out, scene, run, score, xy)
     return FlyOutcome(scene=scene, run=run, score=score, written=tuple(written))
+
+
+def _fly_px4(src: Path, out: Path | None, options: FlyOptions, say: Callable[[str], None]) -> FlyOutcome:
+    """``fly_source`` for PX4: the scene, the flight in PX4 SITL, the score and the same outputs."""
+    from gcsplan.sitl.px4 import find_px4, free_px4_instance
+    from gcsplan.sitl.px4_run import fly_px4_package
+
+    binary = find_px4(options.px4)
+    if options.wind is not None:
+        raise GcsplanError("gcsplan fly --autopilot px4: wind is not supported yet (the PX4 SIH wind is not set by "
+                           "gcsplan); fly without --wind")
+    if src.suffix.lower() in (".yaml", ".yml"):
+        scene, folder = _scene_from_yaml(src, out, say, None, Autopilot.PX4)
+    else:
+        scene, folder = _px4_scene_from_file(src, out, say)
+    if scene.wind is not None:
+        raise GcsplanError(f"{src}: the mission has a wind; gcsplan fly --autopilot px4 flies in still air only")
+    instance = options.instance if options.instance is not None else free_px4_instance()
+    run = fly_px4_package(scene.package, binary=binary, instance=instance, speedup=min(options.speedup, 10.0),
+                          progress=say)
+    xy = _track_local(scene, run)
+    # the mission part: after the take-off (item 0) and the first waypoint, up to the closing loiter
+    mask = (run.track.seq > 1) & (run.track.seq < len(scene.package.items) - 1)
+    score = _score(scene, run, xy, mask)
+    written = _write_outputs(folder, scene, run, score, xy)
+    return FlyOutcome(scene=scene, run=run, score=score, written=tuple(written))
+
+
+def _score(scene: FlightScene, run: FlightRun, xy: FloatArray, mask: Any) -> FlightScore:
+    return score_flight(xy, run.track.t_s, zones=scene.zones, polygons=scene.polygons, margin_m=scene.margin_m,
+                        planned_xy_m=scene.planned_xy_m, mission_mask=mask if mask.any() else None,
+                        goal_xy_yaw=scene.goal_xy_yaw, predicted_xy_m=scene.predicted_xy_m,
+                        predicted_dt_s=scene.predicted_dt_s, predicted_goal_index=scene.predicted_goal_index,
+                        scale_m=scene.min_turn_radius_m)
 
 
 def _closest(scene: FlightScene, xy: FloatArray) -> tuple[float, float] | None:
@@ -409,13 +543,15 @@ def _write_outputs(out: Path, scene: FlightScene, run: FlightRun, score: FlightS
         closest_xy_m=_closest(scene, xy),
         title=(f"{scene.package.name}: flown min clearance {fmt(score.flown.min_clearance_m, scene.min_turn_radius_m)}"
                f" ({score.flown.min_clearance_zone}), margin {fmt(scene.margin_m, scene.min_turn_radius_m)}"),
+        vehicle="PX4 SITL" if run.package.profile == Autopilot.PX4 else "ArduPlane SITL",
     )
     written.append(fig)
-    facts = [("autopilot", f"ArduPlane SITL (instance {run.instance}, speed-up {run.speedup:g})"),
+    facts = [("autopilot", f"{_vehicle_name(run)} (instance {run.instance}, speed-up {run.speedup:g})"),
              ("parameters", ", ".join(f"{k} {v:g}" for k, v in run.params.items())),
              ("mission", f"{len(run.package.items)} items sent, {len(run.stored_mission)} stored; fence "
                          f"{len(run.package.fence)} sent, {len(run.stored_fence)} stored"),
              ("flight", f"{score.duration_s:.0f} s simulated, {run.track.wall_time_s:.0f} s wall")]
-    lines = flight_section(score, facts=facts, figure=fig, outdir=out, notes=scene.notes)
+    lines = flight_section(score, facts=facts, figure=fig, outdir=out, notes=scene.notes,
+                           vehicle="PX4 SITL" if run.package.profile == Autopilot.PX4 else "ArduPlane SITL")
     written.append(append_flight_section(out / "report.md", lines, title=scene.package.name))
     return written

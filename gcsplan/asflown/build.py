@@ -28,6 +28,7 @@ from gcsplan.asflown.construct import (
 )
 from gcsplan.asflown.via import via_misses, via_warnings
 from gcsplan.errors import ExportError
+from gcsplan.asflown.arcs import simulated_arc_deviation, simulated_corner
 from gcsplan.flight.model import TrackingModel, course_for_heading, default_tracking_model, takeoff_drift_m
 from gcsplan.mavlink.encode import MissionEncoder
 from gcsplan.mavlink.items import MissionPackage
@@ -220,11 +221,14 @@ def _resample_settings(profile: AutopilotProfile, opts: ExportOptions, model: Tr
     def vehicle_switch(turn_rad: float) -> float:
         return model.switch_distance_m(turn_rad, fixed_acc or 0.0)
 
+    px4 = profile.name == Autopilot.PX4
     return ResampleSettings(
         tolerance_m=tol, flat_map_tolerance_m=flat, slack_fraction=opts.slack_fraction,
         vehicle_turn_radius_m=model.turn_radius_m, switch_model=vehicle_switch,
         hint_limit_m=profile.hint_limit_m if fixed_acc is None else 0.0,
-        min_leg_m=model.vehicle_acceptance_m if profile.name == Autopilot.PX4 else 0.0, flat_map=profile.flat_map,
+        min_leg_m=model.vehicle_acceptance_m if px4 else 0.0, flat_map=profile.flat_map,
+        arc_deviation=simulated_arc_deviation(model) if px4 else None, alpha_candidates=7 if px4 else 49,
+        corner=simulated_corner(model) if px4 else None,
     )
 
 

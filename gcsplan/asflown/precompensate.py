@@ -256,7 +256,7 @@ def precompensate(
     """
     st = settings if settings is not None else PrecompSettings()
     r = min_turn_radius_m
-    l1 = model.l1_distance_m
+    l1 = model.guidance_length_m
     cap = st.cap_per_radius * r
     band = lateral_band(path, zones, clearance_m, cap)
     if polygons:

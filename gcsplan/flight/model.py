@@ -47,6 +47,7 @@ import numpy as np
 import numpy.typing as npt
 
 from gcsplan.flight._kernels import KIND_LOITER, KIND_WP, FlightParams, FlightPlan, FlightState, FlightTrack, fly_kernel
+from gcsplan.flight._npfg import NpfgParams, fly_npfg_kernel
 from gcsplan.settings import Autopilot
 from gcsplan.units import G_M_S2, FloatArray
 
@@ -83,6 +84,29 @@ TAKEOFF_DRIFT_CLIMB_M = 120.0 / math.tan(math.radians(15.0))
 
 _RULES = {Autopilot.ARDUPILOT: 0, Autopilot.PX4: 1, Autopilot.GENERIC: 2}
 
+#: PX4's AirspeedDirectionController gain (rad/s): its default ``p_gain_`` 4π·0.7071/10, which the lateral
+#: controller never changes (``src/lib/npfg/AirspeedDirectionController.hpp``)
+NPFG_P_GAIN_1PS = 0.8885
+#: calibrated against PX4 SITL (tools/calibrate_tracking.py --autopilot px4): the SIH airframe's roll lag
+PX4_ROLL_LAG_S = 0.4
+#: calibrated: course rate / (g tan(roll) / V) of the SIH airframe
+PX4_K_TURN = 1.0
+#: the PX4 reference aircraft of the similarity law: the SIH airplane flying R_min 100 m at its 13.94 m/s
+PX4_REFERENCE_RADIUS_M = 100.0
+PX4_REFERENCE_GROUND_SPEED_M_S = 13.94
+#: what the shared PX4 SITL reports (FW_R_LIM 50, NAV_ACC_RAD 10, NAV_LOITER_RAD 80; NPFG_* are field
+#: defaults) and the calibration
+PX4_DEFAULTS: dict[str, float] = {
+    "roll_limit_deg": 50.0, "acceptance_radius_m": 10.0, "wp_loiter_radius_m": 80.0,
+    "roll_time_constant_s": PX4_ROLL_LAG_S, "k_turn": PX4_K_TURN, "eas2tas": 1.0, "speed_m_s": PX4_REFERENCE_GROUND_SPEED_M_S,
+}
+#: PX4 parameter names accepted in ``export.vehicle`` -> TrackingModel fields
+PX4_PARAMETERS = {
+    "NPFG_PERIOD": "npfg_period_s", "NPFG_DAMPING": "npfg_damping", "NPFG_SW_DST_MLT": "npfg_switch_multiplier",
+    "FW_R_LIM": "roll_limit_deg", "FW_PN_R_SLEW_MAX": "roll_slew_deg_s", "NAV_ACC_RAD": "acceptance_radius_m",
+    "NAV_LOITER_RAD": "wp_loiter_radius_m",
+}
+
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class TrackingModel:
@@ -113,6 +137,11 @@ class TrackingModel:
     nav_period_s, step_s, past_b_s, gravity_m_s2 : float
         Navigation period, integration step, the "past B" time and the gravity of the bank law (all four
         change only under the similarity law).
+    npfg_period_s, npfg_damping, npfg_switch_multiplier, roll_slew_deg_s : float
+        PX4 (``rule`` px4, :mod:`gcsplan.flight._npfg`): NPFG_PERIOD (10), NPFG_DAMPING (0.7), NPFG_SW_DST_MLT
+        (0.32) and FW_PN_R_SLEW_MAX (90); for PX4 ``roll_limit_deg`` is FW_R_LIM, ``acceptance_radius_m``
+        NAV_ACC_RAD, ``wp_loiter_radius_m`` NAV_LOITER_RAD and ``roll_time_constant_s`` the airframe's roll lag
+        (:data:`PX4_DEFAULTS`).
     """
 
     rule: Autopilot = Autopilot.ARDUPILOT
@@ -136,13 +165,19 @@ class TrackingModel:
     scaled_from_reference: bool = False
     wind_east_m_s: float = 0.0
     wind_north_m_s: float = 0.0
+    npfg_period_s: float = 10.0
+    npfg_damping: float = 0.7
+    npfg_switch_multiplier: float = 0.32
+    roll_slew_deg_s: float = 90.0
+    npfg_p_gain_1ps: float = NPFG_P_GAIN_1PS
 
     def __post_init__(self) -> None:
         if self.rule not in Autopilot.__members__.values():
             raise ValueError(f"rule must be ardupilot, px4 or generic, got {self.rule!r}")
         object.__setattr__(self, "rule", Autopilot(self.rule))
         for name in ("speed_m_s", "l1_period_s", "l1_damping", "roll_time_constant_s", "step_s", "nav_period_s",
-                     "k_turn", "gravity_m_s2", "eas2tas"):
+                     "k_turn", "gravity_m_s2", "eas2tas", "npfg_period_s", "npfg_damping", "npfg_switch_multiplier",
+                     "roll_slew_deg_s"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
                 raise ValueError(f"{name} must be > 0, got {v}")
@@ -172,6 +207,26 @@ class TrackingModel:
         return self.l1_damping * self.l1_period_s * self.speed_m_s / math.pi
 
     @property
+    def guidance_length_m(self) -> float:
+        """The guidance's length scale: ArduPlane's L1 distance; for PX4 the same form ζ·P·V/π of NPFG's."""
+        if self.rule == Autopilot.PX4:
+            return self.npfg_damping * self.npfg_period_s * self.speed_m_s / math.pi
+        return self.l1_distance_m
+
+    @property
+    def guidance_period_s(self) -> float:
+        """NAVL1_PERIOD, or PX4's NPFG_PERIOD."""
+        return self.npfg_period_s if self.rule == Autopilot.PX4 else self.l1_period_s
+
+    @property
+    def npfg_switch_distance_m(self) -> float:
+        """PX4's waypoint switch distance at the model's slowest ground speed: max(NAV_ACC_RAD, k_sw·V·P·ζ)."""
+        v = self.speed_m_s - self.wind_speed_m_s
+        teb = v * self.npfg_period_s * self.npfg_damping if v > 1.0 else (
+            0.5 * self.npfg_period_s * self.npfg_damping * (v * v + 1.0))
+        return max(self.acceptance_radius_m, min(500.0, self.npfg_switch_multiplier * teb))
+
+    @property
     def eas2tas_sq(self) -> float:
         """EAS2TAS², the factor on WP_RADIUS and the loiter radius."""
         return self.eas2tas * self.eas2tas
@@ -183,7 +238,9 @@ class TrackingModel:
 
     @property
     def vehicle_acceptance_m(self) -> float:
-        """PX4 / generic acceptance radius in force (the L1 distance when not set)."""
+        """PX4's switch distance; the generic acceptance radius in force (the L1 distance when not set)."""
+        if self.rule == Autopilot.PX4:
+            return self.npfg_switch_distance_m
         return self.acceptance_radius_m if self.acceptance_radius_m > 0 else self.l1_distance_m
 
     def switch_distance_m(self, turn_rad: float, item_acceptance_m: float = 0.0) -> float:
@@ -212,14 +269,27 @@ class TrackingModel:
             wind_east_m_s=float(self.wind_east_m_s),
         )
 
+    def npfg_params(self) -> NpfgParams:
+        """The parameters as :func:`~gcsplan.flight._npfg.fly_npfg_kernel` reads them (PX4)."""
+        return NpfgParams(
+            speed_m_s=float(self.speed_m_s), period_s=float(self.npfg_period_s), damping=float(self.npfg_damping),
+            p_gain_1ps=float(self.npfg_p_gain_1ps),
+            switch_multiplier=float(self.npfg_switch_multiplier), acceptance_radius_m=float(self.acceptance_radius_m),
+            loiter_radius_m=float(self.wp_loiter_radius_m), roll_limit_deg=float(self.roll_limit_deg),
+            roll_slew_deg_s=float(self.roll_slew_deg_s), roll_time_constant_s=float(self.roll_time_constant_s),
+            k_turn=float(self.k_turn), step_s=float(self.step_s), gravity_m_s2=float(self.gravity_m_s2),
+            wind_north_m_s=float(self.wind_north_m_s), wind_east_m_s=float(self.wind_east_m_s),
+        )
+
     def scaled(self, min_turn_radius_m: float, speed_m_s: float) -> TrackingModel:
         """The dynamically similar aircraft flying R_min ``min_turn_radius_m`` at ``speed_m_s`` (module doc).
 
-        ``self`` is the reference aircraft at R_min :data:`REFERENCE_RADIUS_M`; EAS2TAS becomes 1 (the given
-        speed is the true speed).
+        ``self`` is the reference aircraft at R_min :data:`REFERENCE_RADIUS_M` (PX4:
+        :data:`PX4_REFERENCE_RADIUS_M`); EAS2TAS becomes 1 (the given speed is the true speed).
         """
-        s_l = min_turn_radius_m / REFERENCE_RADIUS_M
-        s_t = (min_turn_radius_m / speed_m_s) / (REFERENCE_RADIUS_M / self.speed_m_s)
+        ref_r = PX4_REFERENCE_RADIUS_M if self.rule == Autopilot.PX4 else REFERENCE_RADIUS_M
+        s_l = min_turn_radius_m / ref_r
+        s_t = (min_turn_radius_m / speed_m_s) / (ref_r / self.speed_m_s)
         return replace(
             self, speed_m_s=speed_m_s, l1_period_s=self.l1_period_s * s_t, l1_xtrack_i=self.l1_xtrack_i / s_t,
             wp_radius_m=self.wp_radius_m * s_l, wp_loiter_radius_m=self.wp_loiter_radius_m * s_l, eas2tas=1.0,
@@ -227,24 +297,34 @@ class TrackingModel:
             acceptance_radius_m=self.acceptance_radius_m * s_l, rate_lag_s=self.rate_lag_s * s_t,
             nav_period_s=self.nav_period_s * s_t, step_s=self.step_s * s_t, past_b_s=self.past_b_s * s_t,
             gravity_m_s2=self.gravity_m_s2 * s_l / (s_t * s_t), scaled_from_reference=True,
+            npfg_period_s=self.npfg_period_s * s_t, roll_slew_deg_s=self.roll_slew_deg_s / s_t,
+            npfg_p_gain_1ps=self.npfg_p_gain_1ps / s_t,
         )
 
     def describe(self) -> str:
         """One line for reports: the parameters that shape the flight."""
-        text = (f"L1 period {self.l1_period_s:.3g} s, damping {self.l1_damping:g} (L1 {self.l1_distance_m:.4g} m), "
-                f"WP_RADIUS {self.wp_radius_m:.4g} m, roll limit {self.roll_limit_deg:g} deg, roll time constant "
-                f"{self.roll_time_constant_s:.3g} s, ground speed {self.speed_m_s:.4g} m/s")
+        if self.rule == Autopilot.PX4:
+            text = (f"PX4 NPFG period {self.npfg_period_s:.3g} s, damping {self.npfg_damping:g}, switch distance "
+                    f"{self.npfg_switch_distance_m:.3g} m (NAV_ACC_RAD {self.acceptance_radius_m:.3g} m, "
+                    f"NPFG_SW_DST_MLT {self.npfg_switch_multiplier:g}), roll limit {self.roll_limit_deg:g} deg, roll lag "
+                    f"{self.roll_time_constant_s:.3g} s, ground speed {self.speed_m_s:.4g} m/s")
+        else:
+            text = (f"L1 period {self.l1_period_s:.3g} s, damping {self.l1_damping:g} (L1 {self.l1_distance_m:.4g} m), "
+                    f"WP_RADIUS {self.wp_radius_m:.4g} m, roll limit {self.roll_limit_deg:g} deg, roll time constant "
+                    f"{self.roll_time_constant_s:.3g} s, ground speed {self.speed_m_s:.4g} m/s")
         if self.wind_speed_m_s > 0.0:
             text = text.replace("ground speed", "airspeed") + (
                 f", wind {self.wind_east_m_s:.3g} m/s east, {self.wind_north_m_s:.3g} m/s north")
         if self.scaled_from_reference:
-            text += " (dynamically similar to the SITL plane)"
+            text += " (dynamically similar to the SITL plane)" if self.rule != Autopilot.PX4 else (
+                " (dynamically similar to the PX4 SIH airplane)")
         return text
 
 
 #: export.vehicle keys (mission file) -> TrackingModel fields
 VEHICLE_FIELDS = ("l1_period_s", "l1_damping", "l1_xtrack_i", "wp_radius_m", "wp_loiter_radius_m",
-                  "roll_limit_deg", "roll_time_constant_s", "roll_rate_max_deg_s", "eas2tas", "acceptance_radius_m")
+                  "roll_limit_deg", "roll_time_constant_s", "roll_rate_max_deg_s", "eas2tas", "acceptance_radius_m",
+                  "npfg_period_s", "npfg_damping", "npfg_switch_multiplier", "roll_slew_deg_s")
 
 
 def needs_similarity(min_turn_radius_m: float, speed_m_s: float, reference: TrackingModel) -> bool:
@@ -266,7 +346,8 @@ def default_tracking_model(
     """The simulated vehicle for ``rule`` and an aircraft: the SITL plane, or its similar copy.
 
     ``overrides`` are :data:`VEHICLE_FIELDS` values (``export.vehicle``); ``ground_speed_m_s`` defaults to
-    ``cruise_speed_m_s × GROUND_SPEED_PER_AIRSPEED`` for the SITL plane. ``similarity`` None = decide with
+    ``cruise_speed_m_s × GROUND_SPEED_PER_AIRSPEED`` for the SITL plane (PX4: ``cruise_speed_m_s``, over
+    :data:`PX4_DEFAULTS`). ``similarity`` None = decide with
     :func:`needs_similarity`; with similarity the overrides describe the reference aircraft at 150 m.
 
     >>> m = default_tracking_model("ardupilot", min_turn_radius_m=150.0, cruise_speed_m_s=22.0)
@@ -279,14 +360,19 @@ def default_tracking_model(
     unknown = set(overrides) - set(VEHICLE_FIELDS)
     if unknown:
         raise ValueError(f"unknown vehicle parameter(s): {', '.join(sorted(unknown))}")
-    values: dict[str, Any] = {k: float(v) for k, v in overrides.items()}
+    px4 = Autopilot(rule) == Autopilot.PX4
+    values: dict[str, Any] = dict(PX4_DEFAULTS) if px4 else {}
+    values.update({k: float(v) for k, v in overrides.items()})
     base = TrackingModel(rule=Autopilot(rule), **values)
     if similarity is None:
         similarity = needs_similarity(min_turn_radius_m, cruise_speed_m_s, base)
     if similarity:
-        ref = replace(base, speed_m_s=REFERENCE_GROUND_SPEED_M_S)
+        ref = replace(base, speed_m_s=PX4_REFERENCE_GROUND_SPEED_M_S if px4 else REFERENCE_GROUND_SPEED_M_S)
         return ref.scaled(min_turn_radius_m, ground_speed_m_s or cruise_speed_m_s)
-    v = ground_speed_m_s if ground_speed_m_s is not None else cruise_speed_m_s * GROUND_SPEED_PER_AIRSPEED
+    if ground_speed_m_s is not None:
+        v = ground_speed_m_s
+    else:
+        v = cruise_speed_m_s if px4 else cruise_speed_m_s * GROUND_SPEED_PER_AIRSPEED
     return replace(base, speed_m_s=v)
 
 
@@ -384,7 +470,7 @@ def simulate(
         r_flown = loiter.radius_m * model.eas2tas_sq
     if duration_s is None:
         t_loiter = (2 * math.pi * r_flown * loiter_turns + 4.0 * r_flown) / v
-        duration_s = max_time_factor * path_length_m / v + t_loiter + 20.0 * model.l1_period_s
+        duration_s = max_time_factor * path_length_m / v + t_loiter + 20.0 * model.guidance_period_s
     x0, y0, yaw0 = start_xy_yaw
     px, py = prev_xy_m if prev_xy_m is not None else (x0, y0)
     chi0 = 0.5 * math.pi - yaw0 if model.wind_speed_m_s == 0.0 else heading_for_course(model, yaw0)
@@ -395,7 +481,10 @@ def simulate(
     state = FlightState(item_index=0, prev_north_m=float(py), prev_east_m=float(px),
                         crosstrack=bool(crosstrack_first_leg), north_m=float(y0), east_m=float(x0),
                         course_rad=float(chi0), roll_rad=math.radians(start_roll_deg))
-    flown: FlightTrack = fly_kernel(plan, state, model.kernel_params(), float(duration_s))
+    if model.rule == Autopilot.PX4:
+        flown: FlightTrack = fly_npfg_kernel(plan, state, model.npfg_params(), float(duration_s))
+    else:
+        flown = fly_kernel(plan, state, model.kernel_params(), float(duration_s))
     n_arr, e_arr, r_arr, act, course = (flown.north_m, flown.east_m, flown.roll_rad, flown.active_index,
                                         flown.ground_course_rad)
     gw = n_wp - 1 if goal_waypoint is None else goal_waypoint

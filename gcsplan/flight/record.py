@@ -23,10 +23,19 @@ from typing import Any
 import numpy as np
 
 from gcsplan.errors import MissionFileError, show_value
-from gcsplan.flight.model import FlownLoiter, FlownWaypoint, SimulatedFlight, TrackingModel, simulate
+from gcsplan.flight.model import (
+    PX4_DEFAULTS,
+    PX4_PARAMETERS,
+    FlownLoiter,
+    FlownWaypoint,
+    SimulatedFlight,
+    TrackingModel,
+    simulate,
+)
 from gcsplan.geo import LocalFrame
 from gcsplan.mavlink.definitions import MAV_CMD_NAV_LOITER_UNLIM, MAV_CMD_NAV_TAKEOFF, MAV_CMD_NAV_WAYPOINT
 from gcsplan.mavlink.items import MissionPackage
+from gcsplan.settings import Autopilot
 from gcsplan.units import FloatArray
 from gcsplan.waypoints.legs import clearances
 
@@ -39,8 +48,9 @@ SITL_PARAMETERS = {
 }
 #: the simulated track is compared every this many steps (0.1 s: chord error < 5 mm on a 150 m turn)
 SIM_DECIMATION = 5
-#: items before the mission proper: home, NAV_TAKEOFF
+#: items before the mission proper: home, NAV_TAKEOFF (PX4: NAV_TAKEOFF only)
 FIRST_MISSION_ITEM = 2
+PX4_FIRST_MISSION_ITEM = 1
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -62,17 +72,29 @@ class FlightRecord:
     zones: FloatArray = field(repr=False)  # (N, 3) east, north, radius
     margin_m: float
     raw: dict[str, Any] = field(repr=False, compare=False)
+    autopilot: Autopilot = Autopilot.ARDUPILOT
+
+    @property
+    def first_mission_item(self) -> int:
+        """The mission item of the first planned waypoint (after home and NAV_TAKEOFF; PX4: NAV_TAKEOFF)."""
+        return PX4_FIRST_MISSION_ITEM if self.autopilot == Autopilot.PX4 else FIRST_MISSION_ITEM
 
     @property
     def join_index(self) -> int:
         """The first sample flying to the second planned waypoint (the first one has been reached)."""
-        k = np.nonzero(self.mission_current >= FIRST_MISSION_ITEM + 1)[0]
+        k = np.nonzero(self.mission_current >= self.first_mission_item + 1)[0]
         return int(k[0]) if k.size else 0
 
     def model(self, base: TrackingModel | None = None) -> TrackingModel:
-        """``base`` (default: the calibrated defaults) with the firmware parameters the vehicle reported."""
-        b = base if base is not None else TrackingModel()
-        vals: dict[str, Any] = {f: float(self.params[p]) for p, f in SITL_PARAMETERS.items() if p in self.params}
+        """``base`` (default: the calibrated defaults of the record's autopilot) with the firmware parameters the
+        vehicle reported."""
+        px4 = self.autopilot == Autopilot.PX4
+        if base is not None:
+            b = base
+        else:
+            b = TrackingModel(rule=Autopilot.PX4, **PX4_DEFAULTS) if px4 else TrackingModel()
+        names = PX4_PARAMETERS if px4 else SITL_PARAMETERS
+        vals: dict[str, Any] = {f: float(self.params[p]) for p, f in names.items() if p in self.params}
         return replace(b, **vals)
 
 
@@ -115,10 +137,14 @@ def load_record(path: Path | str) -> FlightRecord:
                                f"{show_value(raw.get('format') if isinstance(raw, dict) else raw)}")
     lat0, lon0 = _numbers(raw, "origin_lat_lon_deg", "", source, 2)
     frame = LocalFrame(lat0, lon0)
+    autopilot = raw.get("autopilot", "ardupilot")
+    if autopilot not in (Autopilot.ARDUPILOT, Autopilot.PX4):
+        raise MissionFileError(f"{source}: autopilot must be 'ardupilot' or 'px4', got {show_value(autopilot)}")
+    first = PX4_FIRST_MISSION_ITEM if autopilot == Autopilot.PX4 else FIRST_MISSION_ITEM
     wps: list[FlownWaypoint] = []
     loiter: FlownLoiter | None = None
     for i, it in enumerate(_field(raw, "items_readback", "", list, "a list", source)):
-        if i < FIRST_MISSION_ITEM:
+        if i < first:
             continue
         where = f"items_readback[{i}]."
         cmd = _field(it, "command", where, int, "a MAV_CMD number", source)
@@ -162,13 +188,14 @@ def load_record(path: Path | str) -> FlightRecord:
         waypoints=tuple(wps), loiter=loiter, t_s=cols["t"], x_m=tx, y_m=ty, vx_m_s=cols["ve"], vy_m_s=cols["vn"],
         roll_deg=cols["roll_deg"], mission_current=cols["mc"],
         zones=np.array(zones, dtype=np.float64).reshape(-1, 3), margin_m=margin, raw=raw,
+        autopilot=Autopilot(autopilot),
     )
 
 
 def replay(rec: FlightRecord, model: TrackingModel) -> SimulatedFlight:
     """Fly the read-back items with ``model`` from the recorded state at the join, as long as the record."""
     k = rec.join_index
-    active = int(rec.mission_current[k]) - FIRST_MISSION_ITEM
+    active = int(rec.mission_current[k]) - rec.first_mission_item
     prev = rec.waypoints[active - 1]
     yaw = math.atan2(float(rec.vy_m_s[k]), float(rec.vx_m_s[k]))
     return simulate(list(rec.waypoints[active:]), start_xy_yaw=(float(rec.x_m[k]), float(rec.y_m[k]), yaw),

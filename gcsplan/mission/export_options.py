@@ -30,6 +30,13 @@ mission file::
         acceptance_radius_m: 0         # PX4 NAV_ACC_RAD / generic default (0: the L1 distance)
         l1_distance_m: 83              # instead of l1_period_s: sets NAVL1_PERIOD = π·L1/(ζ·V)
         similarity: auto               # auto | on | off: fly the dynamically similar SITL plane
+        # PX4 (--autopilot px4; defaults: what the shared PX4 SITL reports), snake_case or PX4's names:
+        npfg_period_s: 10              # NPFG_PERIOD
+        npfg_damping: 0.7              # NPFG_DAMPING
+        npfg_switch_multiplier: 0.32   # NPFG_SW_DST_MLT
+        roll_slew_deg_s: 90            # FW_PN_R_SLEW_MAX
+        FW_R_LIM: 50                   # = roll_limit_deg;  NAV_ACC_RAD = acceptance_radius_m (10);
+                                       #   NAV_LOITER_RAD = wp_loiter_radius_m (80)
 
 The model constants calibrated against ArduPlane SITL (rate-loop lag 0.05 s, k_turn 0.746) are in
 :mod:`gcsplan.flight.model`. ``similarity: auto`` scales the SITL plane to aircraft whose R_min turn needs
@@ -67,11 +74,16 @@ class VehicleOptions:
     acceptance_radius_m: float | None = None
     l1_distance_m: float | None = None
     similarity: str = "auto"
+    npfg_period_s: float | None = None
+    npfg_damping: float | None = None
+    npfg_switch_multiplier: float | None = None
+    roll_slew_deg_s: float | None = None
 
     def overrides(self) -> dict[str, float]:
         """The SITL parameters given (``l1_distance_m``, ``ground_speed_m_s`` and ``similarity`` excluded)."""
         keys = ("l1_period_s", "l1_damping", "l1_xtrack_i", "wp_radius_m", "wp_loiter_radius_m", "roll_limit_deg",
-                "roll_time_constant_s", "roll_rate_max_deg_s", "eas2tas", "acceptance_radius_m")
+                "roll_time_constant_s", "roll_rate_max_deg_s", "eas2tas", "acceptance_radius_m", "npfg_period_s",
+                "npfg_damping", "npfg_switch_multiplier", "roll_slew_deg_s")
         return {k: float(getattr(self, k)) for k in keys if getattr(self, k) is not None}
 
 
@@ -175,6 +187,16 @@ _VEHICLE_FIELDS: dict[str, tuple[str, float | None, float | None]] = {
     "ground_speed_m_s": ("gt", 0.0, None),
     "acceptance_radius_m": ("ge", 0.0, None),
     "l1_distance_m": ("gt", 0.0, None),
+    "npfg_period_s": ("gt", 0.0, None),
+    "npfg_damping": ("gt_le", 0.0, 1.0),
+    "npfg_switch_multiplier": ("gt", 0.0, None),
+    "roll_slew_deg_s": ("gt", 0.0, None),
+}
+#: PX4's parameter names accepted in export.vehicle, and the field each sets
+PX4_VEHICLE_NAMES = {
+    "NPFG_PERIOD": "npfg_period_s", "NPFG_DAMPING": "npfg_damping", "NPFG_SW_DST_MLT": "npfg_switch_multiplier",
+    "FW_PN_R_SLEW_MAX": "roll_slew_deg_s", "FW_R_LIM": "roll_limit_deg", "NAV_ACC_RAD": "acceptance_radius_m",
+    "NAV_LOITER_RAD": "wp_loiter_radius_m",
 }
 SIMILARITY_CHOICES = ("auto", "on", "off")
 _OTHER_FIELDS = ("takeoff", "final_loiter_direction", "max_repairs", "vehicle")
@@ -270,15 +292,22 @@ def parse_export_options(raw: Mapping[str, Any], source: str) -> ExportOptions:
             raise MissionFileError(f"{source}: export.vehicle must be a mapping, got {_show(vb)}")
         vv: dict[str, Any] = {}
         for key in vb:
-            if not isinstance(key, str) or (key not in _VEHICLE_FIELDS and key != "similarity"):
+            if not isinstance(key, str) or (key not in _VEHICLE_FIELDS and key not in PX4_VEHICLE_NAMES
+                                            and key != "similarity"):
                 raise MissionFileError(
-                    f"{source}: export.vehicle.{key} is not a known key "
-                    f"(expected one of: {', '.join(sorted([*_VEHICLE_FIELDS, 'similarity']))})"
+                    f"{source}: export.vehicle.{key} is not a known key (expected one of: "
+                    f"{', '.join(sorted([*_VEHICLE_FIELDS, 'similarity']))}, or PX4's "
+                    f"{', '.join(PX4_VEHICLE_NAMES)})"
                 )
+        for alias, name in PX4_VEHICLE_NAMES.items():
+            if alias in vb and name in vb:
+                raise MissionFileError(f"{source}: export.vehicle gives both {alias} and {name} (the same parameter); "
+                                       "keep one")
         for name, (kind, lo, hi) in _VEHICLE_FIELDS.items():
-            if name in vb:
-                vv[name] = None if vb[name] is None else _number(
-                    vb[name], f"{source}: export.vehicle.{name}", kind, lo, hi)
+            key = next((a for a, n in PX4_VEHICLE_NAMES.items() if n == name and a in vb), name)
+            if key in vb:
+                vv[name] = None if vb[key] is None else _number(
+                    vb[key], f"{source}: export.vehicle.{key}", kind, lo, hi)
         if "bank_limit_deg" in vv:
             vv["roll_limit_deg"] = vv.pop("bank_limit_deg")
         if "similarity" in vb:

@@ -1,7 +1,8 @@
-"""The ``## Flown in ArduPlane SITL`` section of ``report.md``: predicted beside flown, per zone, the figure.
+"""The ``## Flown in ArduPlane SITL`` (or ``PX4 SITL``) section of ``report.md``: predicted beside flown, per zone,
+the figure.
 
-:func:`append_flight_section` replaces an earlier section of that title (a second ``gcsplan fly``
-into the same folder) or appends it; a folder without a report gets one holding only the section.
+:func:`append_flight_section` replaces an earlier section of that title (a second ``gcsplan fly`` of the same
+autopilot into the same folder) or appends it; a folder without a report gets one holding only the section.
 """
 
 from __future__ import annotations
@@ -14,15 +15,20 @@ from pathlib import Path
 from gcsplan.export.atomic import write_atomic
 from gcsplan.sitl.score import FlightScore
 
-__all__ = ["SECTION_TITLE", "append_flight_section", "flight_section"]
+__all__ = ["SECTION_TITLE", "append_flight_section", "flight_section", "section_title"]
 
 SECTION_TITLE = "## Flown in ArduPlane SITL"
 
 
+def section_title(vehicle: str = "ArduPlane SITL") -> str:
+    """``## Flown in <vehicle>``."""
+    return f"## Flown in {vehicle}"
+
+
 def flight_section(score: FlightScore, *, facts: Sequence[tuple[str, str]], figure: Path | None, outdir: Path,
-                   notes: Sequence[str] = ()) -> list[str]:
+                   notes: Sequence[str] = (), vehicle: str = "ArduPlane SITL") -> list[str]:
     """The section's Markdown lines: the facts of the run, the predicted/flown table, notes and the figure."""
-    lines = [SECTION_TITLE, ""]
+    lines = [section_title(vehicle), ""]
     lines += [f"- {k}: {v}" for k, v in facts]
     lines += ["", "| quantity | predicted | flown |", "|---|---|---|"]
     lines += [f"| {q} | {p} | {f} |" for q, p, f in score.rows()]
@@ -38,12 +44,13 @@ def flight_section(score: FlightScore, *, facts: Sequence[tuple[str, str]], figu
 
 
 def append_flight_section(report_path: Path, lines: Sequence[str], *, title: str | None = None) -> Path:
-    """Write ``lines`` as the SITL section of ``report_path`` (replacing an earlier one), atomically."""
+    """Write ``lines`` as the SITL section of ``report_path`` (replacing an earlier one of its title, the first
+    line), atomically."""
     try:
         text = Path(report_path).read_text(encoding="utf-8")
     except FileNotFoundError:
         text = f"# gcsplan report: {title or Path(report_path).parent.name}\n"
-    head, sep, rest = text.partition("\n" + SECTION_TITLE + "\n")
+    head, sep, rest = text.partition("\n" + (lines[0] if lines else SECTION_TITLE) + "\n")
     if sep:  # drop the old section up to the next top-level section
         nxt = rest.find("\n## ")
         head = head + (rest[nxt:] if nxt >= 0 else "")

@@ -98,30 +98,36 @@ def read_params(mav: Any, names: tuple[str, ...] = PARAM_NAMES, *, timeout_s: fl
 
 def download_items(mav: Any, *, mission_type: int = MISSION_TYPE_MISSION, timeout_s: float = 20.0
                    ) -> tuple[RawItem, ...]:
-    """What the vehicle stores (MISSION_REQUEST_LIST / MISSION_REQUEST_INT), as :class:`RawItem`."""
+    """What the vehicle stores (MISSION_REQUEST_LIST / MISSION_REQUEST_INT), as :class:`RawItem`.
+
+    A transfer the vehicle stops answering (PX4 refuses a new one while the upload's read-back is still open
+    on another link) is started again from MISSION_REQUEST_LIST after three unanswered requests.
+    """
     deadline = time.monotonic() + timeout_s
-    count = None
-    while count is None and time.monotonic() < deadline:
+    while time.monotonic() < deadline:
         mav.mav.mission_request_list_send(mav.target_system, mav.target_component, mission_type)
         m = mav.recv_match(type="MISSION_COUNT", blocking=True, timeout=1.0)
-        if m is not None and getattr(m, "mission_type", 0) == mission_type:
-            count = int(m.count)
-    if count is None:
-        raise SitlError(f"read-back (mission_type {mission_type}): no MISSION_COUNT within {timeout_s:g} s")
-    out: list[RawItem] = []
-    while len(out) < count:
-        if time.monotonic() > deadline:
-            raise SitlError(f"read-back (mission_type {mission_type}): item {len(out)} of {count} did not arrive")
-        mav.mav.mission_request_int_send(mav.target_system, mav.target_component, len(out), mission_type)
-        r = mav.recv_match(type="MISSION_ITEM_INT", blocking=True, timeout=1.0)
-        if r is None or r.seq != len(out) or getattr(r, "mission_type", 0) != mission_type:
+        if m is None or getattr(m, "mission_type", 0) != mission_type:
             continue
-        out.append(RawItem(seq=r.seq, frame=r.frame, command=r.command, current=r.current,
-                           autocontinue=r.autocontinue, param1=float(r.param1), param2=float(r.param2),
-                           param3=float(r.param3), param4=float(r.param4), x=int(r.x), y=int(r.y), z=float(r.z),
-                           mission_type=mission_type))
-    mav.mav.mission_ack_send(mav.target_system, mav.target_component, 0, mission_type)
-    return tuple(out)
+        count = int(m.count)
+        out: list[RawItem] = []
+        misses = 0
+        while len(out) < count and misses < 3 and time.monotonic() < deadline:
+            mav.mav.mission_request_int_send(mav.target_system, mav.target_component, len(out), mission_type)
+            r = mav.recv_match(type="MISSION_ITEM_INT", blocking=True, timeout=1.0)
+            if r is None or r.seq != len(out) or getattr(r, "mission_type", 0) != mission_type:
+                misses += 1
+                continue
+            misses = 0
+            out.append(RawItem(seq=r.seq, frame=r.frame, command=r.command, current=r.current,
+                               autocontinue=r.autocontinue, param1=float(r.param1), param2=float(r.param2),
+                               param3=float(r.param3), param4=float(r.param4), x=int(r.x), y=int(r.y),
+                               z=float(r.z), mission_type=mission_type))
+        if len(out) == count:
+            mav.mav.mission_ack_send(mav.target_system, mav.target_component, 0, mission_type)
+            return tuple(out)
+    raise SitlError(f"read-back (mission_type {mission_type}): the vehicle did not send its items within "
+                    f"{timeout_s:g} s")
 
 
 def wait_for_home(mav: Any, *, timeout_s: float = 60.0) -> tuple[float, float]:
@@ -234,6 +240,7 @@ def record_flight(
     cols: dict[str, list[float]] = {k: [] for k in ("t", "lat", "lon", "alt", "roll", "seq", "ve", "vn")}
     texts: list[tuple[float, str]] = []
     roll, seq, t_now, t_loiter = 0.0, -1, 0.0, math.nan
+    current, reached = -1, -1
     t_first: float | None = None
     w0 = time.monotonic()
     last_hb = 0.0
@@ -252,8 +259,16 @@ def record_flight(
         kind = m.get_type()
         if kind == "ATTITUDE":
             roll = math.degrees(m.roll)
-        elif kind == "MISSION_CURRENT":
-            seq = int(m.seq)
+        elif kind in ("MISSION_CURRENT", "MISSION_ITEM_REACHED"):
+            # PX4 streams MISSION_CURRENT at about 1 Hz whatever interval is asked for, but sends
+            # MISSION_ITEM_REACHED the moment an item is reached (and repeats it): the active item is the later
+            if kind == "MISSION_CURRENT":
+                current = int(m.seq)
+                if current <= 1 < reached:  # the mission was restarted: forget what was reached
+                    reached = -1
+            else:
+                reached = max(reached, int(m.seq))
+            seq = max(current, reached + 1)
             if seq == loiter_seq and math.isnan(t_loiter):
                 t_loiter = t_now
         elif kind == "STATUSTEXT":

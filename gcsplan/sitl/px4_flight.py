@@ -80,7 +80,7 @@ def _read_one(mav: Any, name: str, timeout_s: float) -> Any:
     return None
 
 
-def read_px4_params(mav: Any, names: tuple[str, ...] = PX4_PARAM_NAMES, *, timeout_s: float = 3.0
+def read_px4_params(mav: Any, names: tuple[str, ...] = PX4_PARAM_NAMES, *, timeout_s: float = 6.0
                     ) -> dict[str, float]:
     """The named parameters (decoded); a name the vehicle lacks is left out."""
     got: dict[str, float] = {}
@@ -91,7 +91,7 @@ def read_px4_params(mav: Any, names: tuple[str, ...] = PX4_PARAM_NAMES, *, timeo
     return got
 
 
-def set_px4_params(mav: Any, values: Mapping[str, float], *, timeout_s: float = 3.0) -> dict[str, float]:
+def set_px4_params(mav: Any, values: Mapping[str, float], *, timeout_s: float = 10.0) -> dict[str, float]:
     """Set each parameter (integers bytewise, in the type the vehicle reports) and confirm it; the values set.
 
     Raises
@@ -107,9 +107,9 @@ def set_px4_params(mav: Any, values: Mapping[str, float], *, timeout_s: float = 
         ptype = int(cur.param_type)
         fmt = _INT_TYPES.get(ptype)
         wire = struct.unpack("<f", struct.pack("<i", int(round(value))))[0] if fmt else float(value)
-        for _ in range(3):
+        for _ in range(5):
             mav.mav.param_set_send(mav.target_system, mav.target_component, name.encode(), wire, ptype)
-            end = time.monotonic() + timeout_s / 3
+            end = time.monotonic() + timeout_s / 5
             m = None
             while time.monotonic() < end:
                 m = mav.recv_match(type="PARAM_VALUE", blocking=True, timeout=0.3)

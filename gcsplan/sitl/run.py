@@ -12,7 +12,7 @@ from __future__ import annotations
 import itertools
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
@@ -23,7 +23,7 @@ from gcsplan.sitl.flight import FlightTrack, arm_and_auto, connect, download_ite
 from gcsplan.sitl.process import SitlError, SitlProcess, defaults_file, sitl_running
 from gcsplan.upload.report import UploadReport
 
-__all__ = ["FlightRun", "fly_package", "has_takeoff", "upload_when_ready", "with_takeoff"]
+__all__ = ["FlightRun", "fly_package", "has_takeoff", "path_length_m", "upload_when_ready", "with_takeoff"]
 
 #: MAV_FRAME_GLOBAL_RELATIVE_ALT_INT
 _FRAME_REL_INT = 6
@@ -99,9 +99,10 @@ def _loiter_seq(pkg: MissionPackage) -> int:
                     "launch across whatever lies between")
 
 
-def _path_length_m(pkg: MissionPackage) -> float:
-    pts = [(it.lat_deg, it.lon_deg) for it in pkg.items[1:] if it.command in (MAV_CMD_NAV_WAYPOINT,
-                                                                                MAV_CMD_NAV_LOITER_UNLIM)]
+def path_length_m(items: Sequence[RawItem]) -> float:
+    """Length of the polyline of the NAV_WAYPOINT / LOITER_UNLIM items after item 0 (a time budget's length)."""
+    pts = [(it.lat_deg, it.lon_deg) for it in items[1:] if it.command in (MAV_CMD_NAV_WAYPOINT,
+                                                                            MAV_CMD_NAV_LOITER_UNLIM)]
     total = 0.0
     for (a0, o0), (a1, o1) in itertools.pairwise(pts):
         total += math.hypot((a1 - a0) * 111_195.0, (o1 - o0) * 111_195.0 * math.cos(math.radians(a0)))
@@ -140,7 +141,7 @@ def fly_package(
     if loiter_time_s is None:
         radius = abs(pkg.items[loiter_seq].param3) or 80.0
         loiter_time_s = max(20.0, 2.0 * math.pi * radius / _BUDGET_SPEED_M_S)
-    sim_timeout_s = 2.0 * _path_length_m(pkg) / _BUDGET_SPEED_M_S + loiter_time_s + 240.0
+    sim_timeout_s = 2.0 * path_length_m(pkg.items) / _BUDGET_SPEED_M_S + loiter_time_s + 240.0
     wall_timeout_s = 3.0 * sim_timeout_s / speedup + 60.0
     home = (pkg.home_lat_deg, pkg.home_lon_deg, pkg.home_alt_m, home_heading_deg)
     t0 = time.monotonic()

@@ -29,6 +29,13 @@ MAX_VERTICES_PER_ARC = 4000
 SwitchModel = Callable[[float], float]
 """Anticipation distance (m) before a vertex as a function of its absolute turn angle (rad)."""
 
+CornerModel = Callable[[float], tuple[float, float]]
+"""(cut, overshoot) of the flown corner at a vertex of absolute turn angle (rad), when it is not a fillet."""
+
+ArcDeviation = Callable[[float, float, int, float], tuple[float, float]]
+"""(inward, outward) flown deviation (m) from an arc of (radius m, sweep rad) flown by ``n`` vertices placed as
+:meth:`ArcModel.vertex_angles` places them with first-vertex angle ``alpha1`` (rad)."""
+
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class ResampleSettings:
@@ -61,6 +68,16 @@ class ResampleSettings:
     flat_map : str
         ``"ardupilot"`` (legs on ArduPilot's flat-earth N/E map) or ``"plane"`` (legs straight in
         the local azimuthal-equidistant plane, as PX4's map projection centred at home).
+    arc_deviation : callable, optional
+        The arc's flown deviation for a vertex placement, when the vehicle's corners are not the fillets of
+        its switching distance (PX4: NPFG tracking the legs, simulated; see
+        :func:`gcsplan.asflown.arcs.simulated_arc_deviation`); None = the fillet model of this module.
+    alpha_candidates : int
+        First-vertex angles tried per vertex count (fewer when ``arc_deviation`` simulates).
+    corner : callable, optional
+        The flown corner at a vertex (cut inside the vertex, overshoot beyond the next leg) from its turn
+        angle, when it is not the fillet of the switching distance (PX4: simulated, see
+        :func:`gcsplan.asflown.arcs.simulated_corner`); None = the fillet model.
     """
 
     tolerance_m: float
@@ -72,6 +89,9 @@ class ResampleSettings:
     min_leg_m: float = 0.0
     simplify: bool = True
     flat_map: FlatMap = FlatMap.ARDUPILOT
+    arc_deviation: ArcDeviation | None = None
+    alpha_candidates: int = 49
+    corner: CornerModel | None = None
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.tolerance_m) and self.tolerance_m > 0):
@@ -102,6 +122,8 @@ def corner_model(turn_rad: float, radius_m: float, settings: ResampleSettings) -
     dv = abs(turn_rad)
     if dv <= 0.0:
         return 0.0, 0.0
+    if settings.corner is not None:
+        return settings.corner(dv)
     half = min(0.5 * dv, 1.5)
     tan_half = math.tan(half)
     d = settings.anticipation_m(dv, radius_m)
@@ -151,6 +173,8 @@ class ArcModel:
         r = self.radius_m
         if n == 1:
             alpha1 = 0.5 * self.sweep_rad
+        if self.settings.arc_deviation is not None:
+            return self.settings.arc_deviation(r, self.sweep_rad, n, alpha1)
         rw = r / math.cos(alpha1)
         _, delta = self.vertex_angles(n, alpha1)
         out = rw - r
@@ -179,7 +203,7 @@ def place_arc(
             candidates = [0.5 * th]
         else:
             hi = min(th / n, 0.5 * th, 1.2)
-            candidates = list(np.linspace(0.0, hi, 49))
+            candidates = list(np.linspace(0.0, hi, model.settings.alpha_candidates))
         for a1 in candidates:
             dev_in, dev_out = model.deviations(n, float(a1))
             excess = max(dev_in - allow_in, dev_out - allow_out)
@@ -194,7 +218,7 @@ def place_arc(
     least: tuple[float, int, float, float, float] | None = None
     for n in range(1, n_max + 1, max(1, n_max // 200)):
         hi = 0.5 * th if n == 1 else min(th / n, 0.5 * th, 1.2)
-        for a1 in ([hi] if n == 1 else np.linspace(0.0, hi, 25)):
+        for a1 in ([hi] if n == 1 else np.linspace(0.0, hi, min(25, model.settings.alpha_candidates))):
             dev_in, dev_out = model.deviations(n, float(a1))
             excess = max(dev_in - allow_in, dev_out - allow_out)
             if least is None or excess < least[0]:

@@ -150,8 +150,6 @@ class Simplifier:
         if a < 0 or b < 0 or self.pts[j][2] in ("start", "goal"):
             return None
         pa, pb = self.pts[a], self.pts[b]
-        if math.hypot(pb[0] - pa[0], pb[1] - pa[1]) < self.settings.min_leg_m:
-            return None
         shape = CheckedShape(leg=True, ax_m=pa[0], ay_m=pa[1], bx_m=pb[0], by_m=pb[1], px_m=_NO_POINTS, py_m=_NO_POINTS,
                              leg_fractions=_LEG_FRACTIONS)
         window = self._window(self._section(pa[3], pb[3]))

@@ -62,6 +62,7 @@ def figure_flown(
     min_turn_radius_m: float,
     closest_xy_m: tuple[float, float] | None,
     title: str,
+    vehicle: str = "ArduPlane SITL",
 ) -> Figure:
     """The overlay figure (see the module docstring); ``closest_xy_m`` centres the close-up."""
     scale = length_scale(min_turn_radius_m)
@@ -87,7 +88,7 @@ def figure_flown(
     handles = [
         Line2D([], [], color=_PLANNED, lw=2.0, label="planned (climb-out included)"),
         Line2D([], [], color=_PREDICTED, lw=1.2, ls=(0, (4, 2)), label="predicted (simulated as flown)"),
-        Line2D([], [], color=FLOWN_COLOR, lw=1.4, label="flown in ArduPlane SITL"),
+        Line2D([], [], color=FLOWN_COLOR, lw=1.4, label=f"flown in {vehicle}"),
         Patch(facecolor=ZONE_FACE, edgecolor=ZONE_EDGE, alpha=0.5, label="no-fly zone"),
         Line2D([], [], color=MARGIN_COLOR, lw=1.2, ls="--", label=f"safety margin ({scale.fmt(margin_m, 1)})"),
     ]

@@ -1,0 +1,87 @@
+"""``gcsplan fly --autopilot px4``: a short flight in the real PX4 SITL keeps the margin as predicted, PX4 is stopped.
+
+The flight tests need PX4 SITL (marked ``px4``; instance 1); the error tests at the bottom run without it.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from gcsplan.app.fly import FlyOptions, fly_source
+from gcsplan.settings import Autopilot
+from gcsplan.sitl.process import SitlError
+from gcsplan.sitl.px4 import find_px4
+from tests._px4 import NEEDS_PX4
+
+SHORT = Path(__file__).parent / "fixtures" / "px4_short.yaml"
+REPO = Path(__file__).resolve().parents[1]
+FLIGHT_TIMEOUT_S = 900
+
+
+def _px4_pids() -> set[int]:
+    out = set()
+    for proc in Path("/proc").iterdir():
+        if proc.name.isdigit():
+            try:
+                args = (proc / "cmdline").read_bytes().split(b"\0")
+            except OSError:
+                continue
+            if args and args[0].endswith(b"/px4") and b"-i" in args and args[args.index(b"-i") + 1] == b"1":
+                out.add(int(proc.name))
+    return out
+
+
+@pytest.mark.px4
+@NEEDS_PX4
+@pytest.mark.timeout(FLIGHT_TIMEOUT_S)
+def test_short_px4_flight_keeps_the_margin_as_predicted(tmp_path: Path) -> None:
+    out = tmp_path / "short"
+    outcome = fly_source(SHORT, outdir=out, options=FlyOptions(autopilot=Autopilot.PX4, speedup=10.0, instance=1,
+                                                               progress=False))
+    score, run = outcome.score, outcome.run
+    deadline = time.monotonic() + 10.0
+    while _px4_pids() and time.monotonic() < deadline:
+        time.sleep(0.2)
+    assert not _px4_pids()  # PX4 stopped by pid
+    assert run.package.profile == "px4" and run.stored_mission[0].command == 22  # NAV_TAKEOFF is item 0
+    assert math.isfinite(run.track.loiter_reached_s)  # flew the whole mission into the closing loiter
+    assert run.params["NPFG_PERIOD"] == 10.0 and run.params["MIS_TKO_LAND_REQ"] == 0.0
+    assert score.flown.kept_margin and score.flown.min_clearance_m > 30.0
+    assert score.predicted is not None
+    assert abs(score.clearance_error_m) <= 1.0  # issue 18's target for the PX4 model
+    assert score.flown.min_clearance_zone == score.predicted.min_clearance_zone
+    assert len(run.stored_mission) == len(run.package.items) and len(run.stored_fence) == len(run.package.fence) > 0
+    report = (out / "report.md").read_text()
+    assert report.count("## Flown in PX4 SITL") == 1 and "| min clearance |" in report
+    doc = json.loads((out / "sitl_flight.json").read_text())
+    assert doc["score"]["flown"]["kept_margin"] is True and doc["params"]["FW_R_LIM"] == 50.0
+    geo = json.loads((out / "trajectory.geojson").read_text())
+    flown = [f for f in geo["features"] if f["properties"]["kind"] == "sitl_flight"]
+    assert len(flown) == 1 and flown[0]["properties"]["autopilot"] == "PX4 SITL"
+    assert (out / "figures" / "sitl_flight.png").stat().st_size > 10_000
+
+
+def test_missing_px4_is_one_clear_line(tmp_path: Path) -> None:
+    with pytest.raises(SitlError, match="PX4 SITL not found: --px4 .*nowhere"):
+        find_px4(tmp_path / "nowhere")
+    p = subprocess.run([sys.executable, "-m", "gcsplan", "fly", str(SHORT), "--autopilot", "px4", "--px4",
+                        str(tmp_path / "nowhere"), "-o", str(tmp_path / "o")], cwd=REPO, capture_output=True,
+                       text=True, timeout=120)
+    assert p.returncode != 0 and "Traceback" not in p.stderr
+    assert "PX4 SITL not found: --px4" in p.stderr and "nowhere" in p.stderr
+
+
+def test_px4_folder_without_romfs_is_refused(tmp_path: Path) -> None:
+    (tmp_path / "bin").mkdir()
+    binary = tmp_path / "bin" / "px4"
+    binary.write_text("#!/bin/sh\n")
+    binary.chmod(0o755)
+    with pytest.raises(SitlError, match="no etc/init.d-posix/rcS"):
+        find_px4(tmp_path)
