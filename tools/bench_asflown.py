@@ -1,4 +1,4 @@
-"""Predicted vs flown: random small-UAV scenes planned, exported for ArduPilot and flown in ArduPlane SITL.
+"""Predicted vs flown: random small-UAV scenes planned, exported and flown in ArduPlane SITL or PX4 SITL.
 
 Seeded scenes (R_min 150 m, 22 m/s, margin 50 m, 8-20 circular zones weaving across a 5-8 km
 route, home 400 m AMSL, 120 m altitude) are each flown with ``gcsplan fly`` (a subprocess per
@@ -7,7 +7,13 @@ export's simulated as-flown) and the SITL-flown minimum clearance, their differe
 the RMS distance of the flown from the predicted track, and the exported waypoint length against
 the planned one; then the error distribution.
 
-Run: ``python3 tools/bench_asflown.py [--seeds 1-10] [--instances 5 6] [--speedup 10]`` (~4 min).
+``--autopilot px4`` flies the scenes sized for the PX4 SIH airplane (R_min 100 m, 14 m/s, margin 30 m, 11-20
+zones) in PX4 SITL (``$GCSPLAN_PX4``), NAV_TAKEOFF first; the table adds the zone PX4 passed closest against
+the predicted closest (with the zones predicted within 0.5 m of it: the construction leaves several tight) and
+the mission items against the ArduPilot profile's for the same plan.
+
+Run: ``python3 tools/bench_asflown.py [--autopilot px4] [--seeds 1-10] [--instances 5 6] [--speedup 10]``
+(~4 min; PX4 ~8 min).
 """
 
 from __future__ import annotations
@@ -83,16 +89,30 @@ def scene_yaml(seed: int, autopilot: str = "ardupilot") -> str:
     return "\n".join(lines) + "\n"
 
 
-def fly_one(seed: int, work: Path, instances: Queue[int], speedup: float) -> dict[str, Any]:
+def ardupilot_items(path: Path) -> int:
+    """Mission items of the ArduPilot profile for the plan of ``path`` (planned with NAV_TAKEOFF, as flown)."""
+    from dataclasses import replace
+
+    from gcsplan.app.pipeline import plan
+    from gcsplan.asflown.build import build_mission, export_options_of
+    from gcsplan.mission import load_mission
+
+    m = load_mission(path)
+    m = replace(m, export=replace(export_options_of(m), takeoff=True))
+    return build_mission(plan(m), "ardupilot").item_count
+
+
+def fly_one(seed: int, work: Path, instances: Queue[int], speedup: float, autopilot: str = "ardupilot"
+            ) -> dict[str, Any]:
     path = work / f"bench{seed}.yaml"
-    path.write_text(scene_yaml(seed))
+    path.write_text(scene_yaml(seed, autopilot))
     out = work / f"bench{seed}"
     inst = instances.get()
     t0 = time.monotonic()
     try:
         p = subprocess.run([sys.executable, "-m", "gcsplan", "-q", "fly", str(path), "--instance", str(inst),
-                            "--speedup", f"{speedup:g}", "-o", str(out)], cwd=REPO, capture_output=True, text=True,
-                           timeout=900)
+                            "--speedup", f"{speedup:g}", "--autopilot", autopilot, "-o", str(out)], cwd=REPO,
+                           capture_output=True, text=True, timeout=900)
     finally:
         instances.put(inst)
     row: dict[str, Any] = {"seed": seed, "wall_s": time.monotonic() - t0}
@@ -102,8 +122,12 @@ def fly_one(seed: int, work: Path, instances: Queue[int], speedup: float) -> dic
     flight = json.loads((out / "sitl_flight.json").read_text())
     metrics = json.loads((out / "trajectory.json").read_text())["metrics"]
     sc = flight["score"]
+    pz = sc["predicted"]["zone_min_clearance_m"]
+    tied = sorted(z for z, v in pz.items() if v <= sc["predicted"]["min_clearance_m"] + 0.5)
     row.update(predicted=sc["predicted"]["min_clearance_m"], flown=sc["flown"]["min_clearance_m"],
                zone=sc["flown"]["min_clearance_zone"], kept=sc["flown"]["kept_margin"],
+               pred_zone=sc["predicted"]["min_clearance_zone"], tied=tied, items=len(flight["items_sent"]),
+               ap_items=ardupilot_items(path) if autopilot == "px4" else len(flight["items_sent"]),
                inside_s=sc["flown"]["time_inside_margin_s"], rms=sc["rms_from_predicted_m"],
                planned_m=metrics["length_m"], exported_m=metrics.get("exported_length_m", math.nan),
                zones=len(json.loads((out / "trajectory.json").read_text())["mission"]["no_fly_zones"]))
@@ -143,28 +167,39 @@ def on_instances(fly: Callable[[T, Queue[int]], dict[str, Any]], cases: list[T],
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     flight_arguments(ap, "1-10")
+    ap.add_argument("--autopilot", choices=sorted(SIZES), default="ardupilot")
     args = ap.parse_args()
     work = work_folder(args.keep, "bench_asflown-")
     t0 = time.monotonic()
-    rows = on_instances(lambda s, q: fly_one(s, work, q, args.speedup), _seeds(args.seeds), args.instances)
-    print("| scene | zones | predicted min clr m | flown min clr m | flown - predicted m | margin 50 m | "
-          "time inside s | RMS flown vs predicted m | exported / planned length |")
-    print("|---|---|---|---|---|---|---|---|---|")
+    rows = on_instances(lambda s, q: fly_one(s, work, q, args.speedup, args.autopilot), _seeds(args.seeds),
+                        args.instances)
+    margin = SIZES[args.autopilot][2]
+    print(f"| scene | zones | predicted min clr m | flown min clr m | flown - predicted m | margin {margin:g} m | "
+          "time inside s | RMS flown vs predicted m | exported / planned length | closest zone: flown "
+          "(predicted; tied) | items (ArduPilot) |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     ok = [r for r in rows if "error" not in r]
     for r in rows:
         if "error" in r:
-            print(f"| bench{r['seed']} | | | | | not flown: {r['error']} | | | |")
+            print(f"| bench{r['seed']} | | | | | not flown: {r['error']} | | | | | |")
             continue
-        print(f"| bench{r['seed']} | {r['zones']} | {r['predicted']:.2f} | {r['flown']:.2f} ({r['zone']}) | "
+        hit = "=" if r["zone"] == r["pred_zone"] else ("in tie" if r["zone"] in r["tied"] else "OTHER")
+        print(f"| bench{r['seed']} | {r['zones']} | {r['predicted']:.2f} | {r['flown']:.2f} | "
               f"{r['flown'] - r['predicted']:+.2f} | {'kept' if r['kept'] else 'ENTERED'} | {r['inside_s']:.1f} | "
-              f"{r['rms']:.2f} | {r['exported_m'] / r['planned_m']:.4f} |")
+              f"{r['rms']:.2f} | {r['exported_m'] / r['planned_m']:.4f} | {r['zone']} {hit} ({r['pred_zone']}; "
+              f"{', '.join(r['tied'])}) | {r['items']} ({r['ap_items']}) |")
     if ok:
         err = [r["flown"] - r["predicted"] for r in ok]
         print(f"\nflown {len(ok)} of {len(rows)}; kept the margin {sum(r['kept'] for r in ok)}, entered "
               f"{sum(not r['kept'] for r in ok)}")
         print(f"flown - predicted min clearance: min {min(err):+.2f}, median {statistics.median(err):+.2f}, "
               f"max {max(err):+.2f}, mean {statistics.mean(err):+.2f}, sd {statistics.pstdev(err):.2f} m; "
-              f"|error| <= 3 m: {sum(abs(e) <= 3.0 for e in err)}/{len(err)}")
+              f"|error| <= 3 m: {sum(abs(e) <= 3.0 for e in err)}/{len(err)}, <= 1 m: {sum(abs(e) <= 1.0 for e in err)}/"
+              f"{len(err)}")
+        print(f"closest zone predicted: {sum(r['zone'] == r['pred_zone'] for r in ok)}/{len(ok)}, among the tied "
+              f"{sum(r['zone'] in r['tied'] or r['zone'] == r['pred_zone'] for r in ok)}/{len(ok)}; items / ArduPilot "
+              f"items: max {max(r['items'] / r['ap_items'] for r in ok):.2f}, median "
+              f"{statistics.median(r['items'] / r['ap_items'] for r in ok):.2f}")
         print(f"flown min clearance: {min(r['flown'] for r in ok):.2f} .. {max(r['flown'] for r in ok):.2f} m; "
               f"exported / planned length: median {statistics.median(r['exported_m'] / r['planned_m'] for r in ok):.4f}"
               f", max {max(r['exported_m'] / r['planned_m'] for r in ok):.4f}")

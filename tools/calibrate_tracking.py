@@ -35,7 +35,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from gcsplan.flight.model import PX4_DEFAULTS, TrackingModel  # noqa: E402
-from gcsplan.flight.record import FlightRecord, compare, load_record  # noqa: E402
+from gcsplan.flight.record import SIM_DECIMATION, FlightRecord, compare, load_record, replay  # noqa: E402
 
 BOUNDS = {"k_turn": (0.6, 0.9), "rate_lag_s": (0.0, 0.2), "eas2tas": (1.0, 1.05)}
 PX4_BOUNDS = {"k_turn": (0.85, 1.2), "roll_time_constant_s": (0.05, 1.2)}
@@ -91,6 +91,33 @@ def table(records: Sequence[FlightRecord], model: TrackingModel) -> str:
     return "\n".join(rows)
 
 
+def lateral_offsets(rec: FlightRecord, model: TrackingModel) -> np.ndarray:
+    """Signed offset (left positive) of each flown point after the join from the nearest replayed point."""
+    sim = replay(rec, model)
+    k = rec.join_index
+    s_xy, s_yaw = sim.track_xy_m[::SIM_DECIMATION], sim.yaw_rad[::SIM_DECIMATION]
+    out = np.empty(rec.x_m.shape[0] - k)
+    j0 = 0
+    for i, (x, y) in enumerate(zip(rec.x_m[k:], rec.y_m[k:], strict=True)):
+        lo, hi = max(0, j0 - 400), min(s_xy.shape[0], j0 + 800)
+        q = lo + int(np.argmin((s_xy[lo:hi, 0] - x) ** 2 + (s_xy[lo:hi, 1] - y) ** 2))
+        j0 = q
+        out[i] = -(x - s_xy[q, 0]) * math.sin(s_yaw[q]) + (y - s_xy[q, 1]) * math.cos(s_yaw[q])
+    return out
+
+
+def track_noise(records: Sequence[FlightRecord], model: TrackingModel) -> tuple[float, float]:
+    """(standard deviation m, Gaussian correlation time s) of the lateral offsets, pooled over the records."""
+    offs = [lateral_offsets(r, r.model(model)) for r in records]
+    sd = float(np.sqrt(np.mean(np.concatenate([o - o.mean() for o in offs]) ** 2)))
+    dt = float(np.median(np.diff(records[0].t_s)))
+    lags = np.arange(1, int(8.0 / dt) + 1)
+    rho = np.array([np.mean([np.corrcoef(o[:-g], o[g:])[0, 1] for o in offs]) for g in lags])
+    taus = np.linspace(1.0, 10.0, 181)
+    err = [float(np.sum((rho - np.exp(-((lags * dt) / t) ** 2)) ** 2)) for t in taus]
+    return sd, float(taus[int(np.argmin(err))])
+
+
 def main_px4(argv: Sequence[str]) -> int:
     """The PX4 calibration (module docstring)."""
     fixtures = ROOT / "tests" / "fixtures"
@@ -112,6 +139,9 @@ def main_px4(argv: Sequence[str]) -> int:
     fitted = fit(records, start, PX4_BOUNDS)
     print(f"fitted:   k_turn {fitted.k_turn:.3f}, roll lag {fitted.roll_time_constant_s:.3f} s -> mean RMS "
           f"{cost(records, fitted):.3f} m ({time.perf_counter() - t0:.1f} s)")
+    sd, tau = track_noise(records, fitted)
+    print(f"track noise about the fitted model: sd {sd:.3f} m, correlation exp(-(t/{tau:.2f} s)^2) "
+          f"(defaults {default.noise_sd_m:g} m, {default.noise_correlation_s:g} s)")
     print()
     print("with the product's PX4 defaults:")
     print(table(records, default))

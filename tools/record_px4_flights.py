@@ -9,8 +9,10 @@ is the NAV_TAKEOFF) that :func:`gcsplan.flight.record.load_record` reads.
 
 The calibration set (:data:`CALIBRATION`) is what ``tools/calibrate_tracking.py --autopilot px4`` fits; the
 held-out set (:data:`HOLDOUT`, other seeds) is what ``tests/test_px4_model.py`` checks the calibrated model on.
-Run: ``GCSPLAN_PX4=../shared/px4-sitl python3 tools/record_px4_flights.py [--set calibration|holdout]``
-(about 1 min a flight, two at a time).
+Run: ``GCSPLAN_PX4=../shared/px4-sitl python3 tools/record_px4_flights.py [--set calibration|holdout]
+[--seeds N ...] [--instance N]`` (about 1.5 min a flight, one at a time: two mavsdk uploads in two threads of
+one process crashed the native binding (segfault); run a second recorder with other seeds on another instance
+to fly two at a time).
 """
 
 from __future__ import annotations
@@ -99,7 +101,7 @@ def record(seed: int, instances: Queue[int], workdir: Path, meta: dict[str, Any]
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--set", choices=sorted(SETS), nargs="+", default=sorted(SETS))
-    ap.add_argument("--instances", type=int, nargs="+", default=[4, 5])
+    ap.add_argument("--instance", type=int, default=4)
     ap.add_argument("--seeds", type=int, nargs="+", help="only these seeds of the chosen set(s)")
     args = ap.parse_args()
     from gcsplan.sitl.px4 import find_px4
@@ -126,7 +128,7 @@ def main() -> int:
                   f"{doc['meta']['fly_score']['flown_min_clearance_m']:.2f} m)", file=sys.stderr, flush=True)
             return doc
 
-        on_instances(fly, cases, args.instances)
+        on_instances(fly, cases, [args.instance])
     return 0
 
 

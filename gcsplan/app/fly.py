@@ -37,6 +37,8 @@ from gcsplan.app.pipeline import plan_and_export
 from gcsplan.app.solve import heading_to_yaw_rad, local_frame
 from gcsplan.errors import GcsplanError
 from gcsplan.export.atomic import dumps_json, write_atomic
+from gcsplan.flight.model import PX4_NOISE_CORRELATION_S, PX4_NOISE_SD_M
+from gcsplan.flight.noise import TrackNoise
 from gcsplan.geo import LocalFrame
 from gcsplan.mavlink.definitions import MAV_CMD_NAV_WAYPOINT
 from gcsplan.mavlink.items import MissionPackage
@@ -90,6 +92,8 @@ class FlightScene:
     notes: tuple[str, ...] = ()
     wind: Wind | None = None
     start_xy_m: tuple[float, float] = (0.0, 0.0)
+    #: the vehicle model's track noise (PX4): the score adds the minimum clearance to expect with it
+    noise: TrackNoise | None = None
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -235,7 +239,7 @@ def _px4_scene_from_yaml(mission: Mission, outdir: Path | None, say: Callable[[s
         planned_xy_m=np.vstack([home[None, :], samples]), goal_xy_yaw=(goal.x_m, goal.y_m, goal.yaw_rad),
         predicted_xy_m=flight.track_xy_m, predicted_dt_s=flight.time_step_s, predicted_goal_index=flight.goal_index,
         heading_deg=mission.start.heading_deg, wind=mission.wind,
-        start_xy_m=(float(samples[0, 0]), float(samples[0, 1])),
+        start_xy_m=(float(samples[0, 0]), float(samples[0, 1])), noise=built.model.track_noise,
         notes=(f"planned from the climb-out end, {climb_m:.0f} m along the start heading; PX4's runway take-off "
                "climbs on that line and ends at the mission altitude, then flies to the plan's start",
                "PX4 parameter MIS_TKO_LAND_REQ set to 0 for the flight: the mission ends in a loiter, without the "
@@ -357,6 +361,7 @@ def _px4_scene_from_file(path: Path, outdir: Path | None, say: Callable[[str], N
                         min_turn_radius_m=radius, planned_xy_m=np.vstack([np.zeros((1, 2)), xy]),
                         goal_xy_yaw=(float(xy[-1, 0]), float(xy[-1, 1]), last), predicted_xy_m=pred,
                         predicted_dt_s=dt, predicted_goal_index=goal_index,
+                        noise=TrackNoise(sd_m=PX4_NOISE_SD_M, correlation_s=PX4_NOISE_CORRELATION_S),
                         heading_deg=(90.0 - math.degrees(yaw)) % 360.0, notes=tuple(notes))
     say(f"{path}: {len(pkg.items)} mission items, {len(pkg.fence)} fence items, margin {margin:g} m")
     return scene, out
@@ -496,7 +501,7 @@ def _score(scene: FlightScene, run: FlightRun, xy: FloatArray, mask: Any) -> Fli
                         planned_xy_m=scene.planned_xy_m, mission_mask=mask if mask.any() else None,
                         goal_xy_yaw=scene.goal_xy_yaw, predicted_xy_m=scene.predicted_xy_m,
                         predicted_dt_s=scene.predicted_dt_s, predicted_goal_index=scene.predicted_goal_index,
-                        scale_m=scene.min_turn_radius_m)
+                        scale_m=scene.min_turn_radius_m, noise=scene.noise)
 
 
 def _closest(scene: FlightScene, xy: FloatArray) -> tuple[float, float] | None:

@@ -17,7 +17,10 @@ from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from typing import Any
 
-from gcsplan.asflown.check import circle_clearance_m
+import numpy as np
+
+from gcsplan.asflown.arcs import simulated_arc_deviation, simulated_corner
+from gcsplan.asflown.check import FlightReport, circle_clearance_m
 from gcsplan.asflown.construct import (
     AsFlownInfeasibleError,
     AsFlownReport,
@@ -28,8 +31,8 @@ from gcsplan.asflown.construct import (
 )
 from gcsplan.asflown.via import via_misses, via_warnings
 from gcsplan.errors import ExportError
-from gcsplan.asflown.arcs import simulated_arc_deviation, simulated_corner
 from gcsplan.flight.model import TrackingModel, course_for_heading, default_tracking_model, takeoff_drift_m
+from gcsplan.flight.noise import NoisyMinimum, noisy_minimum
 from gcsplan.mavlink.encode import MissionEncoder
 from gcsplan.mavlink.items import MissionPackage
 from gcsplan.mavlink.profiles import AutopilotProfile, FinalLoiter, get_profile
@@ -82,6 +85,8 @@ class BuiltMission:
     loiter_entry_xy_m: tuple[float, float] | None = None
     #: how the simulated flight passes each via point (:func:`gcsplan.asflown.via.via_misses`)
     via_misses: tuple[ViaMiss, ...] = ()
+    #: the flown minimum clearance to expect with the vehicle's track noise (PX4; None without noise)
+    noisy_minimum: NoisyMinimum | None = None
 
     @property
     def exported_length_m(self) -> float:
@@ -334,7 +339,8 @@ def build_mission(result: PlanResult, autopilot: Autopilot | str = Autopilot.ARD
         warnings.append(f"vehicle model: the ArduPlane SITL plane scaled by dynamic similarity to R_min "
                         f"{format_length_m(r_min, r_min)} at {model.speed_m_s:g} m/s ({model.describe()})")
     encoder = MissionEncoder(result=result, profile=profile, options=opts, loiter=loiter, takeoff_end_xy_m=takeoff_end)
-    buffer = opts.asflown_buffer_m if opts.asflown_buffer_m is not None else default_buffer_m(r_min)
+    buffer = (opts.asflown_buffer_m if opts.asflown_buffer_m is not None
+              else default_buffer_m(r_min, model.noise_sd_m))
     radius = r_min if opts.final_loiter_radius_m is None else opts.final_loiter_radius_m
     clearance = m.safety_margin_m + buffer
     cands = loiter_candidates(loiter, encoder, goal=result.problem.goal, radius_m=radius, zones=zones, polygons=polys,
@@ -359,13 +365,30 @@ def build_mission(result: PlanResult, autopilot: Autopilot | str = Autopilot.ARD
     warnings += list(out.report.notes)
     via = via_misses(result, out.report.flight, ci.goal_tol_m)
     warnings += via_warnings(via, r_min)
+    noisy = _noisy_minimum(out.report.flight, model, zones, polys)
     return BuiltMission(
         profile=profile, package=replace(out.package, warnings=tuple(warnings)), resampling=rs,
         waypoints=out.waypoints, loiter=out.loiter, takeoff_end_xy_m=takeoff_end, model=model, report=out.report,
         tolerance_m=tol, flat_map_tolerance_m=flat, repairs=out.rounds, max_repair_shift_m=out.max_shift_m,
         warnings=tuple(warnings), buffer_m=buffer, baseline_min_clearance_m=out.baseline_min_clearance_m,
-        loiter_entry_xy_m=out.loiter_entry_xy_m, via_misses=via,
+        loiter_entry_xy_m=out.loiter_entry_xy_m, via_misses=via, noisy_minimum=noisy,
     )
+
+
+def _noisy_minimum(flight: FlightReport, model: TrackingModel, zones: Sequence[CircleZone],
+                   polygons: Sequence[PolygonZone]) -> NoisyMinimum | None:
+    """The expected flown minimum of the simulated mission part with the model's track noise (None without)."""
+    noise = model.track_noise
+    if noise is None:
+        return None
+    end = flight.goal_index + 1 if flight.reached_goal else flight.track_xy_m.shape[0]
+    xy = flight.track_xy_m[:end]
+    if xy.shape[0] < 2:
+        return None
+    step = np.diff(xy, axis=0)
+    zarr = np.array([[z.x_m, z.y_m, z.radius_m] for z in zones], dtype=np.float64).reshape(-1, 3)
+    return noisy_minimum(xy[1:], np.arctan2(step[:, 1], step[:, 0]), flight.time_step_s, zarr,
+                         [np.asarray(p.vertices_m, dtype=np.float64) for p in polygons], noise=noise)
 
 
 def _moved_loiter_warnings(loiter: FinalLoiter, entry: tuple[float, float] | None, r_min: float) -> list[str]:

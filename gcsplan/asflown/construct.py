@@ -45,9 +45,16 @@ LOITER_OUTSIDE_PER_RADIUS = 0.06
 PATH_STEP_PER_RADIUS = 0.01
 
 
-def default_buffer_m(min_turn_radius_m: float) -> float:
-    """2 m for the 150 m SITL plane, scaled with R_min for similar aircraft."""
-    return BUFFER_AT_REFERENCE_M * min_turn_radius_m / REFERENCE_RADIUS_M
+#: track-noise standard deviations added to the buffer: the flown minimum of a small-UAV scene lies about 2.5 σ
+#: below the simulated one in 5 % of flights (measured with the noise model on PX4 scenes)
+NOISE_BUFFER_SD = 2.5
+
+
+def default_buffer_m(min_turn_radius_m: float, noise_sd_m: float = 0.0) -> float:
+    """2 m for the 150 m SITL plane, scaled with R_min for similar aircraft; plus :data:`NOISE_BUFFER_SD` × the
+    vehicle's track-noise standard deviation (PX4's SIH airplane: 0.85 m, so 1.33 + 2.13 m at R_min 100 m), which
+    keeps the 5th percentile of the flown minimum (:func:`gcsplan.flight.noise.noisy_minimum`) at the margin."""
+    return BUFFER_AT_REFERENCE_M * min_turn_radius_m / REFERENCE_RADIUS_M + NOISE_BUFFER_SD * noise_sd_m
 
 
 class AsFlownInfeasibleError(VerificationError):

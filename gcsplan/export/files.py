@@ -95,7 +95,10 @@ def export_rows(built: BuiltMission, items_by_profile: dict[str, int | None], ma
                        f"segments"),
         ("as flown", (f"legs min clearance {fmt(rep.legs.min_clearance_m)} "
                       f"({rep.legs.min_clearance_zone}), simulated {fmt(rep.flight.min_clearance_m)} "
-                      f"({rep.flight.min_clearance_zone}); margin {fmt(margin_m)}")
+                      f"({rep.flight.min_clearance_zone})"
+                      + (f", expected with the vehicle's track noise {fmt(built.noisy_minimum.expected_m)} (5 %: "
+                         f"{fmt(built.noisy_minimum.p05_m)})" if built.noisy_minimum is not None else "")
+                      + f"; margin {fmt(margin_m)}")
                      if rep.legs.min_clearance_zone else "no no-fly zones"),
         ("tracking", f"max cross-track {fmt(rep.flight.max_cross_track_m)}, goal passed at "
                      f"{fmt(rep.flight.goal_miss_m)} / {rep.flight.goal_heading_error_deg:.1f} deg"

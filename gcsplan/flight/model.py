@@ -48,6 +48,7 @@ import numpy.typing as npt
 
 from gcsplan.flight._kernels import KIND_LOITER, KIND_WP, FlightParams, FlightPlan, FlightState, FlightTrack, fly_kernel
 from gcsplan.flight._npfg import NpfgParams, fly_npfg_kernel
+from gcsplan.flight.noise import TrackNoise
 from gcsplan.settings import Autopilot
 from gcsplan.units import G_M_S2, FloatArray
 
@@ -91,6 +92,10 @@ NPFG_P_GAIN_1PS = 0.8885
 PX4_ROLL_LAG_S = 0.4
 #: calibrated: course rate / (g tan(roll) / V) of the SIH airframe
 PX4_K_TURN = 1.0
+#: measured (tools/calibrate_tracking.py --autopilot px4): the SIH airplane's lateral wander about the model's
+#: track, standard deviation and Gaussian correlation time (gcsplan.flight.noise)
+PX4_NOISE_SD_M = 0.85
+PX4_NOISE_CORRELATION_S = 4.3
 #: the PX4 reference aircraft of the similarity law: the SIH airplane flying R_min 100 m at its 13.94 m/s
 PX4_REFERENCE_RADIUS_M = 100.0
 PX4_REFERENCE_GROUND_SPEED_M_S = 13.94
@@ -99,6 +104,7 @@ PX4_REFERENCE_GROUND_SPEED_M_S = 13.94
 PX4_DEFAULTS: dict[str, float] = {
     "roll_limit_deg": 50.0, "acceptance_radius_m": 10.0, "wp_loiter_radius_m": 80.0,
     "roll_time_constant_s": PX4_ROLL_LAG_S, "k_turn": PX4_K_TURN, "eas2tas": 1.0, "speed_m_s": PX4_REFERENCE_GROUND_SPEED_M_S,
+    "noise_sd_m": PX4_NOISE_SD_M, "noise_correlation_s": PX4_NOISE_CORRELATION_S,
 }
 #: PX4 parameter names accepted in ``export.vehicle`` -> TrackingModel fields
 PX4_PARAMETERS = {
@@ -142,6 +148,9 @@ class TrackingModel:
         (0.32) and FW_PN_R_SLEW_MAX (90); for PX4 ``roll_limit_deg`` is FW_R_LIM, ``acceptance_radius_m``
         NAV_ACC_RAD, ``wp_loiter_radius_m`` NAV_LOITER_RAD and ``roll_time_constant_s`` the airframe's roll lag
         (:data:`PX4_DEFAULTS`).
+    noise_sd_m, noise_correlation_s : float
+        The vehicle's lateral track noise about the model (:mod:`gcsplan.flight.noise`; 0 = none: ArduPlane;
+        PX4's SIH airplane: :data:`PX4_NOISE_SD_M`, :data:`PX4_NOISE_CORRELATION_S`).
     """
 
     rule: Autopilot = Autopilot.ARDUPILOT
@@ -170,6 +179,8 @@ class TrackingModel:
     npfg_switch_multiplier: float = 0.32
     roll_slew_deg_s: float = 90.0
     npfg_p_gain_1ps: float = NPFG_P_GAIN_1PS
+    noise_sd_m: float = 0.0
+    noise_correlation_s: float = 1.0
 
     def __post_init__(self) -> None:
         if self.rule not in Autopilot.__members__.values():
@@ -205,6 +216,13 @@ class TrackingModel:
     def l1_distance_m(self) -> float:
         """ArduPlane's L1 distance ζ·T·V/π."""
         return self.l1_damping * self.l1_period_s * self.speed_m_s / math.pi
+
+    @property
+    def track_noise(self) -> TrackNoise | None:
+        """The vehicle's lateral track noise (PX4 SITL's SIH airplane), or None (ArduPlane: deterministic)."""
+        if self.noise_sd_m <= 0.0:
+            return None
+        return TrackNoise(sd_m=self.noise_sd_m, correlation_s=self.noise_correlation_s)
 
     @property
     def guidance_length_m(self) -> float:
@@ -298,7 +316,8 @@ class TrackingModel:
             nav_period_s=self.nav_period_s * s_t, step_s=self.step_s * s_t, past_b_s=self.past_b_s * s_t,
             gravity_m_s2=self.gravity_m_s2 * s_l / (s_t * s_t), scaled_from_reference=True,
             npfg_period_s=self.npfg_period_s * s_t, roll_slew_deg_s=self.roll_slew_deg_s / s_t,
-            npfg_p_gain_1ps=self.npfg_p_gain_1ps / s_t,
+            npfg_p_gain_1ps=self.npfg_p_gain_1ps / s_t, noise_sd_m=self.noise_sd_m * s_l,
+            noise_correlation_s=self.noise_correlation_s * s_t,
         )
 
     def describe(self) -> str:

@@ -182,6 +182,17 @@ def _link_farm(binary: Path, run_dir: Path) -> Path:
     return link
 
 
+def _die_with_parent() -> None:
+    """In the child before exec: SIGTERM when this process dies, even by SIGKILL (Linux ``PR_SET_PDEATHSIG``;
+    PX4 does not watch its parent as ArduPilot's SITL does)."""
+    try:
+        import ctypes
+
+        ctypes.CDLL(None, use_errno=True).prctl(1, int(signal.SIGTERM), 0, 0, 0)
+    except (OSError, AttributeError):  # not Linux: the finally / atexit stop remains
+        pass
+
+
 def px4_environment(home: tuple[float, float, float], *, speedup: float) -> dict[str, str]:
     """The environment PX4's start-up reads (module doc)."""
     lat, lon, alt = home
@@ -221,7 +232,8 @@ def start_px4(
         log.write(f"# {time.strftime('%Y-%m-%dT%H:%M:%SZ', time.gmtime())} {' '.join(args)}\n".encode())
         log.flush()
         child = subprocess.Popen(args, cwd=run, stdin=subprocess.DEVNULL, stdout=log, stderr=log,
-                                 env=px4_environment(home, speedup=speedup), start_new_session=True)
+                                 env=px4_environment(home, speedup=speedup), start_new_session=True,
+                                 preexec_fn=_die_with_parent)
     proc = Px4Process(pid=child.pid, instance=instance, run_dir=run, binary=link)
     register_process(proc, child)
     try:

@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from gcsplan.flight.noise import NoisyMinimum, TrackNoise, noisy_minimum
 from gcsplan.units import FloatArray, format_length_m
 from gcsplan.waypoints.legs import point_clearances_m
 from gcsplan.zones import CircleZone, PolygonZone
@@ -115,11 +116,21 @@ class FlightScore:
     max_from_predicted_m: float
     duration_s: float
     scale_m: float = field(default=150.0)
+    #: the minimum clearance to expect with the vehicle's track noise (PX4), and the zone closest most often
+    expected: NoisyMinimum | None = None
+    expected_zone: str = ""
 
     @property
     def clearance_error_m(self) -> float:
         """Flown minus predicted minimum clearance (NaN without a prediction)."""
         return self.flown.min_clearance_m - self.predicted.min_clearance_m if self.predicted else math.nan
+
+    @property
+    def expected_clearance_error_m(self) -> float:
+        """Flown minus the expected minimum clearance with track noise (the deterministic one without noise)."""
+        if self.expected is None:
+            return self.clearance_error_m
+        return self.flown.min_clearance_m - self.expected.expected_m
 
     def rows(self) -> list[tuple[str, str, str]]:
         """(quantity, predicted, flown) rows for printing."""
@@ -138,6 +149,10 @@ class FlightScore:
             ("goal pass", f"{fmt(p.goal_miss_m)} / {p.goal_heading_error_deg:.1f} deg" if p else "-",
              f"{fmt(f.goal_miss_m)} / {f.goal_heading_error_deg:.1f} deg"),
         ]
+        if self.expected is not None:
+            e = self.expected
+            out.insert(1, ("with track noise", f"{fmt(e.expected_m)} expected ({self.expected_zone}), "
+                                               f"{fmt(e.p05_m)} at 5 %", f"{fmt(f.min_clearance_m)}"))
         for name, v in sorted(f.zone_min_clearance_m.items(), key=lambda kv: kv[1])[:8]:
             pv = p.zone_min_clearance_m.get(name, math.nan) if p else math.nan
             out.append((f"zone {name}", fmt(pv), fmt(v)))
@@ -165,6 +180,7 @@ def score_flight(
     predicted_dt_s: float = 0.1,
     predicted_goal_index: int = -1,
     scale_m: float = 150.0,
+    noise: TrackNoise | None = None,
 ) -> FlightScore:
     """Score the flight; with ``predicted_xy_m`` (evenly spaced by ``predicted_dt_s``) measure the prediction too.
 
@@ -172,7 +188,8 @@ def score_flight(
     starts there; -1: the whole track).
 
     The flown-vs-predicted distance is taken over the ``mission_mask`` part (the prediction starts
-    where the climb-out ends).
+    where the climb-out ends). With ``noise`` (the vehicle's track noise) the score also holds the minimum
+    clearance to expect (:func:`gcsplan.flight.noise.noisy_minimum` on the prediction's mission part).
     """
     kw = {"zones": zones, "polygons": polygons, "margin_m": margin_m, "planned_xy_m": planned_xy_m,
           "goal_xy_yaw": goal_xy_yaw}
@@ -190,5 +207,17 @@ def score_flight(
             d = distance_to_polyline(part[:, 0], part[:, 1], predicted_xy_m)
             rms, mx = float(np.sqrt(np.mean(d * d))), float(d.max())
     duration = float(flown_t_s[-1] - flown_t_s[0]) if flown_t_s.shape[0] else 0.0
+    expected, ezone = None, ""
+    if noise is not None and predicted_xy_m is not None and predicted_xy_m.shape[0] > 1:
+        end = predicted_goal_index + 1 if predicted_goal_index > 0 else predicted_xy_m.shape[0]
+        part = predicted_xy_m[:end]
+        step = np.diff(part, axis=0)
+        yaw = np.arctan2(step[:, 1], step[:, 0])
+        obstacles = [z.name for z in zones] + [p.name for p in polygons]
+        zarr = np.array([[z.x_m, z.y_m, z.radius_m] for z in zones], dtype=np.float64).reshape(-1, 3)
+        expected = noisy_minimum(part[1:], yaw, predicted_dt_s, zarr,
+                                 [np.asarray(p.vertices_m, dtype=np.float64) for p in polygons], noise=noise)
+        ezone = obstacles[expected.closest_obstacle] if expected.closest_obstacle >= 0 else ""
     return FlightScore(margin_m=margin_m, flown=flown, predicted=predicted, rms_from_predicted_m=rms,
-                       max_from_predicted_m=mx, duration_s=duration, scale_m=scale_m)
+                       max_from_predicted_m=mx, duration_s=duration, scale_m=scale_m, expected=expected,
+                       expected_zone=ezone)
