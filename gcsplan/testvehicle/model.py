@@ -20,7 +20,7 @@ from gcsplan.errors import GcsplanError
 from gcsplan.mavlink.items import RawItem
 from gcsplan.settings import Autopilot
 from gcsplan.units import deg_e7_to_deg
-from gcsplan.upload.storage import home_in_item0, mission_capacity
+from gcsplan.upload.storage import fence_rally_capacity, home_in_item0, mission_capacity
 
 __all__ = [
     "AUTOPILOTS",
@@ -70,8 +70,33 @@ _PX4_FRAMES = frozenset(
         mavlink2.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
     }
 )
-_PX4_UNSUPPORTED_COMMANDS = frozenset(
-    {mavlink2.MAV_CMD_NAV_LOITER_TURNS, 36}  # 36 = MAV_CMD_NAV_ARC_WAYPOINT (newer XML)
+_M = mavlink2
+#: commands PX4 accepts in a global frame (MavlinkMissionManager::parse_mavlink_mission_item); any other,
+#: e.g. NAV_LOITER_TURNS or DO_CHANGE_SPEED in frame 6, is refused MAV_MISSION_UNSUPPORTED (observed)
+_PX4_GLOBAL_COMMANDS = frozenset(
+    {
+        _M.MAV_CMD_NAV_WAYPOINT, _M.MAV_CMD_NAV_LOITER_UNLIM, _M.MAV_CMD_NAV_LOITER_TIME, _M.MAV_CMD_NAV_LAND,
+        _M.MAV_CMD_NAV_TAKEOFF, _M.MAV_CMD_NAV_LOITER_TO_ALT, _M.MAV_CMD_NAV_ROI, _M.MAV_CMD_DO_SET_ROI,
+        _M.MAV_CMD_DO_SET_ROI_LOCATION, _M.MAV_CMD_NAV_VTOL_TAKEOFF, _M.MAV_CMD_NAV_VTOL_LAND,
+        _M.MAV_CMD_CONDITION_GATE, _M.MAV_CMD_NAV_FENCE_RETURN_POINT,
+        _M.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION, _M.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION,
+        _M.MAV_CMD_NAV_FENCE_CIRCLE_INCLUSION, _M.MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION, _M.MAV_CMD_NAV_RALLY_POINT,
+    }
+)
+#: commands PX4 accepts in MAV_FRAME_MISSION (any other, e.g. NAV_WAYPOINT in frame 2: UNSUPPORTED, observed)
+_PX4_MISSION_FRAME_COMMANDS = frozenset(
+    {
+        _M.MAV_CMD_DO_JUMP, _M.MAV_CMD_NAV_ROI, _M.MAV_CMD_DO_SET_ROI, _M.MAV_CMD_DO_WINCH, _M.MAV_CMD_DO_GRIPPER,
+        _M.MAV_CMD_DO_CHANGE_SPEED, _M.MAV_CMD_DO_SET_HOME, _M.MAV_CMD_DO_LAND_START, _M.MAV_CMD_DO_TRIGGER_CONTROL,
+        _M.MAV_CMD_DO_DIGICAM_CONTROL, _M.MAV_CMD_DO_MOUNT_CONFIGURE, _M.MAV_CMD_DO_MOUNT_CONTROL,
+        _M.MAV_CMD_DO_GIMBAL_MANAGER_PITCHYAW, _M.MAV_CMD_SET_CAMERA_FOCUS, _M.MAV_CMD_DO_GIMBAL_MANAGER_CONFIGURE,
+        _M.MAV_CMD_IMAGE_START_CAPTURE, _M.MAV_CMD_IMAGE_STOP_CAPTURE, _M.MAV_CMD_VIDEO_START_CAPTURE,
+        _M.MAV_CMD_VIDEO_STOP_CAPTURE, _M.MAV_CMD_DO_CONTROL_VIDEO, _M.MAV_CMD_DO_SET_CAM_TRIGG_DIST,
+        _M.MAV_CMD_OBLIQUE_SURVEY, _M.MAV_CMD_DO_SET_CAM_TRIGG_INTERVAL, _M.MAV_CMD_SET_CAMERA_MODE,
+        _M.MAV_CMD_DO_VTOL_TRANSITION, _M.MAV_CMD_NAV_DELAY, _M.MAV_CMD_NAV_RETURN_TO_LAUNCH,
+        _M.MAV_CMD_DO_SET_ROI_WPNEXT_OFFSET, _M.MAV_CMD_DO_SET_ROI_NONE, _M.MAV_CMD_CONDITION_DELAY,
+        _M.MAV_CMD_CONDITION_DISTANCE, _M.MAV_CMD_DO_SET_ACTUATOR,
+    }
 )
 # ArduPilot accepts NaN only in param4 of these (AP_Mission sanity_check_params).
 _NAN_P4_OK = frozenset(
@@ -99,7 +124,8 @@ class SimVehicleError(GcsplanError, RuntimeError):
 class VehicleModel:
     """What the pymavlink vehicle emulates of one autopilot.
 
-    ``mission_limit`` counts every stored mission item (ArduPilot: home included).
+    ``mission_limit`` counts every stored mission item (ArduPilot: home included); ``fence_limit`` and
+    ``rally_limit`` the fence and rally items (None: not limited).
     ``request_interval_s`` is how long the vehicle waits for a requested item before it
     asks again; ``upload_timeout_s`` is how long it waits without progress before it
     cancels an upload.
@@ -108,6 +134,8 @@ class VehicleModel:
     autopilot: Autopilot
     mav_autopilot: int
     mission_limit: int | None
+    fence_limit: int | None
+    rally_limit: int | None
     home_in_item0: bool
     legacy_request: bool
     atomic_upload: bool
@@ -132,6 +160,8 @@ _MODELS: dict[str, VehicleModel] = {
         autopilot=Autopilot.ARDUPILOT,
         mav_autopilot=mavlink2.MAV_AUTOPILOT_ARDUPILOTMEGA,
         mission_limit=mission_capacity(Autopilot.ARDUPILOT),
+        fence_limit=fence_rally_capacity(Autopilot.ARDUPILOT, mavlink2.MAV_MISSION_TYPE_FENCE),
+        rally_limit=fence_rally_capacity(Autopilot.ARDUPILOT, mavlink2.MAV_MISSION_TYPE_RALLY),
         home_in_item0=home_in_item0(Autopilot.ARDUPILOT),
         legacy_request=True,
         atomic_upload=False,
@@ -139,11 +169,14 @@ _MODELS: dict[str, VehicleModel] = {
         upload_timeout_s=8.0,
         flight_sw_version=(4 << 24) | (7 << 16) | (0 << 8),
     ),
-    # PX4 MavlinkMissionManager: retry 250 ms, protocol timeout 5 s, 500 items on NuttX.
+    # PX4 MavlinkMissionManager: retry 250 ms, protocol timeout 5 s, 500 items on NuttX (the profile's limit;
+    # PX4 SITL holds 10000), 64 fence and 32 rally items (observed on PX4 SITL).
     Autopilot.PX4: VehicleModel(
         autopilot=Autopilot.PX4,
         mav_autopilot=mavlink2.MAV_AUTOPILOT_PX4,
         mission_limit=mission_capacity(Autopilot.PX4),
+        fence_limit=fence_rally_capacity(Autopilot.PX4, mavlink2.MAV_MISSION_TYPE_FENCE),
+        rally_limit=fence_rally_capacity(Autopilot.PX4, mavlink2.MAV_MISSION_TYPE_RALLY),
         home_in_item0=home_in_item0(Autopilot.PX4),
         legacy_request=False,
         atomic_upload=True,
@@ -174,11 +207,10 @@ def check_item(model: VehicleModel, item: RawItem) -> int:
         if item.command in _FENCE_CIRCLES and not item.param1 > 0:
             return int(mavlink2.MAV_MISSION_INVALID_PARAM1)  # radius 0 is refused
         return int(mavlink2.MAV_MISSION_ACCEPTED)
-    frames = _ARDUPILOT_FRAMES if model.autopilot == Autopilot.ARDUPILOT else _PX4_FRAMES
-    if item.frame not in frames:
+    if model.autopilot == Autopilot.PX4:
+        return _check_px4_item(item)
+    if item.frame not in _ARDUPILOT_FRAMES:
         return int(mavlink2.MAV_MISSION_UNSUPPORTED_FRAME)
-    if model.autopilot == Autopilot.PX4 and item.command in _PX4_UNSUPPORTED_COMMANDS:
-        return int(mavlink2.MAV_MISSION_UNSUPPORTED)
     params = (item.param1, item.param2, item.param3, item.param4)
     for index, value in enumerate(params):
         if math.isfinite(value):
@@ -193,6 +225,17 @@ def check_item(model: VehicleModel, item: RawItem) -> int:
             return int(mavlink2.MAV_MISSION_INVALID_PARAM6_Y)
         if not math.isfinite(item.z):
             return int(mavlink2.MAV_MISSION_INVALID_PARAM7)
+    return int(mavlink2.MAV_MISSION_ACCEPTED)
+
+
+def _check_px4_item(item: RawItem) -> int:
+    """PX4 checks frame and command only: NaN parameters or altitude and an out-of-range latitude are
+    accepted and stored (observed on PX4 SITL, tests/fixtures/px4_storage/edge.json ``probes``)."""
+    if item.frame not in _PX4_FRAMES:
+        return int(mavlink2.MAV_MISSION_UNSUPPORTED_FRAME)
+    commands = _PX4_MISSION_FRAME_COMMANDS if item.frame == mavlink2.MAV_FRAME_MISSION else _PX4_GLOBAL_COMMANDS
+    if item.command not in commands:
+        return int(mavlink2.MAV_MISSION_UNSUPPORTED)
     return int(mavlink2.MAV_MISSION_ACCEPTED)
 
 

@@ -6,15 +6,19 @@ what a ground station sees of the real firmware (observed on ArduPlane SITL, tes
 
 - heartbeat at 1 Hz with ``MAV_TYPE_FIXED_WING`` and ``MAV_AUTOPILOT_ARDUPILOTMEGA`` or
   ``MAV_AUTOPILOT_PX4``;
-- item limits: ArduPilot 655 items including home, PX4 500; a larger MISSION_COUNT is refused at
-  once with ``MAV_MISSION_NO_SPACE`` (ArduPilot also sends the STATUSTEXT "Only 655 items are
+- item limits: ArduPilot 655 items including home, PX4 500 (the px4 profile's NuttX boards; PX4 SITL
+  holds 10000); a larger MISSION_COUNT is refused at once with ``MAV_MISSION_NO_SPACE``
+  (ArduPilot also sends the STATUSTEXT "Only 655 items are
   supported");
 - ArduPilot: item 0 is replaced by the vehicle's home; it asks for items with MISSION_REQUEST
   (#40); an upload is not atomic (MISSION_COUNT truncates the stored mission and items are written
   as they arrive);
-- PX4: asks with MISSION_REQUEST_INT, stores a mission only when the upload completes, refuses
-  terrain and local frames with ``MAV_MISSION_UNSUPPORTED_FRAME`` and NAV_LOITER_TURNS with
-  ``MAV_MISSION_UNSUPPORTED``.
+- PX4 (observed on PX4 SITL, tests/fixtures/px4_storage/): asks with MISSION_REQUEST_INT, stores a
+  mission only when the upload completes, refuses terrain and local frames with
+  ``MAV_MISSION_UNSUPPORTED_FRAME``, and with ``MAV_MISSION_UNSUPPORTED`` a command PX4 does not parse in
+  the item's frame (NAV_LOITER_TURNS; DO_CHANGE_SPEED in a global frame; NAV_WAYPOINT in
+  MAV_FRAME_MISSION); NaN parameters are accepted; fence and rally items are stored as PX4 keeps them and
+  limited to 64 and 32 (a larger MISSION_COUNT: ``MAV_MISSION_NO_SPACE``, no STATUSTEXT).
 
 What each stores of an accepted item (whole metres, centimetre altitudes, frames without ``_INT``,
 ...) is :func:`gcsplan.upload.storage.stored_item`, the model the read-back tolerances use too;
@@ -32,6 +36,7 @@ from typing import Any
 
 from pymavlink.dialects.v20 import common as mavlink2
 
+from gcsplan.mavlink.frames import frame_without_int
 from gcsplan.mavlink.items import RawItem
 from gcsplan.settings import Autopilot
 from gcsplan.testvehicle.model import (
@@ -147,7 +152,10 @@ class PymavlinkVehicle:
         z = item.z
         if item.mission_type == _MISSION and item.seq == self._fault_readback_seq:
             z += 1.0  # test hook: this vehicle misreports one item on read-back
-        head = (gcs[0], gcs[1], item.seq, item.frame, item.command, item.current, item.autocontinue)
+        frame = item.frame
+        if not as_int and self._model.autopilot == Autopilot.PX4:
+            frame = frame_without_int(frame)  # PX4 answers MISSION_REQUEST with the frames without _INT
+        head = (gcs[0], gcs[1], item.seq, frame, item.command, item.current, item.autocontinue)
         params = (item.param1, item.param2, item.param3, item.param4)
         if as_int:
             msg = self._mav.mission_item_int_encode(*head, *params, item.x, item.y, z, item.mission_type)
@@ -200,10 +208,11 @@ class PymavlinkVehicle:
             _LOG.warning("refusing upload from %d/%d: an upload from %d/%d is in progress", *gcs, *current.gcs)
             self._ack(gcs, mavlink2.MAV_MISSION_DENIED, mtype)
             return
-        limit = self._model.mission_limit
-        if mtype == _MISSION and limit is not None and count > limit:
+        limit = {_MISSION: self._model.mission_limit, _FENCE: self._model.fence_limit,
+                 _RALLY: self._model.rally_limit}[mtype]
+        if limit is not None and count > limit:
             _LOG.warning("refusing %s upload of %d items: only %d are supported (NO_SPACE)", name, count, limit)
-            if self._model.autopilot == Autopilot.ARDUPILOT:
+            if self._model.autopilot == Autopilot.ARDUPILOT and mtype == _MISSION:
                 self._statustext(f"Only {limit} items are supported")
             self._ack(gcs, mavlink2.MAV_MISSION_NO_SPACE, mtype)
             self._upload = None
@@ -268,7 +277,7 @@ class PymavlinkVehicle:
             self._request(upload)
 
     def _stored_form(self, item: RawItem) -> RawItem:
-        if item.mission_type != _MISSION:
+        if item.mission_type != _MISSION and self._model.autopilot != Autopilot.PX4:
             return item
         if self._model.home_in_item0 and item.seq == 0:
             return self._home  # ArduPilot: item 0 is always home

@@ -17,6 +17,7 @@ from gcsplan.upload.storage import (
     field_rule,
     home_in_item0,
     latlon_tolerance_deg_e7,
+    position_tolerates,
     same_f32,
     stores_altitude_cm,
 )
@@ -24,7 +25,9 @@ from gcsplan.upload.storage import (
 __all__ = ["ItemDifference", "ReadbackComparison", "compare_readback"]
 
 _FRAME_NOTE = "frames come back without the _INT suffix"
+_FRAME_INT_NOTE = "frames come back as their _INT synonym"
 _LATLON_NOTE = "PX4 latitude/longitude ±1e-7°"
+_PARAM_XY_NOTE = "PX4 keeps x/y of an item without position (MAV_FRAME_MISSION) as float32"
 _ALTITUDE_NOTE = "ArduPilot stores altitudes in centimetres"
 
 
@@ -120,7 +123,7 @@ class _ItemComparer:
         if frame_without_int(sent.frame) != frame_without_int(received.frame):
             self.diff("frame", sent.frame, received.frame, "exact (a *_INT frame may come back without _INT)")
         elif sent.frame != received.frame:
-            self.tolerate(_FRAME_NOTE)
+            self.tolerate(_FRAME_NOTE if received.frame == frame_without_int(received.frame) else _FRAME_INT_NOTE)
         self._compare_position(received)
         for name in ("param1", "param2", "param3", "param4"):
             self._compare_param(name, getattr(sent, name), getattr(received, name))
@@ -130,7 +133,11 @@ class _ItemComparer:
         allowed_int = latlon_tolerance_deg_e7(self.storage)
         for name in ("x", "y"):
             s_int, r_int = getattr(sent, name), getattr(received, name)
-            if abs(s_int - r_int) > allowed_int:
+            if s_int != r_int and sent.frame not in GLOBAL_FRAMES and position_tolerates(
+                self.storage, sent.frame, s_int, r_int
+            ):
+                self.tolerate(_PARAM_XY_NOTE)
+            elif abs(s_int - r_int) > allowed_int:
                 allowed = "exact degE7" if not allowed_int else "±1 degE7 (PX4 stores double degrees)"
                 self.diff(name, s_int, r_int, allowed)
             elif s_int != r_int:
@@ -178,8 +185,9 @@ def compare_readback(
     storage : str
         How the vehicle stores items (:class:`gcsplan.settings.Autopilot`): ``"ardupilot"``
         (item 0 replaced by home, NAV_WAYPOINT param2/param3 in whole metres 0–255, loiter radii
-        rounded, altitude in centimetres), ``"px4"`` (NAV_WAYPOINT param3 not stored, yaw via
-        radians, lat/lon ±1e-7°) or ``"generic"`` (bit-exact after the wire's float32). For every
+        rounded, altitude in centimetres), ``"px4"`` (NAV_WAYPOINT param3 not stored, yaw wrapped
+        to [0, 360°) via float32 radians, unused parameters 0, lat/lon ±1e-7°, x/y of MAV_FRAME_MISSION
+        items as float32) or ``"generic"`` (bit-exact after the wire's float32). For every
         storage: ``current`` is vehicle state and is not compared, and a ``*_INT`` frame may come
         back as its non-INT synonym (common.xml). The rules are :mod:`gcsplan.upload.storage`.
     kind : str
