@@ -493,7 +493,8 @@ def build_parser(command_name: str | None = None) -> argparse.ArgumentParser:
                                                    "arduplane on PATH)")
     sf.add_argument("--speedup", type=_number(float, "a speed-up in (0, 100]", lambda v: 0 < v <= 100), default=10.0,
                     metavar="N", help="simulation speed-up (default 10)")
-    sf.add_argument("--instance", type=COUNT, metavar="N", help="SITL instance, TCP port 5760+10N (PX4: UDP 18570+N; default: the "
+    sf.add_argument("--instance", type=COUNT, metavar="N", help="SITL instance, TCP port 5760+10N (PX4: UDP "
+                                                                 "18570+N; default: the "
                                                                  "first free)")
     sf.add_argument("-o", "--output", help="output folder (default out/<mission name>/, or the file's folder)")
     sf.add_argument("--wind", type=WIND, metavar="SPEED@FROM",

@@ -69,7 +69,7 @@ def test_short_px4_flight_keeps_the_margin_as_predicted(tmp_path: Path) -> None:
 
 
 def test_missing_px4_is_one_clear_line(tmp_path: Path) -> None:
-    with pytest.raises(SitlError, match="PX4 SITL not found: --px4 .*nowhere"):
+    with pytest.raises(SitlError, match=r"PX4 SITL not found: --px4 .*nowhere"):
         find_px4(tmp_path / "nowhere")
     p = subprocess.run([sys.executable, "-m", "gcsplan", "fly", str(SHORT), "--autopilot", "px4", "--px4",
                         str(tmp_path / "nowhere"), "-o", str(tmp_path / "o")], cwd=REPO, capture_output=True,
@@ -83,5 +83,5 @@ def test_px4_folder_without_romfs_is_refused(tmp_path: Path) -> None:
     binary = tmp_path / "bin" / "px4"
     binary.write_text("#!/bin/sh\n")
     binary.chmod(0o755)
-    with pytest.raises(SitlError, match="no etc/init.d-posix/rcS"):
+    with pytest.raises(SitlError, match=r"no etc/init\.d-posix/rcS"):
         find_px4(tmp_path)

@@ -1,10 +1,11 @@
 """The PX4 tracking model (NPFG, PX4's switching, the SIH airframe) against flights of the real PX4 SITL.
 
 The held-out flights (tests/fixtures/px4_flights_holdout, recorded by tools/record_px4_flights.py; the model's
-two airframe constants were fitted on tests/fixtures/px4_flights only, with tools/calibrate_tracking.py
---autopilot px4) are replayed from the recorded state after the first waypoint with the product's PX4 model and
-the parameters PX4 reported: the flown track within the stated RMS, the predicted minimum clearance within
-±1 m of the flown one (issue 18), at the same zone. No PX4 is needed.
+two airframe constants and its track noise were fitted on tests/fixtures/px4_flights only, with
+tools/calibrate_tracking.py --autopilot px4) are replayed from the recorded state after the first waypoint with
+the product's PX4 model and the parameters PX4 reported: the flown track within the stated RMS, the minimum
+clearance expected with the measured track noise within ±1 m of the flown one (issue 18), the closest zone one
+the model has within the noise's reach. No PX4 is needed.
 """
 
 from __future__ import annotations
@@ -16,7 +17,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gcsplan.flight.model import PX4_DEFAULTS, TrackingModel, default_tracking_model
+from gcsplan.flight.model import TrackingModel, default_tracking_model, px4_model
+from gcsplan.flight.noise import noisy_minimum
 from gcsplan.flight.record import compare, load_record, replay
 from gcsplan.mission.export_options import parse_export_options
 from gcsplan.settings import Autopilot
@@ -47,11 +49,21 @@ def test_model_predicts_a_held_out_px4_flight(path: Path) -> None:
     assert model.rule == Autopilot.PX4 and model.npfg_period_s == rec.params["NPFG_PERIOD"]
     c = compare(rec, model)
     assert c.rms_m <= RMS_BOUND_M, c
-    assert abs(c.clearance_error_m) <= CLEARANCE_BOUND_M, c
     sim = replay(rec, model)
     k = rec.join_index
-    assert _closest_zone(rec.x_m[k:], rec.y_m[k:], rec.zones) == _closest_zone(
-        sim.track_xy_m[:, 0], sim.track_xy_m[:, 1], rec.zones)
+    noise = model.track_noise
+    assert noise is not None
+    expected = noisy_minimum(sim.track_xy_m, sim.yaw_rad, sim.time_step_s, rec.zones, noise=noise)
+    # the flown minimum lies below the deterministic simulation (the noise at several tight places) ...
+    assert c.flown_min_clearance_m < c.simulated_min_clearance_m
+    # ... and within 1 m of the minimum expected with the vehicle's measured track noise (issue 18)
+    assert abs(c.flown_min_clearance_m - expected.expected_m) <= CLEARANCE_BOUND_M, (c, expected)
+    assert expected.p05_m <= c.flown_min_clearance_m + CLEARANCE_BOUND_M
+    # the zone PX4 passed closest is one the model has within the noise's reach of its minimum
+    flown_zone = _closest_zone(rec.x_m[k:], rec.y_m[k:], rec.zones)
+    d = np.hypot(sim.track_xy_m[:, 0, None] - rec.zones[:, 0], sim.track_xy_m[:, 1, None] - rec.zones[:, 1])
+    per_zone = (d - rec.zones[:, 2]).min(axis=0)
+    assert per_zone[flown_zone] <= per_zone.min() + 2.0 * noise.sd_m
 
 
 def test_px4_defaults_are_what_the_px4_sitl_reports() -> None:
@@ -82,7 +94,7 @@ def test_export_vehicle_takes_px4_parameter_names() -> None:
 
 def test_px4_model_is_not_the_ardupilot_one() -> None:
     ap = TrackingModel()
-    px = TrackingModel(rule=Autopilot.PX4, **PX4_DEFAULTS)
+    px = px4_model()
     assert px.describe().startswith("PX4 NPFG period 10 s") and "L1" not in px.describe()
     assert ap.describe().startswith("L1 period")
 

@@ -194,8 +194,8 @@ def main() -> int:
               f"{sum(not r['kept'] for r in ok)}")
         print(f"flown - predicted min clearance: min {min(err):+.2f}, median {statistics.median(err):+.2f}, "
               f"max {max(err):+.2f}, mean {statistics.mean(err):+.2f}, sd {statistics.pstdev(err):.2f} m; "
-              f"|error| <= 3 m: {sum(abs(e) <= 3.0 for e in err)}/{len(err)}, <= 1 m: {sum(abs(e) <= 1.0 for e in err)}/"
-              f"{len(err)}")
+              f"|error| <= 3 m: {sum(abs(e) <= 3.0 for e in err)}/{len(err)}, <= 1 m: "
+              f"{sum(abs(e) <= 1.0 for e in err)}/{len(err)}")
         print(f"closest zone predicted: {sum(r['zone'] == r['pred_zone'] for r in ok)}/{len(ok)}, among the tied "
               f"{sum(r['zone'] in r['tied'] or r['zone'] == r['pred_zone'] for r in ok)}/{len(ok)}; items / ArduPilot "
               f"items: max {max(r['items'] / r['ap_items'] for r in ok):.2f}, median "

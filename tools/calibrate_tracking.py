@@ -34,7 +34,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from gcsplan.flight.model import PX4_DEFAULTS, TrackingModel  # noqa: E402
+from gcsplan.flight.model import TrackingModel, px4_model  # noqa: E402
 from gcsplan.flight.record import SIM_DECIMATION, FlightRecord, compare, load_record, replay  # noqa: E402
 
 BOUNDS = {"k_turn": (0.6, 0.9), "rate_lag_s": (0.0, 0.2), "eas2tas": (1.0, 1.05)}
@@ -121,7 +121,7 @@ def track_noise(records: Sequence[FlightRecord], model: TrackingModel) -> tuple[
 def main_px4(argv: Sequence[str]) -> int:
     """The PX4 calibration (module docstring)."""
     fixtures = ROOT / "tests" / "fixtures"
-    default = TrackingModel(rule="px4", **PX4_DEFAULTS)  # type: ignore[arg-type]
+    default = px4_model()
     if list(argv) == ["--holdout"]:
         held = [load_record(p) for p in sorted((fixtures / "px4_flights_holdout").glob("*.json"))]
         print(f"{len(held)} held-out PX4 flights, the product's PX4 defaults:")

@@ -29,10 +29,10 @@ from typing import Any
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from bench_asflown import on_instances, scene_yaml  # noqa: E402
+from bench_asflown import on_instances, scene_yaml
 
-from gcsplan.export.atomic import dumps_json, write_atomic  # noqa: E402
-from gcsplan.mavlink.items import RawItem  # noqa: E402
+from gcsplan.export.atomic import dumps_json, write_atomic
+from gcsplan.mavlink.items import RawItem
 
 FIXTURES = Path(__file__).resolve().parents[1] / "tests" / "fixtures"
 SETS = {"calibration": (FIXTURES / "px4_flights", (101, 102, 103, 104, 105, 106)),

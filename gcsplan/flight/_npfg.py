@@ -1,4 +1,4 @@
-# ruff: noqa: E702, E741, SIM108
+# ruff: noqa: E702, SIM108
 """Numba kernel of PX4's fixed-wing AUTO mission: NPFG guidance, PX4's switching, the calibrated SIH airframe.
 
 :func:`fly_npfg_kernel` takes the same :class:`~gcsplan.flight._kernels.FlightPlan` and

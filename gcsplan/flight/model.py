@@ -89,13 +89,13 @@ _RULES = {Autopilot.ARDUPILOT: 0, Autopilot.PX4: 1, Autopilot.GENERIC: 2}
 #: controller never changes (``src/lib/npfg/AirspeedDirectionController.hpp``)
 NPFG_P_GAIN_1PS = 0.8885
 #: calibrated against PX4 SITL (tools/calibrate_tracking.py --autopilot px4): the SIH airframe's roll lag
-PX4_ROLL_LAG_S = 0.4
+PX4_ROLL_LAG_S = 0.076
 #: calibrated: course rate / (g tan(roll) / V) of the SIH airframe
-PX4_K_TURN = 1.0
+PX4_K_TURN = 1.066
 #: measured (tools/calibrate_tracking.py --autopilot px4): the SIH airplane's lateral wander about the model's
 #: track, standard deviation and Gaussian correlation time (gcsplan.flight.noise)
 PX4_NOISE_SD_M = 0.85
-PX4_NOISE_CORRELATION_S = 4.3
+PX4_NOISE_CORRELATION_S = 3.9
 #: the PX4 reference aircraft of the similarity law: the SIH airplane flying R_min 100 m at its 13.94 m/s
 PX4_REFERENCE_RADIUS_M = 100.0
 PX4_REFERENCE_GROUND_SPEED_M_S = 13.94
@@ -103,7 +103,8 @@ PX4_REFERENCE_GROUND_SPEED_M_S = 13.94
 #: defaults) and the calibration
 PX4_DEFAULTS: dict[str, float] = {
     "roll_limit_deg": 50.0, "acceptance_radius_m": 10.0, "wp_loiter_radius_m": 80.0,
-    "roll_time_constant_s": PX4_ROLL_LAG_S, "k_turn": PX4_K_TURN, "eas2tas": 1.0, "speed_m_s": PX4_REFERENCE_GROUND_SPEED_M_S,
+    "roll_time_constant_s": PX4_ROLL_LAG_S, "k_turn": PX4_K_TURN, "eas2tas": 1.0,
+    "speed_m_s": PX4_REFERENCE_GROUND_SPEED_M_S,
     "noise_sd_m": PX4_NOISE_SD_M, "noise_correlation_s": PX4_NOISE_CORRELATION_S,
 }
 #: PX4 parameter names accepted in ``export.vehicle`` -> TrackingModel fields
@@ -325,7 +326,8 @@ class TrackingModel:
         if self.rule == Autopilot.PX4:
             text = (f"PX4 NPFG period {self.npfg_period_s:.3g} s, damping {self.npfg_damping:g}, switch distance "
                     f"{self.npfg_switch_distance_m:.3g} m (NAV_ACC_RAD {self.acceptance_radius_m:.3g} m, "
-                    f"NPFG_SW_DST_MLT {self.npfg_switch_multiplier:g}), roll limit {self.roll_limit_deg:g} deg, roll lag "
+                    f"NPFG_SW_DST_MLT {self.npfg_switch_multiplier:g}), roll limit {self.roll_limit_deg:g} deg, "
+                    "roll lag "
                     f"{self.roll_time_constant_s:.3g} s, ground speed {self.speed_m_s:.4g} m/s")
         else:
             text = (f"L1 period {self.l1_period_s:.3g} s, damping {self.l1_damping:g} (L1 {self.l1_distance_m:.4g} m), "
@@ -344,6 +346,12 @@ class TrackingModel:
 VEHICLE_FIELDS = ("l1_period_s", "l1_damping", "l1_xtrack_i", "wp_radius_m", "wp_loiter_radius_m",
                   "roll_limit_deg", "roll_time_constant_s", "roll_rate_max_deg_s", "eas2tas", "acceptance_radius_m",
                   "npfg_period_s", "npfg_damping", "npfg_switch_multiplier", "roll_slew_deg_s")
+
+
+def px4_model() -> TrackingModel:
+    """The PX4 SIH airplane as the shared PX4 SITL flies it (:data:`PX4_DEFAULTS`, at its own ground speed)."""
+    values: dict[str, Any] = dict(PX4_DEFAULTS)
+    return TrackingModel(rule=Autopilot.PX4, **values)
 
 
 def needs_similarity(min_turn_radius_m: float, speed_m_s: float, reference: TrackingModel) -> bool:

@@ -75,7 +75,7 @@ def noisy_minimum(track_xy_m: FloatArray, yaw_rad: FloatArray, time_step_s: floa
     n_obst = zones.shape[0] + len(polygons)
     if n_obst == 0 or track_xy_m.shape[0] == 0:
         return NoisyMinimum(expected_m=math.inf, p05_m=math.inf, simulated_m=math.inf, closest_obstacle=-1)
-    step = max(1, int(round(SAMPLE_S / time_step_s)))
+    step = max(1, round(SAMPLE_S / time_step_s))
     x, y, h = track_xy_m[::step, 0], track_xy_m[::step, 1], yaw_rad[::step]
     zx, zy, zr = (np.ascontiguousarray(zones[:, i]) for i in range(3))
     clear = point_clearances(x, y, zx, zy, zr, polygons)

@@ -24,12 +24,12 @@ import numpy as np
 
 from gcsplan.errors import MissionFileError, show_value
 from gcsplan.flight.model import (
-    PX4_DEFAULTS,
     PX4_PARAMETERS,
     FlownLoiter,
     FlownWaypoint,
     SimulatedFlight,
     TrackingModel,
+    px4_model,
     simulate,
 )
 from gcsplan.geo import LocalFrame
@@ -89,10 +89,8 @@ class FlightRecord:
         """``base`` (default: the calibrated defaults of the record's autopilot) with the firmware parameters the
         vehicle reported."""
         px4 = self.autopilot == Autopilot.PX4
-        if base is not None:
-            b = base
-        else:
-            b = TrackingModel(rule=Autopilot.PX4, **PX4_DEFAULTS) if px4 else TrackingModel()
+        default = px4_model() if px4 else TrackingModel()
+        b = base if base is not None else default
         names = PX4_PARAMETERS if px4 else SITL_PARAMETERS
         vals: dict[str, Any] = {f: float(self.params[p]) for p, f in names.items() if p in self.params}
         return replace(b, **vals)

@@ -163,7 +163,8 @@ class SitlProcess:
 
 
 class _Stoppable(Protocol):
-    pid: int
+    @property
+    def pid(self) -> int: ...
 
     def stop(self) -> None: ...
 

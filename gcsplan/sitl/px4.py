@@ -100,7 +100,7 @@ def _udp_bound(port: int) -> bool:
 
 def _instance_busy(instance: int) -> bool:
     return (_udp_bound(GCS_BASE_PORT + instance) or _udp_bound(API_SOURCE_BASE_PORT + instance)
-            or Path(f"/tmp/px4_lock-{instance}").exists() and _lock_held(instance))
+            or (Path(f"/tmp/px4_lock-{instance}").exists() and _lock_held(instance)))
 
 
 def _lock_held(instance: int) -> bool:

@@ -106,7 +106,7 @@ def set_px4_params(mav: Any, values: Mapping[str, float], *, timeout_s: float = 
             raise SitlError(f"PX4 has no parameter {name}")
         ptype = int(cur.param_type)
         fmt = _INT_TYPES.get(ptype)
-        wire = struct.unpack("<f", struct.pack("<i", int(round(value))))[0] if fmt else float(value)
+        wire = struct.unpack("<f", struct.pack("<i", round(value)))[0] if fmt else float(value)
         for _ in range(5):
             mav.mav.param_set_send(mav.target_system, mav.target_component, name.encode(), wire, ptype)
             end = time.monotonic() + timeout_s / 5

@@ -105,7 +105,9 @@ def flown_feature(run: FlightRun, score: FlightScore) -> dict[str, Any]:
     coords = [[round(float(tr.lon_deg[i]), 8), round(float(tr.lat_deg[i]), 8)] for i in idx]
     f = score.flown
     return {"type": "Feature", "geometry": {"type": "LineString", "coordinates": coords},
-            "properties": {"kind": FEATURE_KIND, "autopilot": "PX4 SITL" if run.package.profile == "px4" else "ArduPlane SITL", "speedup": run.speedup,
+            "properties": {"kind": FEATURE_KIND,
+                           "autopilot": "PX4 SITL" if run.package.profile == "px4" else "ArduPlane SITL",
+                           "speedup": run.speedup,
                            "min_clearance_m": round(f.min_clearance_m, 3) if math.isfinite(f.min_clearance_m) else None,
                            "min_clearance_zone": f.min_clearance_zone, "margin_m": score.margin_m,
                            "kept_margin": f.kept_margin, "time_inside_margin_s": round(f.time_inside_margin_s, 2)}}
