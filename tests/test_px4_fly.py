@@ -55,8 +55,12 @@ def test_short_px4_flight_keeps_the_margin_as_predicted(tmp_path: Path) -> None:
     assert run.params["NPFG_PERIOD"] == 10.0 and run.params["MIS_TKO_LAND_REQ"] == 0.0
     assert score.flown.kept_margin and score.flown.min_clearance_m > 30.0
     assert score.predicted is not None
-    assert abs(score.clearance_error_m) <= 1.0  # issue 18's target for the PX4 model
-    assert score.flown.min_clearance_zone == score.predicted.min_clearance_zone
+    # issue 18's target for the PX4 model: the minimum clearance expected with the track noise within 1 m
+    assert score.expected is not None and abs(score.expected_clearance_error_m) <= 1.0, score
+    assert score.expected.p05_m > 30.0  # the buffer covers the noise: 95 % of such flights keep the margin
+    # the zone PX4 passed closest is one the model has within the noise's reach of its minimum (tight zones tie)
+    pz = score.predicted.zone_min_clearance_m
+    assert pz[score.flown.min_clearance_zone] <= score.predicted.min_clearance_m + 2.0 * 0.85
     assert len(run.stored_mission) == len(run.package.items) and len(run.stored_fence) == len(run.package.fence) > 0
     report = (out / "report.md").read_text()
     assert report.count("## Flown in PX4 SITL") == 1 and "| min clearance |" in report

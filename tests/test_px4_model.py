@@ -122,3 +122,36 @@ def test_px4_missions_are_few_items_and_warn_of_no_allowance(seed: int, tmp_path
     assert px.item_count <= 1.5 * ap.item_count, (px.item_count, ap.item_count)
     assert not [w for w in px.warnings if "no vertex placement" in w]
     assert px.report.flight.reached_goal
+
+
+def test_noisy_minimum_is_the_minimum_of_a_noisy_flight() -> None:
+    """Along a straight 30 m from a circle, then past a polygon: noise lowers the expected minimum, reproducibly."""
+    from gcsplan.flight.noise import TrackNoise
+
+    t = np.arange(0.0, 120.0, 0.1)
+    track = np.column_stack([t * 14.0, np.zeros_like(t)])
+    yaw = np.zeros_like(t)
+    zones = np.array([[500.0, 80.0, 50.0]])  # 30 m to the left at x = 500
+    square = np.array([[1200.0, -60.0], [1300.0, -60.0], [1300.0, -30.0], [1200.0, -30.0]])  # 30 m to the right
+    still = noisy_minimum(track, yaw, 0.1, zones, [square], noise=TrackNoise(sd_m=0.0, correlation_s=4.0))
+    assert still.expected_m == still.p05_m == pytest.approx(30.0, abs=1e-9)
+    noise = TrackNoise(sd_m=0.85, correlation_s=3.9)
+    a = noisy_minimum(track, yaw, 0.1, zones, [square], noise=noise)
+    b = noisy_minimum(track, yaw, 0.1, zones, [square], noise=noise)
+    assert a == b  # seeded
+    assert a.simulated_m == pytest.approx(30.0, abs=1e-9)
+    assert a.p05_m < a.expected_m < 30.0 - 0.5 * noise.sd_m  # two tight passes: the minimum lies ~1 sigma lower
+    assert a.closest_obstacle in (0, 1)
+    one = noisy_minimum(track[:600], yaw[:600], 0.1, zones, noise=noise)  # only the circle's pass
+    assert one.expected_m > a.expected_m  # more tight places, lower expected minimum
+    with pytest.raises(ValueError, match="sd_m must be >= 0"):
+        TrackNoise(sd_m=-1.0, correlation_s=1.0)
+
+
+def test_px4_buffer_covers_the_track_noise() -> None:
+    from gcsplan.asflown.construct import NOISE_BUFFER_SD, default_buffer_m
+
+    m = default_tracking_model("px4", min_turn_radius_m=100.0, cruise_speed_m_s=14.0)
+    assert m.track_noise is not None and m.noise_sd_m == 0.85
+    assert default_buffer_m(100.0, m.noise_sd_m) == pytest.approx(2.0 * 100 / 150 + NOISE_BUFFER_SD * 0.85)
+    assert default_tracking_model("ardupilot", min_turn_radius_m=150.0, cruise_speed_m_s=22.0).track_noise is None

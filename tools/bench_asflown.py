@@ -122,6 +122,9 @@ def fly_one(seed: int, work: Path, instances: Queue[int], speedup: float, autopi
     flight = json.loads((out / "sitl_flight.json").read_text())
     metrics = json.loads((out / "trajectory.json").read_text())["metrics"]
     sc = flight["score"]
+    ex = sc.get("expected_with_track_noise")
+    row["expected"] = ex["expected_min_clearance_m"] if ex else None
+    row["p05"] = ex["p05_min_clearance_m"] if ex else None
     pz = sc["predicted"]["zone_min_clearance_m"]
     tied = sorted(z for z, v in pz.items() if v <= sc["predicted"]["min_clearance_m"] + 0.5)
     row.update(predicted=sc["predicted"]["min_clearance_m"], flown=sc["flown"]["min_clearance_m"],
@@ -174,10 +177,12 @@ def main() -> int:
     rows = on_instances(lambda s, q: fly_one(s, work, q, args.speedup, args.autopilot), _seeds(args.seeds),
                         args.instances)
     margin = SIZES[args.autopilot][2]
+    noisy = any(r.get("expected") is not None for r in rows)
     print(f"| scene | zones | predicted min clr m | flown min clr m | flown - predicted m | margin {margin:g} m | "
           "time inside s | RMS flown vs predicted m | exported / planned length | closest zone: flown "
-          "(predicted; tied) | items (ArduPilot) |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|")
+          "(predicted; tied) | items (ArduPilot) |" + (" expected with track noise m (5 %) | flown - expected m |"
+                                                      if noisy else ""))
+    print("|---|---|---|---|---|---|---|---|---|---|---|" + ("---|---|" if noisy else ""))
     ok = [r for r in rows if "error" not in r]
     for r in rows:
         if "error" in r:
@@ -187,7 +192,8 @@ def main() -> int:
         print(f"| bench{r['seed']} | {r['zones']} | {r['predicted']:.2f} | {r['flown']:.2f} | "
               f"{r['flown'] - r['predicted']:+.2f} | {'kept' if r['kept'] else 'ENTERED'} | {r['inside_s']:.1f} | "
               f"{r['rms']:.2f} | {r['exported_m'] / r['planned_m']:.4f} | {r['zone']} {hit} ({r['pred_zone']}; "
-              f"{', '.join(r['tied'])}) | {r['items']} ({r['ap_items']}) |")
+              f"{', '.join(r['tied'])}) | {r['items']} ({r['ap_items']}) |"
+              + (f" {r['expected']:.2f} ({r['p05']:.2f}) | {r['flown'] - r['expected']:+.2f} |" if noisy else ""))
     if ok:
         err = [r["flown"] - r["predicted"] for r in ok]
         print(f"\nflown {len(ok)} of {len(rows)}; kept the margin {sum(r['kept'] for r in ok)}, entered "
@@ -196,6 +202,11 @@ def main() -> int:
               f"max {max(err):+.2f}, mean {statistics.mean(err):+.2f}, sd {statistics.pstdev(err):.2f} m; "
               f"|error| <= 3 m: {sum(abs(e) <= 3.0 for e in err)}/{len(err)}, <= 1 m: "
               f"{sum(abs(e) <= 1.0 for e in err)}/{len(err)}")
+        if noisy:
+            ee = [r["flown"] - r["expected"] for r in ok]
+            print(f"flown - expected (track noise) min clearance: min {min(ee):+.2f}, median "
+                  f"{statistics.median(ee):+.2f}, max {max(ee):+.2f}, mean {statistics.mean(ee):+.2f}, sd "
+                  f"{statistics.pstdev(ee):.2f} m; |error| <= 1 m: {sum(abs(e) <= 1.0 for e in ee)}/{len(ee)}")
         print(f"closest zone predicted: {sum(r['zone'] == r['pred_zone'] for r in ok)}/{len(ok)}, among the tied "
               f"{sum(r['zone'] in r['tied'] or r['zone'] == r['pred_zone'] for r in ok)}/{len(ok)}; items / ArduPilot "
               f"items: max {max(r['items'] / r['ap_items'] for r in ok):.2f}, median "

@@ -91,6 +91,25 @@ def table(records: Sequence[FlightRecord], model: TrackingModel) -> str:
     return "\n".join(rows)
 
 
+def table_px4(records: Sequence[FlightRecord], model: TrackingModel) -> str:
+    """The PX4 table: track RMS, and the flown minimum clearance beside the simulated and the expected one."""
+    from gcsplan.flight.noise import noisy_minimum
+
+    rows = ["| flight | zones | RMS m | max m | flown min clr m | simulated m | expected with track noise m (5 %) | "
+            "flown - expected m |", "|---|---|---|---|---|---|---|---|"]
+    for r in records:
+        m = r.model(model)
+        c = compare(r, m)
+        sim = replay(r, m)
+        noise = m.track_noise
+        assert noise is not None
+        e = noisy_minimum(sim.track_xy_m, sim.yaw_rad, sim.time_step_s, r.zones, noise=noise)
+        rows.append(f"| {r.name} | {r.zones.shape[0]} | {c.rms_m:.2f} | {c.max_m:.2f} | {c.flown_min_clearance_m:.2f} | "
+                    f"{c.simulated_min_clearance_m:.2f} | {e.expected_m:.2f} ({e.p05_m:.2f}) | "
+                    f"{c.flown_min_clearance_m - e.expected_m:+.2f} |")
+    return "\n".join(rows)
+
+
 def lateral_offsets(rec: FlightRecord, model: TrackingModel) -> np.ndarray:
     """Signed offset (left positive) of each flown point after the join from the nearest replayed point."""
     sim = replay(rec, model)
@@ -125,7 +144,7 @@ def main_px4(argv: Sequence[str]) -> int:
     if list(argv) == ["--holdout"]:
         held = [load_record(p) for p in sorted((fixtures / "px4_flights_holdout").glob("*.json"))]
         print(f"{len(held)} held-out PX4 flights, the product's PX4 defaults:")
-        print(table(held, default))
+        print(table_px4(held, default))
         return 0
     paths = [Path(a) for a in argv] or sorted((fixtures / "px4_flights").glob("*.json"))
     records = [load_record(p) for p in paths]
@@ -144,7 +163,7 @@ def main_px4(argv: Sequence[str]) -> int:
           f"(defaults {default.noise_sd_m:g} m, {default.noise_correlation_s:g} s)")
     print()
     print("with the product's PX4 defaults:")
-    print(table(records, default))
+    print(table_px4(records, default))
     return 0
 
 

@@ -15,6 +15,11 @@ or a ``.plan`` / ``.waypoints`` file, and:
    (items sent and stored, parameters, the 5 Hz track, the score), the flown track as a feature of
    ``trajectory.geojson``, ``figures/sitl_flight.png`` and a section of ``report.md``.
 
+PX4 (``FlyOptions.autopilot`` px4, or a ``px4`` file; issue 18): the mission is planned with ``export.takeoff``
+(NAV_TAKEOFF at the plan's start, item 0), flown in PX4 SITL by :func:`gcsplan.sitl.px4_run.fly_px4_package`
+and scored the same way, with the minimum clearance expected with the vehicle's track noise beside the
+deterministic prediction (docs/px4.md).
+
 Progress goes to stderr. Wind (issue 13): ``FlyOptions.wind`` (``--wind SPEED@FROM``, else a YAML mission's
 own ``wind:``) sets SITL's steady wind through an extra ``.parm`` file in the output folder
 (:mod:`gcsplan.sitl.wind`); a YAML mission is planned and exported in that wind (it overrides the file's),
@@ -37,7 +42,7 @@ from gcsplan.app.pipeline import plan_and_export
 from gcsplan.app.solve import heading_to_yaw_rad, local_frame
 from gcsplan.errors import GcsplanError
 from gcsplan.export.atomic import dumps_json, write_atomic
-from gcsplan.flight.model import PX4_NOISE_CORRELATION_S, PX4_NOISE_SD_M
+from gcsplan.flight.model import PX4_NOISE_CORRELATION_S, PX4_NOISE_SD_M, PX4_REFERENCE_GROUND_SPEED_M_S
 from gcsplan.flight.noise import TrackNoise
 from gcsplan.geo import LocalFrame
 from gcsplan.mavlink.definitions import MAV_CMD_NAV_WAYPOINT
@@ -233,6 +238,14 @@ def _px4_scene_from_yaml(mission: Mission, outdir: Path | None, say: Callable[[s
     goal = result.problem.goal
     flight = built.report.flight
     climb_m = float(np.hypot(*(samples[0] - home)))
+    speed_note: tuple[str, ...] = ()
+    v = mission.aircraft.cruise_speed_m_s
+    if abs(v - PX4_REFERENCE_GROUND_SPEED_M_S) > 1.5 and not built.model.scaled_from_reference:
+        speed_note = (f"the aircraft's cruise speed is {v:g} m/s, but PX4 SITL's SIH airplane flies "
+                      f"{PX4_REFERENCE_GROUND_SPEED_M_S:g} m/s (FW_AIRSPD_TRIM 15, thrust-limited): the prediction "
+                      "assumes the mission's speed, so expect the flight to differ (size the mission for it: R_min "
+                      "100 m at 14 m/s)",)
+        say(speed_note[0])
     scene = FlightScene(
         frame=frame, package=pkg, zones=tuple(result.problem.zones), polygons=_polygons(result),
         margin_m=mission.safety_margin_m, min_turn_radius_m=mission.aircraft.min_turn_radius_m,
@@ -243,7 +256,7 @@ def _px4_scene_from_yaml(mission: Mission, outdir: Path | None, say: Callable[[s
         notes=(f"planned from the climb-out end, {climb_m:.0f} m along the start heading; PX4's runway take-off "
                "climbs on that line and ends at the mission altitude, then flies to the plan's start",
                "PX4 parameter MIS_TKO_LAND_REQ set to 0 for the flight: the mission ends in a loiter, without the "
-               "landing PX4's fixed-wing default requires"),
+               "landing PX4's fixed-wing default requires", *speed_note),
     )
     return scene, out
 

@@ -336,7 +336,8 @@ def build_mission(result: PlanResult, autopilot: Autopilot | str = Autopilot.ARD
         raise ExportError(f"{m.name}: no waypoint is left after the take-off climb-out")
     warnings += _profile_warnings(result, profile, opts, wps, fixed_acc)
     if model.scaled_from_reference:
-        warnings.append(f"vehicle model: the ArduPlane SITL plane scaled by dynamic similarity to R_min "
+        plane = "PX4 SITL's SIH airplane" if profile.name == Autopilot.PX4 else "the ArduPlane SITL plane"
+        warnings.append(f"vehicle model: {plane} scaled by dynamic similarity to R_min "
                         f"{format_length_m(r_min, r_min)} at {model.speed_m_s:g} m/s ({model.describe()})")
     encoder = MissionEncoder(result=result, profile=profile, options=opts, loiter=loiter, takeoff_end_xy_m=takeoff_end)
     buffer = (opts.asflown_buffer_m if opts.asflown_buffer_m is not None

@@ -12,7 +12,8 @@
   previous leg (after NAV_TAKEOFF: ``FlightState.crosstrack`` False), when more than the switch distance
   behind the previous waypoint (direct to it) or past the current one; the loiter circle (curvature ±1/R).
 - **NPFG**: track-error bound ``Vg·P·ζ``, look-ahead ``λ = π/2 (1 − |e|/bound)²``, bearing
-  ``cos λ ê + sin λ t̂``, curvature feed-forward ``Va·κ'·v_t·sin²λ``; switch distance ``min(500, k_sw·bound)``.
+  ``cos λ ê + sin λ t̂``, curvature feed-forward ``Va·κ'·v_t·sin²λ``; switch distance ``min(500 m, k_sw·bound)``
+  (PX4 calls ``switchDistance(500)``; the 500 m scale with a similar aircraft).
 - **Course to roll**: the bearing through the wind triangle to an air heading; lateral acceleration
   ``k_p·Va·sin(ψ_sp − ψ)`` (``k_p·Va`` beyond 90°) plus the feed-forward, limited to ``g·tan FW_R_LIM``;
   roll setpoint ``atan(a/g)`` slewed at FW_PN_R_SLEW_MAX.
@@ -43,6 +44,7 @@ class NpfgParams(NamedTuple):
     damping: float
     p_gain_1ps: float
     switch_multiplier: float
+    switch_cap_m: float
     acceptance_radius_m: float
     loiter_radius_m: float
     roll_limit_deg: float
@@ -140,7 +142,7 @@ def fly_npfg_kernel(plan, state, P, duration):
                 vt = max(gn * tn + ge * te, 0.0)
                 sr = 1.0 + wdt / max(math.sqrt(max(V * V - wct * wct, 0.0)), 1e-6)
                 a_ff = V * sr * kp_ * vt * prox
-            sw = min(500.0, ksw * teb)
+            sw = min(P.switch_cap_m, ksw * teb)
             # course to air heading (wind triangle)
             if W > 0.0:
                 wc = wnd_n * be_ - wnd_e * bn_

@@ -180,6 +180,7 @@ class TrackingModel:
     npfg_switch_multiplier: float = 0.32
     roll_slew_deg_s: float = 90.0
     npfg_p_gain_1ps: float = NPFG_P_GAIN_1PS
+    npfg_switch_cap_m: float = 500.0
     noise_sd_m: float = 0.0
     noise_correlation_s: float = 1.0
 
@@ -243,7 +244,7 @@ class TrackingModel:
         v = self.speed_m_s - self.wind_speed_m_s
         teb = v * self.npfg_period_s * self.npfg_damping if v > 1.0 else (
             0.5 * self.npfg_period_s * self.npfg_damping * (v * v + 1.0))
-        return max(self.acceptance_radius_m, min(500.0, self.npfg_switch_multiplier * teb))
+        return max(self.acceptance_radius_m, min(self.npfg_switch_cap_m, self.npfg_switch_multiplier * teb))
 
     @property
     def eas2tas_sq(self) -> float:
@@ -293,7 +294,8 @@ class TrackingModel:
         return NpfgParams(
             speed_m_s=float(self.speed_m_s), period_s=float(self.npfg_period_s), damping=float(self.npfg_damping),
             p_gain_1ps=float(self.npfg_p_gain_1ps),
-            switch_multiplier=float(self.npfg_switch_multiplier), acceptance_radius_m=float(self.acceptance_radius_m),
+            switch_multiplier=float(self.npfg_switch_multiplier), switch_cap_m=float(self.npfg_switch_cap_m),
+            acceptance_radius_m=float(self.acceptance_radius_m),
             loiter_radius_m=float(self.wp_loiter_radius_m), roll_limit_deg=float(self.roll_limit_deg),
             roll_slew_deg_s=float(self.roll_slew_deg_s), roll_time_constant_s=float(self.roll_time_constant_s),
             k_turn=float(self.k_turn), step_s=float(self.step_s), gravity_m_s2=float(self.gravity_m_s2),
@@ -318,6 +320,7 @@ class TrackingModel:
             gravity_m_s2=self.gravity_m_s2 * s_l / (s_t * s_t), scaled_from_reference=True,
             npfg_period_s=self.npfg_period_s * s_t, roll_slew_deg_s=self.roll_slew_deg_s / s_t,
             npfg_p_gain_1ps=self.npfg_p_gain_1ps / s_t, noise_sd_m=self.noise_sd_m * s_l,
+            npfg_switch_cap_m=self.npfg_switch_cap_m * s_l,
             noise_correlation_s=self.noise_correlation_s * s_t,
         )
 
@@ -325,7 +328,7 @@ class TrackingModel:
         """One line for reports: the parameters that shape the flight."""
         if self.rule == Autopilot.PX4:
             text = (f"PX4 NPFG period {self.npfg_period_s:.3g} s, damping {self.npfg_damping:g}, switch distance "
-                    f"{self.npfg_switch_distance_m:.3g} m (NAV_ACC_RAD {self.acceptance_radius_m:.3g} m, "
+                    f"{self.npfg_switch_distance_m:.4g} m (NAV_ACC_RAD {self.acceptance_radius_m:.4g} m, "
                     f"NPFG_SW_DST_MLT {self.npfg_switch_multiplier:g}), roll limit {self.roll_limit_deg:g} deg, "
                     "roll lag "
                     f"{self.roll_time_constant_s:.3g} s, ground speed {self.speed_m_s:.4g} m/s")
@@ -380,9 +383,9 @@ def default_tracking_model(
     >>> m = default_tracking_model("ardupilot", min_turn_radius_m=150.0, cruise_speed_m_s=22.0)
     >>> round(m.speed_m_s, 2), round(m.l1_distance_m, 1), m.scaled_from_reference
     (23.11, 82.8, False)
-    >>> p = default_tracking_model("px4", min_turn_radius_m=90_000.0, cruise_speed_m_s=1870.0)
-    >>> round(p.l1_distance_m), p.scaled_from_reference
-    (49654, True)
+    >>> p = default_tracking_model("px4", min_turn_radius_m=100.0, cruise_speed_m_s=14.0)
+    >>> round(p.npfg_switch_distance_m, 1), p.roll_limit_deg, p.scaled_from_reference
+    (31.4, 50.0, False)
     """
     unknown = set(overrides) - set(VEHICLE_FIELDS)
     if unknown:
