@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import json
 import math
+import signal
 import subprocess
 import sys
 import time
@@ -70,6 +71,39 @@ def test_short_px4_flight_keeps_the_margin_as_predicted(tmp_path: Path) -> None:
     flown = [f for f in geo["features"] if f["properties"]["kind"] == "sitl_flight"]
     assert len(flown) == 1 and flown[0]["properties"]["autopilot"] == "PX4 SITL"
     assert (out / "figures" / "sitl_flight.png").stat().st_size > 10_000
+
+
+def _gone(pid: int, within_s: float = 10.0) -> bool:
+    deadline = time.monotonic() + within_s
+    while time.monotonic() < deadline:
+        if not Path(f"/proc/{pid}").exists() or "Z" in Path(f"/proc/{pid}/stat").read_text().split()[2]:
+            return True
+        time.sleep(0.1)
+    return False
+
+
+@pytest.mark.px4
+@NEEDS_PX4
+@pytest.mark.timeout(FLIGHT_TIMEOUT_S)
+@pytest.mark.parametrize(("sig", "code"), [(signal.SIGTERM, 143), (signal.SIGKILL, -9)])
+def test_signal_stops_px4(tmp_path: Path, sig: int, code: int) -> None:
+    """SIGTERM: the ``finally`` stops PX4 by pid; SIGKILL: PX4 goes with its parent (PR_SET_PDEATHSIG)."""
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "gcsplan", "fly", str(SHORT), "--autopilot", "px4", "--instance", "2", "-o",
+         str(tmp_path / "x")], cwd=REPO, stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True)
+    pid = None
+    assert proc.stderr is not None
+    deadline = time.monotonic() + 120
+    while pid is None and time.monotonic() < deadline:
+        line = proc.stderr.readline()
+        if "PX4 pid" in line:
+            pid = int(line.split("PX4 pid")[1].split(";")[0])
+        elif not line and proc.poll() is not None:
+            break
+    assert pid is not None, "gcsplan fly never started PX4"
+    proc.send_signal(sig)
+    assert proc.wait(30) == code
+    assert _gone(pid), f"PX4 pid {pid} still runs after {sig!r}"
 
 
 def test_missing_px4_is_one_clear_line(tmp_path: Path) -> None:

@@ -1,6 +1,6 @@
 """Benchmark the as-flown construction on seeded random missions, three profiles each.
 
-usage: python3 tools/bench_export.py [--uav N] [--paper N] [--seed0 S]
+usage: python3 tools/bench_export.py [--uav N] [--paper N] [--px4-uav N] [--seed0 S]
 
 Sets: small UAV (R_min 150 m, 22 m/s, margin 50 m, 8-20 circular zones alternating along the route, so
 S-turns are common) and paper scale (``tests/scenarios.random_problem`` geometry around the paper's start,
@@ -11,6 +11,10 @@ infeasible as flown (a planning outcome), refused (any other export error; targe
 clearance minus the margin (min / median), the exported and the simulated as-flown length over the planned
 one (median / max), and the export time per mission with its ratio to the plan time of the same scene,
 both measured in this process.
+
+``--px4-uav N``: the small-UAV scenes sized for PX4 SITL's SIH airplane (R_min 100 m, 14 m/s, margin 30 m,
+11-20 zones), exported for px4 and ardupilot; the table adds the mission items (median / max) and the PX4 rows
+the largest ratio of PX4 to ArduPilot items for the same plan and the allowance warnings.
 """
 
 from __future__ import annotations
@@ -43,9 +47,9 @@ from bench_asflown import scene_yaml  # noqa: E402
 PROFILES = ("ardupilot", "px4", "generic")
 
 
-def uav_mission(seed: int) -> Mission:
+def uav_mission(seed: int, autopilot: str = "ardupilot") -> Mission:
     """The random small-UAV scene of ``tools/bench_asflown.py`` for ``seed`` (the scenes flown in SITL)."""
-    return parse_mission(yaml.safe_load(scene_yaml(seed)), f"bench{seed}.yaml")
+    return parse_mission(yaml.safe_load(scene_yaml(seed, autopilot)), f"bench{seed}.yaml")
 
 
 def paper_mission(seed: int) -> Mission:
@@ -71,15 +75,17 @@ def paper_mission(seed: int) -> Mission:
 def run_set(kind: str, count: int, seed0: int) -> list[dict[str, Any]]:
     rows: list[dict[str, Any]] = []
     seed = seed0
-    while sum(1 for r in rows if r["profile"] == PROFILES[0]) < count and seed < seed0 + 3 * count:
-        mission = uav_mission(seed) if kind == "uav" else paper_mission(seed)
+    profiles = ("px4", "ardupilot") if kind == "px4-uav" else PROFILES
+    while sum(1 for r in rows if r["profile"] == profiles[0]) < count and seed < seed0 + 3 * count:
+        mission = (uav_mission(seed) if kind == "uav" else uav_mission(seed, "px4") if kind == "px4-uav"
+                   else paper_mission(seed))
         seed += 1
         t0 = time.perf_counter()
         res = plan(mission)
         t_plan = time.perf_counter() - t0
         if not res.solved:
             continue
-        for prof in PROFILES:
+        for prof in profiles:
             row: dict[str, Any] = {"scene": mission.name, "profile": prof, "plan_s": t_plan,
                                    "planned_m": res.metrics.path.length_m, "margin_m": mission.safety_margin_m}
             t1 = time.perf_counter()
@@ -87,7 +93,8 @@ def run_set(kind: str, count: int, seed0: int) -> list[dict[str, Any]]:
                 built, how = export_with_replans(res, lambda r, p=prof: build_mission(r, p), plan)
                 row.update(outcome="exported", replans=how.replans,
                            clr_m=built.report.flight.min_clearance_m, exported_m=built.exported_length_m,
-                           asflown_m=built.asflown_length_m)
+                           asflown_m=built.asflown_length_m, items=built.item_count,
+                           allowance=sum("no vertex placement" in w for w in built.warnings))
             except AsFlownInfeasibleError as exc:
                 row.update(outcome="infeasible", reason=str(exc))
             except GcsplanError as exc:
@@ -103,7 +110,8 @@ def table(kind: str, rows: list[dict[str, Any]]) -> str:
     unit, scale = ("km", 1000.0) if kind == "paper" else ("m", 1.0)
     out = [f"| set | profile | scenes | exported | re-planned | infeasible as flown | refused | "
            f"sim clr − margin min / median ({unit}) | exported / planned median / max | as flown / planned median | "
-           f"export s median / max | export / plan time median |", "|---" * 12 + "|"]
+           f"export s median / max | export / plan time median | items median / max | allowance warnings |",
+           "|---" * 14 + "|"]
     for prof in PROFILES:
         rs = [r for r in rows if r["profile"] == prof]
         ok = [r for r in rs if r["outcome"] == "exported"]
@@ -119,7 +127,15 @@ def table(kind: str, rows: list[dict[str, Any]]) -> str:
             f"{sum(1 for r in rs if r['outcome'] == 'infeasible')} | {sum(1 for r in rs if r['outcome'] == 'refused')}"
             f" | {min(clr):.3f} / {statistics.median(clr):.3f} | {statistics.median(ex):.4f} / {max(ex):.4f} | "
             f"{statistics.median(af):.4f} | {statistics.median(ts):.2f} / {max(ts):.2f} | "
-            f"{statistics.median(ratio):.2f} |")
+            f"{statistics.median(ratio):.2f} | {statistics.median(r['items'] for r in ok):g} / "
+            f"{max(r['items'] for r in ok)} | {sum(r['allowance'] for r in ok)} |")
+    px4 = {r["scene"]: r for r in rows if r["profile"] == "px4" and r["outcome"] == "exported"}
+    ap = {r["scene"]: r for r in rows if r["profile"] == "ardupilot" and r["outcome"] == "exported"}
+    both = sorted(set(px4) & set(ap))
+    if both:
+        ratios = [px4[s]["items"] / ap[s]["items"] for s in both]
+        out.append(f"\nPX4 / ArduPilot items for the same plan ({kind}, {len(both)} scenes): median "
+                   f"{statistics.median(ratios):.2f}, max {max(ratios):.2f}")
     return "\n".join(out)
 
 
@@ -127,12 +143,13 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--uav", type=int, default=30)
     ap.add_argument("--paper", type=int, default=30)
+    ap.add_argument("--px4-uav", type=int, default=0)
     ap.add_argument("--seed0", type=int, default=1)
     args = ap.parse_args()
     warm_up()
     t0 = time.perf_counter()
     tables = []
-    for kind, n in (("uav", args.uav), ("paper", args.paper)):
+    for kind, n in (("uav", args.uav), ("paper", args.paper), ("px4-uav", args.px4_uav)):
         if n:
             tables.append(table(kind, run_set(kind, n, args.seed0)))
     print("\n\n".join(tables))
