@@ -155,3 +155,19 @@ def test_px4_buffer_covers_the_track_noise() -> None:
     assert m.track_noise is not None and m.noise_sd_m == 0.85
     assert default_buffer_m(100.0, m.noise_sd_m) == pytest.approx(2.0 * 100 / 150 + NOISE_BUFFER_SD * 0.85)
     assert default_tracking_model("ardupilot", min_turn_radius_m=150.0, cruise_speed_m_s=22.0).track_noise is None
+
+
+def test_a_steep_climb_out_warns_for_px4(tmp_path: Path) -> None:
+    from gcsplan.app.pipeline import plan
+    from gcsplan.asflown.build import build_mission
+    from gcsplan.mission import load_mission
+
+    text = (FIXTURES / "px4_short.yaml").read_text().replace(
+        "home_altitude_amsl_m: 488", "home_altitude_amsl_m: 488\n  takeoff: true\n  takeoff_climb_angle_deg: {a}")
+    warned = {}
+    for angle in (15, 30):
+        path = tmp_path / f"a{angle}.yaml"
+        path.write_text(text.format(a=angle))
+        built = build_mission(plan(load_mission(path)), "px4")
+        warned[angle] = [w for w in built.warnings if "runway take-off" in w]
+    assert not warned[15] and "173.21 m at 30 deg" in warned[30][0]

@@ -279,11 +279,23 @@ def drifted_climb_end(model: TrackingModel, end_xy_m: tuple[float, float], yaw_r
 
 
 
+#: measured in PX4 SITL (10 flights to 120 m): NAV_TAKEOFF ends 198-271 m from the launch point along its line
+PX4_TAKEOFF_RUN_PER_ALTITUDE = 2.5
+
+
 def _profile_warnings(result: PlanResult, profile: AutopilotProfile, opts: ExportOptions,
                       wps: Sequence[MissionWaypoint], fixed_acc: float | None) -> list[str]:
     """What this profile cannot send or store as planned."""
     m = result.mission
     out: list[str] = []
+    if profile.name == Autopilot.PX4 and opts.takeoff:
+        climb = m.altitude_m / math.tan(math.radians(opts.takeoff_climb_angle_deg))
+        if climb < PX4_TAKEOFF_RUN_PER_ALTITUDE * m.altitude_m:
+            out.append(f"PX4: the climb-out ({format_length_m(climb, m.aircraft.min_turn_radius_m)} at "
+                       f"{opts.takeoff_climb_angle_deg:g} deg) is shorter than PX4 SITL's runway take-off needs to "
+                       f"reach {m.altitude_m:g} m (up to {PX4_TAKEOFF_RUN_PER_ALTITUDE:g} m per metre, measured): PX4 "
+                       "may end the take-off past the plan's start and turn back to it; use a shallower "
+                       "export.takeoff_climb_angle_deg")
     if profile.name == Autopilot.PX4 and opts.acceptance_radius_m is not None:
         out.append("PX4: export.acceptance_radius_m is not sent (fixed-wing PX4 ignores NAV_WAYPOINT param2 "
                    "and switches at NAV_ACC_RAD / its NPFG distance, which export.vehicle models)")
