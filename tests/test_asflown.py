@@ -230,7 +230,10 @@ def test_paper_mission_is_safe_as_flown(paper_result, profile: str) -> None:  # 
     # the verdict is the flight (the legs are reported: the aircraft turns well before a chord's end)
     assert math.isfinite(rep.legs.min_clearance_m)
     assert rep.flight.min_clearance_m >= 5000.0 + built.buffer_m
-    assert built.buffer_m == pytest.approx(2.0 * 90_000.0 / 150.0)
+    # 2 m x R/150 m; PX4 adds 2.5 x its SIH airplane's track noise, scaled to the similar aircraft
+    noise = built.model.noise_sd_m
+    assert (noise > 0) == (profile == "px4")
+    assert built.buffer_m == pytest.approx(2.0 * 90_000.0 / 150.0 + 2.5 * noise)
     assert built.item_count < 100
     if profile == "ardupilot":
         assert any("65530" in w for w in built.warnings)  # 90 km loiter does not fit ArduPilot

@@ -167,7 +167,7 @@ def test_a_steep_climb_out_warns_for_px4(tmp_path: Path) -> None:
     warned = {}
     for angle in (15, 30):
         path = tmp_path / f"a{angle}.yaml"
-        path.write_text(text.format(a=angle))
+        path.write_text(text.replace("{a}", str(angle)))
         built = build_mission(plan(load_mission(path)), "px4")
         warned[angle] = [w for w in built.warnings if "runway take-off" in w]
     assert not warned[15] and "173.21 m at 30 deg" in warned[30][0]
