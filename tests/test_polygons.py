@@ -340,7 +340,10 @@ def test_polygon_fence_upload_round_trip(tmp_path: Path, autopilot: str) -> None
         log = vehicle.log()
     assert report.readback_ok, report.summary() if hasattr(report, "summary") else report
     assert report.n_fence_items == 2 + 7
-    assert report.fence_readback is not None and report.fence_readback.n_exact == 9
+    fb = report.fence_readback
+    assert fb is not None and not fb.differences
+    # ArduPilot stores the fence exactly; PX4 reports frame 3 as its _INT synonym 6 (recorded in PX4 SITL)
+    assert (fb.n_exact, fb.n_within_tolerance) == ((9, 0) if autopilot == "ardupilot" else (0, 9))
     assert log.count("exclusion polygon vertex") == 7
 
 
