@@ -123,3 +123,26 @@ def test_px4_folder_without_romfs_is_refused(tmp_path: Path) -> None:
     binary.chmod(0o755)
     with pytest.raises(SitlError, match=r"no etc/init\.d-posix/rcS"):
         find_px4(tmp_path)
+
+
+def test_a_px4_plan_file_is_flown_as_stored_with_a_takeoff(tmp_path: Path) -> None:
+    """A ``px4`` ``.plan`` without NAV_TAKEOFF gets one towards its first waypoint and a PX4 prediction (no PX4)."""
+    from gcsplan.app.fly import _px4_scene_from_file
+
+    out = tmp_path / "p"
+    p = subprocess.run([sys.executable, "-m", "gcsplan", "-q", "plan", str(SHORT), "--autopilot", "px4", "-o", str(out),
+                        "--no-figures"], cwd=REPO, capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0, p.stderr
+    scene, folder = _px4_scene_from_file(out / "mission.plan", None, lambda _s: None)
+    assert folder == out and scene.package.profile == "px4"
+    assert scene.package.items[0].command == 22 and scene.package.items[1].command == 16
+    assert [it.seq for it in scene.package.items] == list(range(len(scene.package.items)))
+    assert scene.margin_m == 30.0 and scene.min_turn_radius_m == 100.0  # from trajectory.json beside it
+    assert scene.predicted_xy_m is not None and scene.predicted_xy_m.shape[0] > 1000
+    assert scene.noise is not None and scene.noise.sd_m == 0.85
+    assert any("NAV_TAKEOFF" in n for n in scene.notes)
+    with pytest.raises(Exception, match="encoded for ardupilot; PX4 SITL flies px4 missions"):
+        q = subprocess.run([sys.executable, "-m", "gcsplan", "-q", "plan", str(SHORT), "-o", str(tmp_path / "a"),
+                            "--no-figures"], cwd=REPO, capture_output=True, text=True, timeout=300)
+        assert q.returncode == 0
+        _px4_scene_from_file(tmp_path / "a" / "mission.plan", None, lambda _s: None)
