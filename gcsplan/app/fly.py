@@ -499,6 +499,9 @@ def _fly_px4(src: Path, out: Path | None, options: FlyOptions, say: Callable[[st
     if scene.wind is not None:
         raise GcsplanError(f"{src}: the mission has a wind; gcsplan fly --autopilot px4 flies in still air only")
     instance = options.instance if options.instance is not None else free_px4_instance()
+    if options.speedup > 10.0:
+        say(f"speed-up {options.speedup:g} capped at 10 for PX4 (beyond it a Python ground station falls behind the "
+            "SIH lockstep's message rate)")
     run = fly_px4_package(scene.package, binary=binary, instance=instance, speedup=min(options.speedup, 10.0),
                           progress=say)
     xy = _track_local(scene, run)
