@@ -104,8 +104,9 @@ def table_px4(records: Sequence[FlightRecord], model: TrackingModel) -> str:
         noise = m.track_noise
         assert noise is not None
         e = noisy_minimum(sim.track_xy_m, sim.yaw_rad, sim.time_step_s, r.zones, noise=noise)
-        rows.append(f"| {r.name} | {r.zones.shape[0]} | {c.rms_m:.2f} | {c.max_m:.2f} | {c.flown_min_clearance_m:.2f} | "
-                    f"{c.simulated_min_clearance_m:.2f} | {e.expected_m:.2f} ({e.p05_m:.2f}) | "
+        rows.append(f"| {r.name} | {r.zones.shape[0]} | {c.rms_m:.2f} | {c.max_m:.2f} | "
+                    f"{c.flown_min_clearance_m:.2f} | {c.simulated_min_clearance_m:.2f} | "
+                    f"{e.expected_m:.2f} ({e.p05_m:.2f}) | "
                     f"{c.flown_min_clearance_m - e.expected_m:+.2f} |")
     return "\n".join(rows)
 
