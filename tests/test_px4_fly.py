@@ -56,9 +56,12 @@ def test_short_px4_flight_keeps_the_margin_as_predicted(tmp_path: Path) -> None:
     assert run.params["NPFG_PERIOD"] == 10.0 and run.params["MIS_TKO_LAND_REQ"] == 0.0
     assert score.flown.kept_margin and score.flown.min_clearance_m > 30.0
     assert score.predicted is not None
-    # issue 18's target for the PX4 model: the minimum clearance expected with the track noise within 1 m
-    assert score.expected is not None and abs(score.expected_clearance_error_m) <= 1.0, score
-    assert score.expected.p05_m > 30.0  # the buffer covers the noise: 95 % of such flights keep the margin
+    # one flight of a noisy vehicle: its minimum clearance lies in the band the track-noise model gives for it
+    # (5th to 95th percentile, and 0.5 m for the model's own error; the +-1 m of the mean is measured over many
+    # flights by tools/bench_asflown.py --autopilot px4 and on the held-out records by tests/test_px4_model.py)
+    e = score.expected
+    assert e is not None and e.p05_m - 0.5 <= score.flown.min_clearance_m <= e.p95_m + 0.5, score
+    assert e.p05_m > 30.0  # the buffer covers the noise: 95 % of such flights keep the margin
     # the zone PX4 passed closest is one the model has within the noise's reach of its minimum (tight zones tie)
     pz = score.predicted.zone_min_clearance_m
     assert pz[score.flown.min_clearance_zone] <= score.predicted.min_clearance_m + 2.0 * 0.85

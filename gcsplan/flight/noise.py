@@ -55,13 +55,14 @@ class TrackNoise:
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class NoisyMinimum:
-    """The flown minimum clearance to expect: mean and 5th percentile over the draws, the simulated one, and
-    the obstacle (circles, then polygons) that is closest most often."""
+    """The flown minimum clearance to expect: mean, 5th and 95th percentile over the draws, the simulated one,
+    and the obstacle (circles, then polygons) that is closest most often."""
 
     expected_m: float
     p05_m: float
     simulated_m: float
     closest_obstacle: int
+    p95_m: float = math.nan
 
 
 def noisy_minimum(track_xy_m: FloatArray, yaw_rad: FloatArray, time_step_s: float, zones: FloatArray,
@@ -74,7 +75,8 @@ def noisy_minimum(track_xy_m: FloatArray, yaw_rad: FloatArray, time_step_s: floa
     """
     n_obst = zones.shape[0] + len(polygons)
     if n_obst == 0 or track_xy_m.shape[0] == 0:
-        return NoisyMinimum(expected_m=math.inf, p05_m=math.inf, simulated_m=math.inf, closest_obstacle=-1)
+        return NoisyMinimum(expected_m=math.inf, p05_m=math.inf, simulated_m=math.inf, closest_obstacle=-1,
+                            p95_m=math.inf)
     step = max(1, round(SAMPLE_S / time_step_s))
     x, y, h = track_xy_m[::step, 0], track_xy_m[::step, 1], yaw_rad[::step]
     zx, zy, zr = (np.ascontiguousarray(zones[:, i]) for i in range(3))
@@ -82,7 +84,8 @@ def noisy_minimum(track_xy_m: FloatArray, yaw_rad: FloatArray, time_step_s: floa
     simulated = float(clear.min())
     if noise.sd_m == 0.0:
         k = int(np.argmin(clear.min(axis=0)))
-        return NoisyMinimum(expected_m=simulated, p05_m=simulated, simulated_m=simulated, closest_obstacle=k)
+        return NoisyMinimum(expected_m=simulated, p05_m=simulated, simulated_m=simulated, closest_obstacle=k,
+                            p95_m=simulated)
     # d clearance / d (left offset): by a central difference along the left normal (circles and polygons alike)
     nx, ny = -np.sin(h), np.cos(h)
     e = 0.5
@@ -106,4 +109,4 @@ def noisy_minimum(track_xy_m: FloatArray, yaw_rad: FloatArray, time_step_s: floa
         mins[d] = flown.flat[k]
         counts[k % flown.shape[1]] += 1
     return NoisyMinimum(expected_m=float(mins.mean()), p05_m=float(np.percentile(mins, 5.0)), simulated_m=simulated,
-                        closest_obstacle=int(index[int(np.argmax(counts))]))
+                        closest_obstacle=int(index[int(np.argmax(counts))]), p95_m=float(np.percentile(mins, 95.0)))
