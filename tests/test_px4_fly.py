@@ -149,3 +149,29 @@ def test_a_px4_plan_file_is_flown_as_stored_with_a_takeoff(tmp_path: Path) -> No
                             "--no-figures"], cwd=REPO, capture_output=True, text=True, timeout=300)
         assert q.returncode == 0
         _px4_scene_from_file(tmp_path / "a" / "mission.plan", None, lambda _s: None)
+
+
+def test_px4_flight_in_wind_is_refused_in_one_line(tmp_path: Path) -> None:
+    p = subprocess.run([sys.executable, "-m", "gcsplan", "fly", str(SHORT), "--autopilot", "px4", "--px4",
+                        str(tmp_path), "--wind", "5@270", "-o", str(tmp_path / "o")], cwd=REPO, capture_output=True,
+                       text=True, timeout=120)
+    assert p.returncode != 0 and "Traceback" not in p.stderr
+    assert p.stderr.strip().splitlines()[-1].startswith("error: gcsplan fly --autopilot px4 flies in still air")
+    assert not (tmp_path / "o").exists()  # nothing planned or written
+
+
+def test_a_windy_mission_is_refused_before_planning(tmp_path: Path) -> None:
+    from gcsplan.errors import GcsplanError
+
+    windy = tmp_path / "windy.yaml"
+    windy.write_text(SHORT.read_text() + "wind: {speed_m_s: 5, from_deg: 270}\n")
+    fake = tmp_path / "px4"  # looks like a PX4 SITL folder; it is never started
+    (fake / "bin").mkdir(parents=True)
+    (fake / "etc" / "init.d-posix").mkdir(parents=True)
+    (fake / "etc" / "init.d-posix" / "rcS").write_text("")
+    (fake / "bin" / "px4").write_text("#!/bin/sh\nexit 1\n")
+    (fake / "bin" / "px4").chmod(0o755)
+    with pytest.raises(GcsplanError, match=r"windy.yaml: wind: the mission has a wind, but gcsplan fly"):
+        fly_source(windy, outdir=tmp_path / "o", options=FlyOptions(autopilot=Autopilot.PX4, px4=str(fake),
+                                                                    progress=False))
+    assert not (tmp_path / "o").exists()

@@ -219,6 +219,9 @@ def _px4_scene_from_yaml(mission: Mission, outdir: Path | None, say: Callable[[s
     the plan's start on the same line)."""
     from gcsplan.asflown.build import export_options_of
 
+    if mission.wind is not None:
+        raise GcsplanError(f"{mission.source}: wind: the mission has a wind, but gcsplan fly --autopilot px4 flies in "
+                           "still air (the PX4 SITL's SIH simulator has no wind parameters); remove wind: to fly it")
     opts = export_options_of(mission)
     take = replace(mission, export=replace(opts, takeoff=True))
     out = outdir if outdir is not None else Path("out") / mission.name
@@ -488,16 +491,14 @@ def _fly_px4(src: Path, out: Path | None, options: FlyOptions, say: Callable[[st
     from gcsplan.sitl.px4 import find_px4, free_px4_instance
     from gcsplan.sitl.px4_run import fly_px4_package
 
-    binary = find_px4(options.px4)
     if options.wind is not None:
-        raise GcsplanError("gcsplan fly --autopilot px4: wind is not supported yet (the PX4 SIH wind is not set by "
-                           "gcsplan); fly without --wind")
+        raise GcsplanError("gcsplan fly --autopilot px4 flies in still air: the PX4 SITL's SIH simulator has no wind "
+                           "parameters (no SIH_WIND_*); fly without --wind")
+    binary = find_px4(options.px4)
     if src.suffix.lower() in (".yaml", ".yml"):
         scene, folder = _scene_from_yaml(src, out, say, None, Autopilot.PX4)
     else:
         scene, folder = _px4_scene_from_file(src, out, say)
-    if scene.wind is not None:
-        raise GcsplanError(f"{src}: the mission has a wind; gcsplan fly --autopilot px4 flies in still air only")
     instance = options.instance if options.instance is not None else free_px4_instance()
     if options.speedup > 10.0:
         say(f"speed-up {options.speedup:g} capped at 10 for PX4 (beyond it a Python ground station falls behind the "
