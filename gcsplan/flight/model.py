@@ -1,9 +1,13 @@
-"""The simulated vehicle: ArduPlane's AUTO mode calibrated against the real firmware (ArduPlane SITL).
+"""The simulated vehicle: ArduPlane's AUTO mode and PX4's fixed-wing mission mode, each calibrated against its
+real firmware (ArduPlane SITL, PX4 SITL).
 
 This is the one seam for the vehicle model. Everything the as-flown checks
 (:mod:`gcsplan.asflown.check`), the pre-compensation (:mod:`gcsplan.asflown.precompensate`) and the
 resampler's switching rule need from the aircraft goes through a :class:`TrackingModel`;
-:func:`simulate` flies a waypoint list with it (numba kernel :func:`gcsplan.flight._kernels.fly_kernel`).
+:func:`simulate` flies a waypoint list with it (numba kernel :func:`gcsplan.flight._kernels.fly_kernel`, or for
+``rule`` px4 :func:`gcsplan.flight._npfg.fly_npfg_kernel`: NPFG, PX4's switching and the SIH airplane,
+:data:`PX4_DEFAULTS`; docs/px4.md). What follows is the ArduPlane model (the ``ardupilot`` and ``generic``
+rules).
 
 The model (ArduPilot sources: ``AP_L1_Control.cpp``, ``ArduPlane/commands_logic.cpp``, ``AP_RollController.cpp``):
 
@@ -13,7 +17,8 @@ The model (ArduPilot sources: ``AP_L1_Control.cpp``, ``ArduPlane/commands_logic.
 - **Loiter** ``update_loiter``: capture vs PD circle law with centripetal feed-forward; the radius flown is
   the stored radius × EAS2TAS² (NAVL1_LIM_BANK = 0).
 - **Switching** ``verify_nav_wp``: ArduPlane takes param2 if > 0, else
-  ``min(WP_RADIUS·EAS2TAS², L1)·min(1, turn/90°)``; PX4 the vehicle's acceptance radius (item values ignored);
+  ``min(WP_RADIUS·EAS2TAS², L1)·min(1, turn/90°)``; (PX4: ``max(NAV_ACC_RAD, NPFG switch distance)``, its own
+  kernel);
   generic param2 if > 0 else the vehicle's acceptance radius. Every rule also switches past the finish line.
 - **Bank**: demanded bank atan(a/g) limited to ROLL_LIMIT_DEG; rate demand (φ_d − φ)/RLL2SRV_TCONST limited
   to RLL2SRV_RMAX, then a first-order rate-loop lag (calibrated 0.05 s); integrated at 50 Hz.
