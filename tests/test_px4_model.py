@@ -59,11 +59,10 @@ def test_model_predicts_a_held_out_px4_flight(path: Path) -> None:
     # ... and within 1 m of the minimum expected with the vehicle's measured track noise (issue 18)
     assert abs(c.flown_min_clearance_m - expected.expected_m) <= CLEARANCE_BOUND_M, (c, expected)
     assert expected.p05_m <= c.flown_min_clearance_m + CLEARANCE_BOUND_M
-    # the zone PX4 passed closest is one the model has within the noise's reach of its minimum
+    # the zone PX4 passed closest is one of those the noise makes the closest in >= 5 % of the draws (the
+    # construction leaves several tied at margin + buffer: which one a flight passes closest is chance)
     flown_zone = _closest_zone(rec.x_m[k:], rec.y_m[k:], rec.zones)
-    d = np.hypot(sim.track_xy_m[:, 0, None] - rec.zones[:, 0], sim.track_xy_m[:, 1, None] - rec.zones[:, 1])
-    per_zone = (d - rec.zones[:, 2]).min(axis=0)
-    assert per_zone[flown_zone] <= per_zone.min() + 2.0 * noise.sd_m
+    assert flown_zone in expected.candidates, (flown_zone, expected.candidates)
 
 
 def test_px4_defaults_are_what_the_px4_sitl_reports() -> None:

@@ -125,6 +125,7 @@ def fly_one(seed: int, work: Path, instances: Queue[int], speedup: float, autopi
     ex = sc.get("expected_with_track_noise")
     row["expected"] = ex["expected_min_clearance_m"] if ex else None
     row["p05"] = ex["p05_min_clearance_m"] if ex else None
+    row["candidates"] = ex.get("closest_zone_candidates", []) if ex else []
     pz = sc["predicted"]["zone_min_clearance_m"]
     tied = sorted(z for z, v in pz.items() if v <= sc["predicted"]["min_clearance_m"] + 0.5)
     row.update(predicted=sc["predicted"]["min_clearance_m"], flown=sc["flown"]["min_clearance_m"],
@@ -207,8 +208,12 @@ def main() -> int:
             print(f"flown - expected (track noise) min clearance: min {min(ee):+.2f}, median "
                   f"{statistics.median(ee):+.2f}, max {max(ee):+.2f}, mean {statistics.mean(ee):+.2f}, sd "
                   f"{statistics.pstdev(ee):.2f} m; |error| <= 1 m: {sum(abs(e) <= 1.0 for e in ee)}/{len(ee)}")
+        cands = (f", among the zones the track noise makes the closest in >= 5 % of draws "
+                 f"{sum(r['zone'] in r['candidates'] for r in ok)}/{len(ok)} (median "
+                 f"{statistics.median(len(r['candidates']) for r in ok):g} zones)" if noisy else "")
         print(f"closest zone predicted: {sum(r['zone'] == r['pred_zone'] for r in ok)}/{len(ok)}, among the tied "
-              f"{sum(r['zone'] in r['tied'] or r['zone'] == r['pred_zone'] for r in ok)}/{len(ok)}; items / ArduPilot "
+              f"{sum(r['zone'] in r['tied'] or r['zone'] == r['pred_zone'] for r in ok)}/{len(ok)}{cands}; "
+              f"items / ArduPilot "
               f"items: max {max(r['items'] / r['ap_items'] for r in ok):.2f}, median "
               f"{statistics.median(r['items'] / r['ap_items'] for r in ok):.2f}")
         print(f"flown min clearance: {min(r['flown'] for r in ok):.2f} .. {max(r['flown'] for r in ok):.2f} m; "

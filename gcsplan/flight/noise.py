@@ -24,12 +24,14 @@ import numpy as np
 from gcsplan.units import FloatArray
 from gcsplan.waypoints.legs import point_clearances
 
-__all__ = ["DRAWS", "NoisyMinimum", "TrackNoise", "noisy_minimum"]
+__all__ = ["CANDIDATE_SHARE", "DRAWS", "NoisyMinimum", "TrackNoise", "noisy_minimum"]
 
 #: draws of the track noise per expected minimum
 DRAWS = 256
 #: clearance samples every this many seconds of the simulated flight
 SAMPLE_S = 0.5
+#: an obstacle closest in at least this share of the draws is a candidate for the flown closest
+CANDIDATE_SHARE = 0.05
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -56,13 +58,16 @@ class TrackNoise:
 @dataclass(frozen=True, slots=True, kw_only=True)
 class NoisyMinimum:
     """The flown minimum clearance to expect: mean, 5th and 95th percentile over the draws, the simulated one,
-    and the obstacle (circles, then polygons) that is closest most often."""
+    the obstacle (circles, then polygons) that is closest most often, and every obstacle that is the closest in
+    at least :data:`CANDIDATE_SHARE` of the draws (most often first): which of them a flight passes closest is
+    chance when the construction left them tied."""
 
     expected_m: float
     p05_m: float
     simulated_m: float
     closest_obstacle: int
     p95_m: float = math.nan
+    candidates: tuple[int, ...] = ()
 
 
 def noisy_minimum(track_xy_m: FloatArray, yaw_rad: FloatArray, time_step_s: float, zones: FloatArray,
@@ -85,7 +90,7 @@ def noisy_minimum(track_xy_m: FloatArray, yaw_rad: FloatArray, time_step_s: floa
     if noise.sd_m == 0.0:
         k = int(np.argmin(clear.min(axis=0)))
         return NoisyMinimum(expected_m=simulated, p05_m=simulated, simulated_m=simulated, closest_obstacle=k,
-                            p95_m=simulated)
+                            p95_m=simulated, candidates=(k,))
     # d clearance / d (left offset): by a central difference along the left normal (circles and polygons alike)
     nx, ny = -np.sin(h), np.cos(h)
     e = 0.5
@@ -108,5 +113,8 @@ def noisy_minimum(track_xy_m: FloatArray, yaw_rad: FloatArray, time_step_s: floa
         k = int(np.argmin(flown))
         mins[d] = flown.flat[k]
         counts[k % flown.shape[1]] += 1
+    order = np.argsort(-counts, kind="stable")
+    cands = tuple(int(index[j]) for j in order if counts[j] >= CANDIDATE_SHARE * draws)
     return NoisyMinimum(expected_m=float(mins.mean()), p05_m=float(np.percentile(mins, 5.0)), simulated_m=simulated,
-                        closest_obstacle=int(index[int(np.argmax(counts))]), p95_m=float(np.percentile(mins, 95.0)))
+                        closest_obstacle=int(index[int(order[0])]), p95_m=float(np.percentile(mins, 95.0)),
+                        candidates=cands)

@@ -88,7 +88,8 @@ def flight_document(run: FlightRun, score: FlightScore) -> dict[str, Any]:
                   "clearance_error_m": clean(score.clearance_error_m), "duration_s": score.duration_s,
                   "expected_with_track_noise": None if score.expected is None else {
                       "expected_min_clearance_m": clean(score.expected.expected_m),
-                      "p05_min_clearance_m": clean(score.expected.p05_m), "closest_zone": score.expected_zone,
+                      "p05_min_clearance_m": clean(score.expected.p05_m),
+                      "closest_zone_candidates": score.expected_zone.split(", ") if score.expected_zone else [],
                       "clearance_error_m": clean(score.expected_clearance_error_m)}},
         "wall_time_s": round(tr.wall_time_s, 3),
         "setup_wall_time_s": round(run.setup_wall_s, 3),

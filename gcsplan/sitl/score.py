@@ -116,7 +116,7 @@ class FlightScore:
     max_from_predicted_m: float
     duration_s: float
     scale_m: float = field(default=150.0)
-    #: the minimum clearance to expect with the vehicle's track noise (PX4), and the zone closest most often
+    #: the minimum clearance to expect with the vehicle's track noise (PX4), and the zones that may be the closest
     expected: NoisyMinimum | None = None
     expected_zone: str = ""
 
@@ -151,8 +151,8 @@ class FlightScore:
         ]
         if self.expected is not None:
             e = self.expected
-            out.insert(1, ("with track noise", f"{fmt(e.expected_m)} expected ({self.expected_zone}), "
-                                               f"{fmt(e.p05_m)} at 5 %", f"{fmt(f.min_clearance_m)}"))
+            out.insert(1, ("with track noise", f"{fmt(e.expected_m)} expected, {fmt(e.p05_m)} at 5 % (closest: "
+                                               f"{self.expected_zone})", f"{fmt(f.min_clearance_m)}"))
         for name, v in sorted(f.zone_min_clearance_m.items(), key=lambda kv: kv[1])[:8]:
             pv = p.zone_min_clearance_m.get(name, math.nan) if p else math.nan
             out.append((f"zone {name}", fmt(pv), fmt(v)))
@@ -217,7 +217,7 @@ def score_flight(
         zarr = np.array([[z.x_m, z.y_m, z.radius_m] for z in zones], dtype=np.float64).reshape(-1, 3)
         expected = noisy_minimum(part[1:], yaw, predicted_dt_s, zarr,
                                  [np.asarray(p.vertices_m, dtype=np.float64) for p in polygons], noise=noise)
-        ezone = obstacles[expected.closest_obstacle] if expected.closest_obstacle >= 0 else ""
+        ezone = ", ".join(obstacles[k] for k in expected.candidates)
     return FlightScore(margin_m=margin_m, flown=flown, predicted=predicted, rms_from_predicted_m=rms,
                        max_from_predicted_m=mx, duration_s=duration, scale_m=scale_m, expected=expected,
                        expected_zone=ezone)
