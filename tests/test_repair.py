@@ -75,7 +75,9 @@ def test_a_bad_zone_file_is_one_line_naming_the_file(tmp_path: Path, capsys: pyt
     assert err.startswith(f"error: {bad}") and err.count("\n") == 1
     with pytest.raises(MissionFileError, match=r"m\.yaml: zones_from must be a list of file names"):
         load_mission(write_mission(tmp_path, small_mission(zones_from="x.geojson")))
-    with pytest.raises(MissionFileError, match=r"missing\.geojson: no such file"):
+    # a missing file names the mission, the field and the file
+    with pytest.raises(MissionFileError, match=r"m\.yaml: zones_from\[0\] names 'missing\.geojson', but there is no "
+                                               r"such file \(.*missing\.geojson\); expected a zone file"):
         load_mission(write_mission(tmp_path, small_mission(zones_from=["missing.geojson"])))
 
 

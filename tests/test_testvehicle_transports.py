@@ -119,7 +119,7 @@ def test_tcpin_serves_one_ground_station_after_another() -> None:
         vehicle.close()
 
 
-def test_tcpout_connects_when_the_ground_station_listens_and_reconnects() -> None:
+def test_tcpout_connects_when_the_ground_station_listens_and_reconnects(capfd: pytest.CaptureFixture[str]) -> None:
     port = _free_tcp_port()
     vehicle = TcpTransport("127.0.0.1", port, listen=False)
     try:
@@ -147,6 +147,7 @@ def test_tcpout_connects_when_the_ground_station_listens_and_reconnects() -> Non
     finally:
         vehicle.close()
     assert vehicle.describe() == f"tcpout://127.0.0.1:{port}"
+    assert "EOF on TCP socket" not in capfd.readouterr().out  # pymavlink's own print is silenced
 
 
 @pytest.mark.skipif(importlib.util.find_spec("serial") is not None, reason="pyserial is installed")

@@ -119,6 +119,11 @@ def read_mission_zone_files(rd: _Reader, raw: object, *, base_dir: Path, band_m:
 
     if not isinstance(raw, list) or not all(isinstance(x, str) and x.strip() for x in raw):
         raise rd.fail("zones_from", f"must be a list of file names, got {_show(raw)}")
+    for i, name in enumerate(raw):
+        path = Path(name) if Path(name).is_absolute() else base_dir / name
+        if not path.is_file():
+            raise rd.fail(f"zones_from[{i}]", f"names {name!r}, but there is no such file ({path}); expected a zone "
+                                              "file (GeoJSON, KML, OpenAir or QGC .plan) relative to the mission file")
     return read_zone_files(raw, base_dir, band_m, taken_names=taken_names)
 
 

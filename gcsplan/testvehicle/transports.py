@@ -148,6 +148,10 @@ class TcpTransport:
         except OSError:
             self._next_connect = now + 1.0
             return False
+        # mavutil's tcp link prints "EOF on TCP socket" (stdout) and reconnects at once when the peer closes;
+        # here the peer's going is logged and the reconnection is this transport's (once a second)
+        self._conn.handle_eof = lambda: None
+        self._conn.handle_disconnect = lambda: None
         _LOG.info("connected to TCP %s:%d", self._host, self._port)
         return True
 
