@@ -50,6 +50,7 @@ __all__ = [
     "port_listening",
     "port_of",
     "register_process",
+    "signals_as_exit",
     "sitl_running",
     "start_sitl",
     "stop_pid",
@@ -338,6 +339,21 @@ def _raise_exit(signum: int, _frame: FrameType | None) -> None:
 
 
 @contextlib.contextmanager
+def signals_as_exit() -> Iterator[None]:
+    """In the main thread, SIGTERM and SIGHUP become ``SystemExit(128 + signal)`` inside the block (so that a
+    ``finally`` stops what the block started); the previous handlers come back afterwards."""
+    previous: dict[signal.Signals, Any] = {}
+    if threading.current_thread() is threading.main_thread():
+        for sig in (signal.SIGTERM, signal.SIGHUP):
+            previous[sig] = signal.signal(sig, _raise_exit)
+    try:
+        yield
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+
+
+@contextlib.contextmanager
 def sitl_running(
     home: tuple[float, float, float, float],
     *,
@@ -353,17 +369,10 @@ def sitl_running(
     the ``finally`` runs); Ctrl-C arrives as ``KeyboardInterrupt``. The previous handlers come back
     afterwards.
     """
-    previous: dict[signal.Signals, Any] = {}
-    if threading.current_thread() is threading.main_thread():
-        for sig in (signal.SIGTERM, signal.SIGHUP):
-            previous[sig] = signal.signal(sig, _raise_exit)
-    try:
+    with signals_as_exit():
         proc = start_sitl(home, binary=binary, instance=instance, speedup=speedup, run_dir=run_dir,
                           extra_defaults=extra_defaults)
         try:
             yield proc
         finally:
             proc.stop()
-    finally:
-        for sig, handler in previous.items():
-            signal.signal(sig, handler)

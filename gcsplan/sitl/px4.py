@@ -24,15 +24,12 @@ import shutil
 import signal
 import subprocess
 import tempfile
-import threading
 import time
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
-from types import FrameType
-from typing import Any
 
-from gcsplan.sitl.process import SitlError, register_process, stop_pid, unregister_process
+from gcsplan.sitl.process import SitlError, register_process, signals_as_exit, stop_pid, unregister_process
 
 __all__ = ["ENV_PX4", "Px4Process", "find_px4", "free_px4_instance", "px4_running", "start_px4"]
 
@@ -253,10 +250,6 @@ def start_px4(
         raise
 
 
-def _raise_exit(signum: int, _frame: FrameType | None) -> None:
-    raise SystemExit(128 + signum)
-
-
 @contextlib.contextmanager
 def px4_running(
     home: tuple[float, float, float],
@@ -268,16 +261,9 @@ def px4_running(
 ) -> Iterator[Px4Process]:
     """:func:`start_px4` as a context: stopped by pid when the block ends, however it ends (SIGTERM and SIGHUP
     become ``SystemExit`` in the main thread, as for ArduPlane)."""
-    previous: dict[signal.Signals, Any] = {}
-    if threading.current_thread() is threading.main_thread():
-        for sig in (signal.SIGTERM, signal.SIGHUP):
-            previous[sig] = signal.signal(sig, _raise_exit)
-    try:
+    with signals_as_exit():
         proc = start_px4(home, binary=binary, instance=instance, speedup=speedup, run_dir=run_dir)
         try:
             yield proc
         finally:
             proc.stop()
-    finally:
-        for sig, handler in previous.items():
-            signal.signal(sig, handler)
