@@ -175,3 +175,17 @@ def test_a_windy_mission_is_refused_before_planning(tmp_path: Path) -> None:
         fly_source(windy, outdir=tmp_path / "o", options=FlyOptions(autopilot=Autopilot.PX4, px4=str(fake),
                                                                     progress=False))
     assert not (tmp_path / "o").exists()
+
+
+def test_a_busy_px4_instance_is_refused_before_starting(tmp_path: Path) -> None:
+    import socket
+
+    from gcsplan.sitl.px4 import free_px4_instance, start_px4
+
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", 18579))  # PX4 instance 9's ground-station port
+        with pytest.raises(SitlError, match=r"PX4 instance 9 is busy \(UDP 18579"):
+            start_px4((47.0, 8.0, 400.0), binary=tmp_path / "px4", instance=9, run_dir=tmp_path / "run")
+        with pytest.raises(SitlError, match=r"PX4 instances 9\.\.9 are all busy"):
+            free_px4_instance((9,))
+    assert not (tmp_path / "run").exists()  # nothing started, nothing written
