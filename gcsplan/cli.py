@@ -1,4 +1,4 @@
-"""Command line: ``gcsplan run | plan | validate | upload | fly | sim-vehicle | missions``.
+"""Command line: ``gcsplan run | plan | validate | upload | check | fly | sim-vehicle | missions``.
 
 A thin layer over :mod:`gcsplan.app.pipeline`: argparse, exit codes and printing. Exit codes: 0 success,
 1 handled error (one line on stderr), 2 usage error. The global options ``--quiet`` and ``--debug``
@@ -173,6 +173,8 @@ def _upload_rows(report: UploadReport, known_warnings: Sequence[str] = ()) -> li
     for comparison in (r.mission_readback, r.fence_readback):
         if comparison is not None:
             rows.extend(("", f"note: {n}") for n in comparison.notes)
+    if r.identity is not None:
+        rows.append(("vehicle ids", r.identity.describe()))
     rows.extend(("warning", w) for w in r.warnings if w not in known_warnings)
     return rows
 
@@ -254,6 +256,23 @@ def _cmd_upload(args: argparse.Namespace) -> int:
     if not args.quiet:
         print_rows(f"gcsplan upload: {source}", _upload_rows(report))
     return 0
+
+
+def _cmd_check(args: argparse.Namespace) -> int:
+    from gcsplan.app.check import check_rows, load_check_source, verdict
+    from gcsplan.upload.check import check_package_sync
+
+    pkg, source = load_check_source(args.file, args.autopilot)
+    try:
+        report = check_package_sync(pkg, args.connect, timeout_s=args.timeout, fence=not args.no_fence,
+                                    message_timeout_s=args.message_timeout, retries=args.retries)
+    except UploadError as exc:
+        return _upload_failed(exc)
+    if not args.quiet:
+        print_rows(f"gcsplan check: {source}", check_rows(report, args.file))
+    elif not report.holds:
+        print(f"error: {verdict(report, args.file)}", file=sys.stderr)
+    return 0 if report.holds else 1
 
 
 def _cmd_sim_vehicle(args: argparse.Namespace) -> int:
@@ -481,6 +500,14 @@ def build_parser(command_name: str | None = None) -> argparse.ArgumentParser:
     _add_profile_option(su, "encoding profile for a mission YAML (files carry their own)")
     if full("upload"):
         _add_upload_options(su)
+
+    sc = command("check", "read a vehicle's mission and fence (changing nothing) and compare them with a file",
+                 _cmd_check)
+    sc.add_argument("file", help="mission.plan, mission.waypoints, or a mission YAML (planned as upload plans it)")
+    sc.add_argument("--connect", metavar="URL", required=True, help="vehicle link, as for upload")
+    _add_profile_option(sc, "encoding profile for a mission YAML (files carry their own)")
+    if full("check"):
+        _add_upload_options(sc)
 
     ss = command("sim-vehicle", "run the built-in simulated vehicle (accepts missions and fences) until Ctrl-C",
                  _cmd_sim_vehicle)

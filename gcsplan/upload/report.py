@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from gcsplan.upload.identity import MissionIdentity
 from gcsplan.upload.readback import ReadbackComparison
 
 __all__ = [
@@ -52,6 +53,8 @@ class UploadReport:
     mission_readback: ReadbackComparison
     fence_readback: ReadbackComparison | None = None
     warnings: tuple[str, ...] = field(default=())
+    #: what identifies the uploaded mission and fence on the vehicle (``gcsplan check`` shows it again)
+    identity: MissionIdentity | None = None
 
     @property
     def readback_ok(self) -> bool:
@@ -71,6 +74,8 @@ class UploadReport:
         ]
         if self.fence_readback is not None:
             lines.append("read-back " + self.fence_readback.summary())
+        if self.identity is not None:
+            lines.append("vehicle ids: " + self.identity.describe())
         for comparison in (self.mission_readback, self.fence_readback):
             if comparison is not None:
                 lines.extend(f"  note: {note}" for note in comparison.notes)

@@ -31,6 +31,7 @@ from typing import Any
 from gcsplan.errors import ProfileMismatchError, ReadbackMismatchError, UploadError, VehicleNotFoundError
 from gcsplan.mavlink.items import MISSION_TYPE_FENCE, MISSION_TYPE_MISSION, PROFILES, MissionPackage, RawItem
 from gcsplan.settings import Autopilot
+from gcsplan.upload.identity import OpaqueIdWatch
 from gcsplan.upload.readback import ReadbackComparison, compare_readback
 from gcsplan.upload.report import STATE_MISMATCH, STATE_UNCHANGED, UploadReport
 from gcsplan.upload.transfer import (
@@ -356,6 +357,7 @@ async def upload_package(
             warnings=warnings,
         )
 
+        ids = OpaqueIdWatch(system)  # the opaque ids the vehicle gives the new plans (gcsplan.upload.identity)
         t0 = time.monotonic()
         mission_attempts = await _upload_mission(link, pkg.items, progress)
         fence_items = pkg.fence if fence else ()
@@ -370,6 +372,7 @@ async def upload_package(
         mission_cmp = compare_readback(pkg.items, got_mission, storage, kind="mission")
         fence_cmp = compare_readback(fence_items, got_fence, storage, kind="fence") if fence_items else None
         _verify((mission_cmp, fence_cmp), url)
+        identity = ids.identity(got_mission, got_fence if fence_items else None, storage)
         return UploadReport(
             url=url,
             vehicle_autopilot=autopilot,
@@ -387,6 +390,7 @@ async def upload_package(
             mission_readback=mission_cmp,
             fence_readback=fence_cmp,
             warnings=tuple(warnings),
+            identity=identity,
         )
     finally:
         instance.destroy()
