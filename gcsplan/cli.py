@@ -508,6 +508,7 @@ def build_parser(command_name: str | None = None) -> argparse.ArgumentParser:
     _add_profile_option(sc, "encoding profile for a mission YAML (files carry their own)")
     if full("check"):
         _add_upload_options(sc)
+        next(a for a in sc._actions if a.dest == "no_fence").help = "compare the mission only, not the fence"
 
     ss = command("sim-vehicle", "run the built-in simulated vehicle (accepts missions and fences) until Ctrl-C",
                  _cmd_sim_vehicle)
