@@ -180,8 +180,10 @@ def _upload_rows(report: UploadReport, known_warnings: Sequence[str] = ()) -> li
 def _upload(pkg: MissionPackage, url: str | None, args: argparse.Namespace) -> UploadReport:
     """Upload to ``url``, or to the built-in simulated vehicle when ``url`` is None."""
     resume_collection()  # an upload runs for seconds to minutes: collect what it makes (gcsplan.process)
+    from gcsplan.app.signing import uploader
     from gcsplan.report.progress import UploadProgress, progress_enabled
-    from gcsplan.upload.session import upload_package_sync
+
+    upload_package_sync = uploader(args.signing_key)  # --signing-key: signed through a loopback relay
 
     with UploadProgress(progress_enabled(args.quiet)) as bar:
         kwargs = {
@@ -285,12 +287,18 @@ def _cmd_fly(args: argparse.Namespace) -> int:
     resume_collection()  # a flight in SITL runs for minutes (gcsplan.process)
 
     options = FlyOptions(sitl=args.sitl, px4=args.px4, speedup=args.speedup, instance=args.instance,
-                         progress=not args.quiet, wind=args.wind,
+                         progress=not args.quiet, wind=args.wind, signing_key=args.signing_key,
                          autopilot=None if args.autopilot is None else Autopilot(args.autopilot))
     outcome = fly_source(args.file, outdir=args.output, options=options)
     if not args.quiet:
         print_rows(f"gcsplan fly: {args.file}", outcome.rows())
     return 0
+
+
+def _cmd_signing(args: argparse.Namespace) -> int:
+    from gcsplan.app.signing import signing_setup_command
+
+    return signing_setup_command(args.connect, args.key, timeout_s=args.timeout, quiet=args.quiet)
 
 
 def _cmd_missions(args: argparse.Namespace) -> int:
@@ -417,6 +425,7 @@ def _add_upload_options(p: argparse.ArgumentParser) -> None:
                         f"{DEFAULT_MESSAGE_TIMEOUT_S:g}, suits a 57600 baud telemetry radio)")
     p.add_argument("--retries", type=COUNT, default=DEFAULT_RETRIES, metavar="N",
                    help=f"repeat a timed-out transfer up to N >= 0 times (default {DEFAULT_RETRIES})")
+    p.add_argument("--signing-key", metavar="FILE", help=SIGNING_HELP)
 
 
 def _add_sim_vehicle_options(p: argparse.ArgumentParser) -> None:
@@ -430,6 +439,7 @@ def _add_sim_vehicle_options(p: argparse.ArgumentParser) -> None:
             action.type = checks[action.dest]
 
 
+SIGNING_HELP = "sign every message to the vehicle with this MAVLink 2 key (32 bytes or a passphrase; docs/signing.md)"
 _GLOBAL_HELP = "global options: -q/--quiet and --debug may stand before or after the command"
 
 
@@ -505,6 +515,13 @@ def build_parser(command_name: str | None = None) -> argparse.ArgumentParser:
                          "ardupilot for a YAML mission, the file's profile for a .plan / .waypoints")
     sf.add_argument("--px4", metavar="PATH", help="the PX4 SITL: the px4 binary or its folder (default $GCSPLAN_PX4, "
                                                   "else px4 on PATH)")
+    sf.add_argument("--signing-key", metavar="FILE", help=SIGNING_HELP)
+
+    sg = command("signing", "MAVLink 2 signing: 'setup' sends a key to a vehicle over a link it trusts", _cmd_signing)
+    sg.add_argument("action", choices=["setup"])
+    sg.add_argument("--connect", metavar="URL", required=True, help="a link the vehicle trusts (ArduPilot: serial0)")
+    sg.add_argument("--key", metavar="FILE", required=True, help="32 raw bytes or a passphrase, mode 600")
+    sg.add_argument("--timeout", type=SECONDS, default=10.0, metavar="S", help="seconds to wait (default 10)")
 
     sv = command("validate", "check a mission file only", _cmd_validate)
     sv.add_argument("mission", help="mission YAML file")

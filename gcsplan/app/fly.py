@@ -76,6 +76,7 @@ class FlyOptions:
     extra_defaults: tuple[str, ...] = ()
     progress: bool = True
     wind: Wind | None = None
+    signing_key: str | None = None  # a MAVLink 2 key file: the upload is signed (gcsplan.upload.signed)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -474,7 +475,8 @@ def fly_source(path: str | Path, *, outdir: str | Path | None = None, options: F
         say(f"SITL wind {scene.wind.label()}")
     instance = options.instance if options.instance is not None else free_instance()
     run = fly_package(scene.package, binary=binary, instance=instance, speedup=options.speedup,
-                      home_heading_deg=scene.heading_deg, extra_defaults=extra, progress=say)
+                      home_heading_deg=scene.heading_deg, extra_defaults=extra, progress=say,
+                      signing_key=options.signing_key)
     xy = _track_local(scene, run)
     from gcsplan.mavlink.definitions import MAV_CMD_NAV_TAKEOFF
 
@@ -494,6 +496,9 @@ def _fly_px4(src: Path, out: Path | None, options: FlyOptions, say: Callable[[st
     if options.wind is not None:
         raise GcsplanError("gcsplan fly --autopilot px4 flies in still air: the PX4 SITL's SIH simulator has no wind "
                            "parameters (no SIH_WIND_*); fly without --wind")
+    if options.signing_key is not None:
+        raise GcsplanError("gcsplan fly --autopilot px4 --signing-key: signed uploads are ArduPilot's only so far; "
+                           "fly without --signing-key")
     binary = find_px4(options.px4)
     if src.suffix.lower() in (".yaml", ".yml"):
         scene, folder = _scene_from_yaml(src, out, say, None, Autopilot.PX4)

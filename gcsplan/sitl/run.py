@@ -70,16 +70,25 @@ class FlightRun:
     setup_wall_s: float
 
 
-def upload_when_ready(pkg: MissionPackage, url: str, *, ready_timeout_s: float = 40.0) -> UploadReport:
+def upload_when_ready(pkg: MissionPackage, url: str, *, ready_timeout_s: float = 40.0,
+                      signing_key: str | None = None) -> UploadReport:
     """Upload through the product's path, repeating while a just-booted SITL refuses with NO_SPACE.
 
     Until its mission storage is initialised (a few seconds after boot, longer on a loaded machine)
     ArduPlane answers every MISSION_COUNT with MAV_MISSION_NO_SPACE and keeps its mission; a
     mission that fits (at most 655 items) is therefore tried again, once a second, for
-    ``ready_timeout_s``.
+    ``ready_timeout_s``. With ``signing_key`` (a key file) every frame of the upload is signed.
     """
     from gcsplan.errors import VehicleRejectedError
     from gcsplan.upload.session import upload_package_sync
+
+    if signing_key is not None:
+        import functools
+
+        from gcsplan.upload.signed import upload_package_signed
+        from gcsplan.upload.signing import load_key
+
+        upload_package_sync = functools.partial(upload_package_signed, key=load_key(signing_key))
 
     deadline = time.monotonic() + ready_timeout_s
     while True:
@@ -120,6 +129,7 @@ def fly_package(
     run_dir: Path | None = None,
     extra_defaults: tuple[str, ...] = (),
     progress: Callable[[str], None] | None = None,
+    signing_key: str | None = None,
 ) -> FlightRun:
     """Start SITL at the package's home, upload and read back mission and fence, fly AUTO, record, stop.
 
@@ -154,7 +164,7 @@ def fly_package(
     with sitl_running(home, binary=binary, instance=instance, speedup=speedup, run_dir=run_dir,
                       extra_defaults=extra_defaults) as proc:
         say(f"SITL pid {proc.pid} on {proc.url}; uploading {len(pkg.items)} mission and {len(pkg.fence)} fence items")
-        report = upload_when_ready(pkg, proc.url)
+        report = upload_when_ready(pkg, proc.url, signing_key=signing_key)
         stored, fence, params, mav = _read_back(proc, bool(pkg.fence))
         try:
             setup = time.monotonic() - t0
