@@ -14,7 +14,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, replace
 from typing import Any
 
-from gcsplan.errors import UploadError
+from gcsplan.errors import LinkLostError, UploadError
 from gcsplan.mavlink.items import MissionPackage
 from gcsplan.upload.report import STATE_UNCHANGED, UploadReport
 from gcsplan.upload.signing import SigningError, SigningKey, TimestampStore, signature_valid
@@ -37,7 +37,11 @@ def upload_package_signed(pkg: MissionPackage, url: str, key: SigningKey, **kwar
         try:
             report = upload_package_sync(pkg, relay.url, **kwargs)
         except UploadError as exc:
-            exc.args = (str(exc).replace(relay.url, f"{url} (signed link, key {key.path})"),)
+            text = str(exc).replace(relay.url, f"{url} (signed link, key {key.path})")
+            if isinstance(exc, LinkLostError) and relay.to_gcs:
+                text += (f"; the vehicle is on the link ({relay.to_gcs} frames from it) but did not answer the signed "
+                         "mission messages: it may hold another signing key, or none set by `gcsplan signing setup`")
+            exc.args = (text,)
             raise
         signed = relay.signer.signed
     note = f"signed link: {signed} frames to the vehicle signed with the key of {key.path} ({key.origin})"

@@ -19,7 +19,7 @@ from typing import Any
 
 from gcsplan.errors import UploadError
 from gcsplan.upload.report import STATE_UNCHANGED
-from gcsplan.upload.signing import FrameSigner, SigningKey, TimestampStore
+from gcsplan.upload.signing import FrameSigner, SigningKey, TimestampStore, signature_valid
 
 __all__ = ["SigningRelay", "pymavlink_device", "signing_relay", "split_frames"]
 
@@ -75,7 +75,8 @@ class SigningRelay:
         self._gcs: tuple[str, int] | None = None
         self._back: Any = None
         self._stop = threading.Event()
-        self._lock = threading.Lock()
+        self._lock = threading.Lock()  # the signer's timestamp
+        self._io = threading.Lock()  # the vehicle's link
         self._threads: list[threading.Thread] = []
 
     @property
@@ -120,14 +121,15 @@ class SigningRelay:
             self._gcs = (addr[0], addr[1])
             out = bytearray()
             for frame in split_frames(bytearray(data)):
-                signed = self.signer.sign(frame)
+                with self._lock:
+                    signed = self.signer.sign(frame)
                 if signed is None:
                     self.dropped_unsignable += 1
                     continue
                 out += signed
                 self.to_vehicle += 1
             if out:
-                with self._lock:
+                with self._io:
                     self._back.write(bytes(out))
 
     def _from_vehicle(self) -> None:
@@ -135,7 +137,7 @@ class SigningRelay:
         while not self._stop.is_set():
             try:
                 self._back.select(0.05)
-                with self._lock:
+                with self._io:
                     chunk = self._back.recv(65535)
             except Exception:  # a dropped TCP link reconnects (autoreconnect); keep trying until stopped
                 self._stop.wait(0.1)
@@ -145,10 +147,24 @@ class SigningRelay:
             stream += chunk if isinstance(chunk, bytes | bytearray) else chunk.encode("latin-1")
             gcs = self._gcs
             for frame in split_frames(stream):
+                self._follow_vehicle_clock(frame)
                 if gcs is not None:
                     with contextlib.suppress(OSError):
                         self._front.sendto(frame, gcs)
                         self.to_gcs += 1
+
+
+    def _follow_vehicle_clock(self, frame: bytes) -> None:
+        """Keep signing after the timestamp of the vehicle's own frames signed with our key.
+
+        The vehicle refuses a new stream whose timestamp is more than a minute behind its own clock
+        (which follows GPS time; in SITL at speed-up N it runs N times faster than the wall clock),
+        so the relay never signs behind a timestamp the vehicle has used. pymavlink does the same.
+        """
+        if frame[0] == 0xFD and frame[2] & 1 and signature_valid(frame, self.signer.secret):
+            ts = int.from_bytes(frame[-12:-6], "little")
+            with self._lock:
+                self.signer.timestamp = max(self.signer.timestamp, ts + 1)
 
 
 @contextlib.contextmanager
