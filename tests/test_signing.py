@@ -222,6 +222,23 @@ def test_signed_upload_succeeds_and_reads_back(signed_vehicle: dict[str, Any],
 
 @pytest.mark.sitl
 @NEEDS_SITL
+def test_cli_upload_with_signing_key(signed_vehicle: dict[str, Any], tmp_path: Path,
+                                     capsys: pytest.CaptureFixture[str]) -> None:
+    from gcsplan.export.wpl import dumps_wpl
+
+    path = tmp_path / "a.waypoints"
+    path.write_text(dumps_wpl(signed_vehicle["a"]))
+    capsys.readouterr()
+    rc = main(["upload", str(path), "--connect", SERIAL1, "--signing-key", str(signed_vehicle["key_path"])])
+    out = capsys.readouterr()
+    assert rc == 0, out.err
+    print(out.out)
+    assert "signed link" in out.out and PASSPHRASE not in out.out + out.err
+    assert _holds(_stored_with_key(signed_vehicle["key"].secret), signed_vehicle["a"])
+
+
+@pytest.mark.sitl
+@NEEDS_SITL
 def test_unsigned_and_wrong_key_uploads_are_rejected(signed_vehicle: dict[str, Any]) -> None:
     from gcsplan.upload.session import upload_package_sync
     from gcsplan.upload.signed import upload_package_signed
@@ -234,6 +251,8 @@ def test_unsigned_and_wrong_key_uploads_are_rejected(signed_vehicle: dict[str, A
     with pytest.raises(UploadError, match="signed link") as info:
         upload_package_signed(mission_b, SERIAL1, signed_vehicle["wrong"], **fast)
     assert "127.0.0.1:5862" in str(info.value) and "udpout://127.0.0.1" not in str(info.value)
+    assert "another signing key" in str(info.value)
+    print(info.value)
     print(f"two rejected uploads: {time.monotonic() - t0:.2f} s")
     stored = _stored_with_key(signed_vehicle["key"].secret)
     assert _holds(stored, signed_vehicle["a"]) and not _holds(stored, mission_b)
