@@ -97,11 +97,17 @@ def _plan_command(args: argparse.Namespace) -> tuple[Mission, PlanOutcome, list[
         mission = with_wind(mission, args.wind)
     if args.mode is not None and args.mode != mission.planner.mode:
         mission = dataclasses.replace(mission, planner=dataclasses.replace(mission.planner, mode=args.mode))
+    vehicle_row = None
+    if args.vehicle_from is not None:
+        from gcsplan.app.vehicle_check import mission_for_vehicle
+
+        mission, vehicle_row = mission_for_vehicle(mission, args.vehicle_from, args.autopilot)
     outdir = Path(args.output) if args.output else default_outdir(mission)
     outcome = plan_and_export(mission, outdir, autopilot=args.autopilot, figures=not args.no_figures,
                               progress=not args.quiet, notes=inp.notes, count_profiles=args.count_profiles,
                               figures_in_background=True)
     rows = outcome_rows(outcome)
+    rows[-1:-1] = [("vehicle from", vehicle_row)] if vehicle_row else []
     r = mission.aircraft.min_turn_radius_m
     rows[-1:-1] = pr.input_rows(inp, outcome.result.metrics.route_legs, lambda v: fmt_length(v, r))
     if inp.route is not None and outcome.export is not None:
@@ -186,7 +192,7 @@ def _upload(pkg: MissionPackage, url: str | None, args: argparse.Namespace) -> U
     with UploadProgress(progress_enabled(args.quiet)) as bar:
         kwargs = {
             "timeout_s": args.timeout, "fence": not args.no_fence, "message_timeout_s": args.message_timeout,
-            "retries": args.retries, "progress": bar,
+            "retries": args.retries, "progress": bar, "vehicle": getattr(args, "vehicle_record", None),
         }
         if url is not None:
             return upload_package_sync(pkg, url, **kwargs)  # type: ignore[arg-type]
@@ -217,6 +223,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
               file=sys.stderr)
         return 1
     target = args.connect or "built-in simulated vehicle"
+    from gcsplan.app.vehicle_check import upload_record
+
+    args.vehicle_record = upload_record(outcome.document) if args.connect else None
     try:
         report = _upload(outcome.export.package, args.connect, args)
     except UploadError as exc:
@@ -237,16 +246,22 @@ def _cmd_upload(args: argparse.Namespace) -> int:
     if path.suffix.lower() in (".yaml", ".yml"):
         from gcsplan.app.pipeline import plan
         from gcsplan.asflown.build import build_mission
+        from gcsplan.asflown.vehicle_record import built_record
 
         mission = load_mission(path)
         result = plan(mission)
         result.raise_for_status()
-        pkg = build_mission(result, args.autopilot).package
+        built = build_mission(result, args.autopilot)
+        pkg = built.package
+        args.vehicle_record = built_record(built, result)
         assert result.trajectory is not None
         source = f"{path} (planned: {result.trajectory.length_m / 1000.0:.3f} km, {len(pkg.items)} items)"
     else:
         pkg = load_package_file(path)
         source = str(path)
+        from gcsplan.app.vehicle_check import upload_record
+
+        args.vehicle_record = upload_record(path=path)
     try:
         report = _upload(pkg, args.connect, args)
     except UploadError as exc:
@@ -383,6 +398,8 @@ def _add_plan_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("-o", "--output", help="output folder (default out/<mission name>/)")
     _add_profile_option(p, "MAVLink encoding profile")
     p.add_argument("--no-figures", action="store_true", help="do not draw figures or the report")
+    p.add_argument("--vehicle-from", metavar="URL", help="read the vehicle's parameters (ArduPilot or PX4 names) from "
+                   "this link into the mission's vehicle model (export.vehicle) before planning")
     p.add_argument("--count-profiles", action="store_true",
                    help="also build the other MAVLink profiles to report their item counts (slower)")
     p.add_argument("--mode", type=_choice_of(PlannerMode), choices=list(PlannerMode),

@@ -198,7 +198,12 @@ def _plan_and_write(mission: Mission, outdir: Path, autopilot: Autopilot | str, 
         result = outcome.result = replace(result, metrics=metrics)
     else:
         outcome.removed = _remove_stale_exports(outdir)
-    outcome.document = trajectory_document(result)
+    vehicle = None
+    if outcome.export is not None:  # the vehicle the mission was built for (gcsplan.asflown.vehicle_record)
+        from gcsplan.asflown.vehicle_record import built_record
+
+        vehicle = built_record(outcome.export.built, result).as_json()
+    outcome.document = trajectory_document(result, vehicle)
     path = outdir / "trajectory.json"
     write_atomic(path, dumps_trajectory_document(outcome.document))
     outcome.written.append(path)

@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from gcsplan.asflown.build import BuiltMission, build_mission, export_options_of, polygons_of, zones_of
+from gcsplan.asflown.vehicle_record import built_record
 from gcsplan.errors import GcsplanError
 from gcsplan.export.atomic import write_atomic
 from gcsplan.export.geojson import dumps_geojson, geojson_document
@@ -156,8 +157,8 @@ def export_all(result: PlanResult, outdir: Path, autopilot: Autopilot | str = Au
         loiter_xy_radius_m=(built.loiter.x_m, built.loiter.y_m, built.loiter.encoded.radius_m),
         track_xy_m=built.report.flight.track_xy_m,
     )
-    texts = {"mission.plan": dumps_plan(pkg), "mission.waypoints": dumps_wpl(pkg),
-             "trajectory.geojson": dumps_geojson(doc)}
+    texts = {"mission.plan": dumps_plan(pkg, built_record(built, result).as_json()),
+             "mission.waypoints": dumps_wpl(pkg), "trajectory.geojson": dumps_geojson(doc)}
     paths: list[Path] = []
     for name in FILES:
         path = Path(outdir) / name

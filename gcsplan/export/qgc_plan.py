@@ -21,6 +21,7 @@ from __future__ import annotations
 import json
 import math
 import os
+from collections.abc import Mapping
 from dataclasses import replace
 from pathlib import Path
 from typing import Any, TextIO
@@ -129,8 +130,12 @@ def fence_polygons(fence: tuple[RawItem, ...]) -> list[tuple[bool, list[RawItem]
     return out
 
 
-def plan_document(pkg: MissionPackage) -> dict[str, Any]:
-    """The ``.plan`` JSON document as a dict."""
+def plan_document(pkg: MissionPackage, vehicle: Mapping[str, Any] | None = None) -> dict[str, Any]:
+    """The ``.plan`` JSON document as a dict.
+
+    ``vehicle`` (:meth:`gcsplan.asflown.vehicle_record.VehicleRecord.as_json`) goes under the top-level key
+    ``gcsplan`` (``{"gcsplan": {"vehicle": ...}}``), which QGroundControl ignores (docs/export.md).
+    """
     profile = get_profile(pkg.profile)
     items = pkg.items[1:] if profile.has_home_item else pkg.items
     circles = [
@@ -161,11 +166,12 @@ def plan_document(pkg: MissionPackage) -> dict[str, Any]:
         },
         "geoFence": {"version": GEOFENCE_VERSION, "circles": circles, "polygons": polygons},
         "rallyPoints": {"version": RALLY_VERSION, "points": []},
+        **({"gcsplan": {"vehicle": dict(vehicle)}} if vehicle is not None else {}),
     }
 
 
-def dumps_plan(pkg: MissionPackage) -> str:
-    """The ``.plan`` text (deterministic, newline at the end).
+def dumps_plan(pkg: MissionPackage, vehicle: Mapping[str, Any] | None = None) -> str:
+    """The ``.plan`` text (deterministic, newline at the end); ``vehicle`` as :func:`plan_document`.
 
     >>> from gcsplan.mavlink.items import RawItem, MissionPackage
     >>> pkg = MissionPackage(profile="px4", items=(RawItem(seq=0, frame=3, command=16, current=1,
@@ -173,7 +179,7 @@ def dumps_plan(pkg: MissionPackage) -> str:
     >>> '"params": [\\n' in dumps_plan(pkg) and "null" in dumps_plan(pkg)
     True
     """
-    return json.dumps(plan_document(pkg), indent=4, sort_keys=True, allow_nan=False) + "\n"
+    return json.dumps(plan_document(pkg, vehicle), indent=4, sort_keys=True, allow_nan=False) + "\n"
 
 
 def dump_plan(pkg: MissionPackage, fp: TextIO) -> None:

@@ -57,8 +57,12 @@ def _metric_value(key: str, value: Any) -> Any:
     return value
 
 
-def trajectory_document(result: PlanResult) -> dict[str, Any]:
-    """The ``trajectory.json`` contents for a plan result (solved or failed)."""
+def trajectory_document(result: PlanResult, vehicle: Mapping[str, Any] | None = None) -> dict[str, Any]:
+    """The ``trajectory.json`` contents for a plan result (solved or failed).
+
+    ``vehicle``: the exported mission's vehicle record
+    (:meth:`gcsplan.asflown.vehicle_record.VehicleRecord.as_json`), the top-level ``vehicle`` object.
+    """
     m = result.mission
     f = result.frame
     doc: dict[str, Any] = {
@@ -155,6 +159,8 @@ def trajectory_document(result: PlanResult) -> dict[str, Any]:
                 _rounded(smp[:, 4], 15), clr_r, strict=True,
             )
         ]
+    if vehicle is not None:
+        doc["vehicle"] = dict(vehicle)
     return doc
 
 

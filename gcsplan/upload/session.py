@@ -26,7 +26,7 @@ import math
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from gcsplan.errors import ProfileMismatchError, ReadbackMismatchError, UploadError, VehicleNotFoundError
 from gcsplan.mavlink.items import MISSION_TYPE_FENCE, MISSION_TYPE_MISSION, PROFILES, MissionPackage, RawItem
@@ -41,6 +41,9 @@ from gcsplan.upload.transfer import (
     to_mavsdk,
     transfer_error,
 )
+
+if TYPE_CHECKING:
+    from gcsplan.asflown.vehicle_record import VehicleRecord
 
 __all__ = [
     "DEFAULT_MESSAGE_TIMEOUT_S",
@@ -277,6 +280,18 @@ async def _find_autopilot(instance: Any, url: str, timeout_s: float) -> Any:
     return system
 
 
+# ---- pre-upload hook: the vehicle the mission was built for (gcsplan.upload.vehicle_check; issue 20 part 3) ----
+async def _pre_upload_vehicle_check(system: Any, pkg: MissionPackage, vehicle: VehicleRecord | None,
+                                    url: str) -> list[str]:
+    """Notes for the report; raises VehicleTuningError (nothing sent) when the vehicle's tuning is unsafe."""
+    if vehicle is None:
+        return []
+    from gcsplan.upload.vehicle_check import check_vehicle
+
+    return await check_vehicle(system, pkg, vehicle, url)
+# ---- end of the pre-upload hook ----
+
+
 async def upload_package(
     pkg: MissionPackage,
     url: str,
@@ -286,6 +301,7 @@ async def upload_package(
     message_timeout_s: float = DEFAULT_MESSAGE_TIMEOUT_S,
     retries: int = DEFAULT_RETRIES,
     progress: Callable[[int, int], None] | None = None,
+    vehicle: VehicleRecord | None = None,
 ) -> UploadReport:
     """Upload a mission (and its fence), read both back and verify them.
 
@@ -306,6 +322,9 @@ async def upload_package(
         How often a transfer that timed out is repeated while the vehicle is still there, ≥ 0.
     progress : callable, optional
         ``progress(items_done, items_total)`` during the mission upload.
+    vehicle : VehicleRecord, optional
+        The vehicle the mission was built for: its parameters are read from the vehicle first and, when
+        they differ, the mission is checked again with them (:func:`_pre_upload_vehicle_check`).
 
     Returns
     -------
@@ -318,6 +337,8 @@ async def upload_package(
         No autopilot within ``timeout_s`` (the vehicle's mission is unchanged).
     ProfileMismatchError
         The package was encoded for another autopilot (nothing was sent).
+    VehicleTuningError
+        The vehicle's parameters would fly the mission into the margin (nothing was sent).
     VehicleRejectedError
         The vehicle refused the upload (too many items, unsupported frame or command, ...).
     LinkLostError
@@ -356,6 +377,7 @@ async def upload_package(
             warnings=warnings,
         )
 
+        warnings += await _pre_upload_vehicle_check(system, pkg, vehicle, url)
         t0 = time.monotonic()
         mission_attempts = await _upload_mission(link, pkg.items, progress)
         fence_items = pkg.fence if fence else ()
@@ -401,6 +423,7 @@ def upload_package_sync(
     message_timeout_s: float = DEFAULT_MESSAGE_TIMEOUT_S,
     retries: int = DEFAULT_RETRIES,
     progress: Callable[[int, int], None] | None = None,
+    vehicle: VehicleRecord | None = None,
 ) -> UploadReport:
     """Blocking wrapper around :func:`upload_package` (runs its own event loop).
 
@@ -415,5 +438,6 @@ def upload_package_sync(
             message_timeout_s=message_timeout_s,
             retries=retries,
             progress=progress,
+            vehicle=vehicle,
         )
     )
