@@ -219,3 +219,16 @@ def test_sitl_navl1_period_25_refused_then_replanned(vehicle25: str, planned: di
     text = capsys.readouterr().out
     assert "mission: match" in text and "differ" not in text
     assert _stored(vehicle25) != before
+
+
+def test_a_plan_without_or_with_a_bad_record(planned: dict[str, Path], tmp_path: Path) -> None:
+    doc = json.loads((planned["uav-airfield"] / "mission.plan").read_text())
+    doc.pop("gcsplan")
+    bare = tmp_path / "bare.plan"
+    bare.write_text(json.dumps(doc))
+    assert upload_record(path=bare) is None  # a plan from QGroundControl: nothing to compare
+    doc["gcsplan"] = [1]
+    bad = tmp_path / "bad.plan"
+    bad.write_text(json.dumps(doc))
+    with pytest.raises(MissionFileError, match=r"bad.plan: gcsplan must be an object, got a list"):
+        upload_record(path=bad)

@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 
 from gcsplan.asflown.vehicle_record import VehicleRecord, parse_vehicle_record
-from gcsplan.errors import UploadError
+from gcsplan.errors import MissionFileError, UploadError, show_value
 from gcsplan.flight.model import TrackingModel
 from gcsplan.flight.record import min_clearance, simulate_mission
 from gcsplan.geo import LocalFrame
@@ -155,7 +155,15 @@ def record_of_file(path: str | Path) -> VehicleRecord | None:
         doc = json.loads(src.read_text(encoding="utf-8"))
     except (OSError, ValueError):
         return None
-    obj = doc.get("gcsplan", {}).get("vehicle") if where == "gcsplan.vehicle" else doc.get("vehicle")
+    if not isinstance(doc, dict):
+        return None
+    if where == "gcsplan.vehicle":
+        extra = doc.get("gcsplan")
+        if extra is not None and not isinstance(extra, dict):
+            raise MissionFileError(f"{src}: gcsplan must be an object, got {show_value(extra)}")
+        obj = (extra or {}).get("vehicle")
+    else:
+        obj = doc.get("vehicle")
     if obj is None:
         return None
     return parse_vehicle_record(obj, str(src), where)
