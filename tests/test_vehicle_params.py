@@ -232,3 +232,15 @@ def test_a_plan_without_or_with_a_bad_record(planned: dict[str, Path], tmp_path:
     bad.write_text(json.dumps(doc))
     with pytest.raises(MissionFileError, match=r"bad.plan: gcsplan must be an object, got a list"):
         upload_record(path=bad)
+
+
+def test_run_to_a_vehicle_without_parameters_says_they_were_not_compared(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from tests._sim import vehicle_process
+
+    with vehicle_process("ardupilot", tmp_path) as vehicle:
+        assert main(["run", str(_mission("uav-airfield.yaml")), "-o", str(tmp_path / "out"), "--no-figures",
+                     "--connect", vehicle.url]) == 0
+    text = capsys.readouterr().out
+    assert "the vehicle reported none of AIRSPEED_CRUISE, NAVL1_DAMPING" in text
+    assert "vehicle parameters not compared" in text and "mission: match" in text
