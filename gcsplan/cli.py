@@ -9,8 +9,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import enum
-import math
 import shutil
 import sys
 from collections.abc import Callable, Sequence
@@ -19,6 +17,8 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from gcsplan import __version__
+from gcsplan.cli_types import COUNT, HEADING, LATITUDE, LONGITUDE, METRES, POSITIVE_METRES, SECONDS, WIND, number
+from gcsplan.cli_types import choice_of as _choice_of
 from gcsplan.errors import GcsplanError, UploadError
 from gcsplan.mission import Mission, load_mission
 from gcsplan.process import resume_collection
@@ -29,7 +29,6 @@ if TYPE_CHECKING:
     from gcsplan.app.pipeline import PlanOutcome
     from gcsplan.mavlink.items import MissionPackage
     from gcsplan.upload.report import UploadReport
-    from gcsplan.wind import Wind
 
 #: the options every command takes; defined on the root parser only, accepted after the command too
 GLOBAL_FLAGS = ("-q", "--quiet", "--debug")
@@ -366,56 +365,6 @@ def _cmd_missions(args: argparse.Namespace) -> int:
 # --- argument parsing -------------------------------------------------------------------------
 
 
-def _number(kind: Callable[[str], float], what: str, ok: Callable[[float], bool]) -> Callable[[str], float]:
-    """An argparse ``type`` that parses with ``kind`` and accepts only values where ``ok`` holds.
-
-    A rejected value becomes a usage error (exit 2) naming the flag, the value and ``what`` is expected.
-    """
-
-    def parse(text: str) -> float:
-        try:
-            value = kind(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}") from None
-        if not (math.isfinite(value) and ok(value)):
-            raise argparse.ArgumentTypeError(f"expected {what}, got {text}")
-        return value
-
-    parse.__name__ = kind.__name__  # argparse names the type in some messages
-    return parse
-
-
-SECONDS = _number(float, "a number of seconds > 0", lambda v: v > 0.0)
-COUNT = _number(int, "a whole number >= 0", lambda v: v >= 0)
-LATITUDE = _number(float, "a latitude in degrees in [-90, 90]", lambda v: -90.0 <= v <= 90.0)
-LONGITUDE = _number(float, "a longitude in degrees in [-180, 180]", lambda v: -180.0 <= v <= 180.0)
-METRES = _number(float, "a finite number of metres", lambda v: True)
-POSITIVE_METRES = _number(float, "a number of metres > 0", lambda v: v > 0.0)
-HEADING = _number(float, "a compass heading in degrees in [0, 360)", lambda v: 0.0 <= v < 360.0)
-
-
-def WIND(text: str) -> Wind:  # noqa: N802 - an argparse type, named like the others
-    """``--wind SPEED@FROM`` (:func:`gcsplan.wind.parse_wind`); a bad value is a usage error."""
-    from gcsplan.wind import parse_wind
-
-    try:
-        return parse_wind(text)
-    except ValueError as exc:
-        raise argparse.ArgumentTypeError(str(exc)) from None
-
-
-def _choice_of(kind: type[enum.StrEnum]) -> Callable[[str], enum.StrEnum | str]:
-    """An argparse ``type`` giving the enum member; unknown text is kept so ``choices`` reports it."""
-
-    def parse(text: str) -> enum.StrEnum | str:
-        try:
-            return kind(text)
-        except ValueError:
-            return text
-
-    return parse
-
-
 def _add_profile_option(p: argparse.ArgumentParser, help_text: str) -> None:
     p.add_argument("--autopilot", type=_choice_of(Autopilot), choices=list(Autopilot), default=Autopilot.ARDUPILOT,
                    help=help_text)
@@ -439,10 +388,10 @@ def _add_plan_options(p: argparse.ArgumentParser) -> None:
     g = p.add_argument_group("repairing a QGroundControl .plan (MISSION is a .plan)")
     g.add_argument("--min-turn-radius-m", dest="min_turn_radius_m", type=POSITIVE_METRES, metavar="R",
                    help="the aircraft's minimum turn radius (required for a .plan)")
-    g.add_argument("--safety-margin-m", dest="safety_margin_m", type=_number(float, "metres >= 0", lambda v: v >= 0),
+    g.add_argument("--safety-margin-m", dest="safety_margin_m", type=number(float, "metres >= 0", lambda v: v >= 0),
                    metavar="M", help="the distance to keep from every zone (required for a .plan)")
     g.add_argument("--cruise-speed-m-s", dest="cruise_speed_m_s",
-                   type=_number(float, "a speed in m/s > 0", lambda v: v > 0), metavar="V",
+                   type=number(float, "a speed in m/s > 0", lambda v: v > 0), metavar="V",
                    help="cruise speed (default: the plan's cruiseSpeed)")
     g.add_argument("--start-heading-deg", dest="start_heading_deg", type=HEADING, metavar="H",
                    help="true heading at the start (default: the bearing of the first leg)")
@@ -506,7 +455,7 @@ def build_parser(command_name: str | None = None) -> argparse.ArgumentParser:
                     help="mission YAML file(s) or folder(s) of them; with several, each goes to <output>/<name>/ "
                          "(-o names the parent folder, default out/)")
     _add_plan_options(sp)
-    sp.add_argument("-j", "--jobs", type=_number(int, "a whole number >= 1", lambda v: v >= 1), metavar="N",
+    sp.add_argument("-j", "--jobs", type=number(int, "a whole number >= 1", lambda v: v >= 1), metavar="N",
                     help="plan a batch on N processes (default: one per core)")
 
     sr = command("run", "plan, verify, write every output, upload, read back and compare (the main job)", _cmd_run)
@@ -546,7 +495,7 @@ def build_parser(command_name: str | None = None) -> argparse.ArgumentParser:
     sf.add_argument("file", help="mission YAML (planned and exported first), mission.plan or mission.waypoints")
     sf.add_argument("--sitl", metavar="PATH", help="the arduplane binary (default $GCSPLAN_ARDUPLANE, else "
                                                    "arduplane on PATH)")
-    sf.add_argument("--speedup", type=_number(float, "a speed-up in (0, 100]", lambda v: 0 < v <= 100), default=10.0,
+    sf.add_argument("--speedup", type=number(float, "a speed-up in (0, 100]", lambda v: 0 < v <= 100), default=10.0,
                     metavar="N", help="simulation speed-up (default 10)")
     sf.add_argument("--instance", type=COUNT, metavar="N", help="SITL instance, TCP port 5760+10N (PX4: UDP "
                                                                  "18570+N; default: the "
