@@ -167,7 +167,11 @@ def test_invalid_json_names_the_line_and_column() -> None:
 
 
 def test_a_written_plan_reads_back_to_the_same_text() -> None:
+    import json
+
     text = GOLDEN.read_text(encoding="utf-8")
     pkg = loads_plan(text, GOLDEN)
     assert pkg.profile == "ardupilot" and len(pkg.items) == 9 and len(pkg.fence) == 2
-    assert dumps_plan(pkg) == text
+    # the items and fence are the package; the vehicle record (gcsplan.vehicle, issue 20) travels beside it
+    vehicle = json.loads(text)["gcsplan"]["vehicle"]
+    assert dumps_plan(pkg, vehicle) == text
