@@ -25,6 +25,7 @@ import pytest
 
 from gcsplan.mavlink.items import MissionPackage, RawItem
 from gcsplan.sitl.process import ENV_BINARY, SitlError, SitlProcess, find_binary, sitl_running
+from gcsplan.upload.signing_relay import split_frames
 from tests._sim import DelayLine
 
 FIXTURES = Path(__file__).parent / "fixtures" / "sitl_storage"
@@ -88,23 +89,6 @@ def load_fixture(name: str) -> dict[str, Any]:
 # --------------------------------------------------------------------------------------
 # Lossy relay: UDP ground station <-> SITL TCP
 # --------------------------------------------------------------------------------------
-
-
-def split_frames(buf: bytearray) -> list[bytes]:
-    """Cut whole MAVLink v1/v2 frames off the front of ``buf`` (garbage before a magic byte is dropped)."""
-    out: list[bytes] = []
-    while buf:
-        if buf[0] not in (0xFD, 0xFE):
-            del buf[0]
-            continue
-        if len(buf) < 3:
-            break
-        n = (12 + buf[1] + (13 if buf[2] & 1 else 0)) if buf[0] == 0xFD else 8 + buf[1]
-        if len(buf) < n:
-            break
-        out.append(bytes(buf[:n]))
-        del buf[:n]
-    return out
 
 
 class LossyTcpRelay(DelayLine):

@@ -20,6 +20,7 @@ from gcsplan.settings import Autopilot
 from gcsplan.sitl.process import SitlError
 from gcsplan.sitl.px4 import find_px4
 from tests._px4 import NEEDS_PX4
+from tests.helpers import process_gone
 
 SHORT = Path(__file__).parent / "fixtures" / "px4_short.yaml"
 REPO = Path(__file__).resolve().parents[1]
@@ -76,15 +77,6 @@ def test_short_px4_flight_keeps_the_margin_as_predicted(tmp_path: Path) -> None:
     assert (out / "figures" / "sitl_flight.png").stat().st_size > 10_000
 
 
-def _gone(pid: int, within_s: float = 10.0) -> bool:
-    deadline = time.monotonic() + within_s
-    while time.monotonic() < deadline:
-        if not Path(f"/proc/{pid}").exists() or "Z" in Path(f"/proc/{pid}/stat").read_text().split()[2]:
-            return True
-        time.sleep(0.1)
-    return False
-
-
 @pytest.mark.px4
 @NEEDS_PX4
 @pytest.mark.timeout(FLIGHT_TIMEOUT_S)
@@ -106,7 +98,7 @@ def test_signal_stops_px4(tmp_path: Path, sig: int, code: int) -> None:
     assert pid is not None, "gcsplan fly never started PX4"
     proc.send_signal(sig)
     assert proc.wait(30) == code
-    assert _gone(pid), f"PX4 pid {pid} still runs after {sig!r}"
+    assert process_gone(pid, 10.0), f"PX4 pid {pid} still runs after {sig!r}"
 
 
 def test_missing_px4_is_one_clear_line(tmp_path: Path) -> None:

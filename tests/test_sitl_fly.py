@@ -22,21 +22,13 @@ import pytest
 from gcsplan.app.fly import FlyOptions, fly_source
 from gcsplan.sitl.process import SitlError, find_binary, port_listening, port_of, start_sitl
 from tests._sitl import NEEDS_SITL
+from tests.helpers import process_gone
 
 SHORT = Path(__file__).parent / "fixtures" / "sitl_short.yaml"
 REPO = Path(__file__).resolve().parents[1]
 #: pytest-timeout for a test that flies SITL (the global limit is 300 s; a flight takes 1-2 min at speed-up 20
 #: on an idle machine, several on a loaded one)
 FLIGHT_TIMEOUT_S = 900
-
-
-def _gone(pid: int, within_s: float = 5.0) -> bool:
-    deadline = time.monotonic() + within_s
-    while time.monotonic() < deadline:
-        if not Path(f"/proc/{pid}").exists() or "Z" in Path(f"/proc/{pid}/stat").read_text().split()[2]:
-            return True
-        time.sleep(0.1)
-    return False
 
 
 @pytest.mark.sitl
@@ -116,7 +108,7 @@ def test_signal_stops_sitl(tmp_path: Path, sig: int, code: int) -> None:
     proc.send_signal(sig)
     rc = proc.wait(30)
     assert rc == code
-    assert _gone(pid), f"SITL pid {pid} still runs after {sig!r}"
+    assert process_gone(pid), f"SITL pid {pid} still runs after {sig!r}"
     assert not port_listening(port_of(2))
 
 
@@ -190,6 +182,6 @@ def test_registered_sitl_is_stopped_at_exit(tmp_path: Path) -> None:
             f"run_dir=Path({str(tmp_path)!r})); print(p.pid, flush=True)")
     p = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True, text=True, timeout=90)
     pid = int(p.stdout.strip().splitlines()[-1])
-    assert _gone(pid)
+    assert process_gone(pid)
     assert not port_listening(port_of(3))
 

@@ -32,6 +32,7 @@ __all__ = [
     "download_items",
     "read_params",
     "record_flight",
+    "send_heartbeat",
 ]
 
 #: the parameters a flight record keeps (what the tracking model and the take-off depend on)
@@ -46,7 +47,8 @@ _GCS_COMPONENT = 190
 _STREAMS = (33, 30, 42)
 
 
-def _send_heartbeat(mav: Any) -> None:
+def send_heartbeat(mav: Any) -> None:
+    """A ground-station HEARTBEAT (the vehicle answers a link it has heard from)."""
     mav.mav.heartbeat_send(mavutil.mavlink.MAV_TYPE_GCS, mavutil.mavlink.MAV_AUTOPILOT_INVALID, 0, 0, 0)
 
 
@@ -71,7 +73,7 @@ def connect(port: int, *, timeout_s: float = 30.0) -> Any:
     else:
         raise SitlError(f"no heartbeat: cannot connect to tcp:127.0.0.1:{port} within {timeout_s:g} s ({last})")
     while time.monotonic() < deadline:
-        _send_heartbeat(mav)
+        send_heartbeat(mav)
         hb = mav.recv_match(type="HEARTBEAT", blocking=True, timeout=1.0)
         if hb is not None and hb.type != mavutil.mavlink.MAV_TYPE_GCS:
             mav.target_system, mav.target_component = hb.get_srcSystem(), hb.get_srcComponent()
@@ -162,7 +164,7 @@ def arm_and_auto(mav: Any, *, timeout_s: float = 60.0) -> list[str]:
     deadline = time.monotonic() + timeout_s
     armed = False
     while not armed and time.monotonic() < deadline:
-        _send_heartbeat(mav)
+        send_heartbeat(mav)
         mav.mav.command_long_send(mav.target_system, mav.target_component,
                                   mavutil.mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, 0, 0, 0, 0, 0, 0)
         end = time.monotonic() + 1.0
@@ -248,7 +250,7 @@ def record_flight(
     while True:
         now = time.monotonic()
         if now - last_hb > 1.0:
-            _send_heartbeat(mav)
+            send_heartbeat(mav)
             last_hb = now
         if now - w0 > wall_timeout_s:
             raise SitlError(f"flight timeout: {wall_timeout_s:.0f} s of wall time (simulated {t_now:.0f} s, "

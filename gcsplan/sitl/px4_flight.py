@@ -19,6 +19,7 @@ from typing import Any
 
 from pymavlink import mavutil
 
+from gcsplan.sitl.flight import send_heartbeat
 from gcsplan.sitl.process import SitlError
 
 __all__ = ["PX4_PARAM_NAMES", "arm_in_mission", "connect_px4", "read_px4_params", "set_px4_params"]
@@ -37,10 +38,6 @@ _INT_TYPES = {1: "<B", 2: "<b", 3: "<H", 4: "<h", 5: "<I", 6: "<i"}
 _MAIN_AUTO, _SUB_MISSION = 4, 4
 
 
-def _heartbeat(mav: Any) -> None:
-    mav.mav.heartbeat_send(mavutil.mavlink.MAV_TYPE_GCS, mavutil.mavlink.MAV_AUTOPILOT_INVALID, 0, 0, 0)
-
-
 def connect_px4(url: str, *, timeout_s: float = 30.0) -> Any:
     """A pymavlink connection to ``url`` (``udpout:127.0.0.1:18570+N``) once PX4's heartbeat arrived.
 
@@ -52,7 +49,7 @@ def connect_px4(url: str, *, timeout_s: float = 30.0) -> Any:
     mav = mavutil.mavlink_connection(url, source_system=_GCS_SYSTEM, source_component=_GCS_COMPONENT)
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline:
-        _heartbeat(mav)
+        send_heartbeat(mav)
         hb = mav.recv_match(type="HEARTBEAT", blocking=True, timeout=0.5)
         if hb is not None and hb.type != mavutil.mavlink.MAV_TYPE_GCS and hb.autopilot == 12:
             mav.target_system, mav.target_component = hb.get_srcSystem(), hb.get_srcComponent()
@@ -139,7 +136,7 @@ def arm_in_mission(mav: Any, *, timeout_s: float = 60.0) -> list[str]:
     deadline = time.monotonic() + timeout_s
     custom = (_MAIN_AUTO << 16) | (_SUB_MISSION << 24)
     while time.monotonic() < deadline:
-        _heartbeat(mav)
+        send_heartbeat(mav)
         mav.mav.command_long_send(mav.target_system, mav.target_component, mavutil.mavlink.MAV_CMD_DO_SET_MODE, 0,
                                   mavutil.mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, _MAIN_AUTO, _SUB_MISSION,
                                   0, 0, 0, 0)
