@@ -180,6 +180,8 @@ def _upload_rows(report: UploadReport, known_warnings: Sequence[str] = ()) -> li
             rows.extend(("", f"note: {n}") for n in comparison.notes)
     if r.identity is not None:
         rows.append(("vehicle ids", r.identity.describe()))
+    if r.link_note:
+        rows.append(("link", r.link_note))
     rows.extend(("warning", w) for w in r.warnings if w not in known_warnings)
     return rows
 
@@ -190,7 +192,7 @@ def _upload(pkg: MissionPackage, url: str | None, args: argparse.Namespace) -> U
     from gcsplan.app.signing import uploader
     from gcsplan.report.progress import UploadProgress, progress_enabled
 
-    upload_package_sync = uploader(args.signing_key)  # --signing-key: signed through a loopback relay
+    upload_package_sync = uploader(args.signing_key, args.transfer, url)  # --signing-key, --transfer
 
     with UploadProgress(progress_enabled(args.quiet)) as bar:
         kwargs = {
@@ -275,13 +277,12 @@ def _cmd_upload(args: argparse.Namespace) -> int:
 
 
 def _cmd_check(args: argparse.Namespace) -> int:
-    from gcsplan.app.check import check_rows, load_check_source, verdict
-    from gcsplan.upload.check import check_package_sync
+    from gcsplan.app.check import check_rows, load_check_source, run_check, verdict
 
     pkg, source = load_check_source(args.file, args.autopilot)
     try:
-        report = check_package_sync(pkg, args.connect, timeout_s=args.timeout, fence=not args.no_fence,
-                                    message_timeout_s=args.message_timeout, retries=args.retries)
+        report = run_check(pkg, args.connect, key_file=args.signing_key, transfer=args.transfer, timeout_s=args.timeout,
+                           fence=not args.no_fence, message_timeout_s=args.message_timeout, retries=args.retries)
     except UploadError as exc:
         return _upload_failed(exc)
     if not args.quiet:
@@ -411,6 +412,9 @@ def _add_upload_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--retries", type=COUNT, default=DEFAULT_RETRIES, metavar="N",
                    help=f"repeat a timed-out transfer up to N >= 0 times (default {DEFAULT_RETRIES})")
     p.add_argument("--signing-key", metavar="FILE", help=SIGNING_HELP)
+    p.add_argument("--transfer", choices=["auto", "mavsdk", "adaptive"], default="auto",
+                   help="mission transfer: adaptive (gcsplan's, for slow radios and long round trips; keeps the "
+                        "previous mission if it cannot finish), mavsdk's, or auto: adaptive on serial links (default)")
 
 
 def _add_sim_vehicle_options(p: argparse.ArgumentParser) -> None:

@@ -3,6 +3,7 @@ refusal of unsafe missions, and the numbers for the paper mission and a small UA
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from pathlib import Path
 
@@ -293,3 +294,20 @@ def test_simulate_mission_predicts_the_exported_flight(uav_result) -> None:  # t
     n = min(judged.shape[0], pred.track_xy_m.shape[0])
     assert n > 1000
     assert np.abs(pred.track_xy_m[:n] - judged[:n]).max() < 1e-9
+
+
+def test_vehicle_record_of_a_mission_without_zones_round_trips_through_json() -> None:
+    """No zone: nothing to clear, min clearance inf, written as null (JSON has no inf) and read back as inf."""
+    import json
+    import math
+
+    from gcsplan.asflown.vehicle_record import VehicleRecord, parse_vehicle_record
+    from gcsplan.flight.model import TrackingModel
+
+    model = {f.name: getattr(TrackingModel(), f.name) for f in dataclasses.fields(TrackingModel)}
+    rec = VehicleRecord(profile="ardupilot", parameters={"NAVL1_PERIOD": 15.0}, model=model, origin_lat_deg=47.0,
+                        origin_lon_deg=8.0, earth_radius_m=6371008.8, start_xy_yaw=(0.0, 0.0, 0.0),
+                        safety_margin_m=50.0, asflown_buffer_m=5.0, min_clearance_m=math.inf)
+    text = json.dumps(rec.as_json(), allow_nan=False)
+    assert '"min_clearance_m": null' in text
+    assert parse_vehicle_record(json.loads(text), "t.plan").min_clearance_m == math.inf

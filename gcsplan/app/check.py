@@ -15,7 +15,25 @@ from pathlib import Path
 from gcsplan.mavlink.items import MissionPackage
 from gcsplan.upload.check import CheckReport
 
-__all__ = ["check_rows", "load_check_source", "verdict"]
+
+def run_check(pkg: MissionPackage, url: str, *, key_file: str | None, transfer: str, timeout_s: float, fence: bool,
+              message_timeout_s: float, retries: int) -> CheckReport:
+    """Check ``url`` for ``pkg`` with mavsdk, or with the adaptive client on a slow or signed link.
+
+    A signed link is always read with the adaptive client (pymavlink signs; mavsdk cannot).
+    """
+    from gcsplan.upload.adaptive import check_package_adaptive, uses_adaptive_transfer
+    from gcsplan.upload.check import check_package_sync
+
+    options = {"timeout_s": timeout_s, "fence": fence, "message_timeout_s": message_timeout_s, "retries": retries}
+    if key_file is not None or uses_adaptive_transfer(url, transfer):
+        from gcsplan.upload.signing import load_key
+
+        key = load_key(key_file) if key_file is not None else None
+        return check_package_adaptive(pkg, url, key=key, **options)  # type: ignore[arg-type]
+    return check_package_sync(pkg, url, **options)  # type: ignore[arg-type]
+
+__all__ = ["check_rows", "load_check_source", "run_check", "verdict"]
 
 
 def load_check_source(path: str | os.PathLike[str], autopilot: str) -> tuple[MissionPackage, str]:

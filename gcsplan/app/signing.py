@@ -16,20 +16,33 @@ from gcsplan.upload.report import UploadReport
 __all__ = ["signing_setup_command", "signing_setup_rows", "uploader"]
 
 
-def uploader(key_file: str | None) -> Callable[..., UploadReport]:
-    """``upload_package_sync`` without a key file, else the signed upload with the key it holds.
+def uploader(key_file: str | None, transfer: str = "mavsdk", url: str | None = None) -> Callable[..., UploadReport]:
+    """The upload function for ``--signing-key`` and ``--transfer`` on ``url`` (None: the built-in vehicle).
 
-    The key file is read (and an unsafe one refused) here, before anything is planned or sent.
+    The adaptive transfer (:mod:`gcsplan.upload.adaptive`) signs with pymavlink itself; mavsdk's upload is
+    signed through a loopback relay (:mod:`gcsplan.upload.signed`). The key file is read (and an unsafe
+    one refused) here, before anything is planned or sent.
     """
-    if key_file is None:
+    from gcsplan.upload.adaptive import uses_adaptive_transfer
+
+    key = None
+    if key_file is not None:
+        from gcsplan.upload.signing import load_key
+
+        key = load_key(key_file)
+    upload: Callable[..., Any]
+    if uses_adaptive_transfer(url or "", transfer):
+        from gcsplan.upload.adaptive import upload_package_adaptive
+
+        upload = functools.partial(upload_package_adaptive, key=key)
+    elif key is None:
         from gcsplan.upload.session import upload_package_sync
 
-        return upload_package_sync
-    from gcsplan.upload.signed import upload_package_signed
-    from gcsplan.upload.signing import load_key
+        upload = upload_package_sync
+    else:
+        from gcsplan.upload.signed import upload_package_signed
 
-    key = load_key(key_file)
-    upload: Callable[..., Any] = functools.partial(upload_package_signed, key=key)
+        upload = functools.partial(upload_package_signed, key=key)
     return upload
 
 

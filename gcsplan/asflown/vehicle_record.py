@@ -91,7 +91,8 @@ class VehicleRecord:
             "profile": self.profile,
             "parameters": {k: _r(v) for k, v in sorted(self.parameters.items())},
             "check": {"safety_margin_m": _r(self.safety_margin_m), "asflown_buffer_m": _r(self.asflown_buffer_m),
-                      "min_clearance_m": _r(self.min_clearance_m), "loiter_turns": _r(self.loiter_turns)},
+                      "min_clearance_m": _r(self.min_clearance_m) if math.isfinite(self.min_clearance_m) else None,
+                      "loiter_turns": _r(self.loiter_turns)},
             "frame": {"origin_lat_deg": self.origin_lat_deg, "origin_lon_deg": self.origin_lon_deg,
                       "earth_radius_m": self.earth_radius_m},
             "start": {"x_m": _r(self.start_xy_yaw[0]), "y_m": _r(self.start_xy_yaw[1]),
@@ -163,7 +164,8 @@ def parse_vehicle_record(obj: object, source: str, where: str = "vehicle") -> Ve
                       _num(start, "yaw_rad", f"{where}.start", source)),
         safety_margin_m=_num(check, "safety_margin_m", f"{where}.check", source),
         asflown_buffer_m=_num(check, "asflown_buffer_m", f"{where}.check", source),
-        min_clearance_m=_num(check, "min_clearance_m", f"{where}.check", source),
+        min_clearance_m=(math.inf if check.get("min_clearance_m", 0.0) is None  # null: no zone to clear
+                         else _num(check, "min_clearance_m", f"{where}.check", source)),
         loiter_turns=_num(check, "loiter_turns", f"{where}.check", source), source=source,
     )
 

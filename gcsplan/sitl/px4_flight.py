@@ -21,6 +21,7 @@ from pymavlink import mavutil
 
 from gcsplan.sitl.flight import send_heartbeat
 from gcsplan.sitl.process import SitlError
+from gcsplan.upload.vehicle_params import decode_param_value
 
 __all__ = ["PX4_PARAM_NAMES", "arm_in_mission", "connect_px4", "read_px4_params", "set_px4_params"]
 
@@ -59,11 +60,7 @@ def connect_px4(url: str, *, timeout_s: float = 30.0) -> Any:
 
 
 def _decode(m: Any) -> float:
-    fmt = _INT_TYPES.get(int(m.param_type))
-    if fmt is None:
-        return float(m.param_value)
-    raw = struct.pack("<f", m.param_value)
-    return float(struct.unpack(fmt, raw[: struct.calcsize(fmt)])[0])
+    return decode_param_value(m.param_value, m.param_type, bytewise=True)
 
 
 def _read_one(mav: Any, name: str, timeout_s: float) -> Any:

@@ -55,6 +55,8 @@ class UploadReport:
     warnings: tuple[str, ...] = field(default=())
     #: what identifies the uploaded mission and fence on the vehicle (``gcsplan check`` shows it again)
     identity: MissionIdentity | None = None
+    #: how the adaptive transfer went (round trip, retransmissions); "" for mavsdk's transfer
+    link_note: str = ""
 
     @property
     def readback_ok(self) -> bool:
@@ -76,6 +78,8 @@ class UploadReport:
             lines.append("read-back " + self.fence_readback.summary())
         if self.identity is not None:
             lines.append("vehicle ids: " + self.identity.describe())
+        if self.link_note:
+            lines.append("link: " + self.link_note)
         for comparison in (self.mission_readback, self.fence_readback):
             if comparison is not None:
                 lines.extend(f"  note: {note}" for note in comparison.notes)

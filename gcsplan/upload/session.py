@@ -393,6 +393,15 @@ async def upload_package(
 
         mission_cmp = compare_readback(pkg.items, got_mission, storage, kind="mission")
         fence_cmp = compare_readback(fence_items, got_fence, storage, kind="fence") if fence_items else None
+        if fence_cmp is not None and not fence_cmp.ok and autopilot == Autopilot.ARDUPILOT:
+            # ArduPlane (4.7) sometimes stores no fence after ACKing one shorter than the fence it held; once more
+            warnings.append(f"the vehicle accepted the fence but then held {fence_cmp.n_received} of its "
+                            f"{len(fence_items)} items (ArduPlane loses a fence that is shorter than the one it "
+                            "replaced); sent it again")
+            await _upload_fence(link, fence_items)
+            got_mission, got_fence = await _download(link, fence=True, n_items=len(pkg.items))
+            mission_cmp = compare_readback(pkg.items, got_mission, storage, kind="mission")
+            fence_cmp = compare_readback(fence_items, got_fence, storage, kind="fence")
         _verify((mission_cmp, fence_cmp), url)
         identity = ids.identity(got_mission, got_fence if fence_items else None, storage)
         return UploadReport(

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import json
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -135,7 +135,15 @@ async def check_vehicle(system: Any, pkg: MissionPackage, record: VehicleRecord,
     names = parameter_names(record.profile)
     if not names:
         return []
-    values = await read_parameters(system, names)
+    return vehicle_notes(pkg, record, names, await read_parameters(system, names), url)
+
+
+def vehicle_notes(pkg: MissionPackage, record: VehicleRecord, names: Sequence[str], values: Mapping[str, float],
+                  url: str) -> list[str]:
+    """The notes of the pre-upload check for the parameter ``values`` read from the vehicle (any link).
+
+    Raises :class:`VehicleTuningError` when the vehicle's values would fly the mission into the margin.
+    """
     if not values:
         return [f"the vehicle reported none of {', '.join(names)}; vehicle parameters not compared"]
     check = recheck(pkg, record, values)

@@ -11,6 +11,7 @@ A value differs when it is off the record by more than
 from __future__ import annotations
 
 import asyncio
+import struct
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -19,6 +20,24 @@ from gcsplan.asflown.vehicle_record import CRUISE_PARAMETER, parameter_fields, w
 from gcsplan.errors import UploadError
 from gcsplan.settings import Autopilot
 from gcsplan.upload.report import STATE_UNCHANGED
+
+#: MAV_PARAM_TYPE_UINT8 .. MAV_PARAM_TYPE_INT32: integers that PX4 sends bytewise inside PARAM_VALUE's float
+_BYTEWISE_INT_TYPES = {1: "<B", 2: "<b", 3: "<H", 4: "<h", 5: "<I", 6: "<i"}
+
+
+def decode_param_value(param_value: float, param_type: int, *, bytewise: bool) -> float:
+    """The value of a PARAM_VALUE: PX4 (``bytewise``) puts an integer's bytes in the float, ArduPilot its value.
+
+    >>> decode_param_value(struct.unpack("<f", struct.pack("<i", 25))[0], 6, bytewise=True)
+    25.0
+    >>> decode_param_value(25.0, 6, bytewise=False)
+    25.0
+    """
+    fmt = _BYTEWISE_INT_TYPES.get(int(param_type)) if bytewise else None
+    if fmt is None:
+        return float(param_value)
+    raw = struct.pack("<f", param_value)
+    return float(struct.unpack(fmt, raw[: struct.calcsize(fmt)])[0])
 
 
 def parameter_names(profile: str) -> tuple[str, ...]:
