@@ -57,7 +57,9 @@ def test_a_qgc_plan_reads_into_records() -> None:
     assert first.params[:3] == (15.0, 0.0, 0.0) and math.isnan(first.params[3])  # null is NaN
     assert first.params[4:] == (47.395, 8.63, 50.0)
     survey = m.items[8]
-    assert survey == PlanComplexItem(index=8, type="ComplexItem", complex_item_type="survey")
+    # a survey saved without its items (TransectStyleComplexItem.Items is empty): none stored
+    assert survey == PlanComplexItem(index=8, type="ComplexItem", complex_item_type="survey", items=())
+    assert survey.kind == "ComplexItem 'survey'"
     assert [type(it).__name__ for it in m.items].count("PlanSimpleItem") == len(m.items) - 1
     fence = plan.geofence
     assert fence is not None and fence.version == 2 and not fence.has_breach_return
@@ -83,6 +85,29 @@ def test_absent_sections_and_fields_are_none() -> None:
     assert plan.geofence is not None and plan.geofence.circles is None and plan.geofence.polygons is None
     bare = plan_from_json({"fileType": "Plan"}, "bare.plan")
     assert (bare.mission, bare.geofence, bare.rally) == (None, None, None)
+
+
+def test_a_complex_items_stored_items_and_an_old_geofence() -> None:
+    doc = _doc()
+    stored = {"type": "SimpleItem", "command": 16, "frame": 3, "autoContinue": True, "doJumpId": 9,
+              "params": [0, 0, 0, None, 47.391, 8.691, 60], "forkKey": 1}
+    doc["mission"]["items"][8]["TransectStyleComplexItem"]["Items"] = [stored]
+    doc["geoFence"] = {"version": 1, "polygon": [[47.39, 8.69], [47.4, 8.69], [47.4, 8.7]], "breachReturn": [1, 2, 3]}
+    plan = plan_from_json(doc, "s.plan")
+    assert plan.mission is not None and plan.mission.items is not None
+    survey = plan.mission.items[8]
+    assert isinstance(survey, PlanComplexItem) and survey.items is not None
+    (item,) = survey.items
+    assert item.where == "mission.items[8].TransectStyleComplexItem.Items[0]" and item.index == 8
+    assert (item.command, item.do_jump_id, item.params[4:]) == (16, 9, (47.391, 8.691, 60.0))
+    # a geoFence of another version than 2 is not read (QGroundControl ignores it), what it holds is counted
+    fence = plan.geofence
+    assert fence is not None and (fence.version, fence.circles, fence.polygons) == (1, None, None)
+    assert fence.ignored_entries == (("polygon", 3),) and fence.has_breach_return  # a point is not a fence
+    doc["mission"]["items"][8]["TransectStyleComplexItem"]["Items"] = [{**stored, "params": [0, 0]}]
+    with pytest.raises(MissionFileError, match=r"^s\.plan: mission\.items\[8\]\.TransectStyleComplexItem\.Items\[0\]"
+                                               r"\.params must have 7 entries, got 2$"):
+        plan_from_json(doc, "s.plan")
 
 
 def _set(path: str, value: object) -> Callable[[dict[str, Any]], None]:

@@ -1,13 +1,16 @@
-"""What ``gcsplan plan``/``run`` read and add around the pipeline: ``--zones``, and repairing a QGC ``.plan``.
+"""What ``gcsplan plan``/``run`` read and add around the pipeline: ``--zones``, and repairing a QGC mission.
 
-- :func:`load_mission_input`: a mission YAML (:func:`~gcsplan.mission.load_mission`) or a QGroundControl
-  ``.plan`` read as a route to repair (:func:`~gcsplan.mission.qgc_repair.mission_from_plan`), plus the
-  zones of ``--zones`` files.
+- :func:`load_mission_input`: a mission YAML (:func:`~gcsplan.mission.load_mission`), or a QGroundControl
+  ``.plan`` or QGC WPL 110 ``.waypoints`` (``.txt``) read as a route to repair
+  (:func:`~gcsplan.mission.qgc_repair.mission_from_plan`; a ``.waypoints`` file is read by
+  :func:`gcsplan.export.wpl.read_wpl` and made a plan by :func:`plan_of_waypoints`), plus the zones of
+  ``--zones`` files.
 - :func:`original_route_findings`: what was wrong with the plan's own route, leg by leg and turn by
   turn (legs that cross a zone or its margin, turns tighter than the aircraft can fly), for the report.
 - :func:`carry_plan_extras`: the repaired ``mission.plan`` gets the input's ``geoFence`` and
-  ``rallyPoints`` back (QGC opens it with the same fence and rally points), followed by exclusion
-  fences for the zones of ``--zones``.
+  ``rallyPoints`` back (QGC opens it with the same fence and rally points; not those of an old version,
+  which QGC ignores), followed by exclusion fences for the zones of ``--zones``, and the top-level and
+  ``mission`` keys of the input that gcsplan does not know.
 """
 
 from __future__ import annotations
@@ -28,8 +31,15 @@ from gcsplan.app.solve import build_problem
 from gcsplan.errors import MissionFileError
 from gcsplan.metrics import RouteLeg
 from gcsplan.mission import Mission, load_mission
-from gcsplan.mission.plan_file import loads_plan_file
-from gcsplan.mission.qgc_repair import PlanRoute, RepairOptions, mission_from_plan
+from gcsplan.mission.plan_file import (
+    GEOFENCE_VERSION,
+    PlanFile,
+    PlanHome,
+    PlanMission,
+    PlanSimpleItem,
+    loads_plan_file,
+)
+from gcsplan.mission.qgc_repair import PlanRoute, RepairOptions, mission_from_plan, route_from_plan
 from gcsplan.mission.route import add_zone_files
 from gcsplan.planner.problem import PlanningProblem
 
@@ -53,9 +63,71 @@ class MissionInput:
         return self.route.not_placed + self.route.notes + original_route_findings(self.route)
 
 
+#: the rally points version QGroundControl reads (it ignores others)
+_RALLY_VERSION = 2
+#: top-level and ``mission`` keys gcsplan reads or writes itself; other keys of an input plan are carried
+_KNOWN_KEYS = frozenset(("fileType", "geoFence", "groundStation", "mission", "rallyPoints", "version", "gcsplan"))
+_KNOWN_MISSION_KEYS = frozenset(("cruiseSpeed", "firmwareType", "globalPlanAltitudeMode", "hoverSpeed", "items",
+                                 "plannedHomePosition", "vehicleType", "version"))
+
+
+def is_waypoints_file(path: str | os.PathLike[str]) -> bool:
+    """True for a QGC WPL 110 mission: a ``.waypoints`` file, or a ``.txt`` file whose first line is ``QGC WPL``."""
+    file = Path(path)
+    suffix = file.suffix.lower()
+    if suffix == ".waypoints":
+        return True
+    if suffix != ".txt":
+        return False
+    try:
+        with file.open(encoding="utf-8-sig", errors="replace") as fp:
+            return fp.readline(64).strip().startswith("QGC WPL")
+    except OSError:
+        return False
+
+
 def is_qgc_plan(path: str | os.PathLike[str]) -> bool:
-    """True for a ``.plan`` file name (a QGroundControl plan)."""
-    return Path(path).suffix.lower() == ".plan"
+    """True for a mission to repair: a ``.plan`` file name (a QGroundControl plan) or a QGC WPL 110 file."""
+    return Path(path).suffix.lower() == ".plan" or is_waypoints_file(path)
+
+
+def plan_of_waypoints(path: str | os.PathLike[str]) -> PlanFile:
+    """A QGC WPL 110 file (read by :func:`gcsplan.export.wpl.read_wpl`) as a plan to repair.
+
+    Row 0 is the planned home (its altitude is AMSL); rows 1.. are the mission items, named ``row <n>`` in
+    messages. The file has no cruise speed, fence or rally points.
+
+    Raises
+    ------
+    MissionFileError
+        When the file is not a valid QGC WPL 110 file (naming the line and field).
+    """
+    from gcsplan.export.wpl import read_wpl
+    from gcsplan.mavlink.frames import GLOBAL_FRAMES
+    from gcsplan.units import deg_e7_to_deg
+
+    pkg = read_wpl(path)
+    items = []
+    for it in pkg.items[1:]:
+        lat, lon = ((deg_e7_to_deg(it.x), deg_e7_to_deg(it.y)) if it.frame in GLOBAL_FRAMES
+                    else (float(it.x), float(it.y)))
+        items.append(PlanSimpleItem(index=it.seq - 1, label=f"row {it.seq}", command=it.command, frame=it.frame,
+                                    auto_continue=bool(it.autocontinue),
+                                    params=(it.param1, it.param2, it.param3, it.param4, lat, lon, it.z)))
+    home = PlanHome(lat_deg=pkg.home_lat_deg, lon_deg=pkg.home_lon_deg, alt_amsl_m=pkg.home_alt_m)
+    return PlanFile(source=str(path), version=None, mission=PlanMission(home=home, items=tuple(items)),
+                    geofence=None, rally=None, document={})
+
+
+def _waypoints_route(path: str | os.PathLike[str], opts: RepairOptions) -> PlanRoute:
+    """The route of a ``.waypoints`` file to repair: as a ``.plan``, but the cruise speed is required."""
+    plan_file = plan_of_waypoints(path)
+    if opts.min_turn_radius_m is not None and opts.safety_margin_m is not None and opts.cruise_speed_m_s is None:
+        name = Path(path).name
+        raise MissionFileError(f"{path}: a QGC WPL (.waypoints) mission has no cruise speed; --cruise-speed-m-s is "
+                               f"required (e.g. gcsplan plan {name} --min-turn-radius-m {opts.min_turn_radius_m:g} "
+                               f"--safety-margin-m {opts.safety_margin_m:g} --cruise-speed-m-s 22)")
+    return route_from_plan(plan_file, opts, kind="QGC WPL mission")
 
 
 def load_mission_input(path: str | os.PathLike[str], *, zones: Sequence[str | os.PathLike[str]] = (),
@@ -70,7 +142,7 @@ def load_mission_input(path: str | os.PathLike[str], *, zones: Sequence[str | os
     """
     opts = options or RepairOptions()
     if is_qgc_plan(path):
-        route = mission_from_plan(path, opts)
+        route = _waypoints_route(path, opts) if is_waypoints_file(path) else mission_from_plan(path, opts)
         return MissionInput(mission=add_zone_files(route.mission, zones), route=route)
     given = [flag for name, flag in _FLAGS.items() if getattr(opts, name) is not None]
     if given:
@@ -136,14 +208,17 @@ def carry_plan_extras(plan_path: Path, route: PlanRoute, mission: Mission) -> di
 
     The written plan's own fence is the mission's zones in order: the input's exclusion fences first
     (already in the input's geoFence, which is copied as it is, inclusion fences and all), then those of
-    ``--zones``, which are appended. Returns the new document.
+    ``--zones``, which are appended. A geoFence or rallyPoints section of another version than 2 (which
+    QGroundControl ignores) is not copied: the written plan keeps its own. Top-level and ``mission`` keys of
+    the input that gcsplan does not know (a fork's additions) are copied as they are. Returns the new
+    document.
     """
     from gcsplan.export.atomic import write_atomic
 
     written = loads_plan_file(plan_path.read_text(encoding="utf-8"), str(plan_path))
     doc = dict(written.document)
     src = route.plan
-    if src.geofence is not None and written.geofence is not None:
+    if src.geofence is not None and src.geofence.version == GEOFENCE_VERSION and written.geofence is not None:
         own = [f for f in mission.zone_files if Path(f.source).resolve() == Path(route.mission.source).resolve()]
         n_circles = sum(len(f.circles) for f in own)
         n_polygons = sum(len(f.polygons) for f in own)
@@ -153,8 +228,14 @@ def carry_plan_extras(plan_path: Path, route: PlanRoute, mission: Mission) -> di
         fence["circles"] += written.document["geoFence"]["circles"][n_circles:]
         fence["polygons"] += written.document["geoFence"]["polygons"][n_polygons:]
         doc["geoFence"] = fence
-    if src.rally is not None:
+    if src.rally is not None and src.rally.version == _RALLY_VERSION:
         doc["rallyPoints"] = src.document["rallyPoints"]
+    doc.update({k: v for k, v in src.document.items() if k not in _KNOWN_KEYS and k not in doc})
+    src_mission = src.document.get("mission")
+    if isinstance(src_mission, dict) and isinstance(doc.get("mission"), dict):
+        extra = {k: v for k, v in src_mission.items() if k not in _KNOWN_MISSION_KEYS and k not in doc["mission"]}
+        if extra:
+            doc["mission"] = {**doc["mission"], **extra}
     write_atomic(plan_path, json.dumps(doc, indent=4, sort_keys=True, allow_nan=False) + "\n")
     return doc
 

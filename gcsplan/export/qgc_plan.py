@@ -46,11 +46,13 @@ from gcsplan.mission.plan_file import (
     GEOFENCE_VERSION,
     MISSION_VERSION,
     PLAN_FILE_VERSION,
-    PlanComplexItem,
+    TRANSECT_STYLE_TYPES,
     PlanFile,
     PlanHome,
     PlanMission,
+    PlanMissionItem,
     PlanSimpleItem,
+    ignored_fence_note,
     loads_plan_file,
     missing,
 )
@@ -211,12 +213,16 @@ def loads_plan(text: str, path: str | os.PathLike[str] = "mission.plan") -> Miss
     """Parse ``.plan`` text into a MissionPackage; ``path`` names it in messages and the package.
 
     The text is read by :func:`gcsplan.mission.plan_file.loads_plan_file`; an upload further needs
-    ``version``, ``mission`` with ``version``, ``firmwareType``, ``plannedHomePosition`` and ``items``
-    (``SimpleItem`` only), and a ``geoFence`` of version 2 with ``circles`` and ``polygons``. The profile
-    comes from ``mission.firmwareType`` (3 ArduPilot, 12 PX4, 0 generic); for ArduPilot a home item built
-    from ``plannedHomePosition`` becomes seq 0; DO_JUMP targets (``doJumpId``) are renumbered to sequence
-    numbers; fence circles and polygons become mission_type FENCE items; rally points are not uploaded
-    (warning). Item 0 is made the single ``current`` item.
+    ``version``, ``mission`` with ``version``, ``firmwareType``, ``plannedHomePosition`` and ``items``,
+    and a ``geoFence`` (of version 2 with ``circles`` and ``polygons``; a geoFence of another version is
+    ignored with a warning, as QGroundControl ignores it, and refused if it holds shapes:
+    :func:`~gcsplan.mission.plan_file.ignored_fence_note`). ``SimpleItem`` items are uploaded as they are,
+    a survey or corridor scan as its stored items (``TransectStyleComplexItem.Items``, as QGroundControl and
+    MAVSDK's importer do); other complex items are refused. The profile comes from ``mission.firmwareType``
+    (3 ArduPilot, 12 PX4, 0 generic); for ArduPilot a home item built from ``plannedHomePosition`` becomes
+    seq 0; DO_JUMP targets (``doJumpId``) are renumbered to sequence numbers; fence circles and polygons
+    become mission_type FENCE items; rally points are not uploaded (warning). Item 0 is made the single
+    ``current`` item. Keys the reader does not know are ignored.
 
     Raises
     ------
@@ -232,14 +238,11 @@ def loads_plan(text: str, path: str | os.PathLike[str] = "mission.plan") -> Miss
     offset = 1 if get_profile(profile).has_home_item else 0
     parsed: list[RawItem] = [_home_item(home)] if offset else []
     jump_ids: dict[int, int] = {}
-    for entry in mission.items:
-        if isinstance(entry, PlanComplexItem):
-            raise MissionFileError(
-                f"{file}: {entry.where}.type {entry.complex_item_type or entry.type!r} is not supported; only "
-                "SimpleItem items can be uploaded (convert complex items to waypoints in QGroundControl first)"
-            )
+    wheres = ["plannedHomePosition"] if offset else []
+    for entry in _simple_items(mission.items, file):
         if entry.do_jump_id is not None:
             jump_ids[entry.do_jump_id] = len(parsed)
+        wheres.append(entry.where)
         parsed.append(_plan_item(entry, len(parsed), file))
     if not parsed:
         raise MissionFileError(f"{file}: mission.items is empty; nothing to upload")
@@ -248,7 +251,7 @@ def loads_plan(text: str, path: str | os.PathLike[str] = "mission.plan") -> Miss
             target = jump_ids.get(int(item.param1))
             if target is None:
                 raise MissionFileError(
-                    f"{file}: mission.items[{index - offset}]: DO_JUMP target doJumpId {item.param1:g} not found"
+                    f"{file}: {wheres[index]}: DO_JUMP target doJumpId {item.param1:g} not found"
                 )
             parsed[index] = replace(item, param1=float(target))
     parsed[0] = replace(parsed[0], current=1)
@@ -267,6 +270,42 @@ def loads_plan(text: str, path: str | os.PathLike[str] = "mission.plan") -> Miss
         name=file.stem,
         warnings=tuple(warnings),
     )
+
+
+def _simple_items(items: tuple[PlanMissionItem, ...], file: Path) -> list[PlanSimpleItem]:
+    """The items to upload in order: each ``SimpleItem``, and a complex item's stored items in its place.
+
+    A survey or corridor scan is flown from the mission items QGroundControl stored for it
+    (``TransectStyleComplexItem.Items``), as QGroundControl and MAVSDK's importer upload it.
+
+    Raises
+    ------
+    MissionFileError
+        For a complex item without stored items (a ``StructureScan``, a landing pattern, a survey saved
+        without them), naming the item and what to do.
+    """
+    out: list[PlanSimpleItem] = []
+    for entry in items:
+        if isinstance(entry, PlanSimpleItem):
+            out.append(entry)
+            continue
+        if entry.items:
+            out.extend(entry.items)
+            continue
+        if entry.complex_item_type in TRANSECT_STYLE_TYPES:
+            state = "is empty" if entry.items is not None else "is missing"
+            raise MissionFileError(
+                f"{file}: {entry.where} ({entry.kind}): TransectStyleComplexItem.Items {state}, so there are no "
+                "mission items to fly; open the plan in QGroundControl and save it again (QGroundControl stores "
+                "a survey's items when it saves it)"
+            )
+        raise MissionFileError(
+            f"{file}: {entry.where}.complexItemType {entry.complex_item_type or entry.type!r} is not supported: "
+            f"QGroundControl stores no mission items for it (it builds them when it opens the plan); only "
+            f"SimpleItem items and surveys or corridor scans with their stored items "
+            f"({', '.join(TRANSECT_STYLE_TYPES)}) can be uploaded: replace it by waypoints in QGroundControl"
+        )
+    return out
 
 
 def _plan_header(plan: PlanFile, file: Path) -> tuple[PlanMission, Autopilot, PlanHome]:
@@ -345,11 +384,9 @@ def _plan_fence(plan: PlanFile, file: Path) -> tuple[list[RawItem], list[str]]:
     geofence = plan.geofence
     if geofence is None:
         raise missing(source, "geoFence")
-    if geofence.version != GEOFENCE_VERSION:
-        raise MissionFileError(
-            f"{file}: geoFence.version must be 2, got {geofence.version!r} (QGroundControl silently ignores other "
-            "versions, so these fences would not be flown)"
-        )
+    ignored = ignored_fence_note(plan)
+    if ignored is not None:
+        return [], [ignored]
     if geofence.circles is None:
         raise missing(source, "geoFence.circles")
     if geofence.polygons is None:

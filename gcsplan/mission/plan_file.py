@@ -12,17 +12,23 @@ What is checked here holds for every use of a plan (formats.md §1):
 - ``mission.items`` is a list of mappings with a string ``type``; a ``SimpleItem`` has an integer
   ``command`` and ``frame``, a boolean ``autoContinue`` and exactly 7 ``params``, each a number or
   ``null`` (read as NaN), as QGroundControl requires; other items (``ComplexItem``: surveys, corridor
-  scans) are kept as :class:`PlanComplexItem` with their type, unread;
+  scans, structure scans, landing patterns) are kept as :class:`PlanComplexItem` with their type and,
+  for the transect-style ones (``survey``, ``CorridorScan``), the mission items QGroundControl stored
+  for them (``TransectStyleComplexItem.Items``, each checked as a ``SimpleItem``);
 - ``plannedHomePosition`` is three finite numbers; ``cruiseSpeed``, ``hoverSpeed`` are numbers;
   ``firmwareType``, ``vehicleType`` are integers;
-- geoFence circles and polygons have a boolean ``inclusion`` and [lat, lon] positions of numbers, a
-  circle a number ``radius``; ``rallyPoints.points`` are [lat, lon, alt] numbers.
+- a geoFence of ``version`` 2 has circles and polygons with a boolean ``inclusion`` and [lat, lon]
+  positions of numbers, a circle a number ``radius``; a geoFence of any other version (QGroundControl's
+  GeoFenceController "just ignores old version 1 or prior data") is not read, only what it holds is
+  counted (:attr:`PlanFence.ignored_entries`, see :func:`ignored_fence_note`);
+  ``rallyPoints.points`` are [lat, lon, alt] numbers.
 
-What a use needs beyond that is checked by that use, in its own words: that a section or field is
-present (a plan to upload needs ``version``, ``firmwareType``, ``plannedHomePosition`` and a
-``geoFence``; a plan to repair needs ``mission.items``), the geoFence ``version`` (2: QGroundControl
-ignores other versions), radii and latitudes in range, only ``SimpleItem`` items (upload). Sections
-and optional fields that are absent (or ``null``) are None.
+Keys this reader does not know are never an error (QGroundControl and its forks add keys); they stay in
+:attr:`PlanFile.document`. What a use needs beyond that is checked by that use, in its own words: that a
+section or field is present (a plan to upload needs ``version``, ``firmwareType``,
+``plannedHomePosition`` and a ``geoFence``; a plan to repair needs ``mission.items``), radii and
+latitudes in range, complex items with stored items (upload). Sections and optional fields that are
+absent (or ``null``) are None.
 """
 
 from __future__ import annotations
@@ -31,6 +37,7 @@ import json
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any, TypeGuard
 
 from gcsplan.errors import MissionFileError
@@ -51,6 +58,7 @@ __all__ = [
     "PlanRally",
     "PlanRallyPoint",
     "PlanSimpleItem",
+    "ignored_fence_note",
     "loads_plan_file",
     "missing",
     "plan_from_json",
@@ -76,20 +84,39 @@ class PlanSimpleItem:
     #: ``null`` is NaN
     params: tuple[float, ...]
     do_jump_id: int | None = None
+    #: the item in messages when it is not ``mission.items[<index>]`` (an item stored in a complex item,
+    #: a row of a ``.waypoints`` file)
+    label: str | None = None
 
     @property
     def where(self) -> str:
-        """The item in messages: ``mission.items[<index>]``."""
-        return f"mission.items[{self.index}]"
+        """The item in messages: ``mission.items[<index>]`` (or its :attr:`label`)."""
+        return self.label or f"mission.items[{self.index}]"
+
+
+#: complexItemType values whose items QGroundControl stores in ``TransectStyleComplexItem.Items``
+TRANSECT_STYLE_TYPES = ("survey", "CorridorScan")
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class PlanComplexItem:
-    """An item of ``mission.items`` that is not a ``SimpleItem`` (a survey, a corridor scan ...): not read."""
+    """An item of ``mission.items`` that is not a ``SimpleItem`` (a survey, a corridor scan ...).
+
+    ``items`` are the mission items QGroundControl stored for it (``TransectStyleComplexItem.Items`` of a
+    survey or corridor scan, in order, each named ``mission.items[<index>].TransectStyleComplexItem.Items[<j>]``);
+    None when the item stores none (a ``StructureScan`` or a landing pattern, which QGroundControl rebuilds
+    from its parameters) or the key is absent. The rest of the item (polygon, camera) is not read.
+    """
 
     index: int
     type: str
     complex_item_type: str | None = None
+    items: tuple[PlanSimpleItem, ...] | None = None
+
+    @property
+    def kind(self) -> str:
+        """The item in words: ``"ComplexItem 'survey'"``."""
+        return f"{self.type} {self.complex_item_type!r}" if self.complex_item_type else self.type
 
     @property
     def where(self) -> str:
@@ -150,6 +177,9 @@ class PlanFence:
     circles: tuple[PlanCircle, ...] | None
     polygons: tuple[PlanPolygon, ...] | None
     has_breach_return: bool = False
+    #: a geoFence whose version is not 2 (not read): its keys holding a non-empty list (but ``breachReturn``,
+    #: a point) and their lengths (``(("polygon", 4),)`` for an old version-1 fence polygon of 4 vertices)
+    ignored_entries: tuple[tuple[str, int], ...] = ()
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -166,6 +196,7 @@ class PlanRally:
     """The ``rallyPoints`` section."""
 
     points: tuple[PlanRallyPoint, ...] = ()
+    version: int | None = None
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -182,6 +213,34 @@ class PlanFile:
     geofence: PlanFence | None
     rally: PlanRally | None
     document: Mapping[str, Any] = field(repr=False, compare=False)
+
+
+def ignored_fence_note(plan: PlanFile) -> str | None:
+    """A note for a geoFence that QGroundControl ignores (its ``version`` is not 2), or None.
+
+    QGroundControl's GeoFenceController "just ignores old version 1 or prior data"; so does every use
+    here (upload, fly and repair go on without the fence, with this note). A fence that holds shapes
+    (a non-empty ``polygon``, ``polygons`` or ``circles`` list) would be expected to be flown: it is refused.
+
+    Raises
+    ------
+    MissionFileError
+        For an ignored geoFence that holds shapes; the message names the file, the field, the value and
+        what to do.
+    """
+    fence = plan.geofence
+    if fence is None or fence.version == GEOFENCE_VERSION:
+        return None
+    version = "missing" if fence.version is None else str(fence.version)
+    if fence.ignored_entries:
+        held = ", ".join(f"geoFence.{key} with {n} entr{'y' if n == 1 else 'ies'}" for key, n in fence.ignored_entries)
+        raise MissionFileError(
+            f"{plan.source}: geoFence.version must be {GEOFENCE_VERSION}, got {version}, and the fence holds shapes "
+            f"({held}): QGroundControl ignores a geoFence of any other version, so these fences would not be "
+            f"flown; draw them again in QGroundControl 4 and save (geoFence version {GEOFENCE_VERSION}), or delete "
+            f"them from the file to fly without them")
+    return (f"{Path(plan.source).name}: the geoFence of version {version} (an old format) holds no fence and is "
+            f"ignored, as QGroundControl ignores it")
 
 
 def missing(source: str, name: str) -> MissionFileError:
@@ -264,10 +323,35 @@ def _item(value: object, index: int, source: str) -> PlanMissionItem:
     if not isinstance(kind, str):
         raise _fail(source, f"{where}.type", f"must be a string, got {_show(kind)}")
     if kind != "SimpleItem":
-        complex_type = it.get("complexItemType")
-        if complex_type is not None and not isinstance(complex_type, str):
-            raise _fail(source, f"{where}.complexItemType", f"must be a string, got {_show(complex_type)}")
+        return _complex_item(it, index, kind, source)
+    return _simple_item(it, index, where, None, source)
+
+
+def _complex_item(it: Mapping[str, Any], index: int, kind: str, source: str) -> PlanComplexItem:
+    """A ``ComplexItem`` (or any other type): its type and, for a transect-style one, its stored items."""
+    where = f"mission.items[{index}]"
+    complex_type = it.get("complexItemType")
+    if complex_type is not None and not isinstance(complex_type, str):
+        raise _fail(source, f"{where}.complexItemType", f"must be a string, got {_show(complex_type)}")
+    transect = it.get("TransectStyleComplexItem")
+    if transect is None:
         return PlanComplexItem(index=index, type=kind, complex_item_type=complex_type)
+    prefix = f"{where}.TransectStyleComplexItem"
+    stored = _list(_mapping(transect, prefix, source), "Items", f"{prefix}.", source)
+    if stored is None:
+        return PlanComplexItem(index=index, type=kind, complex_item_type=complex_type)
+    items: list[PlanSimpleItem] = []
+    for j, value in enumerate(stored):
+        label = f"{prefix}.Items[{j}]"
+        sub = _mapping(value, label, source)
+        sub_kind = _required(sub, "type", label, source)
+        if sub_kind != "SimpleItem":
+            raise _fail(source, f"{label}.type", f"must be 'SimpleItem', got {_show(sub_kind)}")
+        items.append(_simple_item(sub, index, label, label, source))
+    return PlanComplexItem(index=index, type=kind, complex_item_type=complex_type, items=tuple(items))
+
+
+def _simple_item(it: Mapping[str, Any], index: int, where: str, label: str | None, source: str) -> PlanSimpleItem:
     command = _required(it, "command", where, source)
     frame = _required(it, "frame", where, source)
     auto = _required(it, "autoContinue", where, source)
@@ -289,7 +373,8 @@ def _item(value: object, index: int, source: str) -> PlanMissionItem:
     if jump is not None and not _is_int(jump):
         raise _fail(source, f"{where}.doJumpId", f"must be an integer, got {_show(jump)}")
     return PlanSimpleItem(index=index, command=command, frame=frame, auto_continue=auto,
-                          params=tuple(math.nan if p is None else float(p) for p in params), do_jump_id=jump)
+                          params=tuple(math.nan if p is None else float(p) for p in params), do_jump_id=jump,
+                          label=label)
 
 
 def _fence(value: object, source: str) -> PlanFence:
@@ -297,6 +382,11 @@ def _fence(value: object, source: str) -> PlanFence:
     version = fence.get("version")
     if version is not None and not _is_int(version):
         raise _fail(source, "geoFence.version", f"must be an integer, got {_show(version)}")
+    if version != GEOFENCE_VERSION:
+        # QGroundControl ignores the fence (an old format): not read, what it holds counted
+        held = tuple((str(k), len(v)) for k, v in fence.items() if isinstance(v, list) and v and k != "breachReturn")
+        return PlanFence(version=version, circles=None, polygons=None, has_breach_return="breachReturn" in fence,
+                         ignored_entries=held)
     circles = _list(fence, "circles", "geoFence.", source)
     polygons = _list(fence, "polygons", "geoFence.", source)
     return PlanFence(version=version,
@@ -333,6 +423,9 @@ def _polygon(value: object, index: int, source: str) -> PlanPolygon:
 
 def _rally(value: object, source: str) -> PlanRally:
     rally = _mapping(value, "rallyPoints", source)
+    version = rally.get("version")
+    if version is not None and not _is_int(version):
+        raise _fail(source, "rallyPoints.version", f"must be an integer, got {_show(version)}")
     points = _list(rally, "points", "rallyPoints.", source) or []
     out: list[PlanRallyPoint] = []
     for i, p in enumerate(points):
@@ -340,7 +433,7 @@ def _rally(value: object, source: str) -> PlanRally:
             raise _fail(source, f"rallyPoints.points[{i}]",
                         f"must be [lat_deg, lon_deg, alt_m] (numbers), got {_show(p)}")
         out.append(PlanRallyPoint(lat_deg=float(p[0]), lon_deg=float(p[1]), alt_m=float(p[2])))
-    return PlanRally(points=tuple(out))
+    return PlanRally(points=tuple(out), version=version)
 
 
 # --------------------------------------------------------------------------------------

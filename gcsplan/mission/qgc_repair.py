@@ -13,10 +13,19 @@ waypoints change altitude linearly with distance along the path between them
 (:mod:`gcsplan.mavlink.route_items`). Non-navigation items (``DO_CHANGE_SPEED``, camera triggers,
 ``DO_SET_SERVO``, ``CONDITION_*``, ...) are carried with their params unchanged after the route point whose
 item precedes them (:class:`~gcsplan.mission.route.CarriedItem`; items before the first positional item go
-with the start). Not carried, and listed in :attr:`PlanRoute.not_placed`: complex items (surveys, corridor
-scans), navigation commands without a position (``NAV_RETURN_TO_LAUNCH``, ``NAV_DELAY``, ...: they change the
-flight, which the as-flown check would not see) and items whose param5/param6 are not whole numbers in a
-non-global frame (MISSION_ITEM_INT carries them as integers).
+with the start). A survey or corridor scan is read as the mission items QGroundControl stored for it
+(``TransectStyleComplexItem.Items``): its waypoints are route points like any other, its camera commands
+(``DO_SET_CAM_TRIGG_DIST`` ...) are carried after the waypoint before them, and a note says so (the
+transects are via points; their order and turns are not re-planned here). Not carried, and listed in
+:attr:`PlanRoute.not_placed`: complex items without stored items (a structure scan, a landing pattern, a
+survey saved without its items), navigation commands without a position (``NAV_RETURN_TO_LAUNCH``,
+``NAV_DELAY``, ...: they change the flight, which the as-flown check would not see) and items whose
+param5/param6 are not whole numbers in a non-global frame (MISSION_ITEM_INT carries them as integers).
+
+A geoFence that QGroundControl ignores (its version is not 2) is ignored here too, with a note, and refused
+if it holds shapes (:func:`~gcsplan.mission.plan_file.ignored_fence_note`). :func:`route_from_plan` makes the
+route of an already-read :class:`~gcsplan.mission.plan_file.PlanFile`, e.g. one made of a ``.waypoints``
+file (:mod:`gcsplan.app.repair`).
 """
 
 from __future__ import annotations
@@ -24,6 +33,7 @@ from __future__ import annotations
 import math
 import os
 import re
+from collections.abc import Iterator
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
@@ -32,10 +42,11 @@ from gcsplan.errors import MissionFileError
 from gcsplan.errors import show_value as _show
 from gcsplan.mission.load import Mission, parse_mission, read_text_file
 from gcsplan.mission.plan_file import (
-    PlanComplexItem,
+    TRANSECT_STYLE_TYPES,
     PlanFile,
     PlanMissionItem,
     PlanSimpleItem,
+    ignored_fence_note,
     loads_plan_file,
     missing,
 )
@@ -56,6 +67,8 @@ _GLOBAL_FRAMES = frozenset((0, 3, 10, 5, 6, 11))
 _FIRST_NON_NAV_COMMAND = 100
 #: landing points (NAV_LAND, NAV_VTOL_LAND): a goal there is loitered over at the approach altitude
 _LANDING_COMMANDS = frozenset((21, 85))
+#: the rallyPoints version QGroundControl reads (it ignores others)
+_RALLY_VERSION = 2
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -114,6 +127,28 @@ def _carried(item: PlanSimpleItem, point: int) -> CarriedItem | str:
                        y=y, z=p[6], autocontinue=1 if item.auto_continue else 0)
 
 
+def _expanded(items: tuple[PlanMissionItem, ...], notes: list[str], not_placed: list[str]
+              ) -> Iterator[PlanSimpleItem]:
+    """The simple items in order, a complex item's stored items in its place (with a note); the rest not placed.
+
+    A generator: the notes and lines not placed are appended in file order as the items are taken.
+    """
+    for it in items:
+        if isinstance(it, PlanSimpleItem):
+            yield it
+        elif it.items:
+            n_pos = sum(1 for s in it.items if s.command in POSITIONAL_COMMANDS)
+            notes.append(f"{it.where}: {it.kind} is read as its {len(it.items)} stored item(s) "
+                         f"(TransectStyleComplexItem.Items): {n_pos} positional item(s) become route points and "
+                         f"its other items are carried; its lines are not re-planned")
+            yield from it.items
+        else:
+            why = ("has no stored items (TransectStyleComplexItem.Items is empty or missing)" if it.items is not None
+                   or it.complex_item_type in TRANSECT_STYLE_TYPES else "stores no mission items")
+            not_placed.append(f"{it.where}: {it.type} {it.complex_item_type or ''}".rstrip()
+                              + f" {why}; not carried into the repaired mission")
+
+
 def _route_items(source: str, items: tuple[PlanMissionItem, ...], home_alt_m: float
                  ) -> tuple[list[PlanItem], list[str], list[str], list[CarriedItem]]:
     """The positional items, the items not placed (one line each), notes about altitudes, the carried items."""
@@ -121,12 +156,8 @@ def _route_items(source: str, items: tuple[PlanMissionItem, ...], home_alt_m: fl
     not_placed: list[str] = []
     notes: list[str] = []
     carried: list[CarriedItem] = []
-    for it in items:
+    for it in _expanded(items, notes, not_placed):
         where = it.where
-        if isinstance(it, PlanComplexItem):
-            not_placed.append(f"{where}: {it.type} {it.complex_item_type or ''}".rstrip()
-                              + " (complex items are not carried into the repaired mission)")
-            continue
         cmd, frame = it.command, it.frame
         lat, lon, alt = _finite(it.params[4]), _finite(it.params[5]), _finite(it.params[6])
         if cmd not in POSITIONAL_COMMANDS or lat is None or lon is None or (lat == 0.0 and lon == 0.0):
@@ -155,7 +186,7 @@ def _route_items(source: str, items: tuple[PlanMissionItem, ...], home_alt_m: fl
 
 def _require(value: float | None, flag: str, source: str) -> float:
     if value is None:
-        raise MissionFileError(f"{source}: a QGroundControl plan has no aircraft limits; {flag} is required "
+        raise MissionFileError(f"{source}: a QGroundControl mission has no aircraft limits; {flag} is required "
                                f"(e.g. gcsplan plan {Path(source).name} --min-turn-radius-m 150 "
                                f"--safety-margin-m 50)")
     return value
@@ -171,7 +202,18 @@ def mission_from_plan(path: str | os.PathLike[str], options: RepairOptions) -> P
         missing, or any value is invalid (the message names the file, the item and the value).
     """
     source = str(path)
-    plan = loads_plan_file(read_text_file(source, "utf-8-sig"), source)
+    return route_from_plan(loads_plan_file(read_text_file(source, "utf-8-sig"), source), options)
+
+
+def route_from_plan(plan: PlanFile, options: RepairOptions, *, kind: str = "QGroundControl plan") -> PlanRoute:
+    """The route of an already-read plan (see :func:`mission_from_plan`); ``kind`` names the input in words.
+
+    Raises
+    ------
+    MissionFileError
+        As :func:`mission_from_plan`.
+    """
+    source = plan.source
     m = plan.mission
     if m is None:
         raise missing(source, "mission")
@@ -180,7 +222,13 @@ def mission_from_plan(path: str | os.PathLike[str], options: RepairOptions) -> P
     home = m.home
     if m.items is None:
         raise missing(source, "mission.items")
+    fence_note = ignored_fence_note(plan)
     items, not_placed, notes, carried = _route_items(source, m.items, home.alt_amsl_m if home else 0.0)
+    if fence_note is not None:
+        notes.insert(0, fence_note)
+    if plan.rally is not None and plan.rally.version != _RALLY_VERSION and plan.rally.points:
+        notes.insert(0, f"{Path(source).name}: the {len(plan.rally.points)} rally point(s) of rallyPoints version "
+                        f"{plan.rally.version} (an old format) are ignored, as QGroundControl ignores them")
     if len(items) < 2:
         raise MissionFileError(f"{source}: mission.items has {len(items)} positional item(s); a route needs at "
                                f"least 2 (the first is the start, the last the goal)")
@@ -202,7 +250,7 @@ def mission_from_plan(path: str | os.PathLike[str], options: RepairOptions) -> P
                      f"ends in a loiter over it at {goal_alt_m:g} m (the approach altitude) and does not land")
     data: dict[str, Any] = {
         "name": _name(source),
-        "description": f"repaired from the QGroundControl plan {Path(source).name}",
+        "description": f"repaired from the {kind} {Path(source).name}",
         "start": {"lat_deg": a.lat_deg, "lon_deg": a.lon_deg,
                   "heading_deg": bearing_deg(a.lat_deg, a.lon_deg, b.lat_deg, b.lon_deg) if start_h is None
                   else start_h, "alt_m": a.altitude_m},
@@ -213,7 +261,7 @@ def mission_from_plan(path: str | os.PathLike[str], options: RepairOptions) -> P
         "altitude_m": altitude,
         "aircraft": {"min_turn_radius_m": radius, "cruise_speed_m_s": speed},
         "safety_margin_m": margin,
-        "zones_from": [str(Path(source).resolve())] if plan.geofence is not None else [],
+        "zones_from": [str(Path(source).resolve())] if plan.geofence is not None and fence_note is None else [],
         "export": {"home_altitude_amsl_m": home.alt_amsl_m} if home is not None else {},
     }
     mission = replace(parse_mission(data, source), carried_items=tuple(carried))
