@@ -385,14 +385,14 @@ def _add_plan_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--wind", type=WIND, metavar="SPEED@FROM",
                    help="a steady wind, m/s @ compass degrees true it blows from (e.g. 10@270); overrides the "
                         "mission's wind:, 0@0 plans in still air")
-    g = p.add_argument_group("repairing a QGroundControl .plan (MISSION is a .plan)")
+    g = p.add_argument_group("repairing a QGroundControl .plan or .waypoints (MISSION is one)")
     g.add_argument("--min-turn-radius-m", dest="min_turn_radius_m", type=POSITIVE_METRES, metavar="R",
                    help="the aircraft's minimum turn radius (required for a .plan)")
     g.add_argument("--safety-margin-m", dest="safety_margin_m", type=number(float, "metres >= 0", lambda v: v >= 0),
                    metavar="M", help="the distance to keep from every zone (required for a .plan)")
     g.add_argument("--cruise-speed-m-s", dest="cruise_speed_m_s",
                    type=number(float, "a speed in m/s > 0", lambda v: v > 0), metavar="V",
-                   help="cruise speed (default: the plan's cruiseSpeed)")
+                   help="cruise speed (default: the plan's cruiseSpeed; required for a .waypoints)")
     g.add_argument("--start-heading-deg", dest="start_heading_deg", type=HEADING, metavar="H",
                    help="true heading at the start (default: the bearing of the first leg)")
     g.add_argument("--goal-heading-deg", dest="goal_heading_deg", type=HEADING, metavar="H",
