@@ -170,7 +170,8 @@ def _upload_rows(report: UploadReport, known_warnings: Sequence[str] = ()) -> li
         ("uploaded", f"{r.n_mission_items} mission items in {r.mission_attempts} attempt(s), "
                      f"{r.n_fence_items} fence items" + (f" ({r.fence_note})" if r.fence_note else "")),
         ("upload time", f"upload {r.upload_time_s:.2f} s, read-back {r.readback_time_s:.2f} s "
-                        f"(per-message timeout {r.message_timeout_s:g} s)"),
+                        + (f"(retransmission time-out {r.message_timeout_s:.2g} s at the end)" if r.link_note
+                           else f"(per-message timeout {r.message_timeout_s:g} s)")),
         ("read-back", r.mission_readback.summary()),
     ]
     if r.fence_readback is not None:

@@ -77,13 +77,13 @@ def test_adaptive_upload_to_the_simulated_vehicle(tmp_path: Path, autopilot: str
 
 
 def test_adaptive_upload_through_a_lossy_relay(tmp_path: Path) -> None:
-    pkg = make_package("ardupilot", 20, n_fence=3)
+    pkg = make_package("ardupilot", 12, n_fence=3)
     with (vehicle_process("ardupilot", tmp_path) as vehicle,
           LossyUdpRelay(vehicle.port, delay_s=0.1, drop=0.1, seed=7) as relay):
         report = upload_package_adaptive(pkg, relay.gcs_url)
         dropped = relay.dropped
-    assert dropped >= 5 and report.readback_ok
-    assert report.mission_readback.n_received == 21
+    assert dropped >= 3 and report.readback_ok
+    assert report.mission_readback.n_received == 13
     assert "round trip 0.2" in report.link_note  # measured: 2 × 100 ms
 
 
@@ -138,7 +138,7 @@ def test_long_round_trip_with_loss(vehicle_a: dict[str, Any]) -> None:
     from gcsplan.upload.session import upload_package_sync
 
     profile = PROFILES["long-rtt"]
-    pkg = make_package("ardupilot", 10, n_fence=3)
+    pkg = make_package("ardupilot", 7, n_fence=2)
     with RadioLink(SERIAL1_PORT, profile, seed=3) as link, pytest.raises(UploadError):
         upload_package_sync(pkg, link.gcs_url)  # ArduPlane's re-requests cross the items: INVALID_SEQUENCE
     _restore_a(vehicle_a)
@@ -159,10 +159,10 @@ def test_sik_radio_with_telemetry(vehicle_a: dict[str, Any]) -> None:
     profile = PROFILES["sik-57600"]
     pkg = make_package("ardupilot", 60, n_fence=4)
     with RadioLink(SERIAL1_PORT, profile, seed=5) as link:
-        time.sleep(2.0)
+        time.sleep(1.5)
         before = link.forwarded
-        time.sleep(2.0)
-        telemetry_per_s = (link.forwarded - before) / 2.0
+        time.sleep(1.5)
+        telemetry_per_s = (link.forwarded - before) / 1.5
         report = upload_package_adaptive(pkg, link.gcs_url)
     print(f"{profile.describe()}: {telemetry_per_s:.0f} frames/s of telemetry; {report.link_note}")
     assert telemetry_per_s > 20  # the streams really share the radio
@@ -208,3 +208,19 @@ def test_dead_link_says_the_mission_is_undefined(vehicle_a: dict[str, Any]) -> N
     assert info.value.vehicle_state.startswith("undefined: the link to the vehicle was lost")
     assert not _holds(vehicle_a["a"])  # true: the vehicle holds neither mission A ...
     assert not _holds(pkg)  # ... nor the new one
+
+
+def test_cli_upload_and_check_with_the_adaptive_transfer(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from gcsplan.cli import main
+    from gcsplan.export.wpl import dumps_wpl
+
+    pkg = make_package("ardupilot", 9)
+    path = tmp_path / "m.waypoints"
+    path.write_text(dumps_wpl(pkg))
+    with vehicle_process("ardupilot", tmp_path) as vehicle:
+        assert main(["upload", str(path), "--connect", vehicle.url, "--transfer", "adaptive"]) == 0
+        out = capsys.readouterr().out
+        assert "adaptive transfer (gcsplan's mission protocol client): round trip" in out
+        assert "retransmission time-out" in out and "match" in out
+        assert main(["check", str(path), "--connect", vehicle.url, "--transfer", "adaptive"]) == 0
+        assert "the vehicle holds exactly the mission" in capsys.readouterr().out

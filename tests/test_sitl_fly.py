@@ -60,14 +60,25 @@ def test_short_flight_keeps_the_margin(tmp_path: Path) -> None:
 @NEEDS_SITL
 @pytest.mark.timeout(FLIGHT_TIMEOUT_S)
 def test_flight_in_wind_keeps_the_margin_and_drifts_downwind(tmp_path: Path) -> None:
-    """``--wind 8@270`` (from the west) on the eastbound short mission: a tailwind all the way."""
+    """``--wind 8@270`` (from the west) on the eastbound short mission: a tailwind all the way.
+
+    Flown with ``--signing-key``: the key is set on serial0, and the upload, read-back, arming and AUTO go
+    signed over serial1, where the vehicle then refuses unsigned messages (tests/test_signing.py shows that).
+    """
+    from gcsplan.upload.signing import TimestampStore, load_key
     from gcsplan.wind import Wind
 
+    key_file = tmp_path / "fly.key"
+    key_file.write_bytes(b"a passphrase for the windy flight\n")
+    key_file.chmod(0o600)
     out = tmp_path / "windy"
     outcome = fly_source(SHORT, outdir=out, options=FlyOptions(speedup=20.0, instance=7, progress=False,
-                                                               wind=Wind(8.0, 270.0)))
+                                                               wind=Wind(8.0, 270.0), signing_key=str(key_file)))
     score, run, scene = outcome.score, outcome.run, outcome.scene
     assert not port_listening(port_of(7))
+    assert "signed on serial1" in run.signing_note and "signed link" in run.upload.note
+    assert run.upload.url.endswith(f":{port_of(7) + 2}")
+    assert TimestampStore.beside(load_key(key_file)).last() > 0  # the flight's last timestamp is kept
     assert (out / "sitl_wind.parm").read_text().split() == ["SIM_WIND_SPD", "8", "SIM_WIND_DIR", "270",
                                                             "SIM_WIND_TURB", "0"]
     assert scene.wind == Wind(8.0, 270.0)

@@ -5,8 +5,14 @@ Runs the vehicle in a child process (as the tests do) and uploads a paper-sized 
 100 ms and drops 10 % each way, with the default per-message timeout and retries. Prints a
 table. Loopback only.
 
+``--sitl`` measures against ArduPlane SITL at real-time speed instead (``$GCSPLAN_ARDUPLANE``, instance 12):
+for each link profile of ``tests/_links.py`` (direct TCP; 1.5 s round trip with 5 % loss each way; a
+57 600-baud SiK radio carrying 4 Hz telemetry) and each mission size, mavsdk's transfer and the adaptive
+one, the upload and read-back times (or how it failed) and the adaptive/mavsdk time ratio.
+
     python tools/bench_upload.py                      # ardupilot, 80 and 600 items, both links
     python tools/bench_upload.py --autopilot px4 --sizes 80 --repeat 3
+    python tools/bench_upload.py --sitl --sizes 10,40   # ArduPlane SITL, every link profile
 """
 
 from __future__ import annotations
@@ -36,7 +42,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--repeat", type=int, default=1, help="runs per cell (median is shown)")
     parser.add_argument("--no-relay", action="store_true", help="only the direct loopback link")
     parser.add_argument("--seed", type=int, default=1, help="relay drop RNG seed")
+    parser.add_argument("--sitl", action="store_true", help="ArduPlane SITL through the link profiles (slow)")
     args = parser.parse_args(argv)
+    if args.sitl:
+        return _sitl_bench([int(s) for s in args.sizes.split(",") if s] if args.sizes != "80,600" else [10, 40],
+                           args.seed)
     sizes = [int(s) for s in args.sizes.split(",") if s]
     links = ["loopback"] if args.no_relay else ["loopback", "relay 100 ms / 10 % loss"]
     profile = Autopilot.PX4 if args.autopilot == Autopilot.PX4 else Autopilot.ARDUPILOT
@@ -88,6 +98,49 @@ def main(argv: list[str] | None = None) -> int:
     print("|" + "|".join("---" for _ in header) + "|")
     for link, n, nf, up, down, total, att, drop in rows:
         print(f"| {link} | {n} | {nf} | {up:.2f} | {down:.2f} | {total:.2f} | {att} | {drop} |")
+    return 0
+
+
+def _sitl_bench(sizes: list[int], seed: int) -> int:
+    """Upload time against item count for each link profile, mavsdk's transfer and the adaptive one."""
+    from _links import PROFILES, LinkProfile, RadioLink
+    from _sitl import sitl, sitl_binary
+
+    from gcsplan.errors import UploadError
+    from gcsplan.sitl.run import upload_when_ready
+    from gcsplan.upload.adaptive import upload_package_adaptive
+
+    if sitl_binary() is None:
+        print("no ArduPlane SITL: set GCSPLAN_ARDUPLANE", file=sys.stderr)
+        return 2
+    profiles = [LinkProfile(name="direct", one_way_s=0.0, drop=0.0), *PROFILES.values()]
+    rows: list[tuple[str, int, str, str, str]] = []
+    with tempfile.TemporaryDirectory() as tmp, sitl(12, speedup=1.0, tmp=Path(tmp)) as proc:
+        upload_when_ready(make_package("ardupilot", 3), f"tcpout://127.0.0.1:{proc.port}")
+        for profile in profiles:
+            for size in sizes:
+                pkg = make_package("ardupilot", size, n_fence=4)
+                totals: dict[str, float] = {}
+                for name, upload in (("mavsdk", upload_package_sync), ("adaptive", upload_package_adaptive)):
+                    with RadioLink(proc.port + 2, profile, seed=seed) as link:
+                        started = time.monotonic()
+                        try:
+                            r = upload(pkg, link.gcs_url)
+                            totals[name] = time.monotonic() - started
+                            cell = f"{r.upload_time_s:.1f} + {r.readback_time_s:.1f} s"
+                        except UploadError as exc:
+                            cell = f"failed after {time.monotonic() - started:.0f} s ({type(exc).__name__})"
+                    rows.append((profile.describe(), len(pkg.items) + len(pkg.fence), name, cell, ""))
+                    print(f"done: {profile.name} {size} {name}: {cell}", file=sys.stderr)
+                if len(totals) == 2:
+                    rows[-1] = (*rows[-1][:4], f"{totals['adaptive'] / totals['mavsdk']:.2f}")
+    print("\nArduPlane SITL at speed-up 1, serial1 through the link; upload + read-back (fence 4 items); "
+          "ratio: adaptive / mavsdk total time\n")
+    header = ("link", "items", "transfer", "upload + read-back", "ratio")
+    print("| " + " | ".join(header) + " |")
+    print("|" + "|".join("---" for _ in header) + "|")
+    for row in rows:
+        print("| " + " | ".join(str(c) for c in row) + " |")
     return 0
 
 

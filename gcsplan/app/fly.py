@@ -120,6 +120,7 @@ class FlyOutcome:
                ("upload", f"{len(r.package.items)} mission + {len(r.package.fence)} fence items, read back: "
                           f"{len(r.stored_mission)} + {len(r.stored_fence)} stored "
                           f"({r.upload.mission_readback.summary()})"),
+               *([("signing", r.signing_note)] if r.signing_note else []),
                ("wind", self.scene.wind.label() + " (SITL SIM_WIND_SPD/DIR, no turbulence)"
                 if self.scene.wind is not None else "none"),
                ("", "predicted | flown")]
@@ -497,8 +498,8 @@ def _fly_px4(src: Path, out: Path | None, options: FlyOptions, say: Callable[[st
         raise GcsplanError("gcsplan fly --autopilot px4 flies in still air: the PX4 SITL's SIH simulator has no wind "
                            "parameters (no SIH_WIND_*); fly without --wind")
     if options.signing_key is not None:
-        raise GcsplanError("gcsplan fly --autopilot px4 --signing-key: signed uploads are ArduPilot's only so far; "
-                           "fly without --signing-key")
+        raise GcsplanError("gcsplan fly --autopilot px4 --signing-key: the PX4 SITL build has no MAVLink signing (no "
+                           "MAV_SIGN_CFG parameter, SETUP_SIGNING not handled); fly without --signing-key")
     binary = find_px4(options.px4)
     if src.suffix.lower() in (".yaml", ".yml"):
         scene, folder = _scene_from_yaml(src, out, say, None, Autopilot.PX4)

@@ -68,6 +68,8 @@ class FlightRun:
     instance: int
     speedup: float
     setup_wall_s: float
+    #: with a signing key: what was signed, where ("" for an unsigned flight)
+    signing_note: str = ""
 
 
 def upload_when_ready(pkg: MissionPackage, url: str, *, ready_timeout_s: float = 40.0,
@@ -163,9 +165,12 @@ def fly_package(
         "for")
     with sitl_running(home, binary=binary, instance=instance, speedup=speedup, run_dir=run_dir,
                       extra_defaults=extra_defaults) as proc:
-        say(f"SITL pid {proc.pid} on {proc.url}; uploading {len(pkg.items)} mission and {len(pkg.fence)} fence items")
-        report = upload_when_ready(pkg, proc.url, signing_key=signing_key)
-        stored, fence, params, mav = _read_back(proc, bool(pkg.fence))
+        url, note = proc.url, ""
+        if signing_key is not None:
+            url, note = _set_key(proc, signing_key, say)
+        say(f"SITL pid {proc.pid} on {url}; uploading {len(pkg.items)} mission and {len(pkg.fence)} fence items")
+        report = upload_when_ready(pkg, url, signing_key=signing_key)
+        stored, fence, params, mav = _read_back(proc, bool(pkg.fence), signing_key)
         try:
             setup = time.monotonic() - t0
             say("read back; arming")
@@ -176,17 +181,58 @@ def fly_package(
                 wall_timeout_s=wall_timeout_s,
                 progress=lambda t, seq: say(f"flying: simulated {t:.0f} s, mission item {seq} of {loiter_seq}"))
         finally:
-            mav.close()
+            _close(mav, signing_key)
     say(f"flight recorded: {track.t_s.shape[0]} samples, {track.wall_time_s:.1f} s wall; SITL stopped")
     return FlightRun(package=pkg, upload=report, stored_mission=stored, stored_fence=fence, params=params,
-                     track=track, prearm_text=tuple(texts), instance=instance, speedup=speedup, setup_wall_s=setup)
+                     track=track, prearm_text=tuple(texts), instance=instance, speedup=speedup, setup_wall_s=setup,
+                     signing_note=note)
 
 
-def _read_back(proc: SitlProcess, fence: bool) -> tuple[tuple[RawItem, ...], tuple[RawItem, ...], dict[str, float],
-                                                            Any]:
-    """Connect with pymavlink after the upload: what the vehicle stores, and its parameters."""
-    mav = connect(proc.port)
+def _set_key(proc: SitlProcess, key_file: str, say: Callable[[str], None]) -> tuple[str, str]:
+    """Give the fresh SITL the key over serial0 (SETUP_SIGNING); the signed link is serial1: (its URL, a note).
+
+    ArduPilot takes unsigned messages on serial0 whatever the key; on serial1 it then refuses them, so the
+    upload, the read-back and every command of the flight (arm, mode) must be signed to be obeyed.
+    """
+    from gcsplan.upload.signed import setup_signing
+    from gcsplan.upload.signing import load_key
+
+    key = load_key(key_file)
+    setup = setup_signing(proc.url, key, timeout_s=30.0)
+    say(f"SETUP_SIGNING on serial0: the vehicle signs with the key of {key.path} after {setup.confirm_time_s:.1f} s; "
+        "flying signed on serial1")
+    url = f"tcpout://127.0.0.1:{proc.port + 2}"
+    return url, (f"key of {key.path} set on serial0 (SETUP_SIGNING, confirmed by signed heartbeats); upload, read-back "
+                 "and commands (arm, AUTO) signed on serial1, which then refuses unsigned messages")
+
+
+def _close(mav: Any, key_file: str | None) -> None:
+    """Close the flight's link; with a key, store the last signing timestamp used beside it."""
+    signing = getattr(mav.mav, "signing", None)
+    if key_file is not None and signing is not None and signing.sign_outgoing:
+        from gcsplan.upload.signing import TimestampStore, load_key
+
+        TimestampStore.beside(load_key(key_file)).save(int(signing.timestamp))
+    mav.close()
+
+
+def _read_back(proc: SitlProcess, fence: bool, key_file: str | None = None
+               ) -> tuple[tuple[RawItem, ...], tuple[RawItem, ...], dict[str, float], Any]:
+    """Connect with pymavlink after the upload: what the vehicle stores, and its parameters.
+
+    With ``key_file`` the link is serial1, signed: every message sent is signed, only signed ones are read.
+    """
+    mav = connect(proc.port if key_file is None else proc.port + 2)
     try:
+        if key_file is not None:
+            from gcsplan.upload.signing import TimestampStore, load_key
+
+            key = load_key(key_file)
+            mav.setup_signing(key.secret, sign_outgoing=True, initial_timestamp=TimestampStore.beside(key).next_start())
+            # the vehicle's signed heartbeat moves pymavlink's timestamp up to the vehicle's clock (SITL's GPS time
+            # runs ahead at speed-up > 1; ArduPilot refuses a new stream more than a minute behind it)
+            if mav.recv_match(type="HEARTBEAT", blocking=True, timeout=10.0) is None:
+                raise SitlError(f"no signed heartbeat on serial1 (TCP {proc.port + 2}) with the key of {key.path}")
         params = read_params(mav)
         stored = download_items(mav)
         stored_fence = download_items(mav, mission_type=MISSION_TYPE_FENCE) if fence else ()

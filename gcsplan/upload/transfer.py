@@ -175,7 +175,10 @@ _REJECT_REASONS = {
         "of NAV_WAYPOINT/TAKEOFF/LAND, and out-of-range latitude, longitude or altitude)"
     ),
     "DENIED": "the vehicle denied the upload (another transfer may be in progress)",
-    "INVALID_SEQUENCE": "the vehicle reported an invalid sequence",
+    "INVALID_SEQUENCE": (
+        "the vehicle reported an invalid sequence (on a link with a round trip above about a second ArduPilot's "
+        "re-requests cross the items; --transfer adaptive handles that and keeps the previous mission)"
+    ),
     "INT_MESSAGES_NOT_SUPPORTED": "the vehicle does not support MISSION_ITEM_INT",
 }
 _LINK_RESULTS = frozenset({"TIMEOUT", "NO_SYSTEM", "TRANSFER_CANCELLED", "PROTOCOL_ERROR", "ERROR", "UNKNOWN"})
@@ -220,8 +223,8 @@ def transfer_error(
         elif result == "TIMEOUT":
             cause = (
                 f"the vehicle stopped answering: {attempts} attempt(s) timed out with a per-message "
-                f"timeout of {message_timeout_s:g} s; on a slow or lossy link raise --message-timeout "
-                "or --retries"
+                f"timeout of {message_timeout_s:g} s; on a slow or lossy link use --transfer adaptive, or raise "
+                "--message-timeout or --retries"
             )
         else:
             cause = f"the transfer failed ({result})"
