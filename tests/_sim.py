@@ -15,7 +15,8 @@ import subprocess
 import sys
 import threading
 import time
-from collections.abc import Iterator
+from collections import Counter
+from collections.abc import Iterator, Mapping
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
@@ -186,6 +187,11 @@ def _child_env() -> dict[str, str]:
     return env
 
 
+def param_args(values: Mapping[str, float]) -> tuple[str, ...]:
+    """``--param NAME=VALUE`` arguments of ``python -m gcsplan.testvehicle`` for ``values`` (e.g. a record's)."""
+    return tuple(arg for name, value in sorted(values.items()) for arg in ("--param", f"{name}={value!r}"))
+
+
 @contextmanager
 def vehicle_process(
     autopilot: str,
@@ -319,6 +325,7 @@ class LossyUdpRelay(DelayLine):
     The ground station sends to ``gcs_url``; every packet in either direction is delayed by
     ``delay_s`` and dropped with probability ``drop``, drawn from ``random.Random(seed)``.
     ``drop_gcs_msgids``: MAVLink message ids never forwarded from the ground station.
+    ``lost_to_vehicle`` / ``lost_to_gcs`` count the frames the loss drew, by MAVLink message id.
     """
 
     def __init__(
@@ -335,6 +342,19 @@ class LossyUdpRelay(DelayLine):
         self._drop_gcs_msgids = drop_gcs_msgids
         self._back = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self._back.bind(("127.0.0.1", 0))
+        self.lost_to_vehicle: Counter[int | None] = Counter()
+        self.lost_to_gcs: Counter[int | None] = Counter()
+
+    def lost(self, msgids: frozenset[int]) -> tuple[int, int]:
+        """How many frames with one of ``msgids`` the loss dropped: (towards the vehicle, towards the GCS)."""
+        return (sum(n for m, n in self.lost_to_vehicle.items() if m in msgids),
+                sum(n for m, n in self.lost_to_gcs.items() if m in msgids))
+
+    def _enqueue_counted(self, frame: Any, data: bytes, lost: Counter[int | None]) -> None:
+        before = self.dropped
+        self._enqueue(frame)
+        if self.dropped != before:
+            lost[self._msgid(data)] += 1
 
     def __enter__(self) -> LossyUdpRelay:
         super().__enter__()
@@ -360,7 +380,7 @@ class LossyUdpRelay(DelayLine):
         if sock is self._front:
             self._gcs = (addr[0], addr[1])
             if self._msgid(data) not in self._drop_gcs_msgids:
-                self._enqueue((self._back, data, self._vehicle))
+                self._enqueue_counted((self._back, data, self._vehicle), data, self.lost_to_vehicle)
         elif self._gcs is not None:
-            self._enqueue((self._front, data, self._gcs))
+            self._enqueue_counted((self._front, data, self._gcs), data, self.lost_to_gcs)
         return True

@@ -115,10 +115,12 @@ def test_check_errors_are_one_line(tmp_path: Path, capsys: pytest.CaptureFixture
 
 
 def test_check_mission_yaml_is_planned_as_upload_plans_it(capsys: pytest.CaptureFixture[str]) -> None:
-    mission = Path(__file__).resolve().parents[1] / "gcsplan" / "missions" / "paper-nfz.yaml"
+    # uav-airfield is built for the stock simulated vehicle: the upload compares its parameters and they match
+    mission = Path(__file__).resolve().parents[1] / "gcsplan" / "missions" / "uav-airfield.yaml"
     with start_sim_vehicle_in_thread("ardupilot") as url:
         assert main(["upload", "--connect", url, str(mission)]) == 0
         upload_out = capsys.readouterr().out
+        assert "parameters" not in upload_out  # read, compared, equal: no note
         rc = main(["check", "--connect", url, str(mission)])
         out = capsys.readouterr().out
     assert rc == 0, out

@@ -10,8 +10,9 @@ from pathlib import Path
 
 import pytest
 
+from gcsplan.app.vehicle_check import upload_record
 from gcsplan.cli import main
-from tests._sim import free_udp_port, vehicle_process
+from tests._sim import free_udp_port, param_args, vehicle_process
 
 REPO = Path(__file__).resolve().parent.parent
 
@@ -29,17 +30,29 @@ def test_run_plans_exports_uploads_and_reads_back(tmp_path: Path, capsys: pytest
     assert (out / "mission.plan").exists() and (out / "mission.waypoints").exists()
 
 
+def _recorded_parameters(folder: Path) -> dict[str, float]:
+    record = upload_record(path=folder / "mission.plan")
+    assert record is not None
+    return record.parameters
+
+
 def test_upload_exported_files_to_a_vehicle_process(tmp_path: Path, capsys: pytest.CaptureFixture[str],
                                                     paper_mission_path: Path):
+    """A vehicle tuned as the paper aircraft (its record's parameters): both files are compared and upload."""
     out = tmp_path / "paper"
     assert main(["plan", str(paper_mission_path), "-o", str(out), "--no-figures", "-q"]) == 0
     n_items = json.loads((out / "trajectory.json").read_text())["metrics"]["mission_items"]
-    with vehicle_process("ardupilot", tmp_path) as vehicle:
+    with vehicle_process("ardupilot", tmp_path, extra_args=param_args(_recorded_parameters(out))) as vehicle:
         for name in ("mission.plan", "mission.waypoints"):
             assert main(["upload", str(out / name), "--connect", vehicle.url]) == 0, name
             text = capsys.readouterr().out
             assert "ardupilot fixed_wing" in text and f"{n_items} mission items" in text
             assert "mission: match" in text
+            # read and compared: the one difference is ArduPlane's int16 WP_LOITER_RAD, which cannot hold the
+            # paper aircraft's 48 km (stored as 32767); the re-check flies the mission with it and it stays safe
+            assert ("the vehicle's parameters differ from the mission's (WP_LOITER_RAD 32767 on the vehicle, "
+                    "48000 in the mission): simulated clearance ") in text
+            assert "; still safe, uploaded" in text
         assert "fence download" in vehicle.log()
 
 
@@ -48,14 +61,18 @@ def test_upload_to_the_wrong_autopilot_says_so_and_leaves_the_mission(tmp_path: 
                                                                      paper_mission_path: Path):
     out = tmp_path / "paper"
     assert main(["plan", str(paper_mission_path), "-o", str(out), "--no-figures", "-q"]) == 0
-    with vehicle_process("px4", tmp_path) as vehicle:
+    px4_out = tmp_path / "paper-px4"  # the px4 vehicle is tuned as the paper aircraft planned for px4
+    assert main(["plan", str(paper_mission_path), "--autopilot", "px4", "-o", str(px4_out), "--no-figures",
+                 "-q"]) == 0
+    with vehicle_process("px4", tmp_path, extra_args=param_args(_recorded_parameters(px4_out))) as vehicle:
         assert main(["upload", str(out / "mission.plan"), "--connect", vehicle.url]) == 1
         err = capsys.readouterr().err
         assert "encoded for the ardupilot profile but the vehicle" in err and "PX4" in err
         assert "vehicle mission: unchanged" in err
         # the YAML path plans for the profile asked for, and then uploads
         assert main(["upload", str(paper_mission_path), "--autopilot", "px4", "--connect", vehicle.url]) == 0
-        assert "px4 fixed_wing" in capsys.readouterr().out
+        text = capsys.readouterr().out
+        assert "px4 fixed_wing" in text and "parameters" not in text
 
 
 def test_no_vehicle_is_a_clear_error_within_the_timeout(tmp_path: Path, paper_mission_path: Path):

@@ -184,3 +184,106 @@ def test_the_vehicle_answers_the_mission_protocol_over_tcp() -> None:
                 if msg.get_type() == "MISSION_COUNT":
                     assert msg.count == 0  # PX4 keeps no home item
         assert "HEARTBEAT" in kinds and "MISSION_COUNT" in kinds
+
+
+# --------------------------------------------------------------------------------------------
+# The parameter protocol (gcsplan.testvehicle.params)
+# --------------------------------------------------------------------------------------------
+
+
+def _param_values(mav: object, *, until: int, timeout_s: float = 5.0) -> list[object]:
+    """PARAM_VALUE messages received until ``until`` of them came (or ``timeout_s`` passed)."""
+    got: list[object] = []
+    end = time.monotonic() + timeout_s
+    while len(got) < until and time.monotonic() < end:
+        m = mav.recv_match(type="PARAM_VALUE", blocking=True, timeout=0.2)  # type: ignore[attr-defined]
+        if m is not None:
+            got.append(m)
+    return got
+
+
+@contextlib.contextmanager
+def _gcs(url: str) -> Iterator[object]:
+    from pymavlink import mavutil
+
+    mav = mavutil.mavlink_connection(url.replace("udpout://", "udpout:"), source_system=245, source_component=190)
+    try:
+        mav.mav.heartbeat_send(mavlink2.MAV_TYPE_GCS, mavlink2.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+        assert mav.wait_heartbeat(timeout=5) is not None
+        yield mav
+    finally:
+        mav.close()
+
+
+def test_the_ardupilot_vehicle_serves_reads_and_sets_its_parameters() -> None:
+    from gcsplan.testvehicle import start_sim_vehicle_in_thread
+    from gcsplan.upload.vehicle_params import parameter_names
+
+    names = sorted((*parameter_names("ardupilot"), "SYSID_THISMAV"))
+    with start_sim_vehicle_in_thread("ardupilot", params={"NAVL1_PERIOD": 25.0}) as url, _gcs(url) as mav:
+        m = mav.mav  # type: ignore[attr-defined]
+        m.param_request_list_send(1, 1)
+        listed = {str(v.param_id): v for v in _param_values(mav, until=len(names))}
+        assert sorted(listed) == names
+        assert sorted(int(v.param_index) for v in listed.values()) == list(range(len(names)))
+        assert {int(v.param_count) for v in listed.values()} == {len(names)}
+        assert listed["NAVL1_PERIOD"].param_value == 25.0  # the --param value
+        assert listed["AIRSPEED_CRUISE"].param_value == 22.0 and listed["ROLL_LIMIT_DEG"].param_value == 65.0
+        # ArduPilot's AP_Int16 travels cast to float; the float32 store rounds 0.02
+        assert (listed["WP_RADIUS"].param_type, listed["WP_RADIUS"].param_value) == (
+            mavlink2.MAV_PARAM_TYPE_INT16, 50.0)
+        assert listed["NAVL1_XTRACK_I"].param_type == mavlink2.MAV_PARAM_TYPE_REAL32
+        assert listed["NAVL1_XTRACK_I"].param_value == pytest.approx(0.02, rel=1e-7)
+        m.param_request_read_send(1, 1, b"", 0)  # by index
+        assert [str(v.param_id) for v in _param_values(mav, until=1)] == [names[0]]
+        m.param_request_read_send(1, 1, b"NO_SUCH_PARAM", -1)  # unknown: not answered (as ArduPilot)
+        assert _param_values(mav, until=1, timeout_s=0.5) == []
+        m.param_set_send(1, 1, b"WP_RADIUS", 60.4, mavlink2.MAV_PARAM_TYPE_INT16)
+        echo = _param_values(mav, until=1)
+        assert [(str(v.param_id), v.param_value) for v in echo] == [("WP_RADIUS", 60.0)]  # an integer
+        m.param_request_read_send(1, 1, b"WP_RADIUS", -1)
+        assert [v.param_value for v in _param_values(mav, until=1)] == [60.0]
+
+
+def test_the_px4_vehicle_sends_integers_bytewise() -> None:
+    from gcsplan.sitl.px4_flight import connect_px4, read_px4_params, set_px4_params
+    from gcsplan.testvehicle import start_sim_vehicle_in_thread
+
+    with start_sim_vehicle_in_thread("px4") as url:
+        mav = connect_px4(url.replace("udpout://", "udpout:"), timeout_s=10.0)
+        try:
+            got = read_px4_params(mav, ("MAV_SYS_ID", "NPFG_PERIOD", "FW_R_LIM", "NAV_ACC_RAD", "FW_AIRSPD_TRIM"))
+            assert got == {"MAV_SYS_ID": 1.0, "NPFG_PERIOD": 10.0, "FW_R_LIM": 50.0, "NAV_ACC_RAD": 10.0,
+                           "FW_AIRSPD_TRIM": 22.0}
+            mav.mav.param_request_read_send(1, 1, b"MAV_SYS_ID", -1)
+            raw = _param_values(mav, until=1)
+            assert raw and raw[0].param_type == mavlink2.MAV_PARAM_TYPE_INT32  # type: ignore[attr-defined]
+            assert 0.0 < raw[0].param_value < 1e-40  # type: ignore[attr-defined]  # the int's bytes, not 1.0
+            assert set_px4_params(mav, {"MAV_SYS_ID": 7, "NAV_ACC_RAD": 12.5}) == {"MAV_SYS_ID": 7.0,
+                                                                                  "NAV_ACC_RAD": 12.5}
+            assert read_px4_params(mav, ("MAV_SYS_ID",)) == {"MAV_SYS_ID": 7.0}
+        finally:
+            mav.close()
+
+
+def test_a_parameter_the_vehicle_lacks_is_refused_at_start() -> None:
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    from gcsplan.testvehicle import start_sim_vehicle_in_thread
+
+    repo = Path(__file__).resolve().parent.parent
+    env = {"PYTHONPATH": str(repo), "PATH": "/usr/bin:/bin"}
+    proc = subprocess.run([sys.executable, "-m", "gcsplan.testvehicle", "--connect", "udpin://127.0.0.1:0",
+                           "--autopilot", "px4", "--param", "NAVL1_PERIOD=25"],
+                          capture_output=True, text=True, timeout=60, cwd=repo, env=env)
+    assert proc.returncode == 1
+    assert proc.stderr.startswith("error: --param NAVL1_PERIOD: the simulated px4 vehicle has no such parameter; "
+                                  "expected one of FW_AIRSPD_TRIM, FW_PN_R_SLEW_MAX, FW_R_LIM, MAV_SYS_ID, ")
+    proc = subprocess.run([sys.executable, "-m", "gcsplan.testvehicle", "--connect", "udpin://127.0.0.1:0",
+                           "--param", "NAVL1_PERIOD"], capture_output=True, text=True, timeout=60, cwd=repo, env=env)
+    assert proc.returncode == 2 and "--param 'NAVL1_PERIOD': expected NAME=NUMBER" in proc.stderr
+    with pytest.raises(SimVehicleError, match=r"the generic vehicle .* has no parameters"), \
+            start_sim_vehicle_in_thread("generic", params={"NAVL1_PERIOD": 25.0}):
+        pass

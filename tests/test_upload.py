@@ -234,18 +234,27 @@ def test_message_timeout_is_applied() -> None:
     # how long each timeout takes is measured by tools/bench_timing.py, not asserted here
 
 
+#: the mission protocol's messages: MISSION_ITEM, _REQUEST, _COUNT, _ACK, _REQUEST_INT, _ITEM_INT, _REQUEST_LIST
+_MISSION_MSGIDS = frozenset({39, 40, 44, 47, 51, 73, 43})
+
+
 def test_upload_through_delaying_lossy_relay(sim_logs: Path) -> None:
-    """100 ms each way and 10 % loss each way (seeded), default timeouts and retries."""
-    pkg = make_package("ardupilot", 60, n_fence=3)
+    """100 ms each way and 10 % loss each way (seeded), default timeouts and retries.
+
+    Every lost mission message costs a retry time-out (the vehicle's 1 s re-request, mavsdk's 1.5 s per-message
+    time-out), so the time grows with the losses, not the items: 20 waypoints lose about a dozen mission
+    messages (30 s; 60 waypoints took 70 s and proved no more). The relay counts what it lost by message id.
+    """
+    pkg = make_package("ardupilot", 20, n_fence=3)
     with (
         vehicle_process("ardupilot", sim_logs) as vehicle,
         LossyUdpRelay(vehicle.port, delay_s=0.1, drop=0.1, seed=7) as relay,
     ):
         report = upload_package_sync(pkg, relay.gcs_url)
-        dropped = relay.dropped
-    assert dropped >= 10  # the link really lost packets
+        dropped, lost = relay.dropped, relay.lost(_MISSION_MSGIDS)
+    assert dropped >= 5 and sum(lost) >= 3, (dropped, lost)  # the link really lost mission messages
     assert report.readback_ok
-    assert report.mission_readback.n_received == 61
+    assert report.mission_readback.n_received == 21
     assert report.fence_readback is not None and report.fence_readback.n_exact == 3
 
 

@@ -236,11 +236,80 @@ def test_a_plan_without_or_with_a_bad_record(planned: dict[str, Path], tmp_path:
 
 def test_run_to_a_vehicle_without_parameters_says_they_were_not_compared(
         tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """The one test that waits for mavsdk's parameter time-out (~7.5 s): a vehicle without the protocol."""
     from tests._sim import vehicle_process
 
-    with vehicle_process("ardupilot", tmp_path) as vehicle:
+    with vehicle_process("ardupilot", tmp_path, extra_args=("--no-params",)) as vehicle:
         assert main(["run", str(_mission("uav-airfield.yaml")), "-o", str(tmp_path / "out"), "--no-figures",
                      "--connect", vehicle.url]) == 0
     text = capsys.readouterr().out
     assert "the vehicle reported none of AIRSPEED_CRUISE, NAVL1_DAMPING" in text
     assert "vehicle parameters not compared" in text and "mission: match" in text
+
+
+# --------------------------------------------------------------------------------------------
+# The built-in simulated vehicle answers the parameter protocol (gcsplan.testvehicle.params)
+# --------------------------------------------------------------------------------------------
+
+
+def test_the_test_vehicle_holds_the_stock_record(planned: dict[str, Path]) -> None:
+    """The stock simulated vehicle has the parameters a mission built by default records (ArduPilot and PX4)."""
+    from gcsplan.testvehicle.params import STOCK_CRUISE_SPEED_M_S, stock_parameters
+
+    assert STOCK_CRUISE_SPEED_M_S == 22.0
+    _, rec = _loaded(planned["uav-airfield"])
+    stock = {p.name: p.value for p in stock_parameters("ardupilot")}
+    assert set(rec.parameters) <= set(stock) and stock["SYSID_THISMAV"] == 1.0
+    assert differences(rec.parameters, stock) == ()
+    px4 = {p.name: p.value for p in stock_parameters("px4")}
+    assert set(parameter_names("px4")) <= set(px4)
+    assert (px4["NPFG_PERIOD"], px4["FW_R_LIM"], px4["NAV_ACC_RAD"], px4["FW_AIRSPD_TRIM"]) == (10.0, 50.0, 10.0, 22.0)
+    assert stock_parameters("generic") == ()
+
+
+def test_upload_to_the_test_vehicle_compares_its_parameters(planned: dict[str, Path], tmp_path: Path,
+                                                            capsys: pytest.CaptureFixture[str]) -> None:
+    from tests._sim import vehicle_process
+
+    with vehicle_process("ardupilot", tmp_path) as vehicle:
+        assert main(["upload", str(planned["uav-airfield"] / "mission.plan"), "--connect", vehicle.url]) == 0
+    text = capsys.readouterr().out
+    assert "mission: match" in text and "parameters" not in text  # read, compared, equal: no note
+
+
+def test_test_vehicle_navl1_period_25_uploads_with_a_note_or_refuses(planned: dict[str, Path], tmp_path: Path,
+                                                                    capsys: pytest.CaptureFixture[str]) -> None:
+    """The SITL test below without SITL: the simulated vehicle started with ``--param NAVL1_PERIOD=25``."""
+    from tests._sim import vehicle_process
+
+    with vehicle_process("ardupilot", tmp_path, extra_args=("--param", "NAVL1_PERIOD=25")) as vehicle:
+        assert main(["upload", str(planned["uav-airfield"] / "mission.plan"), "--connect", vehicle.url]) == 0
+    text = capsys.readouterr().out
+    assert ("the vehicle's parameters differ from the mission's (NAVL1_PERIOD 25 on the vehicle, 15 in the "
+            "mission): simulated clearance ") in text
+    assert "; still safe, uploaded" in text and "mission: match" in text
+
+    # corridor-24 (30 m/s) on a vehicle that differs in its L1 period only: refused, nothing sent; re-planned: uploads
+    args = ("--param", "NAVL1_PERIOD=25", "--param", "AIRSPEED_CRUISE=30")
+    with vehicle_process("ardupilot", tmp_path, extra_args=args) as vehicle:
+        assert main(["upload", str(planned["corridor-24"] / "mission.plan"), "--connect", vehicle.url]) == 1
+        err = capsys.readouterr().err.splitlines()
+        assert err[0].startswith("error: the vehicle's parameters differ from the mission's (NAVL1_PERIOD 25 on the "
+                                 "vehicle, 15 in the mission): simulated clearance ")
+        assert f"refused (nothing was sent); re-plan for this vehicle: gcsplan plan MISSION.yaml --vehicle-from " \
+               f"{vehicle.url}" in err[0]
+        assert err[1].startswith("vehicle mission: unchanged")
+        assert "upload of" not in vehicle.log()  # the vehicle saw no MISSION_COUNT
+
+        out = tmp_path / "c25"
+        assert main(["plan", str(_mission("corridor-24.yaml")), "--vehicle-from", vehicle.url, "-o", str(out),
+                     "--no-figures"]) == 0
+        text = capsys.readouterr().out
+        assert f"from {vehicle.url} (ardupilot): AIRSPEED_CRUISE 30, NAVL1_DAMPING 0.75, NAVL1_PERIOD 25," in text
+        assert "not reported" not in text
+        rec = upload_record(path=out / "mission.plan")
+        assert rec is not None and rec.parameters["NAVL1_PERIOD"] == 25.0
+        assert main(["upload", str(out / "mission.plan"), "--connect", vehicle.url]) == 0
+        text = capsys.readouterr().out
+        assert "mission: match" in text and "differ" not in text
+        assert "mission upload accepted" in vehicle.log()

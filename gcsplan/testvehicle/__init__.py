@@ -7,6 +7,8 @@ back, logs what it received and runs until interrupted. Modules:
 * :mod:`~gcsplan.testvehicle.model` - what is emulated of each autopilot (limits, timing, which
   items it refuses); what it stores of an item is :mod:`gcsplan.upload.storage`, shared with the
   read-back;
+* :mod:`~gcsplan.testvehicle.params` - the parameters the ``ardupilot`` / ``px4`` vehicle serves (the stock
+  values the packaged missions are built with; ``--param NAME=VALUE`` for others);
 * :mod:`~gcsplan.testvehicle.transports` - UDP, TCP and serial links (mavsdk-style URLs, on pymavlink's
   ``mavutil``);
 * :mod:`~gcsplan.testvehicle.pymavlink_vehicle` - the ``ardupilot`` / ``px4`` vehicle;

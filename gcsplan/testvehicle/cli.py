@@ -11,7 +11,7 @@ import logging
 import signal
 import sys
 import threading
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 from gcsplan.settings import Autopilot
@@ -22,6 +22,7 @@ from gcsplan.testvehicle.model import (
     DEFAULT_HOME_LON_DEG,
     SimVehicleError,
 )
+from gcsplan.testvehicle.params import parse_param_assignment
 from gcsplan.testvehicle.run import run_sim_vehicle
 
 __all__ = ["add_sim_vehicle_arguments", "build_arg_parser", "main", "sim_vehicle_main"]
@@ -37,8 +38,13 @@ def sim_vehicle_main(
     home_lon_deg: float = DEFAULT_HOME_LON_DEG,
     home_alt_m: float = DEFAULT_HOME_ALT_M,
     fault_readback_seq: int | None = None,
+    params: Mapping[str, float] | None = None,
+    param_protocol: bool = True,
 ) -> int:
     """Run the vehicle in the foreground until SIGINT/SIGTERM; return the exit code.
+
+    ``params`` (values instead of the stock parameters) and ``param_protocol``: as
+    :func:`~gcsplan.testvehicle.run.run_sim_vehicle`.
 
     Prints one line ``sim-vehicle ready: ...`` on stdout once listening; logs what it
     receives through :mod:`logging` (``gcsplan.testvehicle``).
@@ -68,6 +74,8 @@ def sim_vehicle_main(
             stop_event=stop,
             fault_readback_seq=fault_readback_seq,
             ready=on_ready,
+            params=params,
+            param_protocol=param_protocol,
         )
     except SimVehicleError as exc:
         print(f"error: {exc}", file=sys.stderr)
@@ -86,6 +94,7 @@ def build_arg_parser() -> argparse.ArgumentParser:
         description="Simulated vehicle that accepts missions and fences (MAVLink mission protocol).",
     )
     add_sim_vehicle_arguments(parser)
+    add_param_arguments(parser)
     return parser
 
 
@@ -123,6 +132,31 @@ def add_sim_vehicle_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("-v", "--verbose", action="store_true", help="log every item received")
 
 
+def add_param_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add ``--param NAME=VALUE`` and ``--no-params`` (``python -m gcsplan.testvehicle``)."""
+    parser.add_argument(
+        "--param",
+        action="append",
+        type=_param_type,
+        default=[],
+        metavar="NAME=VALUE",
+        help="start with this parameter value instead of the stock one (repeatable), e.g. NAVL1_PERIOD=25; "
+        "the vehicle serves the parameters an upload compares (ardupilot / px4)",
+    )
+    parser.add_argument(
+        "--no-params",
+        action="store_true",
+        help="answer no parameter request (a vehicle without the parameter protocol)",
+    )
+
+
+def _param_type(text: str) -> tuple[str, float]:
+    try:
+        return parse_param_assignment(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """``python -m gcsplan.testvehicle --connect URL [--autopilot ...]``."""
     args = build_arg_parser().parse_args(argv)
@@ -140,4 +174,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         home_lon_deg=args.home_lon_deg,
         home_alt_m=args.home_alt_m,
         fault_readback_seq=args.fault_readback_seq,
+        params=dict(args.param),
+        param_protocol=not args.no_params,
     )

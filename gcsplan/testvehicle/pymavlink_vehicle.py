@@ -13,6 +13,9 @@ what a ground station sees of the real firmware (observed on ArduPlane SITL, tes
 - ArduPilot: item 0 is replaced by the vehicle's home; it asks for items with MISSION_REQUEST
   (#40); an upload is not atomic (MISSION_COUNT truncates the stored mission and items are written
   as they arrive);
+- the parameter protocol (PARAM_REQUEST_READ by name or index, PARAM_REQUEST_LIST, PARAM_SET answered with
+  PARAM_VALUE) for the parameters an upload compares (:mod:`gcsplan.testvehicle.params`; a name it does not
+  have is not answered, like both firmwares); ``parameters=None`` answers nothing (a vehicle without one);
 - PX4 (observed on PX4 SITL, tests/fixtures/px4_storage/): asks with MISSION_REQUEST_INT, stores a
   mission only when the upload completes, refuses terrain and local frames with
   ``MAV_MISSION_UNSUPPORTED_FRAME``, and with ``MAV_MISSION_UNSUPPORTED`` a command PX4 does not parse in
@@ -30,7 +33,7 @@ from __future__ import annotations
 import logging
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -46,6 +49,7 @@ from gcsplan.testvehicle.model import (
     log_item,
     vehicle_model,
 )
+from gcsplan.testvehicle.params import SimParameter, decode_param_value, encode_param_value
 from gcsplan.testvehicle.transports import MavlinkWriter, Transport
 from gcsplan.units import deg_e7_to_deg, deg_to_deg_e7
 from gcsplan.upload.storage import stored_item
@@ -87,6 +91,7 @@ class PymavlinkVehicle:
         home_lon_deg: float,
         home_alt_m: float,
         fault_readback_seq: int | None,
+        parameters: Sequence[SimParameter] | None = (),
     ) -> None:
         self._transport = transport
         self._model = model
@@ -116,6 +121,9 @@ class PymavlinkVehicle:
         self._fault_readback_seq = fault_readback_seq
         self._gcs_seen: set[tuple[int, int]] = set()
         self._boot = time.monotonic()
+        self._param_protocol = parameters is not None
+        self._params: dict[str, SimParameter] = {p.name: p for p in parameters or ()}
+        self._param_names = [p.name for p in parameters or ()]
 
     # -- sending ----------------------------------------------------------------------
 
@@ -192,6 +200,9 @@ class PymavlinkVehicle:
             "MISSION_CLEAR_ALL": self._on_clear,
             "COMMAND_LONG": self._on_command,
             "MISSION_ITEM": self._on_float_item,
+            "PARAM_REQUEST_READ": self._on_param_read,
+            "PARAM_REQUEST_LIST": self._on_param_list,
+            "PARAM_SET": self._on_param_set,
         }.get(kind)
         if handler is not None:
             handler(msg, gcs)
@@ -380,6 +391,42 @@ class PymavlinkVehicle:
                 _LOG.info("%s cleared by %d/%d", _TYPE_NAMES[t], *gcs)
         self._ack(gcs, mavlink2.MAV_MISSION_ACCEPTED, mtype)
 
+    def _send_param(self, name: str) -> None:
+        param = self._params[name]
+        self._send(self._mav.param_value_encode(
+            name.encode(), encode_param_value(self._model.autopilot, param), param.param_type,
+            len(self._param_names), self._param_names.index(name)))
+
+    def _on_param_read(self, msg: Any, gcs: tuple[int, int]) -> None:
+        if not self._param_protocol:
+            return
+        index = int(msg.param_index)
+        if index >= 0:
+            if index < len(self._param_names):
+                self._send_param(self._param_names[index])
+            return
+        name = _param_id(msg.param_id)
+        if name in self._params:
+            _LOG.debug("parameter %s read by %d/%d", name, *gcs)
+            self._send_param(name)
+
+    def _on_param_list(self, msg: Any, gcs: tuple[int, int]) -> None:
+        if not self._param_protocol:
+            return
+        _LOG.info("parameter list read by %d/%d: %d parameters", *gcs, len(self._param_names))
+        for name in self._param_names:
+            self._send_param(name)
+
+    def _on_param_set(self, msg: Any, gcs: tuple[int, int]) -> None:
+        name = _param_id(msg.param_id)
+        param = self._params.get(name)
+        if not self._param_protocol or param is None:
+            return
+        value = decode_param_value(self._model.autopilot, param, float(msg.param_value))
+        self._params[name] = param.stored(value)
+        _LOG.info("parameter %s set to %g by %d/%d", name, self._params[name].value, *gcs)
+        self._send_param(name)
+
     def _on_command(self, msg: Any, gcs: tuple[int, int]) -> None:
         command = int(msg.command)
         wants_version = command == mavlink2.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES or (
@@ -438,6 +485,11 @@ class PymavlinkVehicle:
                     self.handle(msg)
 
 
+def _param_id(raw: Any) -> str:
+    text = raw.decode("ascii", "replace") if isinstance(raw, bytes) else str(raw)
+    return text.split("\x00", 1)[0]
+
+
 def run_pymavlink_vehicle(
     transport: Transport,
     autopilot: str,
@@ -448,8 +500,12 @@ def run_pymavlink_vehicle(
     stop_event: threading.Event,
     fault_readback_seq: int | None,
     ready: Callable[[str], None],
+    parameters: Sequence[SimParameter] | None = (),
 ) -> None:
-    """Run the ``ardupilot`` or ``px4`` vehicle on ``transport`` until ``stop_event``; close it after."""
+    """Run the ``ardupilot`` or ``px4`` vehicle on ``transport`` until ``stop_event``; close it after.
+
+    ``parameters``: what it serves over the parameter protocol (None: it answers no parameter request).
+    """
     model = vehicle_model(autopilot)
     vehicle = PymavlinkVehicle(
         transport,
@@ -458,6 +514,7 @@ def run_pymavlink_vehicle(
         home_lon_deg=home_lon_deg,
         home_alt_m=home_alt_m,
         fault_readback_seq=fault_readback_seq,
+        parameters=parameters,
     )
     try:
         ready(transport.describe())

@@ -10,7 +10,7 @@ from __future__ import annotations
 import contextlib
 import socket
 import threading
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Mapping, Sequence
 
 from gcsplan.settings import Autopilot
 from gcsplan.testvehicle.model import (
@@ -19,8 +19,8 @@ from gcsplan.testvehicle.model import (
     DEFAULT_HOME_LON_DEG,
     SimVehicleError,
     check_autopilot,
-    vehicle_model,
 )
+from gcsplan.testvehicle.params import SimParameter, stock_parameters
 from gcsplan.testvehicle.pymavlink_vehicle import run_pymavlink_vehicle
 from gcsplan.testvehicle.raw_server import run_mission_raw_server
 from gcsplan.testvehicle.transports import Transport, UdpTransport, open_transport
@@ -38,6 +38,8 @@ def run_sim_vehicle(
     stop_event: threading.Event | None = None,
     fault_readback_seq: int | None = None,
     ready: Callable[[str], None] | None = None,
+    params: Mapping[str, float] | None = None,
+    param_protocol: bool = True,
 ) -> None:
     """Run the simulated vehicle on ``url`` until ``stop_event`` is set.
 
@@ -60,18 +62,33 @@ def run_sim_vehicle(
         read-back, so that a ground station's comparison must fail.
     ready : callable, optional
         Called with a description of the bound endpoint once the vehicle is listening.
+    params : mapping, optional
+        Parameter values instead of the stock ones (:func:`~gcsplan.testvehicle.params.stock_parameters`),
+        e.g. ``{"NAVL1_PERIOD": 25.0}``; ardupilot / px4 only.
+    param_protocol : bool
+        False: the vehicle answers no parameter request (a vehicle without a parameter protocol).
 
     Raises
     ------
     SimVehicleError
-        If the URL is malformed, the port cannot be opened or the autopilot is unknown.
+        If the URL is malformed, the port cannot be opened, the autopilot is unknown or a parameter in
+        ``params`` is not the vehicle's.
     """
     check_autopilot(autopilot)
     stop = stop_event if stop_event is not None else threading.Event()
     notify = ready if ready is not None else (lambda _endpoint: None)
     if autopilot == Autopilot.GENERIC and fault_readback_seq is not None:
         raise SimVehicleError("fault_readback_seq needs --autopilot ardupilot or px4")
-    _run_vehicle(url, autopilot, (home_lat_deg, home_lon_deg, home_alt_m), stop, fault_readback_seq, notify)
+    parameters = _parameters(autopilot, params, param_protocol)
+    _run_vehicle(url, autopilot, (home_lat_deg, home_lon_deg, home_alt_m), stop, fault_readback_seq, notify,
+                 parameters)
+
+
+def _parameters(autopilot: str, params: Mapping[str, float] | None, param_protocol: bool
+                ) -> tuple[SimParameter, ...] | None:
+    """What the vehicle serves (None: no parameter protocol); raises SimVehicleError for a bad ``params``."""
+    values = stock_parameters(autopilot, params)
+    return values if param_protocol else None
 
 
 def _run_vehicle(
@@ -81,6 +98,7 @@ def _run_vehicle(
     stop: threading.Event,
     fault_readback_seq: int | None,
     ready: Callable[[str], None],
+    parameters: Sequence[SimParameter] | None,
 ) -> None:
     """MissionRawServer on a URL (generic), or the pymavlink vehicle on a URL or an open transport."""
     if autopilot == Autopilot.GENERIC:
@@ -95,6 +113,7 @@ def _run_vehicle(
         stop_event=stop,
         fault_readback_seq=fault_readback_seq,
         ready=ready,
+        parameters=parameters,
     )
 
 
@@ -113,11 +132,13 @@ def start_sim_vehicle_in_thread(
     home_alt_m: float = DEFAULT_HOME_ALT_M,
     fault_readback_seq: int | None = None,
     start_timeout_s: float = 5.0,
+    params: Mapping[str, float] | None = None,
+    param_protocol: bool = True,
 ) -> Iterator[str]:
     """Run a simulated vehicle in a background thread on a free loopback UDP port.
 
     Yields the URL a ground station connects with (``udpout://127.0.0.1:PORT``); the vehicle
-    stops when the ``with`` block ends.
+    stops when the ``with`` block ends. ``params`` / ``param_protocol``: as :func:`run_sim_vehicle`.
 
     Examples
     --------
@@ -131,19 +152,20 @@ def start_sim_vehicle_in_thread(
     def on_ready(_endpoint: str) -> None:
         started.set()
 
+    check_autopilot(autopilot)
+    parameters = _parameters(autopilot, params, param_protocol)  # before a port is bound: a bad name fails here
     endpoint: str | Transport
     if autopilot == Autopilot.GENERIC:
         port = _free_udp_port()
         endpoint, fault = f"udpin://127.0.0.1:{port}", None  # the generic vehicle has no fault hook
     else:
-        vehicle_model(autopilot)  # fail early on a bad name
         transport = UdpTransport.bind("127.0.0.1", 0)  # bound here: no port race
         endpoint, port, fault = transport, transport.port, fault_readback_seq
     home = (home_lat_deg, home_lon_deg, home_alt_m)
 
     def target() -> None:
         try:
-            _run_vehicle(endpoint, autopilot, home, stop, fault, on_ready)
+            _run_vehicle(endpoint, autopilot, home, stop, fault, on_ready, parameters)
         except BaseException as exc:  # handed to the caller's thread below
             failure.append(exc)
             started.set()
