@@ -306,7 +306,8 @@ def _cmd_sim_vehicle(args: argparse.Namespace) -> int:
         logging.getLogger("gcsplan.mavsdk").setLevel(logging.WARNING)
     return sim_vehicle_main(args.connect, args.autopilot, home_lat_deg=args.home_lat_deg,
                             home_lon_deg=args.home_lon_deg, home_alt_m=args.home_alt_m,
-                            fault_readback_seq=args.fault_readback_seq)
+                            fault_readback_seq=args.fault_readback_seq, params=dict(args.param),
+                            param_protocol=not args.no_params)
 
 
 def _packaged_mission(name: str) -> Path:
@@ -421,8 +422,10 @@ def _add_upload_options(p: argparse.ArgumentParser) -> None:
 def _add_sim_vehicle_options(p: argparse.ArgumentParser) -> None:
     """The simulated vehicle's own options, with the range checks of this command line."""
     from gcsplan.testvehicle import add_sim_vehicle_arguments
+    from gcsplan.testvehicle.cli import add_param_arguments
 
     add_sim_vehicle_arguments(p)
+    add_param_arguments(p)
     checks = {"home_lat_deg": LATITUDE, "home_lon_deg": LONGITUDE, "home_alt_m": METRES, "fault_readback_seq": COUNT}
     for action in p._actions:  # the options are defined by the vehicle; only their types are tightened here
         if action.dest in checks:

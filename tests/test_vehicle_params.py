@@ -277,13 +277,19 @@ def test_upload_to_the_test_vehicle_compares_its_parameters(planned: dict[str, P
     assert "mission: match" in text and "parameters" not in text  # read, compared, equal: no note
 
 
+@pytest.mark.parametrize("transfer", ["mavsdk", "adaptive"])
 def test_test_vehicle_navl1_period_25_uploads_with_a_note_or_refuses(planned: dict[str, Path], tmp_path: Path,
-                                                                    capsys: pytest.CaptureFixture[str]) -> None:
-    """The SITL test below without SITL: the simulated vehicle started with ``--param NAVL1_PERIOD=25``."""
+                                                                    capsys: pytest.CaptureFixture[str],
+                                                                    transfer: str) -> None:
+    """The SITL test below without SITL: the simulated vehicle started with ``--param NAVL1_PERIOD=25``.
+
+    Both transfers read the parameters first (mavsdk's Param plugin; the adaptive one with pymavlink).
+    """
     from tests._sim import vehicle_process
 
     with vehicle_process("ardupilot", tmp_path, extra_args=("--param", "NAVL1_PERIOD=25")) as vehicle:
-        assert main(["upload", str(planned["uav-airfield"] / "mission.plan"), "--connect", vehicle.url]) == 0
+        assert main(["upload", str(planned["uav-airfield"] / "mission.plan"), "--connect", vehicle.url,
+                     "--transfer", transfer]) == 0
     text = capsys.readouterr().out
     assert ("the vehicle's parameters differ from the mission's (NAVL1_PERIOD 25 on the vehicle, 15 in the "
             "mission): simulated clearance ") in text
@@ -292,7 +298,8 @@ def test_test_vehicle_navl1_period_25_uploads_with_a_note_or_refuses(planned: di
     # corridor-24 (30 m/s) on a vehicle that differs in its L1 period only: refused, nothing sent; re-planned: uploads
     args = ("--param", "NAVL1_PERIOD=25", "--param", "AIRSPEED_CRUISE=30")
     with vehicle_process("ardupilot", tmp_path, extra_args=args) as vehicle:
-        assert main(["upload", str(planned["corridor-24"] / "mission.plan"), "--connect", vehicle.url]) == 1
+        assert main(["upload", str(planned["corridor-24"] / "mission.plan"), "--connect", vehicle.url,
+                     "--transfer", transfer]) == 1
         err = capsys.readouterr().err.splitlines()
         assert err[0].startswith("error: the vehicle's parameters differ from the mission's (NAVL1_PERIOD 25 on the "
                                  "vehicle, 15 in the mission): simulated clearance ")
