@@ -11,7 +11,8 @@ seeded loss) with what a telemetry radio adds:
   vehicle how full its buffer is (``txbuf`` percent free), which is how ArduPilot slows its telemetry
   streams down on a radio (``GCS_MAVLINK::handle_radio_status``).
 
-:data:`PROFILES` are the link profiles of issue 20: a 1.5 s round trip with 5 % loss each way, and a
+:data:`PROFILES` are the link profiles of issue 20: a 1.5 s round trip (1.4 s plus up to 0.2 s of jitter, so
+frames overtake each other, as on LTE) with 5 % loss each way, and a
 57 600-baud SiK radio that also carries the vehicle's telemetry streams (requested by the link itself,
 as the ground station's telemetry would be).
 """
@@ -40,17 +41,19 @@ class LinkProfile:
     drop: float
     baud: int = 0
     buffer_bytes: int = 4096
+    jitter_s: float = 0.0  # each frame is delayed by up to this much more (uniform): frames overtake each other
     telemetry_hz: int = 0  # the vehicle's streams (all of them) at this rate, 0: none
 
     def describe(self) -> str:
         rate = f", {self.baud} baud shared both ways" if self.baud else ""
         telemetry = f", telemetry streams at {self.telemetry_hz} Hz" if self.telemetry_hz else ""
-        return (f"{self.name}: {2 * self.one_way_s:g} s round trip, {self.drop:.0%} loss each way"
+        jitter = f" (+0-{self.jitter_s:g} s jitter each way, reordering)" if self.jitter_s else ""
+        return (f"{self.name}: {2 * self.one_way_s:g} s round trip{jitter}, {self.drop:.0%} loss each way"
                 f"{rate}{telemetry}")
 
 
 PROFILES = {
-    "long-rtt": LinkProfile(name="long-rtt", one_way_s=0.75, drop=0.05),
+    "long-rtt": LinkProfile(name="long-rtt", one_way_s=0.7, drop=0.05, jitter_s=0.1),
     "sik-57600": LinkProfile(name="sik-57600", one_way_s=0.02, drop=0.01, baud=57600, buffer_bytes=2048,
                              telemetry_hz=4),
 }
@@ -89,26 +92,25 @@ class RadioLink(LossyTcpRelay):
             self._back.setblocking(False)
 
     def _enqueue(self, frame: Any) -> None:
-        if self.profile.baud == 0:
-            super()._enqueue(frame)
-            return
         to_vehicle, data = frame
         if self._rng.random() < self._drop:
             self.dropped += 1
             return
-        if self._queued[to_vehicle] + len(data) > self.profile.buffer_bytes:
-            self.overflow_dropped += 1
-            self.dropped += 1
-            return
-        now = time.monotonic()
-        # a TDM radio: one channel for both directions
-        start = max(now, self._busy_until[True], self._busy_until[False])
-        done = start + len(data) * 10.0 / self.profile.baud
-        self._busy_until[to_vehicle] = done
-        self._queued[to_vehicle] += len(data)
+        now = done = time.monotonic()
+        if self.profile.baud:
+            if self._queued[to_vehicle] + len(data) > self.profile.buffer_bytes:
+                self.overflow_dropped += 1
+                self.dropped += 1
+                return
+            # a TDM radio: one channel for both directions
+            start = max(now, self._busy_until[True], self._busy_until[False])
+            done = start + len(data) * 10.0 / self.profile.baud
+            self._busy_until[to_vehicle] = done
+            self._queued[to_vehicle] += len(data)
+            self._radio_status(now)
+        jitter = self._rng.uniform(0.0, self.profile.jitter_s) if self.profile.jitter_s else 0.0
         self._counter += 1
-        heapq.heappush(self._queue, (done + self._delay_s, self._counter, (to_vehicle, data)))
-        self._radio_status(now)
+        heapq.heappush(self._queue, (done + self._delay_s + jitter, self._counter, (to_vehicle, data)))
 
     def _deliver(self, frame: tuple[bool, bytes]) -> None:
         to_vehicle, data = frame

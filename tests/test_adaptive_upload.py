@@ -13,6 +13,7 @@ link that dies), after which the vehicle must hold mission A again, or the error
 from __future__ import annotations
 
 import dataclasses
+import re
 import time
 from collections.abc import Iterator
 from pathlib import Path
@@ -134,7 +135,8 @@ def _restore_a(vehicle_a: dict[str, Any]) -> None:
 @pytest.mark.sitl
 @NEEDS_SITL
 def test_long_round_trip_with_loss(vehicle_a: dict[str, Any]) -> None:
-    """1.5 s round trip, 5 % loss each way: mavsdk's transfer gives up, the adaptive one completes."""
+    """1.5 s round trip with jitter (frames overtake each other), 5 % loss each way: mavsdk's transfer gives up,
+    the adaptive one completes."""
     from gcsplan.upload.session import upload_package_sync
 
     profile = PROFILES["long-rtt"]
@@ -149,7 +151,7 @@ def test_long_round_trip_with_loss(vehicle_a: dict[str, Any]) -> None:
         dropped = link.dropped
     print(f"{profile.describe()}: {len(pkg.items)} + {len(pkg.fence)} items in {elapsed_s:.1f} s; {report.link_note}")
     assert dropped >= 3 and report.readback_ok and _holds(pkg)
-    assert "round trip 1.5" in report.link_note
+    assert re.search(r"round trip 1\.[3-7]\d s", report.link_note)  # measured: 1.4 s + the jitter
 
 
 @pytest.mark.sitl
@@ -224,3 +226,14 @@ def test_cli_upload_and_check_with_the_adaptive_transfer(tmp_path: Path, capsys:
         assert "retransmission time-out" in out and "match" in out
         assert main(["check", str(path), "--connect", vehicle.url, "--transfer", "adaptive"]) == 0
         assert "the vehicle holds exactly the mission" in capsys.readouterr().out
+
+
+def test_refused_at_the_count_leaves_the_mission_unchanged(tmp_path: Path) -> None:
+    """More items than the vehicle holds: NO_SPACE at MISSION_COUNT; the read-back proves nothing changed."""
+    with vehicle_process("ardupilot", tmp_path) as vehicle:
+        upload_package_adaptive(make_package("ardupilot", 5), vehicle.url, fence=False)
+        with pytest.raises(VehicleRejectedError, match="MAV_MISSION_NO_SPACE") as info:
+            upload_package_adaptive(make_package("ardupilot", 700), vehicle.url, fence=False)
+    assert info.value.vehicle_state == ("unchanged: the vehicle still holds its previous mission (6 items), checked "
+                                        "by reading it back")
+    assert "not even home" not in str(info.value)

@@ -1,6 +1,7 @@
 """The product's upload against the real PX4 (SITL, instance 7): mission and fence through
 :func:`gcsplan.upload.session.upload_package_sync`, rally points through mavsdk; read back with pymavlink,
-what PX4 holds is what :func:`gcsplan.upload.storage.stored_item` predicts."""
+what PX4 holds is what :func:`gcsplan.upload.storage.stored_item` predicts. Then the adaptive transfer
+(:func:`gcsplan.upload.adaptive.upload_package_adaptive`) replaces them, read back the same way."""
 
 from __future__ import annotations
 
@@ -10,6 +11,8 @@ from dataclasses import replace
 from gcsplan.mavlink.items import MISSION_TYPE_FENCE, MISSION_TYPE_RALLY, RawItem
 from gcsplan.sitl.flight import download_items
 from gcsplan.sitl.px4_flight import connect_px4
+from gcsplan.upload.adaptive import upload_package_adaptive
+from gcsplan.upload.readback import compare_readback
 from gcsplan.upload.session import upload_package_sync
 from gcsplan.upload.storage import stored_item
 from tests._px4 import PX4, PX4_HOME, px4
@@ -46,8 +49,16 @@ def test_px4_upload_and_readback_match_the_storage_model() -> None:
             got = download_items(mav)
             got_fence = download_items(mav, mission_type=MISSION_TYPE_FENCE)
             got_rally = download_items(mav, mission_type=MISSION_TYPE_RALLY)
+            elapsed_s = time.monotonic() - t0
+            # the adaptive transfer (gcsplan's own mission protocol client) against the same PX4, on the API link
+            pkg_b = make_package("px4", 12, n_fence=3)
+            adaptive = upload_package_adaptive(pkg_b, proc.url, timeout_s=30.0)
+            got_b, got_b_fence = download_items(mav), download_items(mav, mission_type=MISSION_TYPE_FENCE)
         finally:
             mav.close()
+    assert adaptive.readback_ok and "adaptive transfer" in adaptive.link_note
+    assert compare_readback(pkg_b.items, got_b, "px4", kind="mission").ok
+    assert compare_readback(pkg_b.fence, got_b_fence, "px4", kind="fence").ok
     assert report.readback_ok and report.vehicle_autopilot == "px4" and report.profile == "px4"
     assert report.n_mission_items == len(pkg.items) and report.n_fence_items == len(pkg.fence) == 2
     assert got[2].param4 == 270.0 and got[2].param3 == 0.0 and got[2].frame == 6
@@ -57,4 +68,4 @@ def test_px4_upload_and_readback_match_the_storage_model() -> None:
         diffs.update({(kind, s.seq): field_differences(stored_item("px4", s), b) for s, b in zip(sent, back,
                                                                                                  strict=True)})
     assert {k: v for k, v in diffs.items() if v} == {}
-    assert time.monotonic() - t0 < 60.0
+    assert elapsed_s < 60.0

@@ -252,12 +252,16 @@ def _recover(client: MissionClient, vehicle: _Vehicle, storage: str, previous: d
             "failure and checked by reading it back")
 
 
-def _failure(exc: TransferFailedError | TransferRejectedError, what: str, url: str, state: str, autopilot: str
-             ) -> UploadError:
+def _failure(exc: TransferFailedError | TransferRejectedError, what: str, url: str, state: str, autopilot: str,
+             n_previous: int) -> UploadError:
     if isinstance(exc, TransferRejectedError):
         at = f" at item {exc.seq}" if exc.seq is not None else ""
+        hint = ""
+        if exc.result == "NO_SPACE" and autopilot == Autopilot.ARDUPILOT and n_previous == 0:
+            hint = (" (it holds no items, not even home: ArduPlane answers NO_SPACE until its mission storage is "
+                    "ready, a few seconds after boot; try again)")
         return VehicleRejectedError(f"the vehicle on {url} rejected the {what}{at}: MAV_MISSION_{exc.result} "
-                                    f"({autopilot})", state, result=exc.result)
+                                    f"({autopilot}){hint}", state, result=exc.result)
     return LinkLostError(f"{what} on {url} failed after {exc.done} of {exc.total} items: {exc.why}", state)
 
 
@@ -307,7 +311,8 @@ def upload_package_adaptive(
             try:
                 n = _send(client, link, items, mission_type, retries, progress if not attempts else None, warnings)
             except (TransferFailedError, TransferRejectedError) as exc:
-                raise _failure(exc, what, url, _recover(client, link, storage, previous), link.autopilot) from exc
+                state = _recover(client, link, storage, previous)
+                raise _failure(exc, what, url, state, link.autopilot, len(previous[MISSION_TYPE_MISSION])) from exc
             attempts = attempts or n
         upload_time_s = time.monotonic() - t0
 
