@@ -36,8 +36,14 @@ def plan(mission: Mission, progress: SearchProgress | None = None) -> PlanResult
     """Plan, verify and measure a mission. Failures are statuses on the result, not exceptions.
 
     ``progress`` (optional) is shared with the running search so another thread can display it.
-    A mission with ``via`` points is planned leg by leg (:func:`gcsplan.app.route.plan_route`).
+    A mission with ``via`` points is planned leg by leg (:func:`gcsplan.app.route.plan_route`); a survey's
+    lines are made via points first (:func:`gcsplan.app.survey.expand_survey`, which raises
+    :class:`~gcsplan.errors.MissionFileError` for a line that cannot be flown).
     """
+    if mission.survey is not None and mission.survey_route is None:
+        from gcsplan.app.survey import expand_survey
+
+        mission = expand_survey(mission)
     if mission.via:
         from gcsplan.app.route import plan_route
 

@@ -28,6 +28,7 @@ import numpy as np
 
 from gcsplan import polygon_geometry as _poly
 from gcsplan.app.solve import build_problem
+from gcsplan.app.survey import expand_survey
 from gcsplan.errors import MissionFileError
 from gcsplan.metrics import RouteLeg
 from gcsplan.mission import Mission, load_mission
@@ -143,12 +144,12 @@ def load_mission_input(path: str | os.PathLike[str], *, zones: Sequence[str | os
     opts = options or RepairOptions()
     if is_qgc_plan(path):
         route = _waypoints_route(path, opts) if is_waypoints_file(path) else mission_from_plan(path, opts)
-        return MissionInput(mission=add_zone_files(route.mission, zones), route=route)
+        return MissionInput(mission=expand_survey(add_zone_files(route.mission, zones)), route=route)
     given = [flag for name, flag in _FLAGS.items() if getattr(opts, name) is not None]
     if given:
         raise MissionFileError(f"{path}: {given[0]} applies to a QGroundControl .plan only; a mission file sets "
                                f"its aircraft, margin and headings itself")
-    return MissionInput(mission=add_zone_files(load_mission(path), zones))
+    return MissionInput(mission=expand_survey(add_zone_files(load_mission(path), zones)))
 
 
 def _segment_clearance_m(problem: PlanningProblem, a: tuple[float, float], b: tuple[float, float]

@@ -27,6 +27,7 @@ from gcsplan.mission.route import (
     read_mission_zone_files,
     zone_altitude_band_m,
 )
+from gcsplan.mission.survey import Survey, SurveyRoute, lines_from_polygon
 from gcsplan.mission.wind import parse_wind_block
 from gcsplan.settings import PlannerConfig, PlannerMode
 from gcsplan.wind import Wind, planning_radius_m
@@ -119,6 +120,10 @@ class Mission:
     wind: Wind | None = None
     #: non-navigation items carried into the exported mission after route points (a repaired QGC plan)
     carried_items: tuple[CarriedItem, ...] = ()
+    #: camera lines to fly (a QGC survey or ``survey:``; :mod:`gcsplan.mission.survey`), None: none
+    survey: Survey | None = None
+    #: how the route flies them, once :func:`gcsplan.app.survey.expand_survey` made them via points
+    survey_route: SurveyRoute | None = None
 
     @property
     def planning_radius_m(self) -> float:
@@ -199,6 +204,7 @@ def _join(path: str, key: str) -> str:
 TOP_KEYS = {
     "name", "description", "heading_reference", "start", "goal", "altitude_m", "aircraft",
     "safety_margin_m", "no_fly_zones", "planner", "earth_radius_m", "export", "via", "zones_from", "wind",
+    "survey",
 }
 TOP_REQUIRED = {"start", "goal", "altitude_m", "aircraft", "safety_margin_m"}
 

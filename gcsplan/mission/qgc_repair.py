@@ -43,6 +43,7 @@ from gcsplan.errors import show_value as _show
 from gcsplan.mission.load import Mission, parse_mission, read_text_file
 from gcsplan.mission.plan_file import (
     TRANSECT_STYLE_TYPES,
+    PlanComplexItem,
     PlanFile,
     PlanMissionItem,
     PlanSimpleItem,
@@ -52,6 +53,13 @@ from gcsplan.mission.plan_file import (
 )
 from gcsplan.mission.route import CarriedItem
 from gcsplan.mission.sphere import bearing_deg
+from gcsplan.mission.survey import (
+    CAM_TRIGG_DIST,
+    StoredWaypoint,
+    Survey,
+    lines_from_stored_items,
+    median_spacing_m,
+)
 
 #: MAV_CMD of mission items that are points of the route when they carry a position
 POSITIONAL_COMMANDS = {16: "NAV_WAYPOINT", 17: "NAV_LOITER_UNLIM", 18: "NAV_LOITER_TURNS", 19: "NAV_LOITER_TIME",
@@ -149,39 +157,122 @@ def _expanded(items: tuple[PlanMissionItem, ...], notes: list[str], not_placed: 
                               + f" {why}; not carried into the repaired mission")
 
 
-def _route_items(source: str, items: tuple[PlanMissionItem, ...], home_alt_m: float
-                 ) -> tuple[list[PlanItem], list[str], list[str], list[CarriedItem]]:
-    """The positional items, the items not placed (one line each), notes about altitudes, the carried items."""
+def _position(source: str, it: PlanSimpleItem, home_alt_m: float, notes: list[str]) -> PlanItem | None:
+    """The route point of a positional item (its altitude relative to home), None for another item."""
+    where = it.where
+    cmd, frame = it.command, it.frame
+    lat, lon, alt = _finite(it.params[4]), _finite(it.params[5]), _finite(it.params[6])
+    if cmd not in POSITIONAL_COMMANDS or lat is None or lon is None or (lat == 0.0 and lon == 0.0):
+        return None
+    if not (-90.0 <= lat <= 90.0 and -180.0 <= lon <= 180.0):
+        raise MissionFileError(f"{source}: {where}.params[4:6] must be a latitude and longitude in degrees, "
+                               f"got {lat:g}, {lon:g}")
+    if alt is None:
+        raise MissionFileError(f"{source}: {where}.params[6] must be an altitude in metres, got "
+                               f"{_show(None if math.isnan(it.params[6]) else it.params[6])}")
+    if frame in _AMSL_FRAMES:
+        alt -= home_alt_m
+    elif frame in _TERRAIN_FRAMES:
+        notes.append(f"{where}: altitude {alt:g} m above terrain is taken as {alt:g} m above home")
+    elif frame not in _RELATIVE_FRAMES:
+        raise MissionFileError(f"{source}: {where}.frame must be a global frame (0, 3, 10 or their _INT "
+                               f"forms), got {_show(frame)}")
+    return PlanItem(where=where, command=cmd, lat_deg=lat, lon_deg=lon, altitude_m=alt)
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class _Found:
+    """What :func:`_route_items` found: route points, items not placed, notes, carried items, the survey."""
+
+    route: list[PlanItem]
+    not_placed: list[str]
+    notes: list[str]
+    carried: list[CarriedItem]
+    survey: Survey | None = None
+
+
+def _survey_of(source: str, plan: PlanFile, it: PlanComplexItem, home_alt_m: float, notes: list[str],
+               after_via: int) -> Survey:
+    """The camera lines of a survey or corridor scan with stored items (:mod:`gcsplan.mission.survey`)."""
+    assert it.items is not None
+    raw = ((plan.document.get("mission") or {}).get("items") or [])[it.index]
+    tsc = raw.get("TransectStyleComplexItem") if isinstance(raw, dict) else None
+    turn = tsc.get("TurnAroundDistance") if isinstance(tsc, dict) else None
+    turnaround = float(turn) if isinstance(turn, int | float) and not isinstance(turn, bool) and turn > 0 else 0.0
+    wps: list[StoredWaypoint] = []
+    alts: list[float] = []
+    trigger_on: CarriedItem | None = None
+    before: list[CarriedItem] = []
+    for s in it.items:
+        p = _position(source, s, home_alt_m, notes)
+        if p is not None:
+            wps.append(StoredWaypoint(where=s.where, lat_deg=p.lat_deg, lon_deg=p.lon_deg))
+            alts.append(p.altitude_m)
+            continue
+        got = _carried(s, 0)
+        if isinstance(got, str):
+            notes.append(got)
+        elif got.command == CAM_TRIGG_DIST:
+            if trigger_on is None and got.params[0] > 0:
+                trigger_on = got
+        elif not wps or len(wps) < 2:
+            before.append(got)
+    lines = lines_from_stored_items(source, it.where, wps, trigger_on, before, turnaround)
+    notes.append(f"{it.where}: {it.kind} is flown as its {len(lines)} camera line(s) (from its {len(it.items)} "
+                 f"stored item(s), TransectStyleComplexItem.Items), ordered and turned for the aircraft")
+    return Survey(where=it.where, kind=it.complex_item_type or it.type, lines=lines, altitude_m=max(alts),
+                  after_via=after_via, turnaround_m=turnaround, line_spacing_m=median_spacing_m(lines))
+
+
+def _route_items(source: str, plan: PlanFile, home_alt_m: float) -> _Found:
+    """The positional items, the items not placed (one line each), notes about altitudes, the carried items.
+
+    The first survey or corridor scan with stored items becomes the mission's :class:`Survey` (its lines
+    are flown after the route point before it); later ones are read as their stored items.
+    """
+    assert plan.mission is not None and plan.mission.items is not None
     route: list[PlanItem] = []
     not_placed: list[str] = []
     notes: list[str] = []
     carried: list[CarriedItem] = []
-    for it in _expanded(items, notes, not_placed):
-        where = it.where
-        cmd, frame = it.command, it.frame
-        lat, lon, alt = _finite(it.params[4]), _finite(it.params[5]), _finite(it.params[6])
-        if cmd not in POSITIONAL_COMMANDS or lat is None or lon is None or (lat == 0.0 and lon == 0.0):
-            got = _carried(it, max(0, len(route) - 1))
-            if isinstance(got, str):
-                not_placed.append(got)
-            else:
-                carried.append(got)
+    survey: Survey | None = None
+    after: list[CarriedItem] = []
+    survey_at = -1
+    for top in plan.mission.items:
+        if (survey is None and isinstance(top, PlanComplexItem) and top.items
+                and top.complex_item_type in TRANSECT_STYLE_TYPES):
+            survey = _survey_of(source, plan, top, home_alt_m, notes, max(0, len(route) - 1))
+            if not route:  # nothing before the survey: the route starts at the plan's home
+                route.append(_home_item(source, plan, survey))
+            survey_at = len(route)
             continue
-        if not (-90.0 <= lat <= 90.0 and -180.0 <= lon <= 180.0):
-            raise MissionFileError(f"{source}: {where}.params[4:6] must be a latitude and longitude in degrees, "
-                                   f"got {lat:g}, {lon:g}")
-        if alt is None:
-            raise MissionFileError(f"{source}: {where}.params[6] must be an altitude in metres, got "
-                                   f"{_show(None if math.isnan(it.params[6]) else it.params[6])}")
-        if frame in _AMSL_FRAMES:
-            alt -= home_alt_m
-        elif frame in _TERRAIN_FRAMES:
-            notes.append(f"{where}: altitude {alt:g} m above terrain is taken as {alt:g} m above home")
-        elif frame not in _RELATIVE_FRAMES:
-            raise MissionFileError(f"{source}: {where}.frame must be a global frame (0, 3, 10 or their _INT "
-                                   f"forms), got {_show(frame)}")
-        route.append(PlanItem(where=where, command=cmd, lat_deg=lat, lon_deg=lon, altitude_m=alt))
-    return route, not_placed, notes, carried
+        for it in _expanded((top,), notes, not_placed):
+            p = _position(source, it, home_alt_m, notes)
+            if p is None:
+                got = _carried(it, max(0, len(route) - 1))
+                if isinstance(got, str):
+                    not_placed.append(got)
+                elif survey is not None and len(route) == survey_at:
+                    after.append(got)
+                else:
+                    carried.append(got)
+                continue
+            route.append(p)
+    if survey is not None:
+        if len(route) == survey_at:  # nothing after the survey: the route ends over the plan's home
+            route.append(_home_item(source, plan, survey))
+        survey = replace(survey, after_items=tuple(after))
+    return _Found(route=route, not_placed=not_placed, notes=notes, carried=carried, survey=survey)
+
+
+def _home_item(source: str, plan: PlanFile, survey: Survey) -> PlanItem:
+    """The plan's home as a route point at the survey's altitude (the start or goal around a survey)."""
+    home = plan.mission.home if plan.mission is not None else None
+    if home is None:
+        raise MissionFileError(f"{source}: mission.plannedHomePosition is missing; the route to or from "
+                               f"{survey.where} starts or ends there when no waypoint comes before or after it")
+    return PlanItem(where="mission.plannedHomePosition", command=16, lat_deg=home.lat_deg, lon_deg=home.lon_deg,
+                    altitude_m=survey.altitude_m)
 
 
 def _require(value: float | None, flag: str, source: str) -> float:
@@ -223,7 +314,8 @@ def route_from_plan(plan: PlanFile, options: RepairOptions, *, kind: str = "QGro
     if m.items is None:
         raise missing(source, "mission.items")
     fence_note = ignored_fence_note(plan)
-    items, not_placed, notes, carried = _route_items(source, m.items, home.alt_amsl_m if home else 0.0)
+    found = _route_items(source, plan, home.alt_amsl_m if home else 0.0)
+    items, not_placed, notes, carried, survey = found.route, found.not_placed, found.notes, found.carried, found.survey
     if fence_note is not None:
         notes.insert(0, fence_note)
     if plan.rally is not None and plan.rally.version != _RALLY_VERSION and plan.rally.points:
@@ -241,7 +333,7 @@ def route_from_plan(plan: PlanFile, options: RepairOptions, *, kind: str = "QGro
     y = items[-2]
     start_h = options.start_heading_deg
     goal_h = options.goal_heading_deg
-    altitude = max(it.altitude_m for it in items)
+    altitude = max([it.altitude_m for it in items] + ([survey.altitude_m] if survey is not None else []))
     goal_alt_m = z.altitude_m
     if z.command in _LANDING_COMMANDS:
         # the repaired mission ends in a loiter over the goal, never at a landing's ground altitude
@@ -264,9 +356,24 @@ def route_from_plan(plan: PlanFile, options: RepairOptions, *, kind: str = "QGro
         "zones_from": [str(Path(source).resolve())] if plan.geofence is not None and fence_note is None else [],
         "export": {"home_altitude_amsl_m": home.alt_amsl_m} if home is not None else {},
     }
-    mission = replace(parse_mission(data, source), carried_items=tuple(carried))
+    if survey is not None and start_h is None and survey.after_via == 0:
+        data["start"]["heading_deg"] = _bearing_to_survey(a, survey, first=True)
+    if survey is not None and goal_h is None and survey.after_via == len(items) - 2:
+        data["goal"]["heading_deg"] = _bearing_to_survey(z, survey, first=False)
+    mission = replace(parse_mission(data, source), carried_items=tuple(carried), survey=survey)
     return PlanRoute(mission=mission, plan=plan, items=tuple(items), not_placed=tuple(not_placed),
                      notes=tuple(notes), carried=tuple(carried))
+
+
+def _bearing_to_survey(p: PlanItem, survey: Survey, *, first: bool) -> float:
+    """The bearing from ``p`` to the survey's middle (``first``), or from the middle to ``p``."""
+    lat = sum(ln.start_lat_deg + ln.end_lat_deg for ln in survey.lines) / (2 * len(survey.lines))
+    lon = sum(ln.start_lon_deg + ln.end_lon_deg for ln in survey.lines) / (2 * len(survey.lines))
+    if math.hypot(lat - p.lat_deg, lon - p.lon_deg) < 1e-9:
+        return 0.0
+    b = (bearing_deg(p.lat_deg, p.lon_deg, lat, lon) if first
+         else bearing_deg(lat, lon, p.lat_deg, p.lon_deg, final=True))
+    return round(b % 360.0, 9) % 360.0
 
 
 def _name(source: str) -> str:

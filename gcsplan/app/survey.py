@@ -1,0 +1,448 @@
+"""Fixed-wing survey repair: order the camera lines for the aircraft and make them via points of the route.
+
+:func:`expand_survey` takes a mission with a :class:`~gcsplan.mission.survey.Survey` (from a QGC plan's
+survey or corridor scan, or a mission YAML's ``survey:`` polygon) and returns the mission the route
+machinery plans (:mod:`gcsplan.app.route`): each camera line becomes two via points with the line's
+heading, the lead-in start and the lead-out end, so the leg between them is one straight leg through
+the camera segment and every turn between lines is planned by the kinematic search at R, clear of the
+zones by the margin. The camera commands ride on those via points as carried items
+(:class:`~gcsplan.mission.route.CarriedItem`): the trigger "on" (with the survey's other camera commands)
+after the mission waypoint at the lead-in start, the trigger "off" after the one at the lead-out end.
+The exporter merges the collinear legs of a line into one straight mission leg (:mod:`gcsplan.waypoints`
+keeps no vertex on a straight), so no mission waypoint sits at the camera segment's own ends: the camera
+triggers over the lead-in, the line and the lead-out (as QGroundControl's ``CameraTriggerInTurnAround``
+does over its turnaround), and the pictures on the line are taken settled. A ``NAV_WAYPOINT`` at the line
+ends would move the triggers there, but the as-flown check (:mod:`gcsplan.asflown.construct`) pairs every
+stored ``NAV_WAYPOINT`` with a resampled waypoint, so that needs the resampler to keep via points.
+
+- **Lead-in**: ``max(R, 2 L1)`` where ``L1 = ζ T V / π`` is the L1 distance of the vehicle the mission is
+  exported for (:func:`gcsplan.flight.model.default_tracking_model` with ``export.vehicle``: the ArduPlane
+  SITL plane, ``T`` = 15 s and ``ζ`` = 0.75 at its speed, or its dynamically similar copy): after the planned turn ends on the line (tangent at the lead-in start) the
+  aircraft, which lags the planned turn, has flown twice its L1 distance before the first trigger. The
+  stated tolerance (:data:`SETTLE_TOLERANCE_M`, checked against the flight model in ``tests/test_survey.py``)
+  is the cross-track at the line start. **Lead-out**: ``L1 / 2``, so the last trigger is taken before the
+  aircraft starts turning.
+- **Order**: each line in either direction; the cost between two lines is the Dubins distance at R from
+  the lead-out end pose of one to the lead-in start pose of the next, plus the legs from the point
+  before the survey and to the point after it. Up to :data:`EXACT_MAX_LINES` lines the order is exact
+  (dynamic programming over subsets); beyond, greedy from the best first line, then 2-opt (segment
+  reversal with the directions flipped) and Or-opt (moving one line, either direction) until no move
+  improves. Deterministic (ties go to the lower line number).
+- **Compared orders** (lengths by the same measure, lines + lead-ins/outs + Dubins turns at R, zones not
+  counted): ``alternate`` (boustrophedon: neighbour after neighbour, directions alternating), ``skip-<n>``
+  (every ``n+1``-th line, ``n = ceil(2R / spacing) - 1``, so consecutive lines are at least 2R apart, then
+  back through the ones left) and ``qgc``: QGC's stored order and directions flown as stored, each line
+  with its turnaround extension (``TurnAroundDistance``) on both sides, joined by Dubins turns at R.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from gcsplan import polygon_geometry as _poly
+from gcsplan.app.solve import build_problem
+from gcsplan.errors import MissionFileError
+from gcsplan.geo import LocalFrame
+from gcsplan.mission import Mission
+from gcsplan.mission.route import CarriedItem, ViaPoint
+from gcsplan.mission.survey import OrderedLine, Survey, SurveyLine, SurveyRoute
+from gcsplan.planner.dubins import shortest_length_m
+from gcsplan.planner.problem import PlanningProblem
+from gcsplan.planner.state_space import Pose2
+from gcsplan.units import yaw_rad_to_heading_deg
+
+#: the flight model's ArduPlane NAVL1_PERIOD (s) and NAVL1_DAMPING (gcsplan.flight.model)
+L1_PERIOD_S = 15.0
+L1_DAMPING = 0.75
+#: the cross-track (m) the lead-in leaves at the line start, as simulated by the flight model
+SETTLE_TOLERANCE_M = 2.0
+#: the most lines ordered exactly (dynamic programming over subsets: 2^n n^2 steps)
+EXACT_MAX_LINES = 12
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class _Line:
+    """A line in the local plane: camera segment a->b, unit direction, in/out poses both ways."""
+
+    line: SurveyLine
+    a: tuple[float, float]
+    b: tuple[float, float]
+    length_m: float
+    yaw_rad: float
+    #: (lead-in start pose, lead-out end pose) flown forward (a->b) and reversed (b->a)
+    fwd: tuple[Pose2, Pose2]
+    rev: tuple[Pose2, Pose2]
+    offset_m: float
+
+    def poses(self, reverse: bool) -> tuple[Pose2, Pose2]:
+        return self.rev if reverse else self.fwd
+
+
+def l1_distance_m(mission: Mission) -> float:
+    """The L1 distance of the vehicle the mission is exported for (ArduPlane's rule, ``export.vehicle``)."""
+    from gcsplan.flight.model import default_tracking_model
+    from gcsplan.settings import Autopilot
+
+    veh = mission.export.vehicle
+    sim = None if veh.similarity == "auto" else veh.similarity == "on"
+    try:
+        model = default_tracking_model(Autopilot.ARDUPILOT, min_turn_radius_m=mission.aircraft.min_turn_radius_m,
+                                       cruise_speed_m_s=mission.aircraft.cruise_speed_m_s,
+                                       ground_speed_m_s=veh.ground_speed_m_s, similarity=sim, **veh.overrides())
+    except ValueError:  # refused with its message at export (gcsplan.asflown.build.vehicle_model)
+        return L1_DAMPING * L1_PERIOD_S * mission.aircraft.cruise_speed_m_s / math.pi
+    return veh.l1_distance_m if veh.l1_distance_m is not None else model.l1_distance_m
+
+
+def lead_lengths_m(mission: Mission) -> tuple[float, float]:
+    """(lead-in, lead-out) in metres (module docstring)."""
+    l1 = l1_distance_m(mission)
+    return max(mission.planning_radius_m, 2.0 * l1), 0.5 * l1
+
+
+def _local_lines(lines: Sequence[SurveyLine], frame: LocalFrame, lead_in: float, lead_out: float) -> list[_Line]:
+    out: list[_Line] = []
+    h0 = None
+    for ln in lines:
+        e, n = frame.to_local(lat_deg=np.array([ln.start_lat_deg, ln.end_lat_deg]),
+                              lon_deg=np.array([ln.start_lon_deg, ln.end_lon_deg]))
+        a, b = (float(e[0]), float(n[0])), (float(e[1]), float(n[1]))
+        length = math.dist(a, b)
+        yaw = math.atan2(b[1] - a[1], b[0] - a[0])
+        ux, uy = math.cos(yaw), math.sin(yaw)
+        back = yaw + math.pi
+        fwd = (Pose2(a[0] - lead_in * ux, a[1] - lead_in * uy, yaw), Pose2(b[0] + lead_out * ux, b[1] + lead_out * uy,
+                                                                          yaw))
+        rev = (Pose2(b[0] + lead_in * ux, b[1] + lead_in * uy, math.remainder(back, 2 * math.pi)),
+               Pose2(a[0] - lead_out * ux, a[1] - lead_out * uy, math.remainder(back, 2 * math.pi)))
+        h0 = yaw if h0 is None else h0
+        mx, my = 0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1])
+        out.append(_Line(line=ln, a=a, b=b, length_m=length, yaw_rad=yaw, fwd=fwd, rev=rev,
+                         offset_m=-mx * math.sin(h0) + my * math.cos(h0)))
+    return out
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class _Ends:
+    """The poses before and after the survey (a point without a heading is reached by its distance)."""
+
+    before: Pose2
+    before_has_heading: bool
+    after: Pose2
+    after_has_heading: bool
+
+
+def _cost_from(before: _Ends, p: Pose2, r: float) -> float:
+    if before.before_has_heading:
+        return shortest_length_m(before.before, p, r)
+    return math.hypot(p.x_m - before.before.x_m, p.y_m - before.before.y_m)
+
+
+def _cost_to(ends: _Ends, p: Pose2, r: float) -> float:
+    if ends.after_has_heading:
+        return shortest_length_m(p, ends.after, r)
+    return math.hypot(p.x_m - ends.after.x_m, p.y_m - ends.after.y_m)
+
+
+def _cost_tables(lines: list[_Line], ends: _Ends, r: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Node k = 2 i + d (line i, d = 1 reversed): (first[k], between[k, k'], last[k], straight[k])."""
+    n = 2 * len(lines)
+    poses = [ln.poses(bool(d)) for ln in lines for d in (0, 1)]
+    first = np.array([_cost_from(ends, p[0], r) for p in poses])
+    last = np.array([_cost_to(ends, p[1], r) for p in poses])
+    between = np.full((n, n), np.inf)
+    for k in range(n):
+        for q in range(n):
+            if k // 2 != q // 2:
+                between[k, q] = shortest_length_m(poses[k][1], poses[q][0], r)
+    straight = np.array([math.dist((p[0].x_m, p[0].y_m), (p[1].x_m, p[1].y_m)) for p in poses])
+    return first, between, last, straight
+
+
+def _tour_cost(tour: Sequence[int], first: np.ndarray, between: np.ndarray, last: np.ndarray,
+               straight: np.ndarray) -> float:
+    c = float(first[tour[0]] + last[tour[-1]] + straight[list(tour)].sum())
+    return c + float(sum(between[a, b] for a, b in zip(tour, tour[1:], strict=False)))
+
+
+def _exact_order(first: np.ndarray, between: np.ndarray, last: np.ndarray) -> list[int]:
+    """The cheapest tour over all lines (each once, in either direction): DP over subsets."""
+    m = first.size // 2
+    full = (1 << m) - 1
+    dp = np.full((1 << m, 2 * m), np.inf)
+    parent = np.full((1 << m, 2 * m), -1, dtype=np.int64)
+    for k in range(2 * m):
+        dp[1 << (k // 2), k] = first[k]
+    for mask in range(1, full + 1):
+        row = dp[mask]
+        if not np.isfinite(row).any():
+            continue
+        cand = row[:, None] + between  # (from, to)
+        best_from = np.argmin(cand, axis=0)
+        best = cand[best_from, np.arange(2 * m)]
+        for j in range(m):
+            if mask & (1 << j):
+                continue
+            nm = mask | (1 << j)
+            for q in (2 * j, 2 * j + 1):
+                if best[q] < dp[nm, q]:
+                    dp[nm, q] = best[q]
+                    parent[nm, q] = best_from[q]
+    end = int(np.argmin(dp[full] + last))
+    tour = [end]
+    mask = full
+    while parent[mask, tour[-1]] >= 0:
+        prev = int(parent[mask, tour[-1]])
+        mask &= ~(1 << (tour[-1] // 2))
+        tour.append(prev)
+    return tour[::-1]
+
+
+def _heuristic_order(first: np.ndarray, between: np.ndarray, last: np.ndarray, straight: np.ndarray) -> list[int]:
+    """Greedy from the best first node, then 2-opt (with flips) and Or-opt until no move improves."""
+    m = first.size // 2
+
+    def flip(k: int) -> int:
+        return k ^ 1
+
+    k0 = int(np.argmin(first))
+    tour = [k0]
+    used = {k0 // 2}
+    while len(tour) < m:
+        row = between[tour[-1]].copy()
+        for i in used:
+            row[2 * i] = row[2 * i + 1] = np.inf
+        k = int(np.argmin(row))
+        tour.append(k)
+        used.add(k // 2)
+    best = _tour_cost(tour, first, between, last, straight)
+    improved = True
+    while improved:
+        improved = False
+        for i in range(m):
+            for j in range(i + 1, m):
+                cand = tour[:i] + [flip(k) for k in reversed(tour[i:j + 1])] + tour[j + 1:]
+                c = _tour_cost(cand, first, between, last, straight)
+                if c < best - 1e-9:
+                    tour, best, improved = cand, c, True
+        for i in range(m):
+            rest = tour[:i] + tour[i + 1:]
+            for j in range(m):
+                for k in (tour[i], flip(tour[i])):
+                    cand = rest[:j] + [k] + rest[j:]
+                    c = _tour_cost(cand, first, between, last, straight)
+                    if c < best - 1e-9:
+                        tour, best, improved = cand, c, True
+                        break
+                if improved:
+                    break
+            if improved:
+                break
+    return tour
+
+
+def _pattern(sorted_lines: list[int], skip: int) -> list[list[int]]:
+    """Visit orders of line indices (sorted across the field): every ``skip+1``-th, then back through the rest."""
+    n = len(sorted_lines)
+    if skip <= 0:
+        return [sorted_lines]
+    step = skip + 1
+    order: list[int] = []
+    for phase in range(step):
+        seq = list(range(phase, n, step))
+        order += seq if phase % 2 == 0 else seq[::-1]
+    return [[sorted_lines[i] for i in order]]
+
+
+def _best_directions(seq: list[int], first: np.ndarray, between: np.ndarray, last: np.ndarray,
+                     straight: np.ndarray) -> list[int]:
+    """The pattern ``seq`` (line indices) flown from either end, directions alternating, first direction either way."""
+    best: tuple[float, list[int]] | None = None
+    for s in (seq, seq[::-1]):
+        for d0 in (0, 1):
+            tour = [2 * i + ((d0 + k) % 2) for k, i in enumerate(s)]
+            c = _tour_cost(tour, first, between, last, straight)
+            if best is None or c < best[0] - 1e-9:
+                best = (c, tour)
+    assert best is not None
+    return best[1]
+
+
+def _qgc_length_m(lines: list[_Line], ends: _Ends, r: float) -> float:
+    """QGC's stored order and directions: each line with its turnaround both sides, Dubins turns at R between."""
+    total = 0.0
+    prev: Pose2 | None = None
+    for ln in lines:
+        ux, uy = math.cos(ln.yaw_rad), math.sin(ln.yaw_rad)
+        t = ln.line.turnaround_m
+        a = Pose2(ln.a[0] - t * ux, ln.a[1] - t * uy, ln.yaw_rad)
+        b = Pose2(ln.b[0] + t * ux, ln.b[1] + t * uy, ln.yaw_rad)
+        total += ln.length_m + 2.0 * t + (_cost_from(ends, a, r) if prev is None else shortest_length_m(prev, a, r))
+        prev = b
+    assert prev is not None
+    return total + _cost_to(ends, prev, r)
+
+
+def _signed(tour: Sequence[int], lines: list[_Line]) -> tuple[int, ...]:
+    return tuple(-lines[k // 2].line.number if k % 2 else lines[k // 2].line.number for k in tour)
+
+
+def _segment_clearance_m(problem: PlanningProblem, a: tuple[float, float], b: tuple[float, float]
+                         ) -> tuple[float, str]:
+    """Smallest distance from the segment a-b to a zone boundary (negative inside) and that zone's name."""
+    best, name = math.inf, ""
+    dx, dy = b[0] - a[0], b[1] - a[1]
+    ll = dx * dx + dy * dy
+    for z in problem.zones:
+        t = 0.0 if ll == 0 else min(1.0, max(0.0, ((z.x_m - a[0]) * dx + (z.y_m - a[1]) * dy) / ll))
+        d = math.hypot(a[0] + t * dx - z.x_m, a[1] + t * dy - z.y_m) - z.radius_m
+        if d < best:
+            best, name = d, z.name
+    if problem.polygons:
+        n = max(2, math.ceil(math.sqrt(ll) / max(problem.margin_m / 4.0, 1.0)) + 1)
+        u = np.linspace(0.0, 1.0, n)
+        for p in problem.polygons:
+            d = float(_poly.point_signed_distance(_poly.counter_clockwise(p.array), a[0] + u * dx, a[1] + u * dy).min())
+            if d < best:
+                best, name = d, p.name
+    return best, name
+
+
+def _check_clear(mission: Mission, survey: Survey, lines: list[_Line], problem: PlanningProblem) -> set[int]:
+    """Raise when a camera line is not clear by the margin; the nodes (2 i + reversed) whose lead-in/out is not."""
+    margin = problem.margin_m
+    blocked: set[int] = set()
+    for i, ln in enumerate(lines):
+        checks = [(None, (ln.a, ln.b))]
+        checks += [(2 * i + d, ((ln.poses(bool(d))[0].x_m, ln.poses(bool(d))[0].y_m),
+                                (ln.poses(bool(d))[1].x_m, ln.poses(bool(d))[1].y_m))) for d in (0, 1)]
+        for node, (p, q) in checks:
+            d, zone = _segment_clearance_m(problem, p, q)
+            if d > margin:
+                continue
+            if node is not None:
+                blocked.add(node)
+                if {2 * i, 2 * i + 1} <= blocked:
+                    what, where = "lead-in or lead-out (either way)", "comes within the margin of"
+                else:
+                    continue
+            else:
+                what, where = "camera line", "is inside" if d < 0 else "comes within the margin of"
+            raise MissionFileError(
+                f"{mission.source}: {survey.where} {ln.line.label} ({ln.line.start_lat_deg:.6f}, "
+                f"{ln.line.start_lon_deg:.6f} -> {ln.line.end_lat_deg:.6f}, {ln.line.end_lon_deg:.6f}): its "
+                f"{what} {where} zone {zone} ({d:.1f} m from it); every camera line must be clear of the zones "
+                f"by the margin ({margin:g} m)")
+    return blocked
+
+
+def _ends(mission: Mission, frame: LocalFrame, problem: PlanningProblem, after_via: int) -> _Ends:
+    def pose_of(i: int) -> tuple[Pose2, bool]:  # route point i: 0 start, 1.. via, len+1 goal
+        if i == 0:
+            return problem.start, True
+        if i == len(mission.via) + 1:
+            return problem.goal, True
+        v = mission.via[i - 1]
+        e, n = frame.to_local(lat_deg=v.lat_deg, lon_deg=v.lon_deg)
+        if v.heading_deg is None:
+            return Pose2(float(e), float(n), 0.0), False
+        from gcsplan.app.solve import heading_to_yaw_rad
+
+        yaw = heading_to_yaw_rad(mission, frame, lat_deg=v.lat_deg, lon_deg=v.lon_deg, heading_deg=v.heading_deg)
+        return Pose2(float(e), float(n), yaw), True
+
+    (b, bh), (a, ah) = pose_of(after_via), pose_of(after_via + 1)
+    return _Ends(before=b, before_has_heading=bh, after=a, after_has_heading=ah)
+
+
+def _compass_deg(mission: Mission, frame: LocalFrame, x_m: float, y_m: float, yaw_rad: float) -> float:
+    if mission.heading_reference == "grid":
+        h = yaw_rad_to_heading_deg(yaw_rad)
+    else:
+        h = frame.grid_yaw_to_true_heading_deg(east_m=x_m, north_m=y_m, yaw_rad=yaw_rad)
+    h = round(h % 360.0, 9)
+    return 0.0 if h >= 360.0 else h
+
+
+def expand_survey(mission: Mission) -> Mission:
+    """The mission with its survey's lines as via points and camera items (module docstring).
+
+    A mission without a survey, or already expanded, is returned as it is.
+
+    Raises
+    ------
+    MissionFileError
+        When the survey has no lines or a line (with its lead-in and lead-out) is not clear of a zone by the
+        margin (naming the line and the zone).
+    """
+    survey = mission.survey
+    if survey is None or mission.survey_route is not None:
+        return mission
+    if not survey.lines:
+        raise MissionFileError(f"{mission.source}: {survey.where} has no camera lines; a survey needs at least one")
+    frame, problem = build_problem(mission)
+    r = mission.planning_radius_m
+    lead_in, lead_out = lead_lengths_m(mission)
+    lines = _local_lines(survey.lines, frame, lead_in, lead_out)
+    blocked = _check_clear(mission, survey, lines, problem)
+    ends = _ends(mission, frame, problem, survey.after_via)
+    first, between, last, straight = _cost_tables(lines, ends, r)
+    for k in blocked:  # a direction whose lead-in or lead-out is not clear is not flown
+        first[k] = last[k] = np.inf
+        between[k, :] = between[:, k] = np.inf
+    if len(lines) <= EXACT_MAX_LINES:
+        tour, method = _exact_order(first, between, last), "exact"
+    else:
+        tour, method = _heuristic_order(first, between, last, straight), "heuristic"
+    across = sorted(range(len(lines)), key=lambda i: (lines[i].offset_m, i))
+    spacing = survey.line_spacing_m
+    skip = max(1, math.ceil(2.0 * r / spacing) - 1) if spacing > 0 else 1
+    alt = _best_directions(across, first, between, last, straight)
+    skip_tour = _best_directions(_pattern(across, skip)[0], first, between, last, straight)
+    orders = (
+        ("gcsplan", _signed(tour, lines), _tour_cost(tour, first, between, last, straight)),
+        ("alternate", _signed(alt, lines), _tour_cost(alt, first, between, last, straight)),
+        (f"skip-{skip}", _signed(skip_tour, lines), _tour_cost(skip_tour, first, between, last, straight)),
+        ("qgc", tuple(ln.line.number for ln in lines), _qgc_length_m(lines, ends, r)),
+    )
+    new_via: list[ViaPoint] = []
+    ordered: list[OrderedLine] = []
+    carried: list[CarriedItem] = []
+    k0 = survey.after_via
+    for pos, k in enumerate(tour):
+        ln = lines[k // 2]
+        rev = bool(k % 2)
+        p_in, p_out = ln.poses(rev)
+        s_xy, e_xy = (ln.b, ln.a) if rev else (ln.a, ln.b)
+        lat, lon = frame.to_geodetic(np.array([p_in.x_m, p_out.x_m, s_xy[0], e_xy[0]]),
+                                     np.array([p_in.y_m, p_out.y_m, s_xy[1], e_xy[1]]))
+        heading = _compass_deg(mission, frame, p_in.x_m, p_in.y_m, p_in.yaw_rad)
+        via_index = k0 + 2 * pos
+        for j in (0, 1):
+            new_via.append(ViaPoint(lat_deg=float(lat[j]), lon_deg=float(lon[j]),
+                                    heading_deg=_compass_deg(mission, frame, (p_in, p_out)[j].x_m,
+                                                             (p_in, p_out)[j].y_m, p_in.yaw_rad),
+                                    alt_m=survey.altitude_m))
+        s_ll = (float(lat[2]), float(lon[2]))
+        e_ll = (float(lat[3]), float(lon[3]))
+        point = via_index + 1  # the lead-in start; the lead-out end is point + 1
+        src = ln.line
+        carried += [replace(c, point=point) for c in src.on_items]
+        carried += [replace(c, point=point + 1) for c in src.off_items]
+        ordered.append(OrderedLine(line=src, order=pos + 1, reversed=rev, heading_deg=heading,
+                                   start_lat_deg=s_ll[0], start_lon_deg=s_ll[1], end_lat_deg=e_ll[0],
+                                   end_lon_deg=e_ll[1], length_m=ln.length_m, via_index=via_index))
+    shift = 2 * len(tour)
+    old = [replace(c, point=c.point + shift) if c.point > k0 else c for c in mission.carried_items]
+    before = [c for c in old if c.point <= k0]
+    after = [replace(c, point=k0 + shift) for c in survey.after_items] + [c for c in old if c.point > k0]
+    route = SurveyRoute(lines=tuple(ordered), lead_in_m=lead_in, lead_out_m=lead_out,
+                        settle_tolerance_m=SETTLE_TOLERANCE_M, method=method, orders=orders,
+                        qgc_measure="QGC's stored order and directions, each line with its turnaround "
+                                    f"({survey.turnaround_m:g} m) both sides, Dubins turns at R between")
+    via = mission.via[:k0] + tuple(new_via) + mission.via[k0:]
+    return replace(mission, via=via, carried_items=tuple(before + carried + after), survey_route=route)
