@@ -172,8 +172,9 @@ def test_a_public_file_repairs_and_reads_back(importers: Importers, tmp_path: Pa
     src = load_package_file(path)
     start = next(it for it in src.items[(1 if src.profile == "ardupilot" else 0):] if it.command in (16, 22)
                  and (it.x, it.y) != (0, 0))
+    home = json.loads(path.read_text(encoding="utf-8"))["mission"]["plannedHomePosition"] if path == SURVEY else None
     assert (round(traj["mission"]["start"]["lat_deg"] * 1e7), round(traj["mission"]["start"]["lon_deg"] * 1e7)) == (
-        start.x, start.y)
+        (start.x, start.y) if home is None else (round(home[0] * 1e7), round(home[1] * 1e7)))  # a survey alone: home
     doc = json.loads(plan_text)
     assert doc["geoFence"]["version"] == 2 and doc["rallyPoints"] == {"points": [], "version": 2}
     carried = _carried(repaired)
@@ -182,11 +183,12 @@ def test_a_public_file_repairs_and_reads_back(importers: Importers, tmp_path: Pa
                "fence and is ignored" in text
         assert [it.command for it in carried] == [178, 205]
     elif path == SURVEY:
-        assert "mission.items[1]: ComplexItem 'survey' is read as its 12 stored item(s)" in text
+        # its 2 camera lines (docs/survey.md): flown between home and home, trigger on and off at each
+        assert "mission.items[1]: ComplexItem 'survey' is flown as its 2 camera line(s)" in text
         assert "0 positional item" not in text and "not placed" not in text
-        assert [(it.command, it.param1) for it in carried] == [(530, 0.0), (206, 25.0), (206, 25.0), (206, 25.0),
+        assert [(it.command, it.param1) for it in carried] == [(530, 0.0), (206, 25.0), (206, 0.0), (206, 25.0),
                                                                (206, 0.0)]
-        assert len(traj["mission"]["via"]) == 6  # 8 survey waypoints: start, 6 via points, goal
+        assert len(traj["mission"]["via"]) == 4  # lead-in start and lead-out end of each line
     elif path == AP1:
         assert [(it.command, it.param2) for it in carried] == [(178, 13.0)]
         assert "row 7: NAV_LAND is the goal" in text

@@ -15,13 +15,15 @@ does over its turnaround), and the pictures on the line are taken settled. A ``N
 ends would move the triggers there, but the as-flown check (:mod:`gcsplan.asflown.construct`) pairs every
 stored ``NAV_WAYPOINT`` with a resampled waypoint, so that needs the resampler to keep via points.
 
-- **Lead-in**: ``max(R, 2 L1)`` where ``L1 = ζ T V / π`` is the L1 distance of the vehicle the mission is
+- **Lead-in**: ``max(R, 4 L1)`` where ``L1 = ζ T V / π`` is the L1 distance of the vehicle the mission is
   exported for (:func:`gcsplan.flight.model.default_tracking_model` with ``export.vehicle``: the ArduPlane
-  SITL plane, ``T`` = 15 s and ``ζ`` = 0.75 at its speed, or its dynamically similar copy): after the planned turn ends on the line (tangent at the lead-in start) the
-  aircraft, which lags the planned turn, has flown twice its L1 distance before the first trigger. The
-  stated tolerance (:data:`SETTLE_TOLERANCE_M`, checked against the flight model in ``tests/test_survey.py``)
-  is the cross-track at the line start. **Lead-out**: ``L1 / 2``, so the last trigger is taken before the
-  aircraft starts turning.
+  SITL plane, ``T`` = 15 s and ``ζ`` = 0.75 at its speed, or its dynamically similar copy). After the
+  planned turn ends tangent to the line at the lead-in start, the aircraft (which lags the planned turn)
+  converges on the line within about two L1 distances; four leave the cross-track at the line start below
+  the stated tolerance, ``0.02 R`` (:data:`SETTLE_TOLERANCE_PER_RADIUS`; measured with the flight model in
+  ``tests/test_survey.py``: at most 1.3 m at R = 100 m, against 2.7 m with two L1 distances).
+  **Lead-out**: ``L1``, the most an ArduPlane turns early before a waypoint (its switching distance is
+  ``min(WP_RADIUS, L1)``), so the line end is flown straight.
 - **Order**: each line in either direction; the cost between two lines is the Dubins distance at R from
   the lead-out end pose of one to the lead-in start pose of the next, plus the legs from the point
   before the survey and to the point after it. Up to :data:`EXACT_MAX_LINES` lines the order is exact
@@ -58,10 +60,13 @@ from gcsplan.units import yaw_rad_to_heading_deg
 #: the flight model's ArduPlane NAVL1_PERIOD (s) and NAVL1_DAMPING (gcsplan.flight.model)
 L1_PERIOD_S = 15.0
 L1_DAMPING = 0.75
-#: the cross-track (m) the lead-in leaves at the line start, as simulated by the flight model
-SETTLE_TOLERANCE_M = 2.0
+#: the cross-track the lead-in leaves at the line start, per metre of R (2 m at R = 100 m), as simulated by the
+#: flight model (tests/test_survey.py)
+SETTLE_TOLERANCE_PER_RADIUS = 0.02
 #: the most lines ordered exactly (dynamic programming over subsets: 2^n n^2 steps)
 EXACT_MAX_LINES = 12
+#: the lead-in in L1 distances
+LEAD_IN_L1 = 4.0
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -101,7 +106,7 @@ def l1_distance_m(mission: Mission) -> float:
 def lead_lengths_m(mission: Mission) -> tuple[float, float]:
     """(lead-in, lead-out) in metres (module docstring)."""
     l1 = l1_distance_m(mission)
-    return max(mission.planning_radius_m, 2.0 * l1), 0.5 * l1
+    return max(mission.planning_radius_m, LEAD_IN_L1 * l1), l1
 
 
 def _local_lines(lines: Sequence[SurveyLine], frame: LocalFrame, lead_in: float, lead_out: float) -> list[_Line]:
@@ -441,7 +446,7 @@ def expand_survey(mission: Mission) -> Mission:
     before = [c for c in old if c.point <= k0]
     after = [replace(c, point=k0 + shift) for c in survey.after_items] + [c for c in old if c.point > k0]
     route = SurveyRoute(lines=tuple(ordered), lead_in_m=lead_in, lead_out_m=lead_out,
-                        settle_tolerance_m=SETTLE_TOLERANCE_M, method=method, orders=orders,
+                        settle_tolerance_m=SETTLE_TOLERANCE_PER_RADIUS * mission.aircraft.min_turn_radius_m, method=method, orders=orders,
                         qgc_measure="QGC's stored order and directions, each line with its turnaround "
                                     f"({survey.turnaround_m:g} m) both sides, Dubins turns at R between")
     via = mission.via[:k0] + tuple(new_via) + mission.via[k0:]

@@ -159,9 +159,62 @@ def trajectory_document(result: PlanResult, vehicle: Mapping[str, Any] | None = 
                 _rounded(smp[:, 4], 15), clr_r, strict=True,
             )
         ]
+    if m.survey_route is not None:
+        doc["survey"] = survey_document(result)
     if vehicle is not None:
         doc["vehicle"] = dict(vehicle)
     return doc
+
+
+def survey_document(result: PlanResult) -> dict[str, Any]:
+    """The ``survey`` key of a repaired survey (:mod:`gcsplan.app.survey`): its lines, orders and lengths.
+
+    ``lines``: in the flown order, each with its camera segment as flown (``start``/``end`` lat/lon), its
+    heading, trigger distance and its number in the survey's own order. ``orders``: the length of each
+    order by one measure (lines, lead-ins/outs or QGC's turnarounds, Dubins turns at R; zones not counted).
+    With a planned trajectory: ``route_length_m`` (the whole route), ``survey_length_m`` (from the first
+    lead-in start to the last lead-out end along the planned path), ``camera_length_m`` (the camera lines)
+    and ``turnaround_share``, the part of the survey length (and, at the constant cruise speed, of its
+    time) that is not on a camera line.
+    """
+    from gcsplan.mavlink.route_items import route_stations_m
+
+    m = result.mission
+    sr = m.survey_route
+    sv = m.survey
+    assert sr is not None and sv is not None
+    out: dict[str, Any] = {
+        "where": sv.where,
+        "kind": sv.kind,
+        "n_lines": len(sr.lines),
+        "line_spacing_m": _r(sv.line_spacing_m, 6),
+        "lead_in_m": _r(sr.lead_in_m, 6),
+        "lead_out_m": _r(sr.lead_out_m, 6),
+        "settle_tolerance_m": _r(sr.settle_tolerance_m, 6),
+        "order_method": sr.method,
+        "lines": [
+            {"order": ol.order, "number": ol.line.number, "reversed": ol.reversed,
+             "start_lat_deg": _r(ol.start_lat_deg, 10), "start_lon_deg": _r(ol.start_lon_deg, 10),
+             "end_lat_deg": _r(ol.end_lat_deg, 10), "end_lon_deg": _r(ol.end_lon_deg, 10),
+             "heading_deg": _r(ol.heading_deg, 9), "length_m": _r(ol.length_m, 6),
+             "trigger_distance_m": ol.line.trigger_distance_m, "via_index": ol.via_index}
+            for ol in sr.lines
+        ],
+        "orders": [{"name": name, "lines": list(order), "length_m": _r(length, 6) if math.isfinite(length) else None}
+                   for name, order, length in sr.orders],
+        "qgc_measure": sr.qgc_measure,
+    }
+    traj = result.trajectory
+    if traj is not None and result.metrics.route_legs:
+        st = route_stations_m(result)
+        first, last = st[sr.lines[0].via_index + 1], st[sr.lines[-1].via_index + 2]
+        camera = sum(ol.length_m for ol in sr.lines)
+        section = last - first
+        out["route_length_m"] = _r(traj.length_m, 6)
+        out["survey_length_m"] = _r(section, 6)
+        out["camera_length_m"] = _r(camera, 6)
+        out["turnaround_share"] = _r(1.0 - camera / section, 6) if section > 0 else None
+    return out
 
 
 def _pose_doc(p: Any) -> dict[str, float]:

@@ -341,6 +341,32 @@ def _figures_section(figures: Sequence[Path], outdir: Path) -> list[str]:
     return lines
 
 
+def _survey_section(sv: Mapping[str, Any], scale: LengthScale) -> list[str]:
+    """The survey's lines in the flown order and the orders compared (``trajectory.json`` ``survey``)."""
+    out = ["", "## Survey", "",
+           f"{sv['where']} ({sv['kind']}): {sv['n_lines']} camera line(s), all kept, ordered {sv['order_method']}ly "
+           f"for R; lead-in {scale.fmt(sv['lead_in_m'])} (cross-track at the line start below "
+           f"{scale.fmt(sv['settle_tolerance_m'])}), lead-out {scale.fmt(sv['lead_out_m'])}. See docs/survey.md.", ""]
+    out += _table(["order", "line", "direction", "heading", "length", "trigger distance", "start", "end"],
+                  [[str(ln["order"]), str(ln["number"]), "reversed" if ln["reversed"] else "as stored",
+                    f"{ln['heading_deg']:.1f} deg", scale.fmt(ln["length_m"]), f"{ln['trigger_distance_m']:g} m",
+                    f"{ln['start_lat_deg']:.7f}, {ln['start_lon_deg']:.7f}",
+                    f"{ln['end_lat_deg']:.7f}, {ln['end_lon_deg']:.7f}"] for ln in sv["lines"]])
+    out += ["", f"Orders compared (one measure: {sv['qgc_measure']} for `qgc`; the others with gcsplan's "
+                "lead-ins and lead-outs, Dubins turns at R between lines; zones not counted):", ""]
+    out += _table(["order", "lines (- reversed)", "length"],
+                  [[o["name"], " ".join(str(n) for n in o["lines"]),
+                    scale.fmt(o["length_m"]) if o["length_m"] is not None else "n/a"] for o in sv["orders"]])
+    if "survey_length_m" in sv:
+        share = sv["turnaround_share"]
+        out += ["", f"Planned: route {scale.fmt(sv['route_length_m'])}, survey {scale.fmt(sv['survey_length_m'])} "
+                    f"(first lead-in start to last lead-out end), of which {scale.fmt(sv['camera_length_m'])} on "
+                    f"camera lines; turn-around share "
+                    + (f"{100 * share:.1f} %" if share is not None else "n/a")
+                    + " of the survey's length and time (constant cruise speed)."]
+    return out
+
+
 def render_report(
     result: PlanResult,
     outdir: Path,
@@ -365,6 +391,8 @@ def render_report(
     lines += _zone_section(metrics, result, scale)
     lines += wind_section(result, scale)
     lines += route_section(result, metrics, scale) + zone_files_section(result)
+    if "survey" in doc:
+        lines += _survey_section(doc["survey"], scale)
     if extra_metrics:
         clean = {str(k): _plain(v) for k, v in extra_metrics.items()}
         lines += ["", "## Export and as-flown check", ""]

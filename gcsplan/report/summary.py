@@ -57,6 +57,34 @@ def plan_summary(result: PlanResult) -> list[tuple[str, str]]:
                  f"{s.expanded_nodes} expanded, {s.generated_nodes} generated, OPEN {s.open_size_at_end} at end"))
     total_s = m.timings.total_time_s if m.timings is not None else float("nan")
     rows.append(("time", f"planning {s.planning_time_s * 1e3:.1f} ms, total {total_s * 1e3:.1f} ms"))
+    if result.mission.survey_route is not None:
+        rows += survey_rows(result)
+    return rows
+
+
+def survey_rows(result: PlanResult) -> list[tuple[str, str]]:
+    """Rows of a repaired survey: the lines and their order, the orders compared, the turn-around share."""
+    from gcsplan.export.trajectory_json import survey_document
+
+    doc = survey_document(result)
+    r = result.mission.aircraft.min_turn_radius_m
+
+    def signed(n: int) -> str:
+        return f"{abs(n)}{'r' if n < 0 else ''}"
+
+    order = " ".join(signed(-ln["number"] if ln["reversed"] else ln["number"]) for ln in doc["lines"])
+    rows = [("survey", f"{doc['where']}: {doc['n_lines']} camera line(s) kept, flown in the order {order} "
+                       f"({doc['order_method']}; r: reversed), lead-in {fmt_length(doc['lead_in_m'], r)}, "
+                       f"lead-out {fmt_length(doc['lead_out_m'], r)}")]
+    lengths = ", ".join(f"{o['name']} {fmt_length(o['length_m'], r) if o['length_m'] is not None else 'n/a'}"
+                        for o in doc["orders"])
+    rows.append(("survey orders", f"{lengths} (lines and turns at R, zones not counted)"))
+    if "survey_length_m" in doc:
+        share = doc["turnaround_share"]
+        rows.append(("survey route", f"{fmt_length(doc['survey_length_m'], r)} from the first lead-in to the last "
+                                     f"lead-out, {fmt_length(doc['camera_length_m'], r)} on camera lines; "
+                                     f"turn-around share {100 * share:.1f} % of the survey's length and time"
+                     if share is not None else "n/a"))
     return rows
 
 
