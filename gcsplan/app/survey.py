@@ -65,6 +65,9 @@ L1_DAMPING = 0.75
 SETTLE_TOLERANCE_PER_RADIUS = 0.02
 #: the most lines ordered exactly (dynamic programming over subsets: 2^n n^2 steps)
 EXACT_MAX_LINES = 12
+#: the search region around each leg of a survey mission, per metre of R (unless ``planner.region_margin_m``
+#: is set): the turn from one line to a close one loops out by up to 2R beyond both ends
+REGION_MARGIN_PER_RADIUS = 3.0
 #: the lead-in in L1 distances
 LEAD_IN_L1 = 4.0
 
@@ -450,4 +453,8 @@ def expand_survey(mission: Mission) -> Mission:
                         qgc_measure="QGC's stored order and directions, each line with its turnaround "
                                     f"({survey.turnaround_m:g} m) both sides, Dubins turns at R between")
     via = mission.via[:k0] + tuple(new_via) + mission.via[k0:]
-    return replace(mission, via=via, carried_items=tuple(before + carried + after), survey_route=route)
+    planner = mission.planner
+    if "region_margin_m" not in dict(mission.planner_overrides):  # a turn between close lines loops out by 2R
+        planner = replace(planner, region_margin_m=max(planner.region_margin_m, REGION_MARGIN_PER_RADIUS * r))
+    return replace(mission, via=via, carried_items=tuple(before + carried + after), survey_route=route,
+                   planner=planner)

@@ -273,7 +273,31 @@ def parse_mission(data: object, source: str) -> Mission:
         zone_files=zone_files,
         zone_band_m=band,
         wind=wind,
+        survey=_survey(rd, top.get("survey"), altitude_m, len(via)),
     )
+
+
+SURVEY_KEYS = {"polygon", "line_spacing_m", "angle_deg", "trigger_distance_m"}
+
+
+def _survey(rd: _Reader, raw: object, altitude_m: float, n_via: int) -> Survey | None:
+    """``survey: {polygon, line_spacing_m, angle_deg?, trigger_distance_m?}``: lines flown after the via points."""
+    if raw is None:
+        return None
+    m = rd.mapping(raw, "survey", SURVEY_KEYS, {"polygon", "line_spacing_m"})
+    polygon = _polygon_vertices(rd, m["polygon"], "survey.polygon")
+    spacing = rd.number(m["line_spacing_m"], "survey.line_spacing_m", gt=0.0)
+    angle = rd.number(m.get("angle_deg", 0.0), "survey.angle_deg", ge=0.0, lt=360.0)
+    trigger = rd.number(m.get("trigger_distance_m", 0.0), "survey.trigger_distance_m", ge=0.0)
+    try:
+        lines = lines_from_polygon(polygon, spacing, angle, trigger)
+    except ValueError as exc:
+        raise rd.fail("survey.line_spacing_m", f"is too small for the polygon: {exc}") from None
+    if not lines:
+        raise rd.fail("survey", f"has no camera lines: no line {spacing:g} m apart at {angle:g} deg crosses the "
+                                f"polygon; expected a line_spacing_m smaller than the polygon's width")
+    return Survey(where="survey", kind="polygon", lines=lines, altitude_m=altitude_m, after_via=n_via,
+                  line_spacing_m=spacing)
 
 
 def _zones(rd: _Reader, raw_zones: object) -> tuple[list[NoFlyZone], list[NoFlyPolygon]]:

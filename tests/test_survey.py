@@ -1,0 +1,233 @@
+"""Fixed-wing survey repair (docs/survey.md): camera lines kept straight, ordered for R, turns clear of zones.
+
+The public QGC sample survey (a multicopter plan, 25 m apart) and a scaled fixed-wing survey
+(``tests/fixtures/survey/fixed-wing-survey.plan``: 6 lines 600 m long, 70 m apart, QGC's 40 m turnaround, an
+exclusion polygon beside the field) are repaired at fixed-wing radii; the exported ``mission.waypoints`` is read
+back and the simulated flight (the flight model of the export) is measured along each camera line.
+"""
+
+from __future__ import annotations
+
+import itertools
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from gcsplan.app.pipeline import PlanOutcome, plan_and_export
+from gcsplan.app.repair import load_mission_input
+from gcsplan.app.survey import _exact_order, _heuristic_order, _tour_cost
+from gcsplan.errors import MissionFileError
+from gcsplan.export.wpl import read_wpl
+from gcsplan.mission import Mission
+from gcsplan.mission.qgc_repair import RepairOptions
+from gcsplan.mission.survey import lines_from_polygon
+
+FIXTURES = Path(__file__).parent / "fixtures"
+SAMPLE = FIXTURES / "qgc_public" / "qgroundcontrol_sample_with_survey.plan"
+FIXED_WING = FIXTURES / "survey" / "fixed-wing-survey.plan"
+M_PER_DEG = 6_371_000.0 * math.pi / 180.0
+
+
+def _repair(path: Path, out: Path, radius_m: float, margin_m: float) -> tuple[Mission, PlanOutcome]:
+    mission = load_mission_input(path, options=RepairOptions(min_turn_radius_m=radius_m,
+                                                             safety_margin_m=margin_m)).mission
+    outcome = plan_and_export(mission, out, figures=False)
+    assert outcome.ok, outcome.result.failure_reason
+    return mission, outcome
+
+
+def _local(outcome: PlanOutcome, lat: float, lon: float) -> np.ndarray:
+    e, n = outcome.result.frame.to_local(lat_deg=lat, lon_deg=lon)
+    return np.array([float(e), float(n)])
+
+
+def _check_lines(mission: Mission, outcome: PlanOutcome, out: Path) -> dict[str, Any]:
+    """The camera legs are straight mission legs with the trigger on/off at their lead-in and lead-out."""
+    r = mission.aircraft.min_turn_radius_m
+    doc = json.loads((out / "trajectory.json").read_text(encoding="utf-8"))
+    sv = doc["survey"]
+    assert sv["n_lines"] == len(mission.survey.lines) if mission.survey else False  # every line kept
+    assert sorted(ln["number"] for ln in sv["lines"]) == list(range(1, sv["n_lines"] + 1))
+    items = read_wpl(out / "mission.waypoints").items[1:]
+    track = outcome.export.built.report.flight.track_xy_m if outcome.export else None
+    assert track is not None
+    ons = [i for i, it in enumerate(items) if it.command == 206 and it.param1 > 0]
+    offs = [i for i, it in enumerate(items) if it.command == 206 and it.param1 == 0]
+    assert len(ons) == len(offs) == sv["n_lines"]
+    worst_start = 0.0
+    for ln, on, off in zip(sv["lines"], ons, offs, strict=True):
+        assert on < off and ln["trigger_distance_m"] == items[on].param1
+        a = _local(outcome, ln["start_lat_deg"], ln["start_lon_deg"])
+        b = _local(outcome, ln["end_lat_deg"], ln["end_lon_deg"])
+        length = float(np.linalg.norm(b - a))
+        u = (b - a) / length
+        nrm = np.array([-u[1], u[0]])
+        before = next(it for it in reversed(items[:on]) if it.command == 16)
+        after = next(it for it in items[on:] if it.command == 16)
+        # the waypoint before "on" and the one after it bound one straight leg through the whole camera line
+        assert next(it for it in reversed(items[:off]) if it.command == 16) == after
+        p, q = (_local(outcome, w.x / 1e7, w.y / 1e7) for w in (before, after))
+        assert abs(float((p - a) @ nrm)) < 0.03 * r and abs(float((q - a) @ nrm)) < 0.03 * r
+        lead_in, lead_out = sv["lead_in_m"], sv["lead_out_m"]
+        # trigger on at the lead-in start, off at the lead-out end (the exporter's vertices there)
+        assert abs(float((p - a) @ u) + lead_in) < 0.25 * r
+        assert abs(float((q - a) @ u) - length - lead_out) < 0.25 * r
+        # the simulated flight is settled on the line at its start: within the stated tolerance
+        rel = track[:, :2] - a
+        along, cross = rel @ u, rel @ nrm
+        near = np.where((along >= 0.0) & (along <= length) & (np.abs(cross) < 0.4 * max(sv["line_spacing_m"], r)))[0]
+        worst_start = max(worst_start, abs(float(cross[near[0]])))
+        assert abs(float(cross[near[0]])) < sv["settle_tolerance_m"], ln
+    sv["worst_start_cross_track_m"] = worst_start
+    return dict(sv)
+
+
+def test_the_public_sample_survey_at_a_fixed_wing_radius(tmp_path: Path) -> None:
+    mission, outcome = _repair(SAMPLE, tmp_path, 25.0, 10.0)
+    sv = _check_lines(mission, outcome, tmp_path)
+    assert sv["n_lines"] == 2 and sv["where"] == "mission.items[1]"
+    assert [ln["trigger_distance_m"] for ln in sv["lines"]] == [25.0, 25.0]
+    assert {o["name"] for o in sv["orders"]} == {"gcsplan", "alternate", "skip-2", "qgc"}
+    # the start and goal are the plan's home (nothing before or after the survey)
+    home = json.loads(SAMPLE.read_text(encoding="utf-8"))["mission"]["plannedHomePosition"]
+    assert (mission.start.lat_deg, mission.start.lon_deg) == (home[0], home[1]) == (mission.goal.lat_deg,
+                                                                                      mission.goal.lon_deg)
+
+
+def test_a_fixed_wing_survey_below_2r_beside_a_zone(tmp_path: Path) -> None:
+    mission, outcome = _repair(FIXED_WING, tmp_path, 100.0, 30.0)
+    sv = _check_lines(mission, outcome, tmp_path)
+    orders = {o["name"]: o["length_m"] for o in sv["orders"]}
+    # 70 m apart at R = 100 m: the alternate order needs a loop at every turn, the Dubins order does not
+    assert orders["gcsplan"] < 0.8 * orders["alternate"]
+    assert orders["gcsplan"] <= min(orders["alternate"], orders["skip-2"])
+    assert sv["order_method"] == "exact" and sv["line_spacing_m"] == pytest.approx(70.0, abs=0.5)
+    assert 0.0 < sv["turnaround_share"] < 1.0
+    assert sv["camera_length_m"] == pytest.approx(3600.0, abs=0.5)
+    # the zone beside the field: the verifier passes the route and the simulated flight keeps the margin
+    res = outcome.result
+    assert res.verification is not None and res.verification.ok
+    assert res.metrics.clearances is not None and res.metrics.clearances.min_clearance_m > 30.0
+    report = outcome.export.stats if outcome.export else None
+    assert report is not None
+    text = json.dumps(json.loads((tmp_path / "trajectory.json").read_text())["metrics"])
+    assert "fixed-wing-survey.plan polygon 0" in text
+
+
+def test_a_survey_from_a_polygon_in_a_mission_yaml(tmp_path: Path) -> None:
+    lat0, lon0 = 47.40, 8.55
+    k = M_PER_DEG * math.cos(math.radians(lat0))
+    poly = [[lat0, lon0], [lat0, lon0 + 420 / k], [lat0 + 600 / M_PER_DEG, lon0 + 420 / k],
+            [lat0 + 600 / M_PER_DEG, lon0]]
+    lines = lines_from_polygon([tuple(v) for v in poly], 70.0, 0.0, 25.0)  # type: ignore[misc]
+    assert len(lines) == 6
+    xs = sorted(round((ln.start_lon_deg - lon0) * k, 3) for ln in lines)
+    assert xs == pytest.approx([35.0 + 70.0 * i for i in range(6)], abs=0.01)  # centred on the field
+    assert all(abs((ln.end_lat_deg - ln.start_lat_deg) * M_PER_DEG) == pytest.approx(600.0, abs=0.01) for ln in lines)
+    assert [ln.end_lat_deg > ln.start_lat_deg for ln in lines] == [True, False] * 3  # QGC's boustrophedon
+    east = lines_from_polygon([tuple(v) for v in poly], 100.0, 90.0, 0.0)  # type: ignore[misc]
+    assert len(east) == 6 and all(ln.on_items == () for ln in east)
+    assert abs(east[0].end_lat_deg - east[0].start_lat_deg) < 1e-12
+    yaml_text = f"""
+name: yaml-survey
+start: {{lat_deg: {lat0 - 0.006}, lon_deg: {lon0 - 0.01}, heading_deg: 45}}
+goal: {{lat_deg: {lat0 - 0.006}, lon_deg: {lon0 - 0.01}, heading_deg: 225}}
+altitude_m: 120
+aircraft: {{min_turn_radius_m: 100, cruise_speed_m_s: 22}}
+safety_margin_m: 30
+survey: {{polygon: {poly}, line_spacing_m: 70, trigger_distance_m: 25}}
+"""
+    path = tmp_path / "s.yaml"
+    path.write_text(yaml_text, encoding="utf-8")
+    mission = load_mission_input(path).mission
+    assert mission.survey is not None and mission.survey_route is not None and len(mission.via) == 12
+    out = tmp_path / "out"
+    outcome = plan_and_export(mission, out, figures=False)
+    assert outcome.ok, outcome.result.failure_reason
+    sv = _check_lines(mission, outcome, out)
+    assert sv["kind"] == "polygon" and sv["n_lines"] == 6
+
+
+def _yaml(tmp_path: Path, survey: str) -> Path:
+    path = tmp_path / "bad.yaml"
+    path.write_text("start: {lat_deg: 47.39, lon_deg: 8.54, heading_deg: 0}\n"
+                    "goal: {lat_deg: 47.39, lon_deg: 8.54, heading_deg: 0}\n"
+                    "altitude_m: 120\naircraft: {min_turn_radius_m: 100, cruise_speed_m_s: 22}\n"
+                    f"safety_margin_m: 30\nsurvey: {survey}\n", encoding="utf-8")
+    return path
+
+
+SQUARE = "[[47.40, 8.55], [47.40, 8.555], [47.405, 8.555], [47.405, 8.55]]"
+
+
+@pytest.mark.parametrize(("survey", "message"), [
+    (f"{{polygon: {SQUARE}, line_spacing_m: 0}}", r"bad\.yaml: survey\.line_spacing_m must be > 0, got 0$"),
+    ("{polygon: [[47.40, 8.55], [47.405, 8.555], [47.40, 8.555], [47.405, 8.55]], line_spacing_m: 50}",
+     r"bad\.yaml: survey\.polygon: edges \d and \d cross; the polygon must be simple"),
+    (f"{{polygon: {SQUARE}, line_spacing_m: 5000}}", r"bad\.yaml: survey has no camera lines: no line 5000 m apart"),
+    (f"{{polygon: {SQUARE}, line_spacing_m: 0.01}}", r"bad\.yaml: survey\.line_spacing_m is too small for the "
+                                                      r"polygon: 0\.01 m apart, about \d+ lines cross the polygon; "
+                                                      r"at most 200$"),
+    (f"{{polygon: {SQUARE}, line_spacing_m: 50, angle_deg: 360}}", r"bad\.yaml: survey\.angle_deg must be < 360"),
+    (f"{{polygon: {SQUARE}, spacing: 50}}", r"bad\.yaml: survey"),
+])
+def test_bad_survey_fields_are_one_line_errors(tmp_path: Path, survey: str, message: str) -> None:
+    with pytest.raises(MissionFileError, match=message) as err:
+        load_mission_input(_yaml(tmp_path, survey))
+    assert "\n" not in str(err.value)
+
+
+def _fixed_wing_doc() -> dict[str, Any]:
+    doc: dict[str, Any] = json.loads(FIXED_WING.read_text(encoding="utf-8"))
+    return doc
+
+
+def test_a_line_inside_a_zone_is_an_error_naming_it(tmp_path: Path) -> None:
+    doc = _fixed_wing_doc()
+    line3 = [it for it in doc["mission"]["items"][1]["TransectStyleComplexItem"]["Items"] if it["command"] == 16][9]
+    doc["geoFence"]["circles"] = [{"circle": {"center": line3["params"][4:6], "radius": 20}, "inclusion": False,
+                                   "version": 1}]
+    path = tmp_path / "zone.plan"
+    path.write_text(json.dumps(doc), encoding="utf-8")
+    with pytest.raises(MissionFileError, match=r"zone\.plan: mission\.items\[1\] line 3 \(47\.\d+, 8\.\d+ -> "
+                                               r"47\.\d+, 8\.\d+\): its camera line is inside zone zone\.plan circle 0 "
+                                               r"\(-\d+\.\d m from it\); every camera line must be clear of the zones by "
+                                               r"the margin \(30 m\)$"):
+        load_mission_input(path, options=RepairOptions(min_turn_radius_m=100.0, safety_margin_m=30.0))
+
+
+def test_a_survey_without_lines_is_an_error(tmp_path: Path) -> None:
+    doc = _fixed_wing_doc()
+    tsc = doc["mission"]["items"][1]["TransectStyleComplexItem"]
+    tsc["Items"] = [it for it in tsc["Items"] if it["command"] != 16]
+    path = tmp_path / "empty.plan"
+    path.write_text(json.dumps(doc), encoding="utf-8")
+    with pytest.raises(MissionFileError, match=r"empty\.plan: mission\.items\[1\]\.TransectStyleComplexItem\.Items has "
+                                               r"no waypoints; a survey needs at least one camera line"):
+        load_mission_input(path, options=RepairOptions(min_turn_radius_m=100.0, safety_margin_m=30.0))
+
+
+def test_the_exact_order_is_the_best_tour_and_the_heuristic_is_no_better() -> None:
+    rng = np.random.default_rng(7)
+    m = 5
+    pts = rng.uniform(0, 1000, size=(2 * m, 2))
+    first = np.hypot(*(pts - 0.0).T)
+    last = np.hypot(*(pts - 500.0).T)
+    between = np.hypot(pts[:, None, 0] - pts[None, :, 0], pts[:, None, 1] - pts[None, :, 1]) + rng.uniform(
+        0, 300, size=(2 * m, 2 * m))
+    for k in range(2 * m):
+        between[k, k] = between[k, k ^ 1] = np.inf
+    straight = np.full(2 * m, 100.0)
+    best = min(_tour_cost([2 * i + d for i, d in zip(perm, dirs, strict=True)], first, between, last, straight)
+               for perm in itertools.permutations(range(m)) for dirs in itertools.product((0, 1), repeat=m))
+    exact = _exact_order(first, between, last)
+    assert sorted(k // 2 for k in exact) == list(range(m))
+    assert _tour_cost(exact, first, between, last, straight) == pytest.approx(best)
+    heur = _heuristic_order(first, between, last, straight)
+    assert sorted(k // 2 for k in heur) == list(range(m))
+    assert _tour_cost(heur, first, between, last, straight) >= best - 1e-9
+    assert heur == _heuristic_order(first, between, last, straight)  # deterministic
