@@ -195,8 +195,8 @@ def test_a_line_inside_a_zone_is_an_error_naming_it(tmp_path: Path) -> None:
     path.write_text(json.dumps(doc), encoding="utf-8")
     with pytest.raises(MissionFileError, match=r"zone\.plan: mission\.items\[1\] line 3 \(47\.\d+, 8\.\d+ -> "
                                                r"47\.\d+, 8\.\d+\): its camera line is inside zone zone\.plan circle 0 "
-                                               r"\(-\d+\.\d m from it\); every camera line must be clear of the zones by "
-                                               r"the margin \(30 m\)$"):
+                                               r"\(-\d+\.\d m from it\); every camera line must be clear of the "
+                                               r"zones by the margin \(30 m\)$"):
         load_mission_input(path, options=RepairOptions(min_turn_radius_m=100.0, safety_margin_m=30.0))
 
 

@@ -39,6 +39,7 @@ stored ``NAV_WAYPOINT`` with a resampled waypoint, so that needs the resampler t
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
@@ -174,7 +175,7 @@ def _cost_tables(lines: list[_Line], ends: _Ends, r: float) -> tuple[np.ndarray,
 def _tour_cost(tour: Sequence[int], first: np.ndarray, between: np.ndarray, last: np.ndarray,
                straight: np.ndarray) -> float:
     c = float(first[tour[0]] + last[tour[-1]] + straight[list(tour)].sum())
-    return c + float(sum(between[a, b] for a, b in zip(tour, tour[1:], strict=False)))
+    return c + float(sum(between[a, b] for a, b in itertools.pairwise(tour)))
 
 
 def _exact_order(first: np.ndarray, between: np.ndarray, last: np.ndarray) -> list[int]:
@@ -241,7 +242,7 @@ def _heuristic_order(first: np.ndarray, between: np.ndarray, last: np.ndarray, s
             rest = tour[:i] + tour[i + 1:]
             for j in range(m):
                 for k in (tour[i], flip(tour[i])):
-                    cand = rest[:j] + [k] + rest[j:]
+                    cand = [*rest[:j], k, *rest[j:]]
                     c = _tour_cost(cand, first, between, last, straight)
                     if c < best - 1e-9:
                         tour, best, improved = cand, c, True
@@ -325,7 +326,7 @@ def _check_clear(mission: Mission, survey: Survey, lines: list[_Line], problem: 
     margin = problem.margin_m
     blocked: set[int] = set()
     for i, ln in enumerate(lines):
-        checks = [(None, (ln.a, ln.b))]
+        checks: list[tuple[int | None, tuple[tuple[float, float], tuple[float, float]]]] = [(None, (ln.a, ln.b))]
         checks += [(2 * i + d, ((ln.poses(bool(d))[0].x_m, ln.poses(bool(d))[0].y_m),
                                 (ln.poses(bool(d))[1].x_m, ln.poses(bool(d))[1].y_m))) for d in (0, 1)]
         for node, (p, q) in checks:
@@ -449,7 +450,8 @@ def expand_survey(mission: Mission) -> Mission:
     before = [c for c in old if c.point <= k0]
     after = [replace(c, point=k0 + shift) for c in survey.after_items] + [c for c in old if c.point > k0]
     route = SurveyRoute(lines=tuple(ordered), lead_in_m=lead_in, lead_out_m=lead_out,
-                        settle_tolerance_m=SETTLE_TOLERANCE_PER_RADIUS * mission.aircraft.min_turn_radius_m, method=method, orders=orders,
+                        settle_tolerance_m=SETTLE_TOLERANCE_PER_RADIUS * mission.aircraft.min_turn_radius_m,
+                        method=method, orders=orders,
                         qgc_measure="QGC's stored order and directions, each line with its turnaround "
                                     f"({survey.turnaround_m:g} m) both sides, Dubins turns at R between")
     via = mission.via[:k0] + tuple(new_via) + mission.via[k0:]

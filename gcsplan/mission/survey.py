@@ -29,6 +29,7 @@ The ordering, lead-in and lead-out and the route are :mod:`gcsplan.app.survey`.
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -214,7 +215,7 @@ def lines_from_stored_items(source: str, where: str, waypoints: Sequence[StoredW
                 and abs(math.dist(pts[run[-2]], pts[run[-1]]) - turnaround_m) <= tol):
             a, b, ext = run[1], run[-2], turnaround_m
         n = len(lines) + 1
-        on = (trigger_item(f"{where} line {n} start", dist, trigger_on),) if dist > 0 else ()
+        on: tuple[CarriedItem, ...] = (trigger_item(f"{where} line {n} start", dist, trigger_on),) if dist > 0 else ()
         off = (trigger_item(f"{where} line {n} end", 0.0, trigger_on),) if dist > 0 else ()
         if n == 1:
             on = tuple(before) + on
@@ -291,5 +292,5 @@ def median_spacing_m(lines: Sequence[SurveyLine]) -> float:
         e = _xy(ln.end_lat_deg, ln.end_lon_deg, lat0, lon0)
         acc.append(0.5 * ((s[0] + e[0]) * px + (s[1] + e[1]) * py))
     acc.sort()
-    gaps = sorted(b - a for a, b in zip(acc, acc[1:], strict=False) if b - a > 1e-3)
+    gaps = sorted(b - a for a, b in itertools.pairwise(acc) if b - a > 1e-3)
     return gaps[len(gaps) // 2] if gaps else 0.0
