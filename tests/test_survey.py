@@ -231,3 +231,29 @@ def test_the_exact_order_is_the_best_tour_and_the_heuristic_is_no_better() -> No
     assert sorted(k // 2 for k in heur) == list(range(m))
     assert _tour_cost(heur, first, between, last, straight) >= best - 1e-9
     assert heur == _heuristic_order(first, between, last, straight)  # deterministic
+
+
+def _lines(path: Path) -> list[tuple[float, float, float, float]]:
+    m = load_mission_input(path, options=RepairOptions(min_turn_radius_m=100.0, safety_margin_m=30.0)).mission
+    assert m.survey is not None
+    return [(ln.start_lat_deg, ln.start_lon_deg, ln.end_lat_deg, ln.end_lon_deg) for ln in m.survey.lines]
+
+
+def test_lines_are_the_inner_points_and_condition_gates_count_as_line_ends(tmp_path: Path) -> None:
+    doc = _fixed_wing_doc()
+    stored = doc["mission"]["items"][1]["TransectStyleComplexItem"]["Items"]
+    wps = [it["params"][4:6] for it in stored if it["command"] == 16]
+    # QGC writes turnaround entry, line start, line end, turnaround exit: the line is the inner two
+    assert _lines(FIXED_WING) == [(*wps[4 * i + 1], *wps[4 * i + 2]) for i in range(6)]
+    # where the firmware has CONDITION_GATE, QGC gates the line ends instead of a waypoint (no altitude)
+    for it in stored:
+        if it["command"] == 16 and it["params"][4:6] in [wps[4 * i + j] for i in range(6) for j in (1, 2)]:
+            it["command"], it["params"][6] = 4501, 0
+    path = tmp_path / "gates.plan"
+    path.write_text(json.dumps(doc), encoding="utf-8")
+    assert _lines(path) == _lines(FIXED_WING)
+    # the public sample (CameraTriggerInTurnAround, 10 m turnaround): its two lines and its trigger distance
+    sample = load_mission_input(SAMPLE, options=RepairOptions(min_turn_radius_m=25.0, safety_margin_m=10.0)).mission
+    assert sample.survey is not None and sample.survey.turnaround_m == 10.0
+    assert [ln.trigger_distance_m for ln in sample.survey.lines] == [25.0, 25.0]
+    assert [round(ln.start_lon_deg, 9) for ln in sample.survey.lines] == [8.546206837, 8.545764463]

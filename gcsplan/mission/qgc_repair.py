@@ -55,6 +55,7 @@ from gcsplan.mission.route import CarriedItem
 from gcsplan.mission.sphere import bearing_deg
 from gcsplan.mission.survey import (
     CAM_TRIGG_DIST,
+    CONDITION_GATE,
     StoredWaypoint,
     Survey,
     lines_from_stored_items,
@@ -204,6 +205,10 @@ def _survey_of(source: str, plan: PlanFile, it: PlanComplexItem, home_alt_m: flo
     trigger_on: CarriedItem | None = None
     before: list[CarriedItem] = []
     for s in it.items:
+        lat, lon = _finite(s.params[4]), _finite(s.params[5])
+        if s.command == CONDITION_GATE and lat is not None and lon is not None:  # a line end QGC gates, not a waypoint
+            wps.append(StoredWaypoint(where=s.where, lat_deg=lat, lon_deg=lon))
+            continue
         p = _position(source, s, home_alt_m, notes)
         if p is not None:
             wps.append(StoredWaypoint(where=s.where, lat_deg=p.lat_deg, lon_deg=p.lon_deg))
@@ -220,6 +225,14 @@ def _survey_of(source: str, plan: PlanFile, it: PlanComplexItem, home_alt_m: flo
     lines = lines_from_stored_items(source, it.where, wps, trigger_on, before, turnaround)
     notes.append(f"{it.where}: {it.kind} is flown as its {len(lines)} camera line(s) (from its {len(it.items)} "
                  f"stored item(s), TransectStyleComplexItem.Items), ordered and turned for the aircraft")
+    if not alts:  # every stored point a CONDITION_GATE: QGC's camera distance to the surface (relative)
+        calc = tsc.get("CameraCalc") if isinstance(tsc, dict) else None
+        dist = calc.get("DistanceToSurface") if isinstance(calc, dict) else None
+        if not isinstance(dist, int | float) or isinstance(dist, bool) or not dist > 0:
+            raise MissionFileError(f"{source}: {it.where}.TransectStyleComplexItem.Items has no waypoint with an "
+                                   f"altitude and CameraCalc.DistanceToSurface is {_show(dist)}; expected an altitude "
+                                   f"in metres > 0")
+        alts.append(float(dist))
     return Survey(where=it.where, kind=it.complex_item_type or it.type, lines=lines, altitude_m=max(alts),
                   after_via=after_via, turnaround_m=turnaround, line_spacing_m=median_spacing_m(lines))
 

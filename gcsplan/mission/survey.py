@@ -39,6 +39,8 @@ from gcsplan.mission.route import CarriedItem
 
 #: DO_SET_CAM_TRIGG_DIST: param1 the trigger distance in metres (0: stop triggering)
 CAM_TRIGG_DIST = 206
+#: MAV_CMD_CONDITION_GATE: QGC marks the camera line ends with it (instead of a waypoint) where the firmware has it
+CONDITION_GATE = 4501
 #: consecutive waypoints whose bearing differs from the run's by at most this are on one transect
 COLLINEAR_DEG = 2.0
 #: the metres in a degree of latitude on the mission sphere (R = 6371 km)
