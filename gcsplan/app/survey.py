@@ -27,7 +27,8 @@ stored ``NAV_WAYPOINT`` with a resampled waypoint, so that needs the resampler t
 - **Order**: each line in either direction; the cost between two lines is the Dubins distance at R from
   the lead-out end pose of one to the lead-in start pose of the next, plus the legs from the point
   before the survey and to the point after it. Up to :data:`EXACT_MAX_LINES` lines the order is exact
-  (dynamic programming over subsets); beyond, greedy from the best first line, then 2-opt (segment
+  (dynamic programming over subsets); beyond, the best of greedy from the best first line, the alternate
+  and the skip-n order below, then 2-opt (segment
   reversal with the directions flipped) and Or-opt (moving one line, either direction) until no move
   improves. Deterministic (ties go to the lower line number).
 - **Compared orders** (lengths by the same measure, lines + lead-ins/outs + Dubins turns at R, zones not
@@ -211,8 +212,10 @@ def _exact_order(first: np.ndarray, between: np.ndarray, last: np.ndarray) -> li
     return tour[::-1]
 
 
-def _heuristic_order(first: np.ndarray, between: np.ndarray, last: np.ndarray, straight: np.ndarray) -> list[int]:
-    """Greedy from the best first node, then 2-opt (with flips) and Or-opt until no move improves."""
+def _heuristic_order(first: np.ndarray, between: np.ndarray, last: np.ndarray, straight: np.ndarray,
+                     seeds: Sequence[Sequence[int]] = ()) -> list[int]:
+    """The cheapest of greedy (from the best first node) and ``seeds``, then 2-opt (with flips) and Or-opt
+    until no move improves."""
     m = first.size // 2
 
     def flip(k: int) -> int:
@@ -229,6 +232,10 @@ def _heuristic_order(first: np.ndarray, between: np.ndarray, last: np.ndarray, s
         tour.append(k)
         used.add(k // 2)
     best = _tour_cost(tour, first, between, last, straight)
+    for seed in seeds:
+        c = _tour_cost(seed, first, between, last, straight)
+        if c < best - 1e-9:
+            tour, best = list(seed), c
     improved = True
     while improved:
         improved = False
@@ -403,15 +410,16 @@ def expand_survey(mission: Mission) -> Mission:
     for k in blocked:  # a direction whose lead-in or lead-out is not clear is not flown
         first[k] = last[k] = np.inf
         between[k, :] = between[:, k] = np.inf
-    if len(lines) <= EXACT_MAX_LINES:
-        tour, method = _exact_order(first, between, last), "exact"
-    else:
-        tour, method = _heuristic_order(first, between, last, straight), "heuristic"
     across = sorted(range(len(lines)), key=lambda i: (lines[i].offset_m, i))
     spacing = survey.line_spacing_m
     skip = max(1, math.ceil(2.0 * r / spacing) - 1) if spacing > 0 else 1
     alt = _best_directions(across, first, between, last, straight)
     skip_tour = _best_directions(_pattern(across, skip)[0], first, between, last, straight)
+    if len(lines) <= EXACT_MAX_LINES:
+        tour, method = _exact_order(first, between, last), "exact"
+    else:
+        tour = _heuristic_order(first, between, last, straight, seeds=(alt, skip_tour))
+        method = "heuristic"
     orders = (
         ("gcsplan", _signed(tour, lines), _tour_cost(tour, first, between, last, straight)),
         ("alternate", _signed(alt, lines), _tour_cost(alt, first, between, last, straight)),
