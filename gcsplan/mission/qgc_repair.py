@@ -13,13 +13,16 @@ waypoints change altitude linearly with distance along the path between them
 (:mod:`gcsplan.mavlink.route_items`). Non-navigation items (``DO_CHANGE_SPEED``, camera triggers,
 ``DO_SET_SERVO``, ``CONDITION_*``, ...) are carried with their params unchanged after the route point whose
 item precedes them (:class:`~gcsplan.mission.route.CarriedItem`; items before the first positional item go
-with the start). A survey or corridor scan is read as the mission items QGroundControl stored for it
-(``TransectStyleComplexItem.Items``): its waypoints are route points like any other, its camera commands
-(``DO_SET_CAM_TRIGG_DIST`` ...) are carried after the waypoint before them, and a note says so (the
-transects are via points; their order and turns are not re-planned here). Not carried, and listed in
-:attr:`PlanRoute.not_placed`: complex items without stored items (a structure scan, a landing pattern, a
-survey saved without its items), navigation commands without a position (``NAV_RETURN_TO_LAUNCH``,
-``NAV_DELAY``, ...: they change the flight, which the as-flown check would not see) and items whose
+with the start). The first survey or corridor scan with stored items
+(``TransectStyleComplexItem.Items``) becomes the mission's :class:`~gcsplan.mission.survey.Survey`: its camera
+lines (:func:`~gcsplan.mission.survey.lines_from_stored_items`), flown after the route point before it, which
+:mod:`gcsplan.app.survey` orders and turns for the aircraft; with no positional item before (after) it, the
+route starts (ends) at ``plannedHomePosition``. A later one is read as its stored items: its waypoints are
+route points like any other and its camera commands are carried after the waypoint before them.
+Not carried, and listed in :attr:`PlanRoute.not_placed`: complex items without stored items (a structure
+scan, a landing pattern, a survey saved without its items), navigation commands without a position
+(``NAV_RETURN_TO_LAUNCH``, ``NAV_DELAY``, ...: they change the flight, which the as-flown check would not see)
+and items whose
 param5/param6 are not whole numbers in a non-global frame (MISSION_ITEM_INT carries them as integers).
 
 A geoFence that QGroundControl ignores (its version is not 2) is ignored here too, with a note, and refused
@@ -331,6 +334,10 @@ def route_from_plan(plan: PlanFile, options: RepairOptions, *, kind: str = "QGro
     items, not_placed, notes, carried, survey = found.route, found.not_placed, found.notes, found.carried, found.survey
     if fence_note is not None:
         notes.insert(0, fence_note)
+    if survey is not None and 0 < survey.line_spacing_m < 2.0 * radius:
+        notes.append(f"{survey.where}: its lines are {survey.line_spacing_m:.4g} m apart, less than 2 R "
+                     f"({2.0 * radius:g} m): QGroundControl's order turns from each line to its neighbour in a loop; "
+                     f"the lines are re-ordered for R")
     if plan.rally is not None and plan.rally.version != _RALLY_VERSION and plan.rally.points:
         notes.insert(0, f"{Path(source).name}: the {len(plan.rally.points)} rally point(s) of rallyPoints version "
                         f"{plan.rally.version} (an old format) are ignored, as QGroundControl ignores them")
