@@ -73,6 +73,8 @@ def _check_lines(mission: Mission, outcome: PlanOutcome, out: Path) -> dict[str,
         p, q = (_local(outcome, w.x / 1e7, w.y / 1e7) for w in (before, after))
         assert abs(float((p - a) @ nrm)) < 0.03 * r and abs(float((q - a) @ nrm)) < 0.03 * r
         lead_in, lead_out = sv["lead_in_m"], sv["lead_out_m"]
+        p_in = _local(outcome, ln["lead_in_start_lat_deg"], ln["lead_in_start_lon_deg"])
+        assert float(np.linalg.norm(p_in - (a - lead_in * u))) < 1e-3
         # trigger on at the lead-in start, off at the lead-out end (the exporter's vertices there)
         assert abs(float((p - a) @ u) + lead_in) < 0.25 * r
         assert abs(float((q - a) @ u) - length - lead_out) < 0.25 * r

@@ -170,7 +170,8 @@ def survey_document(result: PlanResult) -> dict[str, Any]:
     """The ``survey`` key of a repaired survey (:mod:`gcsplan.app.survey`): its lines, orders and lengths.
 
     ``lines``: in the flown order, each with its camera segment as flown (``start``/``end`` lat/lon), its
-    heading, trigger distance and its number in the survey's own order. ``orders``: the length of each
+    heading, trigger distance and its number in the survey's own order, and where the trigger commands
+    are (the lead-in start and the lead-out end, docs/survey.md). ``orders``: the length of each
     order by one measure (lines, lead-ins/outs or QGC's turnarounds, Dubins turns at R; zones not counted).
     With a planned trajectory: ``route_length_m`` (the whole route), ``survey_length_m`` (from the first
     lead-in start to the last lead-out end along the planned path), ``camera_length_m`` (the camera lines)
@@ -197,7 +198,11 @@ def survey_document(result: PlanResult) -> dict[str, Any]:
              "start_lat_deg": _r(ol.start_lat_deg, 10), "start_lon_deg": _r(ol.start_lon_deg, 10),
              "end_lat_deg": _r(ol.end_lat_deg, 10), "end_lon_deg": _r(ol.end_lon_deg, 10),
              "heading_deg": _r(ol.heading_deg, 9), "length_m": _r(ol.length_m, 6),
-             "trigger_distance_m": ol.line.trigger_distance_m, "via_index": ol.via_index}
+             "trigger_distance_m": ol.line.trigger_distance_m, "via_index": ol.via_index,
+             "lead_in_start_lat_deg": _r(m.via[ol.via_index].lat_deg, 10),
+             "lead_in_start_lon_deg": _r(m.via[ol.via_index].lon_deg, 10),
+             "lead_out_end_lat_deg": _r(m.via[ol.via_index + 1].lat_deg, 10),
+             "lead_out_end_lon_deg": _r(m.via[ol.via_index + 1].lon_deg, 10)}
             for ol in sr.lines
         ],
         "orders": [{"name": name, "lines": list(order), "length_m": _r(length, 6) if math.isfinite(length) else None}
