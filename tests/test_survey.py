@@ -63,6 +63,8 @@ def _check_lines(mission: Mission, outcome: PlanOutcome, out: Path) -> dict[str,
         assert on < off and ln["trigger_distance_m"] == items[on].param1
         a = _local(outcome, ln["start_lat_deg"], ln["start_lon_deg"])
         b = _local(outcome, ln["end_lat_deg"], ln["end_lon_deg"])
+        assert np.allclose(a, [ln["start_x_m"], ln["start_y_m"]], atol=1e-3)
+        assert np.allclose(b, [ln["end_x_m"], ln["end_y_m"]], atol=1e-3)
         length = float(np.linalg.norm(b - a))
         u = (b - a) / length
         nrm = np.array([-u[1], u[0]])

@@ -170,7 +170,8 @@ def survey_document(result: PlanResult) -> dict[str, Any]:
     """The ``survey`` key of a repaired survey (:mod:`gcsplan.app.survey`): its lines, orders and lengths.
 
     ``lines``: in the flown order, each with its camera segment as flown (``start``/``end`` lat/lon), its
-    heading, trigger distance and its number in the survey's own order, and where the trigger commands
+    heading, trigger distance and its number in the survey's own order, its ends in the local plane
+    (``start_x_m`` ... , the ``frame`` of the document), and where the trigger commands
     are (the lead-in start and the lead-out end, docs/survey.md). ``orders``: the length of each
     order by one measure (lines, lead-ins/outs or QGC's turnarounds, Dubins turns at R; zones not counted).
     With a planned trajectory: ``route_length_m`` (the whole route), ``survey_length_m`` (from the first
@@ -184,6 +185,9 @@ def survey_document(result: PlanResult) -> dict[str, Any]:
     sr = m.survey_route
     sv = m.survey
     assert sr is not None and sv is not None
+    ends = np.array([[ol.start_lat_deg, ol.start_lon_deg, ol.end_lat_deg, ol.end_lon_deg] for ol in sr.lines])
+    sx, sy = result.frame.to_local(lat_deg=ends[:, 0], lon_deg=ends[:, 1])
+    ex, ey = result.frame.to_local(lat_deg=ends[:, 2], lon_deg=ends[:, 3])
     out: dict[str, Any] = {
         "where": sv.where,
         "kind": sv.kind,
@@ -198,12 +202,14 @@ def survey_document(result: PlanResult) -> dict[str, Any]:
              "start_lat_deg": _r(ol.start_lat_deg, 10), "start_lon_deg": _r(ol.start_lon_deg, 10),
              "end_lat_deg": _r(ol.end_lat_deg, 10), "end_lon_deg": _r(ol.end_lon_deg, 10),
              "heading_deg": _r(ol.heading_deg, 9), "length_m": _r(ol.length_m, 6),
+             "start_x_m": _r(float(sx[k]), 6), "start_y_m": _r(float(sy[k]), 6),
+             "end_x_m": _r(float(ex[k]), 6), "end_y_m": _r(float(ey[k]), 6),
              "trigger_distance_m": ol.line.trigger_distance_m, "via_index": ol.via_index,
              "lead_in_start_lat_deg": _r(m.via[ol.via_index].lat_deg, 10),
              "lead_in_start_lon_deg": _r(m.via[ol.via_index].lon_deg, 10),
              "lead_out_end_lat_deg": _r(m.via[ol.via_index + 1].lat_deg, 10),
              "lead_out_end_lon_deg": _r(m.via[ol.via_index + 1].lon_deg, 10)}
-            for ol in sr.lines
+            for k, ol in enumerate(sr.lines)
         ],
         "orders": [{"name": name, "lines": list(order), "length_m": _r(length, 6) if math.isfinite(length) else None}
                    for name, order, length in sr.orders],
