@@ -42,6 +42,7 @@ from gcsplan.app.pipeline import plan_and_export
 from gcsplan.app.solve import heading_to_yaw_rad, local_frame
 from gcsplan.errors import GcsplanError
 from gcsplan.export.atomic import dumps_json, write_atomic
+from gcsplan.flight.camera_lines import CameraLinesScore, score_flight_lines
 from gcsplan.flight.model import PX4_NOISE_CORRELATION_S, PX4_NOISE_SD_M, PX4_REFERENCE_GROUND_SPEED_M_S
 from gcsplan.flight.noise import TrackNoise
 from gcsplan.geo import LocalFrame
@@ -110,6 +111,8 @@ class FlyOutcome:
     run: FlightRun
     score: FlightScore
     written: tuple[Path, ...]
+    #: the camera lines scored (a mission with DO_SET_CAM_TRIGG_DIST lines; issue 22), else None
+    camera: CameraLinesScore | None = None
 
     def rows(self) -> list[tuple[str, str]]:
         """Summary rows: the run, then quantity: predicted | flown."""
@@ -128,6 +131,8 @@ class FlyOutcome:
         if math.isfinite(self.score.rms_from_predicted_m):
             out.append(("flown vs predicted", f"RMS {self.score.rms_from_predicted_m:.2f} m, "
                                               f"max {self.score.max_from_predicted_m:.2f} m"))
+        if self.camera is not None:
+            out += self.camera.rows()
         out.append(("wrote", ", ".join(str(p) for p in self.written)))
         return out
 
@@ -320,6 +325,7 @@ def _scene_from_file(path: Path, outdir: Path | None, say: Callable[[str], None]
     heading = (90.0 - math.degrees(yaw)) % 360.0
     notes = [f"flown from {path}"]
     margin, radius = _sidecar(path, notes)
+    pkg = _mission_frames_as_stored(pkg, notes)
     if not has_takeoff(pkg):
         alt = wps[0].z
         pkg = with_takeoff(pkg, home_lat_deg=pkg.home_lat_deg, home_lon_deg=pkg.home_lon_deg, altitude_m=alt)
@@ -383,6 +389,22 @@ def _px4_scene_from_file(path: Path, outdir: Path | None, say: Callable[[str], N
                         heading_deg=(90.0 - math.degrees(yaw)) % 360.0, notes=tuple(notes))
     say(f"{path}: {len(pkg.items)} mission items, {len(pkg.fence)} fence items, margin {margin:g} m")
     return scene, out
+
+
+#: MAV_FRAME_MISSION: the frame QGroundControl writes for commands without a position (DO_SET_CAM_TRIGG_DIST)
+_FRAME_MISSION = 2
+
+
+def _mission_frames_as_stored(pkg: MissionPackage, notes: list[str]) -> MissionPackage:
+    """An ArduPilot package with its MAV_FRAME_MISSION items sent in frame 0, as ArduPlane stores and reads them
+    back (the upload's read-back check would call frame 2 coming back as 0 a mismatch); unchanged without any."""
+    moved = [it.seq for it in pkg.items if it.frame == _FRAME_MISSION]
+    if not moved:
+        return pkg
+    notes.append(f"{len(moved)} item(s) in MAV_FRAME_MISSION (2) sent in frame 0, as ArduPlane stores commands "
+                 "without a position")
+    items = tuple(replace(it, frame=0) if it.frame == _FRAME_MISSION else it for it in pkg.items)
+    return replace(pkg, items=items)
 
 
 def _sidecar(path: Path, notes: list[str]) -> tuple[float, float | None]:
@@ -485,8 +507,9 @@ def fly_source(path: str | Path, *, outdir: str | Path | None = None, options: F
     # the mission part: from the first planned waypoint reached (the climb-out joined) to the closing loiter
     mask = (run.track.seq > takeoff_seq + 1) & (run.track.seq < len(scene.package.items) - 1)
     score = _score(scene, run, xy, mask)
-    written = _write_outputs(out, scene, run, score, xy)
-    return FlyOutcome(scene=scene, run=run, score=score, written=tuple(written))
+    camera = _camera(scene, run, xy)
+    written = _write_outputs(out, scene, run, score, xy, camera)
+    return FlyOutcome(scene=scene, run=run, score=score, written=tuple(written), camera=camera)
 
 
 def _fly_px4(src: Path, out: Path | None, options: FlyOptions, say: Callable[[str], None]) -> FlyOutcome:
@@ -515,8 +538,9 @@ def _fly_px4(src: Path, out: Path | None, options: FlyOptions, say: Callable[[st
     # the mission part: after the take-off (item 0) and the first waypoint, up to the closing loiter
     mask = (run.track.seq > 1) & (run.track.seq < len(scene.package.items) - 1)
     score = _score(scene, run, xy, mask)
-    written = _write_outputs(folder, scene, run, score, xy)
-    return FlyOutcome(scene=scene, run=run, score=score, written=tuple(written))
+    camera = _camera(scene, run, xy)
+    written = _write_outputs(folder, scene, run, score, xy, camera)
+    return FlyOutcome(scene=scene, run=run, score=score, written=tuple(written), camera=camera)
 
 
 def _score(scene: FlightScene, run: FlightRun, xy: FloatArray, mask: Any) -> FlightScore:
@@ -525,6 +549,17 @@ def _score(scene: FlightScene, run: FlightRun, xy: FloatArray, mask: Any) -> Fli
                         goal_xy_yaw=scene.goal_xy_yaw, predicted_xy_m=scene.predicted_xy_m,
                         predicted_dt_s=scene.predicted_dt_s, predicted_goal_index=scene.predicted_goal_index,
                         scale_m=scene.min_turn_radius_m, noise=scene.noise)
+
+
+def _camera(scene: FlightScene, run: FlightRun, xy: FloatArray) -> CameraLinesScore | None:
+    """The camera lines of the flown items scored against the track and the CAMERA_FEEDBACK positions."""
+    shots = run.track.camera_feedback
+    if shots.shape[0]:
+        e, n = scene.frame.to_local(lat_deg=shots[:, 1], lon_deg=shots[:, 2])
+        trig = np.column_stack([e, n])
+    else:
+        trig = np.zeros((0, 2))
+    return score_flight_lines(scene.package.items, scene.frame, xy, run.track.seq, trig)
 
 
 def _closest(scene: FlightScene, xy: FloatArray) -> tuple[float, float] | None:
@@ -553,14 +588,21 @@ def _wind_document(scene: FlightScene, run: FlightRun, xy: FloatArray) -> dict[s
     return out
 
 
-def _write_outputs(out: Path, scene: FlightScene, run: FlightRun, score: FlightScore, xy: FloatArray) -> list[Path]:
+def _write_outputs(out: Path, scene: FlightScene, run: FlightRun, score: FlightScore, xy: FloatArray,
+                   camera: CameraLinesScore | None = None) -> list[Path]:
     from gcsplan.report.figures.flown import write_flown_figure
     from gcsplan.report.flight import append_flight_section, flight_section
     from gcsplan.sitl.record import flight_document, flown_feature, merge_feature
 
     out.mkdir(parents=True, exist_ok=True)
     written = [out / FLIGHT_FILE]
-    write_atomic(written[0], dumps_json({**flight_document(run, score), **_wind_document(scene, run, xy)}))
+    doc = {**flight_document(run, score), **_wind_document(scene, run, xy)}
+    if camera is not None:
+        shots = run.track.camera_feedback
+        doc["camera_lines"] = {**camera.document(), "camera_feedback": {
+            "t_s": [round(float(v), 3) for v in shots[:, 0]], "lat_deg": [round(float(v), 8) for v in shots[:, 1]],
+            "lon_deg": [round(float(v), 8) for v in shots[:, 2]], "image_index": [int(v) for v in shots[:, 3]]}}
+    write_atomic(written[0], dumps_json(doc))
     geo = out / "trajectory.geojson"
     write_atomic(geo, merge_feature(geo, flown_feature(run, score)))
     written.append(geo)
@@ -580,6 +622,7 @@ def _write_outputs(out: Path, scene: FlightScene, run: FlightRun, score: FlightS
                          f"{len(run.package.fence)} sent, {len(run.stored_fence)} stored"),
              ("flight", f"{score.duration_s:.0f} s simulated, {run.track.wall_time_s:.0f} s wall")]
     lines = flight_section(score, facts=facts, figure=fig, outdir=out, notes=scene.notes,
+                           extra=camera.markdown() if camera is not None else (),
                            vehicle="PX4 SITL" if run.package.profile == Autopilot.PX4 else "ArduPlane SITL")
     written.append(append_flight_section(out / "report.md", lines, title=scene.package.name))
     return written

@@ -26,8 +26,9 @@ def section_title(vehicle: str = "ArduPlane SITL") -> str:
 
 
 def flight_section(score: FlightScore, *, facts: Sequence[tuple[str, str]], figure: Path | None, outdir: Path,
-                   notes: Sequence[str] = (), vehicle: str = "ArduPlane SITL") -> list[str]:
-    """The section's Markdown lines: the facts of the run, the predicted/flown table, notes and the figure."""
+                   notes: Sequence[str] = (), vehicle: str = "ArduPlane SITL", extra: Sequence[str] = ()) -> list[str]:
+    """The section's Markdown lines: the facts of the run, the predicted/flown table, ``extra`` lines (the camera
+    lines' table), notes and the figure."""
     lines = [section_title(vehicle), ""]
     lines += [f"- {k}: {v}" for k, v in facts]
     lines += ["", "| quantity | predicted | flown |", "|---|---|---|"]
@@ -35,6 +36,7 @@ def flight_section(score: FlightScore, *, facts: Sequence[tuple[str, str]], figu
     if math.isfinite(score.rms_from_predicted_m):
         lines += ["", f"Flown track vs predicted track: RMS {score.rms_from_predicted_m:.2f} m, "
                       f"max {score.max_from_predicted_m:.2f} m (after the climb-out)."]
+    lines += list(extra)
     if notes:
         lines += [""] + [f"- {n}" for n in notes]
     if figure is not None:

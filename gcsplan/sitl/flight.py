@@ -6,7 +6,7 @@ a time): :func:`connect` waits for the autopilot's heartbeat, :func:`read_params
 navigation parameters, :func:`download_items` reads what the vehicle really stores (an independent
 parser of the mission protocol, not mavsdk), :func:`arm_and_auto` arms (retrying while pre-arm
 checks fail, keeping the STATUSTEXT reasons) and switches to AUTO, and :func:`record_flight` records
-GLOBAL_POSITION_INT, ATTITUDE and MISSION_CURRENT until the closing loiter has been flown a while.
+GLOBAL_POSITION_INT, ATTITUDE, MISSION_CURRENT (and CAMERA_FEEDBACK) until the closing loiter has been flown a while.
 Times are the autopilot's boot time (simulated seconds).
 """
 
@@ -200,7 +200,8 @@ class FlightTrack:
 
     ``roll_deg`` is the latest ATTITUDE, ``seq`` the latest MISSION_CURRENT at that time; ``ve_m_s`` and
     ``vn_m_s`` the ground velocity east and north (GLOBAL_POSITION_INT ``vy``, ``vx``); ``statustext``
-    holds (time, text) pairs; ``loiter_reached_s`` when the last item became active.
+    holds (time, text) pairs; ``loiter_reached_s`` when the last item became active; ``camera_feedback`` one
+    (time, lat_deg, lon_deg, image index) row per CAMERA_FEEDBACK (180, a picture the camera took: issue 22).
     """
 
     t_s: FloatArray
@@ -214,6 +215,7 @@ class FlightTrack:
     statustext: list[tuple[float, str]] = field(default_factory=list)
     loiter_reached_s: float = math.nan
     wall_time_s: float = 0.0
+    camera_feedback: FloatArray = field(default_factory=lambda: np.zeros((0, 4)))
 
 
 def _request_streams(mav: Any, hz: float) -> None:
@@ -241,6 +243,7 @@ def record_flight(
     _request_streams(mav, hz)
     cols: dict[str, list[float]] = {k: [] for k in ("t", "lat", "lon", "alt", "roll", "seq", "ve", "vn")}
     texts: list[tuple[float, str]] = []
+    shots: list[tuple[float, float, float, float]] = []
     roll, seq, t_now, t_loiter = 0.0, -1, 0.0, math.nan
     current, reached = -1, -1
     t_first: float | None = None
@@ -275,6 +278,8 @@ def record_flight(
                 t_loiter = t_now
         elif kind == "STATUSTEXT":
             texts.append((t_now, str(m.text)))
+        elif kind == "CAMERA_FEEDBACK":
+            shots.append((t_now, m.lat * 1e-7, m.lng * 1e-7, float(m.img_idx)))
         elif kind == "GLOBAL_POSITION_INT":
             t_now = m.time_boot_ms * 1e-3
             t_first = t_now if t_first is None else t_first
@@ -295,5 +300,5 @@ def record_flight(
         t_s=np.array(cols["t"]), lat_deg=np.array(cols["lat"]), lon_deg=np.array(cols["lon"]),
         alt_m=np.array(cols["alt"]), roll_deg=np.array(cols["roll"]), seq=np.array(cols["seq"], dtype=np.int64),
         ve_m_s=np.array(cols["ve"]), vn_m_s=np.array(cols["vn"]), statustext=texts, loiter_reached_s=t_loiter,
-        wall_time_s=time.monotonic() - w0,
+        wall_time_s=time.monotonic() - w0, camera_feedback=np.array(shots, dtype=float).reshape(-1, 4),
     )

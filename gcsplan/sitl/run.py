@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import itertools
 import math
+import tempfile
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
@@ -19,16 +20,33 @@ from typing import Any
 
 from gcsplan.mavlink.definitions import MAV_CMD_NAV_LOITER_UNLIM, MAV_CMD_NAV_TAKEOFF, MAV_CMD_NAV_WAYPOINT
 from gcsplan.mavlink.items import MISSION_TYPE_FENCE, MissionPackage, RawItem
-from gcsplan.sitl.flight import FlightTrack, arm_and_auto, connect, download_items, read_params, record_flight
+from gcsplan.sitl.flight import (
+    PARAM_NAMES,
+    FlightTrack,
+    arm_and_auto,
+    connect,
+    download_items,
+    read_params,
+    record_flight,
+)
 from gcsplan.sitl.process import SitlError, SitlProcess, defaults_file, sitl_running
 from gcsplan.upload.report import UploadReport
 
-__all__ = ["FlightRun", "fly_package", "has_takeoff", "path_length_m", "upload_when_ready", "with_takeoff"]
+__all__ = ["CAMERA_PARAMS", "FlightRun", "camera_parm", "fly_package", "has_takeoff",
+            "path_length_m", "upload_when_ready", "with_takeoff"]
 
 #: MAV_FRAME_GLOBAL_RELATIVE_ALT_INT
 _FRAME_REL_INT = 6
 #: ground speed of the SITL plane at AIRSPEED_CRUISE 22 (measured: 23.1 m/s), for time budgets
 _BUDGET_SPEED_M_S = 20.0
+#: ArduPlane SITL's camera for a mission with camera commands (issue 22): camera 1 a servo-triggered camera
+#: (AP_Camera_Servo: its trigger always succeeds, so every DO_SET_CAM_TRIGG_DIST distance trigger takes a
+#: picture) on servo output 9 (function 10, camera trigger; unused by the SITL plane); without a feedback pin
+#: each picture is reported at once as CAMERA_FEEDBACK (180) with the vehicle's position. The servo function
+#: is needed: CAM1_TYPE from a defaults file is not "configured" in storage, and at boot AP_Camera's 4.4
+#: parameter conversion (convert_params) then makes camera 1 a servo camera only when a camera-trigger
+#: servo function is assigned (without it no camera is created and IMAGE_START_CAPTURE fails; measured).
+CAMERA_PARAMS: dict[str, float] = {"CAM1_TYPE": 1.0, "SERVO9_FUNCTION": 10.0}
 #: ArduPlane SITL's mission storage, home included (656 items are refused with MAV_MISSION_NO_SPACE)
 _CAPACITY = 655
 
@@ -120,6 +138,14 @@ def path_length_m(items: Sequence[RawItem]) -> float:
     return total
 
 
+def camera_parm(folder: Path) -> Path:
+    """Write :data:`CAMERA_PARAMS` as ``sitl_camera.parm`` in ``folder``; its path."""
+    folder.mkdir(parents=True, exist_ok=True)
+    path = folder / "sitl_camera.parm"
+    path.write_text("".join(f"{k} {v:g}\n" for k, v in CAMERA_PARAMS.items()), encoding="utf-8")
+    return path
+
+
 def fly_package(
     pkg: MissionPackage,
     *,
@@ -146,7 +172,10 @@ def fly_package(
     UploadError
         When the upload or its read-back failed (``vehicle_state`` says what the vehicle holds).
     """
+    from gcsplan.flight.camera_lines import has_camera_commands
+
     say = progress or (lambda _text: None)
+    camera = has_camera_commands(pkg.items)
     if not has_takeoff(pkg):
         raise SitlError(f"{pkg.name!r} has no NAV_TAKEOFF: SITL starts on the ground (use with_takeoff)")
     loiter_seq = _loiter_seq(pkg)
@@ -163,6 +192,27 @@ def fly_package(
         f"no plane.parm beside {binary} (looked for ../defaults/plane.parm and ../../../Tools/autotest/models/"
         "plane.parm): the binary's built-in parameter defaults apply, which the tracking model was not calibrated "
         "for")
+    with tempfile.TemporaryDirectory(prefix="gcsplan-cam-") as tmp:
+        if camera:
+            extra_defaults = (*extra_defaults, str(camera_parm(Path(tmp))))
+            say("camera commands in the mission: SITL camera " + ", ".join(f"{k} {v:g}" for k, v in
+                                                                         CAMERA_PARAMS.items()))
+        track, report, stored, fence, params, texts, setup, note = _fly(
+            pkg, binary=binary, instance=instance, speedup=speedup, home=home, run_dir=run_dir,
+            extra_defaults=extra_defaults, signing_key=signing_key, say=say, camera=camera, loiter_seq=loiter_seq,
+            loiter_time_s=loiter_time_s, sim_timeout_s=sim_timeout_s, wall_timeout_s=wall_timeout_s, t0=t0)
+    say(f"flight recorded: {track.t_s.shape[0]} samples, {track.wall_time_s:.1f} s wall; SITL stopped")
+    return FlightRun(package=pkg, upload=report, stored_mission=stored, stored_fence=fence, params=params,
+                     track=track, prearm_text=tuple(texts), instance=instance, speedup=speedup, setup_wall_s=setup,
+                     signing_note=note)
+
+
+def _fly(pkg: MissionPackage, *, binary: Path, instance: int, speedup: float, home: tuple[float, float, float, float],
+         run_dir: Path | None, extra_defaults: tuple[str, ...], signing_key: str | None, say: Callable[[str], None],
+         camera: bool, loiter_seq: int, loiter_time_s: float, sim_timeout_s: float, wall_timeout_s: float, t0: float
+         ) -> tuple[FlightTrack, UploadReport, tuple[RawItem, ...], tuple[RawItem, ...], dict[str, float], list[str],
+                    float, str]:
+    """The SITL part of :func:`fly_package` (started and stopped by pid here)."""
     with sitl_running(home, binary=binary, instance=instance, speedup=speedup, run_dir=run_dir,
                       extra_defaults=extra_defaults) as proc:
         url, note = proc.url, ""
@@ -170,7 +220,8 @@ def fly_package(
             url, note = _set_key(proc, signing_key, say)
         say(f"SITL pid {proc.pid} on {url}; uploading {len(pkg.items)} mission and {len(pkg.fence)} fence items")
         report = upload_when_ready(pkg, url, signing_key=signing_key)
-        stored, fence, params, mav = _read_back(proc, bool(pkg.fence), signing_key)
+        stored, fence, params, mav = _read_back(proc, bool(pkg.fence), signing_key,
+                                                (*PARAM_NAMES, *CAMERA_PARAMS) if camera else PARAM_NAMES)
         try:
             setup = time.monotonic() - t0
             say("read back; arming")
@@ -182,10 +233,7 @@ def fly_package(
                 progress=lambda t, seq: say(f"flying: simulated {t:.0f} s, mission item {seq} of {loiter_seq}"))
         finally:
             _close(mav, signing_key)
-    say(f"flight recorded: {track.t_s.shape[0]} samples, {track.wall_time_s:.1f} s wall; SITL stopped")
-    return FlightRun(package=pkg, upload=report, stored_mission=stored, stored_fence=fence, params=params,
-                     track=track, prearm_text=tuple(texts), instance=instance, speedup=speedup, setup_wall_s=setup,
-                     signing_note=note)
+    return track, report, stored, fence, params, texts, setup, note
 
 
 def _set_key(proc: SitlProcess, key_file: str, say: Callable[[str], None]) -> tuple[str, str]:
@@ -216,7 +264,8 @@ def _close(mav: Any, key_file: str | None) -> None:
     mav.close()
 
 
-def _read_back(proc: SitlProcess, fence: bool, key_file: str | None = None
+def _read_back(proc: SitlProcess, fence: bool, key_file: str | None = None,
+               names: tuple[str, ...] = PARAM_NAMES
                ) -> tuple[tuple[RawItem, ...], tuple[RawItem, ...], dict[str, float], Any]:
     """Connect with pymavlink after the upload: what the vehicle stores, and its parameters.
 
@@ -233,7 +282,7 @@ def _read_back(proc: SitlProcess, fence: bool, key_file: str | None = None
             # runs ahead at speed-up > 1; ArduPilot refuses a new stream more than a minute behind it)
             if mav.recv_match(type="HEARTBEAT", blocking=True, timeout=10.0) is None:
                 raise SitlError(f"no signed heartbeat on serial1 (TCP {proc.port + 2}) with the key of {key.path}")
-        params = read_params(mav)
+        params = read_params(mav, names)
         stored = download_items(mav)
         stored_fence = download_items(mav, mission_type=MISSION_TYPE_FENCE) if fence else ()
     except BaseException:
