@@ -51,7 +51,7 @@ from gcsplan.mavlink.items import MissionPackage
 from gcsplan.mission import GeoPose, Mission, load_mission
 from gcsplan.settings import Autopilot
 from gcsplan.sitl.process import find_binary, free_instance
-from gcsplan.sitl.run import FlightRun, fly_package, has_takeoff, with_takeoff
+from gcsplan.sitl.run import FlightRun, fly_package, has_takeoff, mission_frames_as_stored, with_takeoff
 from gcsplan.sitl.score import FlightScore, score_flight
 from gcsplan.units import FloatArray, format_length_m
 from gcsplan.wind import Wind
@@ -325,7 +325,9 @@ def _scene_from_file(path: Path, outdir: Path | None, say: Callable[[str], None]
     heading = (90.0 - math.degrees(yaw)) % 360.0
     notes = [f"flown from {path}"]
     margin, radius = _sidecar(path, notes)
-    pkg = _mission_frames_as_stored(pkg, notes)
+    pkg, moved = mission_frames_as_stored(pkg)
+    if moved:
+        notes.append(f"{moved} item(s) in MAV_FRAME_MISSION (2) sent in frame 0, as ArduPlane stores them")
     if not has_takeoff(pkg):
         alt = wps[0].z
         pkg = with_takeoff(pkg, home_lat_deg=pkg.home_lat_deg, home_lon_deg=pkg.home_lon_deg, altitude_m=alt)
@@ -389,22 +391,6 @@ def _px4_scene_from_file(path: Path, outdir: Path | None, say: Callable[[str], N
                         heading_deg=(90.0 - math.degrees(yaw)) % 360.0, notes=tuple(notes))
     say(f"{path}: {len(pkg.items)} mission items, {len(pkg.fence)} fence items, margin {margin:g} m")
     return scene, out
-
-
-#: MAV_FRAME_MISSION: the frame QGroundControl writes for commands without a position (DO_SET_CAM_TRIGG_DIST)
-_FRAME_MISSION = 2
-
-
-def _mission_frames_as_stored(pkg: MissionPackage, notes: list[str]) -> MissionPackage:
-    """An ArduPilot package with its MAV_FRAME_MISSION items sent in frame 0, as ArduPlane stores and reads them
-    back (the upload's read-back check would call frame 2 coming back as 0 a mismatch); unchanged without any."""
-    moved = [it.seq for it in pkg.items if it.frame == _FRAME_MISSION]
-    if not moved:
-        return pkg
-    notes.append(f"{len(moved)} item(s) in MAV_FRAME_MISSION (2) sent in frame 0, as ArduPlane stores commands "
-                 "without a position")
-    items = tuple(replace(it, frame=0) if it.frame == _FRAME_MISSION else it for it in pkg.items)
-    return replace(pkg, items=items)
 
 
 def _sidecar(path: Path, notes: list[str]) -> tuple[float, float | None]:
@@ -507,7 +493,7 @@ def fly_source(path: str | Path, *, outdir: str | Path | None = None, options: F
     # the mission part: from the first planned waypoint reached (the climb-out joined) to the closing loiter
     mask = (run.track.seq > takeoff_seq + 1) & (run.track.seq < len(scene.package.items) - 1)
     score = _score(scene, run, xy, mask)
-    camera = _camera(scene, run, xy)
+    camera = score_flight_lines(scene.package.items, scene.frame, xy, run.track.seq, run.track.camera_feedback)
     written = _write_outputs(out, scene, run, score, xy, camera)
     return FlyOutcome(scene=scene, run=run, score=score, written=tuple(written), camera=camera)
 
@@ -538,7 +524,7 @@ def _fly_px4(src: Path, out: Path | None, options: FlyOptions, say: Callable[[st
     # the mission part: after the take-off (item 0) and the first waypoint, up to the closing loiter
     mask = (run.track.seq > 1) & (run.track.seq < len(scene.package.items) - 1)
     score = _score(scene, run, xy, mask)
-    camera = _camera(scene, run, xy)
+    camera = score_flight_lines(scene.package.items, scene.frame, xy, run.track.seq, run.track.camera_feedback)
     written = _write_outputs(folder, scene, run, score, xy, camera)
     return FlyOutcome(scene=scene, run=run, score=score, written=tuple(written), camera=camera)
 
@@ -549,17 +535,6 @@ def _score(scene: FlightScene, run: FlightRun, xy: FloatArray, mask: Any) -> Fli
                         goal_xy_yaw=scene.goal_xy_yaw, predicted_xy_m=scene.predicted_xy_m,
                         predicted_dt_s=scene.predicted_dt_s, predicted_goal_index=scene.predicted_goal_index,
                         scale_m=scene.min_turn_radius_m, noise=scene.noise)
-
-
-def _camera(scene: FlightScene, run: FlightRun, xy: FloatArray) -> CameraLinesScore | None:
-    """The camera lines of the flown items scored against the track and the CAMERA_FEEDBACK positions."""
-    shots = run.track.camera_feedback
-    if shots.shape[0]:
-        e, n = scene.frame.to_local(lat_deg=shots[:, 1], lon_deg=shots[:, 2])
-        trig = np.column_stack([e, n])
-    else:
-        trig = np.zeros((0, 2))
-    return score_flight_lines(scene.package.items, scene.frame, xy, run.track.seq, trig)
 
 
 def _closest(scene: FlightScene, xy: FloatArray) -> tuple[float, float] | None:
@@ -598,10 +573,7 @@ def _write_outputs(out: Path, scene: FlightScene, run: FlightRun, score: FlightS
     written = [out / FLIGHT_FILE]
     doc = {**flight_document(run, score), **_wind_document(scene, run, xy)}
     if camera is not None:
-        shots = run.track.camera_feedback
-        doc["camera_lines"] = {**camera.document(), "camera_feedback": {
-            "t_s": [round(float(v), 3) for v in shots[:, 0]], "lat_deg": [round(float(v), 8) for v in shots[:, 1]],
-            "lon_deg": [round(float(v), 8) for v in shots[:, 2]], "image_index": [int(v) for v in shots[:, 3]]}}
+        doc["camera_lines"] = camera.document(run.track.camera_feedback)
     write_atomic(written[0], dumps_json(doc))
     geo = out / "trajectory.geojson"
     write_atomic(geo, merge_feature(geo, flown_feature(run, score)))

@@ -219,7 +219,7 @@ def score_camera_lines(
     lines: Sequence[CameraLine],
     frame: LocalFrame,
     track_xy_m: FloatArray,
-    track_seq: np.ndarray,
+    track_seq: np.ndarray | None,
     triggers_xy_m: FloatArray,
     *,
     tolerance_m: float,
@@ -227,9 +227,11 @@ def score_camera_lines(
     """Each line's cross-track (median, max), the share of its length flown within ``tolerance_m`` and the
     triggers fired on it (rules: module docstring). ``track_seq`` is the active mission item of each sample;
     a line is flown while the active item is after its start, up to its end (the sample before and after
-    that window join the track to it)."""
+    that window join the track to it). ``track_seq`` None: the whole track is matched to each line by position
+    alone (a track of another mission flying the same lines; a pass across a line covers the few stations it
+    crosses)."""
     xy = np.asarray(track_xy_m, dtype=float).reshape(-1, 2)
-    seq = np.asarray(track_seq)
+    seq = None if track_seq is None else np.asarray(track_seq)
     trig = np.asarray(triggers_xy_m, dtype=float).reshape(-1, 2)
     out: list[LineScore] = []
     for line in lines:
@@ -241,7 +243,8 @@ def score_camera_lines(
         cross = np.full(n_st, np.inf)
         if length > 0.0 and xy.shape[0] >= 2:
             u = u / length
-            idx = np.flatnonzero((seq > line.start_seq) & (seq <= line.end_seq))
+            idx = (np.arange(xy.shape[0]) if seq is None
+                   else np.flatnonzero((seq > line.start_seq) & (seq <= line.end_seq)))
             if idx.size:
                 lo, hi = max(0, int(idx[0]) - 1), min(xy.shape[0] - 1, int(idx[-1]) + 1)
                 d = xy[lo:hi + 1] - a
@@ -324,9 +327,14 @@ class CameraLinesScore:
                          f"{ln.triggers_on_line} / {ln.triggers_expected} |")
         return lines
 
-    def document(self) -> dict[str, object]:
-        """The ``camera_lines`` block of ``sitl_flight.json``."""
-        return {"tolerance_m": self.tolerance_m,
+    def document(self, shots: FloatArray | None = None) -> dict[str, object]:
+        """The ``camera_lines`` block of ``sitl_flight.json``; ``shots``: the CAMERA_FEEDBACK rows (time, lat,
+        lon, image index) of the flight, kept as ``camera_feedback``."""
+        rows = np.zeros((0, 4)) if shots is None else np.asarray(shots, dtype=float).reshape(-1, 4)
+        return {"camera_feedback": {"t_s": [round(float(v), 3) for v in rows[:, 0]],
+                                    "lat_deg": [round(float(v), 8) for v in rows[:, 1]],
+                                    "lon_deg": [round(float(v), 8) for v in rows[:, 2]],
+                                    "image_index": [int(v) for v in rows[:, 3]]},"tolerance_m": self.tolerance_m,
                 "line_spacing_m": self.spacing_m if math.isfinite(self.spacing_m) else None,
                 "tolerance_rule": f"{TOLERANCE_SHARE_OF_SPACING:g} x line spacing, at least {TOLERANCE_FLOOR_M:g} m",
                 "within_share": None if not math.isfinite(self.within_share) else self.within_share,
@@ -344,14 +352,18 @@ def _line_text(ln: LineScore) -> str:
             f"{ln.triggers_expected}")
 
 
-def score_flight_lines(items: Sequence[RawItem], frame: LocalFrame, track_xy_m: FloatArray, track_seq: np.ndarray,
-                       triggers_xy_m: FloatArray) -> CameraLinesScore | None:
-    """The camera lines of ``items`` scored against a flight (None when the mission has no camera line)."""
+def score_flight_lines(items: Sequence[RawItem], frame: LocalFrame, track_xy_m: FloatArray,
+                       track_seq: np.ndarray | None, feedback: FloatArray) -> CameraLinesScore | None:
+    """The camera lines of ``items`` scored against a flight (None when the mission has no camera line).
+
+    ``feedback``: one (time, lat_deg, lon_deg, image index) row per CAMERA_FEEDBACK of the flight.
+    """
     lines = camera_lines(items)
     if not lines:
         return None
+    rows = np.asarray(feedback, dtype=float).reshape(-1, 4)
+    e, n = frame.to_local(lat_deg=rows[:, 1], lon_deg=rows[:, 2])
     spacing = line_spacing_m(lines, frame)
     tol = line_tolerance_m(spacing)
-    scores = score_camera_lines(lines, frame, track_xy_m, track_seq, triggers_xy_m, tolerance_m=tol)
-    return CameraLinesScore(tolerance_m=tol, spacing_m=spacing, lines=scores,
-                            triggers_total=int(np.asarray(triggers_xy_m).reshape(-1, 2).shape[0]))
+    scores = score_camera_lines(lines, frame, track_xy_m, track_seq, np.column_stack([e, n]), tolerance_m=tol)
+    return CameraLinesScore(tolerance_m=tol, spacing_m=spacing, lines=scores, triggers_total=int(rows.shape[0]))
