@@ -12,6 +12,7 @@ from __future__ import annotations
 import json
 import math
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -21,6 +22,7 @@ from gcsplan.export.readers import load_package_file
 from gcsplan.flight.camera_lines import (
     CameraLine,
     camera_lines,
+    has_camera_commands,
     line_spacing_m,
     line_tolerance_m,
     score_camera_lines,
@@ -186,3 +188,19 @@ def test_small_survey_flown_in_sitl_records_triggers(tmp_path: Path) -> None:
     report = (out / "report.md").read_text()
     assert "Camera lines (DO_SET_CAM_TRIGG_DIST on to off, straight): 4" in report
     assert any(k == "camera lines" for k, _ in outcome.rows())
+
+
+def test_qgc_layouts_without_turnarounds_and_with_condition_gates() -> None:
+    # images in turnaround, turnaround distance 0: trigger at the first entry and at each entry, off at the last exit
+    items = [_wp(0, 0, 0), _wp(1, 0, 0), _cam(2, 30.0), _wp(3, 400, 0), _wp(4, 400, 80), _cam(5, 30.0),
+             _wp(6, 0, 80), _wp(7, 0, 160), _cam(8, 30.0), _wp(9, 400, 160), _cam(10, 0.0)]
+    assert [(ln.start_seq, ln.end_seq) for ln in camera_lines(items)] == [(1, 3), (4, 6), (7, 9)]
+    # a firmware with CONDITION_GATE: QGC writes a gate instead of the waypoint at each trigger point
+    gated = [_wp(0, 0, 0), _wp(1, -50, 0), replace(_wp(2, 0, 0), command=4501), _cam(3, 30.0),
+             replace(_wp(4, 400, 0), command=4501), _cam(5, 0.0), _wp(6, 450, 0)]
+    (only,) = camera_lines(gated)
+    assert (only.start_seq, only.end_seq, only.trigger_distance_m) == (2, 4, 30.0)
+    # hover and capture (IMAGE_START_CAPTURE at each hold): no line
+    hover = [_wp(0, 0, 0), replace(_wp(1, 0, 0), param1=2.0), RawItem(seq=2, frame=2, command=2000, param3=1.0),
+             _wp(3, 100, 0)]
+    assert camera_lines(hover) == () and has_camera_commands(hover)
