@@ -42,6 +42,7 @@ from gcsplan.app.pipeline import plan_and_export
 from gcsplan.app.solve import heading_to_yaw_rad, local_frame
 from gcsplan.errors import GcsplanError
 from gcsplan.export.atomic import dumps_json, write_atomic
+from gcsplan.flight.camera_lines import CameraLinesScore, score_flight_lines
 from gcsplan.flight.model import PX4_NOISE_CORRELATION_S, PX4_NOISE_SD_M, PX4_REFERENCE_GROUND_SPEED_M_S
 from gcsplan.flight.noise import TrackNoise
 from gcsplan.geo import LocalFrame
@@ -50,7 +51,7 @@ from gcsplan.mavlink.items import MissionPackage
 from gcsplan.mission import GeoPose, Mission, load_mission
 from gcsplan.settings import Autopilot
 from gcsplan.sitl.process import find_binary, free_instance
-from gcsplan.sitl.run import FlightRun, fly_package, has_takeoff, with_takeoff
+from gcsplan.sitl.run import FlightRun, fly_package, has_takeoff, mission_frames_as_stored, with_takeoff
 from gcsplan.sitl.score import FlightScore, score_flight
 from gcsplan.units import FloatArray, format_length_m
 from gcsplan.wind import Wind
@@ -110,6 +111,8 @@ class FlyOutcome:
     run: FlightRun
     score: FlightScore
     written: tuple[Path, ...]
+    #: the camera lines scored (a mission with DO_SET_CAM_TRIGG_DIST lines; issue 22), else None
+    camera: CameraLinesScore | None = None
 
     def rows(self) -> list[tuple[str, str]]:
         """Summary rows: the run, then quantity: predicted | flown."""
@@ -128,6 +131,8 @@ class FlyOutcome:
         if math.isfinite(self.score.rms_from_predicted_m):
             out.append(("flown vs predicted", f"RMS {self.score.rms_from_predicted_m:.2f} m, "
                                               f"max {self.score.max_from_predicted_m:.2f} m"))
+        if self.camera is not None:
+            out += self.camera.rows()
         out.append(("wrote", ", ".join(str(p) for p in self.written)))
         return out
 
@@ -320,6 +325,9 @@ def _scene_from_file(path: Path, outdir: Path | None, say: Callable[[str], None]
     heading = (90.0 - math.degrees(yaw)) % 360.0
     notes = [f"flown from {path}"]
     margin, radius = _sidecar(path, notes)
+    pkg, moved = mission_frames_as_stored(pkg)
+    if moved:
+        notes.append(f"{moved} item(s) in MAV_FRAME_MISSION (2) sent in frame 0, as ArduPlane stores them")
     if not has_takeoff(pkg):
         alt = wps[0].z
         pkg = with_takeoff(pkg, home_lat_deg=pkg.home_lat_deg, home_lon_deg=pkg.home_lon_deg, altitude_m=alt)
@@ -485,8 +493,9 @@ def fly_source(path: str | Path, *, outdir: str | Path | None = None, options: F
     # the mission part: from the first planned waypoint reached (the climb-out joined) to the closing loiter
     mask = (run.track.seq > takeoff_seq + 1) & (run.track.seq < len(scene.package.items) - 1)
     score = _score(scene, run, xy, mask)
-    written = _write_outputs(out, scene, run, score, xy)
-    return FlyOutcome(scene=scene, run=run, score=score, written=tuple(written))
+    camera = score_flight_lines(scene.package.items, scene.frame, xy, run.track.seq, run.track.camera_feedback)
+    written = _write_outputs(out, scene, run, score, xy, camera)
+    return FlyOutcome(scene=scene, run=run, score=score, written=tuple(written), camera=camera)
 
 
 def _fly_px4(src: Path, out: Path | None, options: FlyOptions, say: Callable[[str], None]) -> FlyOutcome:
@@ -515,8 +524,9 @@ def _fly_px4(src: Path, out: Path | None, options: FlyOptions, say: Callable[[st
     # the mission part: after the take-off (item 0) and the first waypoint, up to the closing loiter
     mask = (run.track.seq > 1) & (run.track.seq < len(scene.package.items) - 1)
     score = _score(scene, run, xy, mask)
-    written = _write_outputs(folder, scene, run, score, xy)
-    return FlyOutcome(scene=scene, run=run, score=score, written=tuple(written))
+    camera = score_flight_lines(scene.package.items, scene.frame, xy, run.track.seq, run.track.camera_feedback)
+    written = _write_outputs(folder, scene, run, score, xy, camera)
+    return FlyOutcome(scene=scene, run=run, score=score, written=tuple(written), camera=camera)
 
 
 def _score(scene: FlightScene, run: FlightRun, xy: FloatArray, mask: Any) -> FlightScore:
@@ -553,14 +563,18 @@ def _wind_document(scene: FlightScene, run: FlightRun, xy: FloatArray) -> dict[s
     return out
 
 
-def _write_outputs(out: Path, scene: FlightScene, run: FlightRun, score: FlightScore, xy: FloatArray) -> list[Path]:
+def _write_outputs(out: Path, scene: FlightScene, run: FlightRun, score: FlightScore, xy: FloatArray,
+                   camera: CameraLinesScore | None = None) -> list[Path]:
     from gcsplan.report.figures.flown import write_flown_figure
     from gcsplan.report.flight import append_flight_section, flight_section
     from gcsplan.sitl.record import flight_document, flown_feature, merge_feature
 
     out.mkdir(parents=True, exist_ok=True)
     written = [out / FLIGHT_FILE]
-    write_atomic(written[0], dumps_json({**flight_document(run, score), **_wind_document(scene, run, xy)}))
+    doc = {**flight_document(run, score), **_wind_document(scene, run, xy)}
+    if camera is not None:
+        doc["camera_lines"] = camera.document(run.track.camera_feedback)
+    write_atomic(written[0], dumps_json(doc))
     geo = out / "trajectory.geojson"
     write_atomic(geo, merge_feature(geo, flown_feature(run, score)))
     written.append(geo)
@@ -580,6 +594,7 @@ def _write_outputs(out: Path, scene: FlightScene, run: FlightRun, score: FlightS
                          f"{len(run.package.fence)} sent, {len(run.stored_fence)} stored"),
              ("flight", f"{score.duration_s:.0f} s simulated, {run.track.wall_time_s:.0f} s wall")]
     lines = flight_section(score, facts=facts, figure=fig, outdir=out, notes=scene.notes,
+                           extra=camera.markdown() if camera is not None else (),
                            vehicle="PX4 SITL" if run.package.profile == Autopilot.PX4 else "ArduPlane SITL")
     written.append(append_flight_section(out / "report.md", lines, title=scene.package.name))
     return written
