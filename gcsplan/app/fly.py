@@ -51,7 +51,7 @@ from gcsplan.mavlink.items import MissionPackage
 from gcsplan.mission import GeoPose, Mission, load_mission
 from gcsplan.settings import Autopilot
 from gcsplan.sitl.process import find_binary, free_instance
-from gcsplan.sitl.run import FlightRun, fly_package, has_takeoff, mission_frames_as_stored, with_takeoff
+from gcsplan.sitl.run import FlightRun, fly_package, has_takeoff, with_takeoff
 from gcsplan.sitl.score import FlightScore, score_flight
 from gcsplan.units import FloatArray, format_length_m
 from gcsplan.wind import Wind
@@ -325,9 +325,6 @@ def _scene_from_file(path: Path, outdir: Path | None, say: Callable[[str], None]
     heading = (90.0 - math.degrees(yaw)) % 360.0
     notes = [f"flown from {path}"]
     margin, radius = _sidecar(path, notes)
-    pkg, moved = mission_frames_as_stored(pkg)
-    if moved:
-        notes.append(f"{moved} item(s) in MAV_FRAME_MISSION (2) sent in frame 0, as ArduPlane stores them")
     if not has_takeoff(pkg):
         alt = wps[0].z
         pkg = with_takeoff(pkg, home_lat_deg=pkg.home_lat_deg, home_lon_deg=pkg.home_lon_deg, altitude_m=alt)

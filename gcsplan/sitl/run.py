@@ -32,8 +32,8 @@ from gcsplan.sitl.flight import (
 from gcsplan.sitl.process import SitlError, SitlProcess, defaults_file, sitl_running
 from gcsplan.upload.report import UploadReport
 
-__all__ = ["CAMERA_PARAMS", "FlightRun", "camera_parm", "fly_package", "has_takeoff", "mission_frames_as_stored",
-           "path_length_m", "upload_when_ready", "with_takeoff"]
+__all__ = ["CAMERA_PARAMS", "FlightRun", "camera_parm", "fly_package", "has_takeoff", "path_length_m",
+           "upload_when_ready", "with_takeoff"]
 
 #: MAV_FRAME_GLOBAL_RELATIVE_ALT_INT
 _FRAME_REL_INT = 6
@@ -70,20 +70,6 @@ def with_takeoff(pkg: MissionPackage, *, home_lat_deg: float, home_lon_deg: floa
                       x=home.x, y=home.y, z=float(altitude_m))
     rest = [replace(it, seq=i + 2, current=0) for i, it in enumerate(pkg.items[1:])]
     return replace(pkg, items=(home, takeoff, *rest), home_lat_deg=home_lat_deg, home_lon_deg=home_lon_deg)
-
-
-#: MAV_FRAME_MISSION: the frame QGroundControl writes for commands without a position (DO_SET_CAM_TRIGG_DIST)
-_FRAME_MISSION = 2
-
-
-def mission_frames_as_stored(pkg: MissionPackage) -> tuple[MissionPackage, int]:
-    """``pkg`` with its MAV_FRAME_MISSION items in frame 0, as ArduPlane stores and reads them back (the upload's
-    read-back check calls frame 2 coming back as 0 a mismatch), and how many were changed (0: ``pkg`` itself)."""
-    moved = sum(1 for it in pkg.items if it.frame == _FRAME_MISSION)
-    if not moved:
-        return pkg, 0
-    items = tuple(replace(it, frame=0) if it.frame == _FRAME_MISSION else it for it in pkg.items)
-    return replace(pkg, items=items), moved
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

@@ -9,8 +9,10 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+from gcsplan.mavlink.definitions import MAV_FRAME_GLOBAL
 from gcsplan.mavlink.frames import GLOBAL_FRAMES, frame_without_int
 from gcsplan.mavlink.items import PROFILES, RawItem
+from gcsplan.settings import Autopilot
 from gcsplan.units import deg_e7_to_deg
 from gcsplan.upload.storage import (
     altitude_cm_tolerates,
@@ -29,6 +31,9 @@ _FRAME_INT_NOTE = "frames come back as their _INT synonym"
 _LATLON_NOTE = "PX4 latitude/longitude ±1e-7°"
 _PARAM_XY_NOTE = "PX4 keeps x/y of an item without position (MAV_FRAME_MISSION) as float32"
 _ALTITUDE_NOTE = "ArduPilot stores altitudes in centimetres"
+#: MAV_FRAME_MISSION (a command without a position)
+MAV_FRAME_MISSION = 2
+_AP_MISSION_FRAME_NOTE = "ArduPilot reads a command without a position (MAV_FRAME_MISSION) back in MAV_FRAME_GLOBAL"
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -120,7 +125,10 @@ class _ItemComparer:
             s_val, r_val = getattr(sent, name), getattr(received, name)
             if s_val != r_val:
                 self.diff(name, s_val, r_val, "exact")
-        if frame_without_int(sent.frame) != frame_without_int(received.frame):
+        if (self.storage == Autopilot.ARDUPILOT and sent.frame == MAV_FRAME_MISSION
+                and received.frame == MAV_FRAME_GLOBAL):
+            self.tolerate(_AP_MISSION_FRAME_NOTE)
+        elif frame_without_int(sent.frame) != frame_without_int(received.frame):
             self.diff("frame", sent.frame, received.frame, "exact (a *_INT frame may come back without _INT)")
         elif sent.frame != received.frame:
             self.tolerate(_FRAME_NOTE if received.frame == frame_without_int(received.frame) else _FRAME_INT_NOTE)

@@ -325,6 +325,9 @@ FIELD_RULES: Mapping[tuple[Autopilot, int, str], FieldRule] = MappingProxyType(
         (_AP, _LOITER_UNLIM, "param3"): FieldRule(
             "ArduPilot stores loiter radii in whole metres", _store_signed_whole_m, _signed_whole_m
         ),
+        (_AP, _LOITER_UNLIM, "param4"): FieldRule(
+            "ArduPilot does not store LOITER_UNLIM param4 (yaw; QGroundControl writes null, NaN)", _zero, _ignored
+        ),
         (_AP, _LOITER_TO_ALT, "param2"): FieldRule(
             "ArduPilot stores loiter radii in whole metres", _store_signed_whole_m, _signed_whole_m
         ),
@@ -476,6 +479,8 @@ def stored_item(storage: str, item: RawItem) -> RawItem:
     if autopilot == Autopilot.PX4:
         return _px4_stored_item(item)
     frame = frame_without_int(item.frame) if reports_frame_without_int(autopilot) else item.frame
+    if autopilot == Autopilot.ARDUPILOT and item.frame == _mavlink.MAV_FRAME_MISSION:
+        frame = _mavlink.MAV_FRAME_GLOBAL  # a command without a position reads back in AP_Mission's default frame
     z = item.z
     if stores_altitude_cm(autopilot) and item.frame != _mavlink.MAV_FRAME_MISSION:
         z = altitude_cm(item.z)
