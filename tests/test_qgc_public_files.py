@@ -188,7 +188,7 @@ def test_a_public_file_repairs_and_reads_back(importers: Importers, tmp_path: Pa
         assert "0 positional item" not in text and "not placed" not in text
         assert [(it.command, it.param1) for it in carried] == [(530, 0.0), (206, 25.0), (206, 0.0), (206, 25.0),
                                                                (206, 0.0)]
-        assert len(traj["mission"]["via"]) == 4  # lead-in start and lead-out end of each line
+        assert len(traj["mission"]["via"]) == 8  # lead-in start, line start, line end, lead-out end of each line
     elif path == AP1:
         assert [(it.command, it.param2) for it in carried] == [(178, 13.0)]
         assert "row 7: NAV_LAND is the goal" in text

@@ -68,18 +68,19 @@ def _check_lines(mission: Mission, outcome: PlanOutcome, out: Path) -> dict[str,
         length = float(np.linalg.norm(b - a))
         u = (b - a) / length
         nrm = np.array([-u[1], u[0]])
-        before = next(it for it in reversed(items[:on]) if it.command == 16)
-        after = next(it for it in items[on:] if it.command == 16)
-        # the waypoint before "on" and the one after it bound one straight leg through the whole camera line
-        assert next(it for it in reversed(items[:off]) if it.command == 16) == after
-        p, q = (_local(outcome, w.x / 1e7, w.y / 1e7) for w in (before, after))
-        assert abs(float((p - a) @ nrm)) < 0.03 * r and abs(float((q - a) @ nrm)) < 0.03 * r
-        lead_in, lead_out = sv["lead_in_m"], sv["lead_out_m"]
+        before_on = next(it for it in reversed(items[:on]) if it.command == 16)
+        before_off = next(it for it in reversed(items[:off]) if it.command == 16)
+        p, q = (_local(outcome, w.x / 1e7, w.y / 1e7) for w in (before_on, before_off))
+        # trigger on right after the waypoint at the line start, off after the one at the line end
+        assert float(np.linalg.norm(p - a)) < 0.5 and float(np.linalg.norm(q - b)) < 0.5
+        # and the camera segment is straight: every waypoint between them on the line
+        for it in items[on:off]:
+            if it.command == 16:
+                w = _local(outcome, it.x / 1e7, it.y / 1e7)
+                assert abs(float((w - a) @ nrm)) < 0.03 * r and -0.5 < float((w - a) @ u) < length + 0.5
+        lead_in = sv["lead_in_m"]
         p_in = _local(outcome, ln["lead_in_start_lat_deg"], ln["lead_in_start_lon_deg"])
         assert float(np.linalg.norm(p_in - (a - lead_in * u))) < 1e-3
-        # trigger on at the lead-in start, off at the lead-out end (the exporter's vertices there)
-        assert abs(float((p - a) @ u) + lead_in) < 0.25 * r
-        assert abs(float((q - a) @ u) - length - lead_out) < 0.25 * r
         # the simulated flight is settled on the line at its start: within the stated tolerance
         rel = track[:, :2] - a
         along, cross = rel @ u, rel @ nrm
@@ -148,7 +149,7 @@ survey: {{polygon: {poly}, line_spacing_m: 70, trigger_distance_m: 25}}
     path = tmp_path / "s.yaml"
     path.write_text(yaml_text, encoding="utf-8")
     mission = load_mission_input(path).mission
-    assert mission.survey is not None and mission.survey_route is not None and len(mission.via) == 12
+    assert mission.survey is not None and mission.survey_route is not None and len(mission.via) == 24  # 4 a line
     out = tmp_path / "out"
     outcome = plan_and_export(mission, out, figures=False)
     assert outcome.ok, outcome.result.failure_reason
@@ -261,3 +262,22 @@ def test_lines_are_the_inner_points_and_condition_gates_count_as_line_ends(tmp_p
     assert sample.survey is not None and sample.survey.turnaround_m == 10.0
     assert [ln.trigger_distance_m for ln in sample.survey.lines] == [25.0, 25.0]
     assert [round(ln.start_lon_deg, 9) for ln in sample.survey.lines] == [8.546206837, 8.545764463]
+
+
+def test_leads_are_shortened_where_a_zone_is_close(tmp_path: Path) -> None:
+    """Seeded survey 4 of tools/make_surveys.py: line 2's full lead-in and lead-out come within the margin of a
+    zone both ways; halved, one way is clear. The repair says so, instead of refusing the survey."""
+    import sys
+
+    from gcsplan.cli import main
+
+    sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tools"))
+    from make_surveys import make_survey
+
+    path, spec = make_survey(22, 4, tmp_path)
+    out = tmp_path / "r"
+    assert main(["plan", str(path), "--min-turn-radius-m", f"{spec.min_turn_radius_m:.1f}", "--safety-margin-m",
+                 "30", "-o", str(out), "--no-figures", "-q"]) == 0
+    sv = json.loads((out / "trajectory.json").read_text(encoding="utf-8"))["survey"]
+    assert len(sv["shortened_leads"]) == 1
+    assert sv["shortened_leads"][0].startswith("line 2: lead-in 166 m and lead-out 41 m (0.5 of the full ones")

@@ -2,18 +2,15 @@
 
 :func:`expand_survey` takes a mission with a :class:`~gcsplan.mission.survey.Survey` (from a QGC plan's
 survey or corridor scan, or a mission YAML's ``survey:`` polygon) and returns the mission the route
-machinery plans (:mod:`gcsplan.app.route`): each camera line becomes two via points with the line's
-heading, the lead-in start and the lead-out end, so the leg between them is one straight leg through
-the camera segment and every turn between lines is planned by the kinematic search at R, clear of the
-zones by the margin. The camera commands ride on those via points as carried items
+machinery plans (:mod:`gcsplan.app.route`): each camera line becomes four via points with the line's
+heading (the lead-in start, the line start, the line end, the lead-out end), so the legs between them are
+one straight line through the camera segment, and every turn between lines is planned by the kinematic
+search at R, clear of the zones by the margin. The camera commands ride on the middle two as carried items
 (:class:`~gcsplan.mission.route.CarriedItem`): the trigger "on" (with the survey's other camera commands)
-after the mission waypoint at the lead-in start, the trigger "off" after the one at the lead-out end.
-The exporter merges the collinear legs of a line into one straight mission leg (:mod:`gcsplan.waypoints`
-keeps no vertex on a straight), so no mission waypoint sits at the camera segment's own ends: the camera
-triggers over the lead-in, the line and the lead-out (as QGroundControl's ``CameraTriggerInTurnAround``
-does over its turnaround), and the pictures on the line are taken settled. A ``NAV_WAYPOINT`` at the line
-ends would move the triggers there, but the as-flown check (:mod:`gcsplan.asflown.construct`) pairs every
-stored ``NAV_WAYPOINT`` with a resampled waypoint, so that needs the resampler to keep via points.
+after the mission waypoint at the line start, the trigger "off" after the one at the line end. The
+resampler keeps no vertex on a straight, so the export adds a waypoint at each of those route points
+(:func:`gcsplan.asflown.build.pin_carried_points`; a waypoint on a straight changes nothing flown), and the
+camera triggers on the line only.
 
 - **Lead-in**: ``max(R, 4 L1)`` where ``L1 = ζ T V / π`` is the L1 distance of the vehicle the mission is
   exported for (:func:`gcsplan.flight.model.default_tracking_model` with ``export.vehicle``: the ArduPlane
@@ -70,6 +67,8 @@ EXACT_MAX_LINES = 12
 #: the search region around each leg of a survey mission, per metre of R (unless ``planner.region_margin_m``
 #: is set): the turn from one line to a close one loops out by up to 2R beyond both ends
 REGION_MARGIN_PER_RADIUS = 3.0
+#: via points per camera line: lead-in start, line start, line end, lead-out end
+VIA_PER_LINE = 4
 #: the lead-in in L1 distances
 LEAD_IN_L1 = 4.0
 
@@ -356,6 +355,41 @@ def _check_clear(mission: Mission, survey: Survey, lines: list[_Line], problem: 
     return blocked
 
 
+#: the lead-in and lead-out of a line, as fractions of the full ones, tried in turn until one direction is clear
+LEAD_SCALES = (1.0, 0.5, 0.25)
+
+
+def _fit_leads(mission: Mission, survey: Survey, frame: LocalFrame, problem: PlanningProblem, lead_in: float,
+               lead_out: float) -> tuple[list[_Line], set[int], tuple[str, ...]]:
+    """The lines with their leads, the blocked nodes, and the lines whose leads had to be shortened.
+
+    A line whose full lead-in or lead-out comes within the margin of a zone both ways is tried with the leads
+    scaled by :data:`LEAD_SCALES`: the aircraft then may still be converging at the line start (said in the
+    report); when even the shortest is not clear, or the camera line itself is not, the error names them.
+    """
+    lines = _local_lines(survey.lines, frame, lead_in, lead_out)
+    blocked: set[int] = set()
+    shortened: list[str] = []
+    for i, ln in enumerate(lines):
+        for scale in LEAD_SCALES:
+            short = _local_lines([ln.line], frame, lead_in * scale, lead_out * scale)[0]
+            trial = replace(ln, fwd=short.fwd, rev=short.rev)
+            try:
+                nodes = _check_clear(mission, survey, [trial], problem)
+            except MissionFileError:
+                if scale == LEAD_SCALES[-1]:
+                    raise
+                continue
+            lines[i] = trial
+            blocked |= {2 * i + node for node in nodes}
+            if scale < 1.0:
+                shortened.append(f"{ln.line.label}: lead-in {lead_in * scale:.0f} m and lead-out "
+                                 f"{lead_out * scale:.0f} m ({scale:g} of the full ones, which come within the "
+                                 "margin of a zone); the aircraft may still be converging at its start")
+            break
+    return lines, blocked, tuple(shortened)
+
+
 def _ends(mission: Mission, frame: LocalFrame, problem: PlanningProblem, after_via: int) -> _Ends:
     def pose_of(i: int) -> tuple[Pose2, bool]:  # route point i: 0 start, 1.. via, len+1 goal
         if i == 0:
@@ -403,8 +437,7 @@ def expand_survey(mission: Mission) -> Mission:
     frame, problem = build_problem(mission)
     r = mission.planning_radius_m
     lead_in, lead_out = lead_lengths_m(mission)
-    lines = _local_lines(survey.lines, frame, lead_in, lead_out)
-    blocked = _check_clear(mission, survey, lines, problem)
+    lines, blocked, shortened = _fit_leads(mission, survey, frame, problem, lead_in, lead_out)
     ends = _ends(mission, frame, problem, survey.after_via)
     first, between, last, straight = _cost_tables(lines, ends, r)
     for k in blocked:  # a direction whose lead-in or lead-out is not clear is not flown
@@ -438,28 +471,29 @@ def expand_survey(mission: Mission) -> Mission:
         lat, lon = frame.to_geodetic(np.array([p_in.x_m, p_out.x_m, s_xy[0], e_xy[0]]),
                                      np.array([p_in.y_m, p_out.y_m, s_xy[1], e_xy[1]]))
         heading = _compass_deg(mission, frame, p_in.x_m, p_in.y_m, p_in.yaw_rad)
-        via_index = k0 + 2 * pos
-        for j in (0, 1):
+        via_index = k0 + VIA_PER_LINE * pos
+        # lead-in start, line start, line end, lead-out end: one straight line, the camera on between the middle two
+        for x_m, y_m, j in ((p_in.x_m, p_in.y_m, 0), (s_xy[0], s_xy[1], 2), (e_xy[0], e_xy[1], 3),
+                            (p_out.x_m, p_out.y_m, 1)):
             new_via.append(ViaPoint(lat_deg=float(lat[j]), lon_deg=float(lon[j]),
-                                    heading_deg=_compass_deg(mission, frame, (p_in, p_out)[j].x_m,
-                                                             (p_in, p_out)[j].y_m, p_in.yaw_rad),
+                                    heading_deg=_compass_deg(mission, frame, x_m, y_m, p_in.yaw_rad),
                                     alt_m=survey.altitude_m))
         s_ll = (float(lat[2]), float(lon[2]))
         e_ll = (float(lat[3]), float(lon[3]))
-        point = via_index + 1  # the lead-in start; the lead-out end is point + 1
+        point = via_index + 1  # route point of the lead-in start (0 is the start); the line start is point + 1
         src = ln.line
-        carried += [replace(c, point=point) for c in src.on_items]
-        carried += [replace(c, point=point + 1) for c in src.off_items]
+        carried += [replace(c, point=point + 1) for c in src.on_items]
+        carried += [replace(c, point=point + 2) for c in src.off_items]
         ordered.append(OrderedLine(line=src, order=pos + 1, reversed=rev, heading_deg=heading,
                                    start_lat_deg=s_ll[0], start_lon_deg=s_ll[1], end_lat_deg=e_ll[0],
                                    end_lon_deg=e_ll[1], length_m=ln.length_m, via_index=via_index))
-    shift = 2 * len(tour)
+    shift = VIA_PER_LINE * len(tour)
     old = [replace(c, point=c.point + shift) if c.point > k0 else c for c in mission.carried_items]
     before = [c for c in old if c.point <= k0]
     after = [replace(c, point=k0 + shift) for c in survey.after_items] + [c for c in old if c.point > k0]
     route = SurveyRoute(lines=tuple(ordered), lead_in_m=lead_in, lead_out_m=lead_out,
                         settle_tolerance_m=SETTLE_TOLERANCE_PER_RADIUS * mission.aircraft.min_turn_radius_m,
-                        method=method, orders=orders,
+                        method=method, orders=orders, shortened=shortened,
                         qgc_measure="QGC's stored order and directions, each line with its turnaround "
                                     f"({survey.turnaround_m:g} m) both sides, Dubins turns at R between")
     via = mission.via[:k0] + tuple(new_via) + mission.via[k0:]

@@ -33,9 +33,10 @@ from gcsplan.asflown.via import via_misses, via_warnings
 from gcsplan.errors import ExportError
 from gcsplan.flight.model import TrackingModel, course_for_heading, default_tracking_model, takeoff_drift_m
 from gcsplan.flight.noise import NoisyMinimum, noisy_minimum
-from gcsplan.mavlink.encode import MissionEncoder
+from gcsplan.mavlink.encode import MissionEncoder, geodetic
 from gcsplan.mavlink.items import MissionPackage
 from gcsplan.mavlink.profiles import AutopilotProfile, FinalLoiter, get_profile
+from gcsplan.mavlink.route_items import route_stations_m
 from gcsplan.metrics import ViaMiss
 from gcsplan.mission import Mission
 from gcsplan.mission.export_options import ExportOptions, parse_export_options
@@ -313,6 +314,39 @@ def _profile_warnings(result: PlanResult, profile: AutopilotProfile, opts: Expor
     return out
 
 
+#: a route point that carries items and lies farther than this from every resampled waypoint gets its own
+PIN_DISTANCE_M = 1.0
+
+
+def pin_carried_points(result: PlanResult, waypoints: Sequence[MissionWaypoint]) -> list[MissionWaypoint]:
+    """The resampled waypoints with one more (a ``split``) at every route point that carries items (a camera
+    trigger of a survey line) on a straight segment of the planned path, where the resampler left no vertex.
+
+    The carried items follow the waypoint nearest their route point (:mod:`gcsplan.mavlink.route_items`); a
+    straight leg merged through the point would otherwise move them to its ends. A waypoint on a straight leg
+    changes nothing the aircraft flies. Only a repaired survey is pinned (its camera lines); any other mission
+    gets its waypoints unchanged.
+    """
+    wps = list(waypoints)
+    if result.mission.survey_route is None or result.trajectory is None or len(wps) < 2:
+        return wps  # a route's other carried items keep following the nearest waypoint, as before
+    stations = route_stations_m(result)
+    traj = result.trajectory
+    for point in sorted({c.point for c in result.mission.carried_items}):
+        s = stations[min(point, len(stations) - 1)]
+        if any(abs(w.s_m - s) <= PIN_DISTANCE_M for w in wps):
+            continue
+        k = next((i for i, w in enumerate(wps) if w.s_m > s), None)
+        if k is None or k == 0:
+            continue
+        if traj.curvature_at(s) != 0.0:
+            continue  # on an arc the resampler's vertices are the turn; the items stay at the nearest
+        pose = traj.pose_at(s)
+        lat, lon = geodetic(result, pose.x_m, pose.y_m)
+        wps.insert(k, MissionWaypoint(x_m=pose.x_m, y_m=pose.y_m, lat_deg=lat, lon_deg=lon, role="split", s_m=s))
+    return wps
+
+
 def build_mission(result: PlanResult, autopilot: Autopilot | str = Autopilot.ARDUPILOT,
                   options: ExportOptions | None = None) -> BuiltMission:
     """Resample, encode for ``autopilot`` and construct the mission so that it keeps the margin as flown.
@@ -343,7 +377,7 @@ def build_mission(result: PlanResult, autopilot: Autopilot | str = Autopilot.ARD
                   polygons=polys)
     warnings = list(rs.warnings)
     loiter, lw = _choose_loiter(result, profile, opts, zones)
-    wps, takeoff_end, sim_start = _takeoff(result, opts, list(rs.waypoints), warnings, model)
+    wps, takeoff_end, sim_start = _takeoff(result, opts, pin_carried_points(result, rs.waypoints), warnings, model)
     if not wps:
         raise ExportError(f"{m.name}: no waypoint is left after the take-off climb-out")
     warnings += _profile_warnings(result, profile, opts, wps, fixed_acc)

@@ -172,7 +172,7 @@ def survey_document(result: PlanResult) -> dict[str, Any]:
     ``lines``: in the flown order, each with its camera segment as flown (``start``/``end`` lat/lon), its
     heading, trigger distance and its number in the survey's own order, its ends in the local plane
     (``start_x_m`` ... , the ``frame`` of the document), and where the trigger commands
-    are (the lead-in start and the lead-out end, docs/survey.md). ``orders``: the length of each
+    are (the line start and the line end, docs/survey.md). ``orders``: the length of each
     order by one measure (lines, lead-ins/outs or QGC's turnarounds, Dubins turns at R; zones not counted).
     With a planned trajectory: ``route_length_m`` (the whole route), ``survey_length_m`` (from the first
     lead-in start to the last lead-out end along the planned path), ``camera_length_m`` (the camera lines)
@@ -196,6 +196,7 @@ def survey_document(result: PlanResult) -> dict[str, Any]:
         "lead_in_m": _r(sr.lead_in_m, 6),
         "lead_out_m": _r(sr.lead_out_m, 6),
         "settle_tolerance_m": _r(sr.settle_tolerance_m, 6),
+        "shortened_leads": list(sr.shortened),
         "order_method": sr.method,
         "lines": [
             {"order": ol.order, "number": ol.line.number, "reversed": ol.reversed,
@@ -207,8 +208,8 @@ def survey_document(result: PlanResult) -> dict[str, Any]:
              "trigger_distance_m": ol.line.trigger_distance_m, "via_index": ol.via_index,
              "lead_in_start_lat_deg": _r(m.via[ol.via_index].lat_deg, 10),
              "lead_in_start_lon_deg": _r(m.via[ol.via_index].lon_deg, 10),
-             "lead_out_end_lat_deg": _r(m.via[ol.via_index + 1].lat_deg, 10),
-             "lead_out_end_lon_deg": _r(m.via[ol.via_index + 1].lon_deg, 10)}
+             "lead_out_end_lat_deg": _r(m.via[ol.via_index + 3].lat_deg, 10),
+             "lead_out_end_lon_deg": _r(m.via[ol.via_index + 3].lon_deg, 10)}
             for k, ol in enumerate(sr.lines)
         ],
         "orders": [{"name": name, "lines": list(order), "length_m": _r(length, 6) if math.isfinite(length) else None}
@@ -218,7 +219,7 @@ def survey_document(result: PlanResult) -> dict[str, Any]:
     traj = result.trajectory
     if traj is not None and result.metrics.route_legs:
         st = route_stations_m(result)
-        first, last = st[sr.lines[0].via_index + 1], st[sr.lines[-1].via_index + 2]
+        first, last = st[sr.lines[0].via_index + 1], st[sr.lines[-1].via_index + 4]
         camera = sum(ol.length_m for ol in sr.lines)
         section = last - first
         out["route_length_m"] = _r(traj.length_m, 6)

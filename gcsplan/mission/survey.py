@@ -109,7 +109,8 @@ class OrderedLine:
     end_lat_deg: float
     end_lon_deg: float
     length_m: float
-    #: the index (in ``Mission.via``) of the via point at the lead-in start; the lead-out end is the next one
+    #: the index (in ``Mission.via``) of the via point at the lead-in start; the line start, line end and lead-out
+    #: end are the next three
     via_index: int
 
 
@@ -129,6 +130,8 @@ class SurveyRoute:
     orders: tuple[tuple[str, tuple[int, ...], float], ...]
     #: what the QGC figure measures, in words (report)
     qgc_measure: str
+    #: lines whose lead-in and lead-out were shortened to clear a zone, in words (report; empty: none)
+    shortened: tuple[str, ...] = ()
 
 
 def _xy(lat_deg: float, lon_deg: float, lat0_deg: float, lon0_deg: float) -> tuple[float, float]:

@@ -79,6 +79,7 @@ def survey_rows(result: PlanResult) -> list[tuple[str, str]]:
     lengths = ", ".join(f"{o['name']} {fmt_length(o['length_m'], r) if o['length_m'] is not None else 'n/a'}"
                         for o in doc["orders"])
     rows.append(("survey orders", f"{lengths} (lines and turns at R, zones not counted)"))
+    rows.extend(("survey lead", text) for text in doc.get("shortened_leads", ()))
     if "survey_length_m" in doc:
         share = doc["turnaround_share"]
         rows.append(("survey route", f"{fmt_length(doc['survey_length_m'], r)} from the first lead-in to the last "
