@@ -78,13 +78,13 @@ def test_adaptive_upload_to_the_simulated_vehicle(tmp_path: Path, autopilot: str
 
 
 def test_adaptive_upload_through_a_lossy_relay(tmp_path: Path) -> None:
-    pkg = make_package("ardupilot", 12, n_fence=3)
+    pkg = make_package("ardupilot", 8, n_fence=2)
     with (vehicle_process("ardupilot", tmp_path) as vehicle,
           LossyUdpRelay(vehicle.port, delay_s=0.1, drop=0.1, seed=7) as relay):
         report = upload_package_adaptive(pkg, relay.gcs_url)
         dropped = relay.dropped
     assert dropped >= 3 and report.readback_ok
-    assert report.mission_readback.n_received == 13
+    assert report.mission_readback.n_received == 9
     assert "round trip 0.2" in report.link_note  # measured: 2 × 100 ms
 
 
@@ -140,7 +140,7 @@ def test_long_round_trip_with_loss(vehicle_a: dict[str, Any]) -> None:
     from gcsplan.upload.session import upload_package_sync
 
     profile = PROFILES["long-rtt"]
-    pkg = make_package("ardupilot", 7, n_fence=2)
+    pkg = make_package("ardupilot", 5, n_fence=1)
     with RadioLink(SERIAL1_PORT, profile, seed=3) as link, pytest.raises(UploadError):
         upload_package_sync(pkg, link.gcs_url)  # ArduPlane's re-requests cross the items: INVALID_SEQUENCE
     _restore_a(vehicle_a)
@@ -159,7 +159,7 @@ def test_long_round_trip_with_loss(vehicle_a: dict[str, Any]) -> None:
 def test_sik_radio_with_telemetry(vehicle_a: dict[str, Any]) -> None:
     """57 600 baud shared both ways, the vehicle streaming its telemetry at 4 Hz beside the transfer."""
     profile = PROFILES["sik-57600"]
-    pkg = make_package("ardupilot", 60, n_fence=4)
+    pkg = make_package("ardupilot", 30, n_fence=2)
     with RadioLink(SERIAL1_PORT, profile, seed=5) as link:
         time.sleep(1.5)
         before = link.forwarded

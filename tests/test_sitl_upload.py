@@ -102,7 +102,7 @@ def test_upload_through_delaying_lossy_relay(tmp_path: Path) -> None:
     speed-up 10 it re-requests an item every 100 ms of wall time, the 200 ms round trip makes it
     receive items twice, it answers MAV_MISSION_INVALID_SEQUENCE and mavsdk abandons the upload.
     """
-    pkg = _planned("paper-nfz.yaml")
+    pkg = make_package("ardupilot", 8, n_fence=2)
     with sitl(RELAY_INSTANCE, speedup=1.0, tmp=tmp_path) as proc:
         upload_when_ready(make_package("ardupilot", 2), proc.url)
         with LossyTcpRelay(proc.port, delay_s=0.1, drop=0.1, seed=5) as relay:

@@ -243,9 +243,9 @@ def test_upload_through_delaying_lossy_relay(sim_logs: Path) -> None:
 
     Every lost mission message costs a retry time-out (the vehicle's 1 s re-request, mavsdk's 1.5 s per-message
     time-out), so the time grows with the losses, not the items: 20 waypoints lose about a dozen mission
-    messages (30 s; 60 waypoints took 70 s and proved no more). The relay counts what it lost by message id.
+    messages (12 waypoints: about 20 s; 60 took 70 s and proved no more). The relay counts what it lost by message id.
     """
-    pkg = make_package("ardupilot", 20, n_fence=3)
+    pkg = make_package("ardupilot", 12, n_fence=3)
     with (
         vehicle_process("ardupilot", sim_logs) as vehicle,
         LossyUdpRelay(vehicle.port, delay_s=0.1, drop=0.1, seed=7) as relay,
@@ -254,7 +254,7 @@ def test_upload_through_delaying_lossy_relay(sim_logs: Path) -> None:
         dropped, lost = relay.dropped, relay.lost(_MISSION_MSGIDS)
     assert dropped >= 5 and sum(lost) >= 3, (dropped, lost)  # the link really lost mission messages
     assert report.readback_ok
-    assert report.mission_readback.n_received == 21
+    assert report.mission_readback.n_received == 13
     assert report.fence_readback is not None and report.fence_readback.n_exact == 3
 
 

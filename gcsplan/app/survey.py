@@ -157,19 +157,60 @@ def _cost_to(ends: _Ends, p: Pose2, r: float) -> float:
     return math.hypot(p.x_m - ends.after.x_m, p.y_m - ends.after.y_m)
 
 
-def _cost_tables(lines: list[_Line], ends: _Ends, r: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Node k = 2 i + d (line i, d = 1 reversed): (first[k], between[k, k'], last[k], straight[k])."""
+#: a turn between lines whose every Dubins path comes within the margin of a zone costs this many R more (the
+#: search must go round the zone, and may not find a way inside its region): orders avoid such turns
+BLOCKED_TURN_PENALTY_R = 8.0
+#: the sampling step of a turn's clearance check, per metre of margin
+_TURN_STEP_PER_MARGIN = 0.25
+
+
+def _clear_turn_length_m(problem: PlanningProblem | None, a: Pose2, b: Pose2, r: float) -> tuple[float, bool]:
+    """(length, clear): the shortest Dubins path from ``a`` to ``b`` that keeps the margin from every zone
+    (sampled), or the shortest one plus :data:`BLOCKED_TURN_PENALTY_R` R and False when none does (no
+    ``problem``: the shortest)."""
+    if problem is None or (not problem.zones and not problem.polygons):
+        return shortest_length_m(a, b, r), True
+    from gcsplan.planner.dubins import all_paths
+    from gcsplan.trajectory import Trajectory
+
+    paths = sorted(all_paths(a, b, r), key=lambda p: p.length_m)
+    step = max(1.0, _TURN_STEP_PER_MARGIN * problem.margin_m)
+    zones = np.array([(z.x_m, z.y_m, z.radius_m) for z in problem.zones]).reshape(-1, 3)
+    polys = [_poly.counter_clockwise(p.array) for p in problem.polygons]
+    for path in paths:
+        segs = path.segments()
+        if not segs:
+            return path.length_m, True
+        xy = Trajectory(segs).sample(step)[:, 1:3]
+        d = np.hypot(xy[:, :1] - zones[:, 0], xy[:, 1:2] - zones[:, 1]) - zones[:, 2] if zones.size else None
+        clear = d is None or bool((d > problem.margin_m).all())
+        for poly in polys:
+            clear = clear and bool((_poly.point_signed_distance(poly, xy[:, 0], xy[:, 1]) > problem.margin_m).all())
+        if clear:
+            return path.length_m, True
+    return paths[0].length_m + BLOCKED_TURN_PENALTY_R * r, False
+
+
+def _cost_tables(lines: list[_Line], ends: _Ends, r: float, problem: PlanningProblem | None = None
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Node k = 2 i + d (line i, d = 1 reversed): (first[k], between[k, k'], last[k], straight[k], and
+    turn_blocked[k, k']: no Dubins path of that turn keeps the margin).
+
+    With ``problem``, a turn between lines costs the shortest Dubins path clear of its zones by the margin
+    (:func:`_clear_turn_length_m`)."""
     n = 2 * len(lines)
     poses = [ln.poses(bool(d)) for ln in lines for d in (0, 1)]
     first = np.array([_cost_from(ends, p[0], r) for p in poses])
     last = np.array([_cost_to(ends, p[1], r) for p in poses])
     between = np.full((n, n), np.inf)
+    turn_blocked = np.zeros((n, n), dtype=bool)
     for k in range(n):
         for q in range(n):
             if k // 2 != q // 2:
-                between[k, q] = shortest_length_m(poses[k][1], poses[q][0], r)
+                between[k, q], clear = _clear_turn_length_m(problem, poses[k][1], poses[q][0], r)
+                turn_blocked[k, q] = not clear
     straight = np.array([math.dist((p[0].x_m, p[0].y_m), (p[1].x_m, p[1].y_m)) for p in poses])
-    return first, between, last, straight
+    return first, between, last, straight, turn_blocked
 
 
 def _tour_cost(tour: Sequence[int], first: np.ndarray, between: np.ndarray, last: np.ndarray,
@@ -360,18 +401,20 @@ LEAD_SCALES = (1.0, 0.5, 0.25)
 
 
 def _fit_leads(mission: Mission, survey: Survey, frame: LocalFrame, problem: PlanningProblem, lead_in: float,
-               lead_out: float) -> tuple[list[_Line], set[int], tuple[str, ...]]:
+               lead_out: float, start_at: dict[int, int] | None = None
+               ) -> tuple[list[_Line], set[int], tuple[str, ...]]:
     """The lines with their leads, the blocked nodes, and the lines whose leads had to be shortened.
 
     A line whose full lead-in or lead-out comes within the margin of a zone both ways is tried with the leads
-    scaled by :data:`LEAD_SCALES`: the aircraft then may still be converging at the line start (said in the
+    scaled by :data:`LEAD_SCALES` (line ``i`` from ``LEAD_SCALES[start_at[i]]`` on: a line whose leads leave no
+    turn clear of the zones): the aircraft then may still be converging at the line start (said in the
     report); when even the shortest is not clear, or the camera line itself is not, the error names them.
     """
     lines = _local_lines(survey.lines, frame, lead_in, lead_out)
     blocked: set[int] = set()
     shortened: list[str] = []
     for i, ln in enumerate(lines):
-        for scale in LEAD_SCALES:
+        for scale in LEAD_SCALES[(start_at or {}).get(i, 0):]:
             short = _local_lines([ln.line], frame, lead_in * scale, lead_out * scale)[0]
             trial = replace(ln, fwd=short.fwd, rev=short.rev)
             try:
@@ -385,9 +428,24 @@ def _fit_leads(mission: Mission, survey: Survey, frame: LocalFrame, problem: Pla
             if scale < 1.0:
                 shortened.append(f"{ln.line.label}: lead-in {lead_in * scale:.0f} m and lead-out "
                                  f"{lead_out * scale:.0f} m ({scale:g} of the full ones, which come within the "
-                                 "margin of a zone); the aircraft may still be converging at its start")
+                                 "margin of a zone or leave no turn clear of it); the aircraft may still be "
+                                 "converging at its start")
             break
     return lines, blocked, tuple(shortened)
+
+
+def _turn_dead_lines(turn_blocked: np.ndarray, blocked: set[int], n_lines: int) -> list[int]:
+    """Lines with a flyable direction every turn out of which (or into which) is blocked."""
+    dead = []
+    for i in range(n_lines):
+        for k in (2 * i, 2 * i + 1):
+            if k in blocked:
+                continue
+            others = [q for q in range(2 * n_lines) if q // 2 != i and q not in blocked]
+            if others and (all(turn_blocked[k, q] for q in others) or all(turn_blocked[q, k] for q in others)):
+                dead.append(i)
+                break
+    return dead
 
 
 def _ends(mission: Mission, frame: LocalFrame, problem: PlanningProblem, after_via: int) -> _Ends:
@@ -437,12 +495,29 @@ def expand_survey(mission: Mission) -> Mission:
     frame, problem = build_problem(mission)
     r = mission.planning_radius_m
     lead_in, lead_out = lead_lengths_m(mission)
-    lines, blocked, shortened = _fit_leads(mission, survey, frame, problem, lead_in, lead_out)
-    ends = _ends(mission, frame, problem, survey.after_via)
-    first, between, last, straight = _cost_tables(lines, ends, r)
-    for k in blocked:  # a direction whose lead-in or lead-out is not clear is not flown
-        first[k] = last[k] = np.inf
-        between[k, :] = between[:, k] = np.inf
+    start_at: dict[int, int] = {}
+    while True:  # shorten the leads of lines that leave no turn clear, while that helps (module docstring)
+        lines, blocked, shortened = _fit_leads(mission, survey, frame, problem, lead_in, lead_out, start_at)
+        ends = _ends(mission, frame, problem, survey.after_via)
+        first, between, last, straight, turn_blocked = _cost_tables(lines, ends, r, problem)
+        for k in blocked:  # a direction whose lead-in or lead-out is not clear is not flown
+            first[k] = last[k] = np.inf
+            between[k, :] = between[:, k] = np.inf
+        # turns no Dubins path of which keeps the margin are left out when a tour without them exists (the search
+        # might not find a way round the zone); otherwise they stay, penalised
+        strict = np.where(turn_blocked, np.inf, between)
+        if len(lines) > EXACT_MAX_LINES:
+            break
+        trial = _exact_order(first, strict, last)
+        if len(trial) == len(lines) and math.isfinite(_tour_cost(trial, first, strict, last, straight)):
+            between = strict
+            break
+        grow = [i for i in _turn_dead_lines(turn_blocked, blocked, len(lines))
+                if start_at.get(i, 0) < len(LEAD_SCALES) - 1]
+        if not grow:
+            break
+        for i in grow:
+            start_at[i] = start_at.get(i, 0) + 1
     across = sorted(range(len(lines)), key=lambda i: (lines[i].offset_m, i))
     spacing = survey.line_spacing_m
     skip = max(1, math.ceil(2.0 * r / spacing) - 1) if spacing > 0 else 1
@@ -453,6 +528,9 @@ def expand_survey(mission: Mission) -> Mission:
     else:
         tour = _heuristic_order(first, between, last, straight, seeds=(alt, skip_tour))
         method = "heuristic"
+    if len(tour) != len(lines) or not math.isfinite(_tour_cost(tour, first, between, last, straight)):
+        raise MissionFileError(f"{mission.source}: {survey.where}: no order flies every camera line clear of the zones "
+                               f"by the margin ({problem.margin_m:g} m)")
     orders = (
         ("gcsplan", _signed(tour, lines), _tour_cost(tour, first, between, last, straight)),
         ("alternate", _signed(alt, lines), _tour_cost(alt, first, between, last, straight)),
