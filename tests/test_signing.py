@@ -310,3 +310,19 @@ def test_serial0_accepts_unsigned_serial1_does_not(signed_vehicle: dict[str, Any
         assert (got is not None) == answered, port
         if got is not None:
             assert got.count == len(signed_vehicle["a"].items)
+
+
+@pytest.mark.sitl
+@NEEDS_SITL
+def test_the_adaptive_transfer_signs_itself(signed_vehicle: dict[str, Any]) -> None:
+    """The adaptive transfer (pymavlink signing, no relay): with the key it uploads and reads back on serial1; with
+    another key nothing it sends is taken, the error says why, and the vehicle still holds mission A."""
+    from gcsplan.upload.adaptive import upload_package_adaptive
+
+    report = upload_package_adaptive(signed_vehicle["a"], SERIAL1, key=signed_vehicle["key"], fence=False)
+    assert report.readback_ok and "adaptive transfer (signed" in report.link_note
+    mission_b = make_package("ardupilot", 3)
+    with pytest.raises(UploadError, match="not signed with the key of") as info:
+        upload_package_adaptive(mission_b, SERIAL1, key=signed_vehicle["wrong"], fence=False, message_timeout_s=0.5)
+    assert info.value.vehicle_state.startswith("unchanged")
+    assert _holds(_stored_with_key(signed_vehicle["key"].secret), signed_vehicle["a"])

@@ -86,6 +86,18 @@ class _Vehicle:
         heard = self.conn.messages.get("HEARTBEAT")
         return heard is not None and time.time() - float(getattr(heard, "_timestamp", 0.0)) < LINK_LOST_AFTER_S
 
+    def signing_hint(self) -> str:
+        """With a key: why the vehicle may not answer (its messages unsigned or signed with another key), or ""."""
+        signing = getattr(self.conn.mav, "signing", None)
+        if self.key is None or signing is None:
+            return ""
+        unsigned, bad, good = int(signing.unsigned_count), int(signing.badsig_count), int(signing.goodsig_count)
+        if good or not (unsigned or bad):
+            return ""
+        return (f"; the vehicle's messages are not signed with the key of {self.key.path} ({unsigned} unsigned, "
+                f"{bad} with another key, none with it): it may hold another signing key, or none set by "
+                "`gcsplan signing setup`")
+
     def close(self) -> None:
         signing = getattr(self.conn.mav, "signing", None)
         if self.key is not None and signing is not None and signing.sign_outgoing:
@@ -302,7 +314,7 @@ def upload_package_adaptive(
             previous = {mission_type: client.download(mission_type) for mission_type in plans}
         except (TransferFailedError, TransferRejectedError) as exc:
             raise UploadError(f"{url}: could not read the vehicle's mission before uploading ({exc}); nothing was "
-                              "sent", STATE_UNCHANGED) from exc
+                              f"sent{link.signing_hint()}", STATE_UNCHANGED) from exc
 
         t0 = time.monotonic()
         attempts = 0
@@ -312,7 +324,9 @@ def upload_package_adaptive(
                 n = _send(client, link, items, mission_type, retries, progress if not attempts else None, warnings)
             except (TransferFailedError, TransferRejectedError) as exc:
                 state = _recover(client, link, storage, previous)
-                raise _failure(exc, what, url, state, link.autopilot, len(previous[MISSION_TYPE_MISSION])) from exc
+                err = _failure(exc, what, url, state, link.autopilot, len(previous[MISSION_TYPE_MISSION]))
+                err.args = (str(err) + link.signing_hint(),)
+                raise err from exc
             attempts = attempts or n
         upload_time_s = time.monotonic() - t0
 
