@@ -39,7 +39,7 @@ from gcsplan.app.solve import build_problem, compute_metrics, heading_to_yaw_rad
 from gcsplan.geo import LocalFrame
 from gcsplan.metrics import LegResult, RouteLeg, Timings
 from gcsplan.mission import Mission
-from gcsplan.planner.dubins import shortest_length_m
+from gcsplan.planner.dubins import shortest_length_m, shortest_path
 from gcsplan.planner.infeasible import trap_length
 from gcsplan.planner.problem import PlanningProblem, PlanStatus, SearchProgress, SearchResult, SearchTrace
 from gcsplan.planner.state_space import Pose2, Segment
@@ -180,9 +180,16 @@ def _look_ahead_pose(points: list[RoutePoint], i: int) -> Pose2 | None:
 
 
 def _plan_leg(index: int, start: Pose2, points: list[RoutePoint], base: PlanningProblem, config: PlannerConfig,
-              progress: SearchProgress | None) -> Leg:
-    """Plan the leg into ``points[index + 1]``: the best of its candidate end poses (module docstring)."""
+              progress: SearchProgress | None, *, dubins_first: bool = False) -> Leg:
+    """Plan the leg into ``points[index + 1]``: the best of its candidate end poses (module docstring).
+
+    ``dubins_first`` (a repaired survey): a leg whose shortest Dubins path is clear is that path (no path is
+    shorter; a camera line between two via points with its heading is then exactly straight)."""
     target = index + 1
+    if dubins_first and points[target].pass_within_m == 0.0 and len(candidate_poses(points, target)) == 1:
+        leg = _dubins_leg(index, start, candidate_poses(points, target)[0], base, config)
+        if leg is not None:
+            return leg
     legs, searches = _best_of(index, start, candidate_poses(points, target), points, base, config, progress,
                               keep_blocked=points[target].pass_within_m == 0.0)
     if (not legs or not legs[0].ok) and points[target].pass_within_m > 0.0 and (
@@ -194,6 +201,16 @@ def _plan_leg(index: int, start: Pose2, points: list[RoutePoint], base: Planning
             legs = ring
     assert legs
     return replace(legs[0], searches=searches, alternatives=tuple(legs[1:]))
+
+
+def _dubins_leg(index: int, start: Pose2, goal: Pose2, base: PlanningProblem, config: PlannerConfig) -> Leg | None:
+    """The leg that is the shortest Dubins path from ``start`` to ``goal``, when the verifier passes it; else None."""
+    path = shortest_path(start, goal, base.min_turn_radius_m)
+    problem = PlanningProblem(start=start, goal=goal, zones=base.zones, margin_m=base.margin_m,
+                              min_turn_radius_m=base.min_turn_radius_m, polygons=base.polygons)
+    search = SearchResult(status=PlanStatus.SOLVED, segments=path.segments(), dubins_word=path.word)
+    leg = _checked_leg(index, problem, config, search, 0)
+    return leg if leg.ok else None
 
 
 def _best_of(index: int, start: Pose2, candidates: list[Pose2], points: list[RoutePoint], base: PlanningProblem,
@@ -364,7 +381,7 @@ def plan_route(mission: Mission, progress: SearchProgress | None = None) -> Plan
     pose = problem.start
     while len(legs) < n_legs:
         i = len(legs)
-        leg = _plan_leg(i, pose, points, problem, config, progress)
+        leg = _plan_leg(i, pose, points, problem, config, progress, dubins_first=mission.survey_route is not None)
         if not leg.ok and legs and legs[-1].alternatives and leg.search.status is not PlanStatus.CANCELLED:
             prev = legs.pop()  # back up one leg: end it at its next-best pose and plan this leg again
             alt = prev.alternatives[0]

@@ -316,11 +316,15 @@ def _profile_warnings(result: PlanResult, profile: AutopilotProfile, opts: Expor
 
 #: a route point that carries items and lies farther than this from every resampled waypoint gets its own
 PIN_DISTANCE_M = 1.0
+#: ... when the path turns by at most PIN_TURN_RAD within PIN_STRAIGHT_M either side (a via point's heading,
+#: converted between true and grid north at two places, leaves sub-millimetre arcs at the point itself)
+PIN_STRAIGHT_M = 2.0
+PIN_TURN_RAD = 1e-3
 
 
 def pin_carried_points(result: PlanResult, waypoints: Sequence[MissionWaypoint]) -> list[MissionWaypoint]:
     """The resampled waypoints with one more (a ``split``) at every route point that carries items (a camera
-    trigger of a survey line) on a straight segment of the planned path, where the resampler left no vertex.
+    trigger of a survey line) on a straight part of the planned path, where the resampler left no vertex.
 
     The carried items follow the waypoint nearest their route point (:mod:`gcsplan.mavlink.route_items`); a
     straight leg merged through the point would otherwise move them to its ends. A waypoint on a straight leg
@@ -339,8 +343,9 @@ def pin_carried_points(result: PlanResult, waypoints: Sequence[MissionWaypoint])
         k = next((i for i, w in enumerate(wps) if w.s_m > s), None)
         if k is None or k == 0:
             continue
-        if traj.curvature_at(s) != 0.0:
-            continue  # on an arc the resampler's vertices are the turn; the items stay at the nearest
+        before, after = traj.pose_at(max(0.0, s - PIN_STRAIGHT_M)), traj.pose_at(min(traj.length_m, s + PIN_STRAIGHT_M))
+        if abs(math.remainder(after.yaw_rad - before.yaw_rad, 2.0 * math.pi)) > PIN_TURN_RAD:
+            continue  # on a turn the resampler's vertices are the turn; the items stay at the nearest
         pose = traj.pose_at(s)
         lat, lon = geodetic(result, pose.x_m, pose.y_m)
         wps.insert(k, MissionWaypoint(x_m=pose.x_m, y_m=pose.y_m, lat_deg=lat, lon_deg=lon, role="split", s_m=s))
