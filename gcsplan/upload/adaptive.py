@@ -79,6 +79,11 @@ class _Vehicle:
     system_id: int
     key: SigningKey | None
 
+    def client(self, initial_rto_s: float) -> MissionClient:
+        """The mission protocol client on this link (several requests in flight on ArduPilot)."""
+        return MissionClient(self.conn, pipelined_download=self.autopilot == Autopilot.ARDUPILOT,
+                             round_trip=RoundTrip(initial_rto_s=initial_rto_s), heartbeat=self.beat, alive=self.alive)
+
     def beat(self) -> None:
         self.conn.mav.heartbeat_send(_MAV_TYPE_GCS, _MAV_AUTOPILOT_INVALID, 0, 0, 0)
 
@@ -105,6 +110,13 @@ class _Vehicle:
 
             TimestampStore.beside(self.key).save(int(signing.timestamp))
         self.conn.close()
+
+
+def _identity(mission: Sequence[RawItem], fence: Sequence[RawItem] | None, storage: str) -> MissionIdentity:
+    """What identifies the read-back plans (this pymavlink decodes no opaque ids: hashes only; None: not read)."""
+    return MissionIdentity(mission_opaque_id=None, fence_opaque_id=None, rally_opaque_id=None,
+                           mission_hash=readback_hash(mission, storage, kind="mission"),
+                           fence_hash=None if fence is None else readback_hash(fence, storage, kind="fence"))
 
 
 def _open(url: str, key: SigningKey | None, timeout_s: float) -> _Vehicle:
@@ -302,9 +314,7 @@ def upload_package_adaptive(
     link = _open(url, key, timeout_s)
     try:
         profile, storage, note = _choose_profile(pkg, link.autopilot, url)
-        client = MissionClient(link.conn, pipelined_download=link.autopilot == Autopilot.ARDUPILOT,
-                               round_trip=RoundTrip(initial_rto_s=message_timeout_s), heartbeat=link.beat,
-                               alive=link.alive)
+        client = link.client(message_timeout_s)
         warnings = list(pkg.warnings) + _vehicle_notes(link, client, pkg, vehicle)
         fence_items = pkg.fence if fence else ()
         plans = {MISSION_TYPE_MISSION: tuple(pkg.items)}
@@ -346,11 +356,7 @@ def upload_package_adaptive(
         except UploadError as exc:
             exc.vehicle_state = STATE_MISMATCH
             raise
-        identity = MissionIdentity(
-            mission_opaque_id=None, fence_opaque_id=None, rally_opaque_id=None,
-            mission_hash=readback_hash(got[MISSION_TYPE_MISSION], storage, kind="mission"),
-            fence_hash=readback_hash(got[MISSION_TYPE_FENCE], storage, kind="fence") if fence_items else None,
-        )
+        identity = _identity(got[MISSION_TYPE_MISSION], got.get(MISSION_TYPE_FENCE), storage)
         signed = "signed, " if key is not None else ""
         return UploadReport(
             url=url, vehicle_autopilot=link.autopilot, vehicle_type=link.vehicle_type, system_id=link.system_id,
@@ -390,9 +396,7 @@ def check_package_adaptive(
         raise
     try:
         profile, storage, note = _choose_profile(pkg, link.autopilot, url)
-        client = MissionClient(link.conn, pipelined_download=link.autopilot == Autopilot.ARDUPILOT,
-                               round_trip=RoundTrip(initial_rto_s=message_timeout_s), heartbeat=link.beat,
-                               alive=link.alive)
+        client = link.client(message_timeout_s)
         t0 = time.monotonic()
         try:
             mission = client.download(MISSION_TYPE_MISSION)
@@ -400,11 +404,7 @@ def check_package_adaptive(
         except (TransferFailedError, TransferRejectedError) as exc:
             raise LinkLostError(f"read-back on {url} failed: {exc}", STATE_READ_ONLY) from exc
         readback_time_s = time.monotonic() - t0
-        identity = MissionIdentity(
-            mission_opaque_id=None, fence_opaque_id=None, rally_opaque_id=None,
-            mission_hash=readback_hash(mission, storage, kind="mission"),
-            fence_hash=None if fence_items is None else readback_hash(fence_items, storage, kind="fence"),
-        )
+        identity = _identity(mission, fence_items, storage)
         return CheckReport(
             url=url, vehicle_autopilot=link.autopilot, vehicle_type=link.vehicle_type, system_id=link.system_id,
             profile=profile, note=note, mission=compare_readback(pkg.items, mission, storage, kind="mission"),
