@@ -19,7 +19,8 @@ import pytest
 
 from gcsplan.app.pipeline import PlanOutcome, plan_and_export
 from gcsplan.app.repair import load_mission_input
-from gcsplan.app.survey import _exact_order, _heuristic_order, _tour_cost
+from gcsplan.app.survey import LEAD_SCALES
+from gcsplan.app.survey_order import exact_order, heuristic_order, tour_cost
 from gcsplan.errors import MissionFileError
 from gcsplan.export.wpl import read_wpl
 from gcsplan.mission import Mission
@@ -80,11 +81,19 @@ def _check_lines(mission: Mission, outcome: PlanOutcome, out: Path) -> dict[str,
                 assert abs(float((w - a) @ nrm)) < 0.03 * r and -0.5 < float((w - a) @ u) < length + 0.5
         lead_in = sv["lead_in_m"]
         p_in = _local(outcome, ln["lead_in_start_lat_deg"], ln["lead_in_start_lon_deg"])
-        assert float(np.linalg.norm(p_in - (a - lead_in * u))) < 1e-3
+        shortened = any(t.startswith(f"line {ln['number']}:") for t in sv.get("shortened_leads", ()))
+        # the full lead-in, or (said in the report) one of the shorter ones, on the line's extension
+        assert min(float(np.linalg.norm(p_in - (a - scale * lead_in * u)))
+                   for scale in (LEAD_SCALES if shortened else (1.0,))) < 1e-3
+        if shortened:
+            continue  # the aircraft may still be converging at its start (the report says so)
         # the simulated flight is settled on the line at its start: within the stated tolerance
         rel = track[:, :2] - a
         along, cross = rel @ u, rel @ nrm
-        near = np.where((along >= 0.0) & (along <= length) & (np.abs(cross) < 0.4 * max(sv["line_spacing_m"], r)))[0]
+        step = np.gradient(track[:, :2], axis=0)
+        aligned = (step @ u) > 0.95 * np.hypot(step[:, 0], step[:, 1])  # flying the line, not a turn crossing it
+        near = np.where((along >= 0.0) & (along <= length) & aligned
+                        & (np.abs(cross) < 0.4 * max(sv["line_spacing_m"], r)))[0]
         worst_start = max(worst_start, abs(float(cross[near[0]])))
         assert abs(float(cross[near[0]])) < sv["settle_tolerance_m"], ln
     sv["worst_start_cross_track_m"] = worst_start
@@ -227,15 +236,15 @@ def test_the_exact_order_is_the_best_tour_and_the_heuristic_is_no_better() -> No
     for k in range(2 * m):
         between[k, k] = between[k, k ^ 1] = np.inf
     straight = np.full(2 * m, 100.0)
-    best = min(_tour_cost([2 * i + d for i, d in zip(perm, dirs, strict=True)], first, between, last, straight)
+    best = min(tour_cost([2 * i + d for i, d in zip(perm, dirs, strict=True)], first, between, last, straight)
                for perm in itertools.permutations(range(m)) for dirs in itertools.product((0, 1), repeat=m))
-    exact = _exact_order(first, between, last)
+    exact = exact_order(first, between, last)
     assert sorted(k // 2 for k in exact) == list(range(m))
-    assert _tour_cost(exact, first, between, last, straight) == pytest.approx(best)
-    heur = _heuristic_order(first, between, last, straight)
+    assert tour_cost(exact, first, between, last, straight) == pytest.approx(best)
+    heur = heuristic_order(first, between, last, straight)
     assert sorted(k // 2 for k in heur) == list(range(m))
-    assert _tour_cost(heur, first, between, last, straight) >= best - 1e-9
-    assert heur == _heuristic_order(first, between, last, straight)  # deterministic
+    assert tour_cost(heur, first, between, last, straight) >= best - 1e-9
+    assert heur == heuristic_order(first, between, last, straight)  # deterministic
 
 
 def _lines(path: Path) -> list[tuple[float, float, float, float]]:
@@ -281,3 +290,133 @@ def test_leads_are_shortened_where_a_zone_is_close(tmp_path: Path) -> None:
     sv = json.loads((out / "trajectory.json").read_text(encoding="utf-8"))["survey"]
     assert len(sv["shortened_leads"]) == 1
     assert sv["shortened_leads"][0].startswith("line 2: lead-in 166 m and lead-out 41 m (0.5 of the full ones")
+
+
+def test_a_pose_facing_a_polygon_wall_is_trapped_and_the_circle_kernel_agrees() -> None:
+    """The survey's trap test (``_escapes``) sees polygons, which the route's compiled one
+    (:func:`gcsplan.planner.infeasible.trap_length`) does not; on circles both answer alike."""
+    from gcsplan.app.survey_clearance import escapes
+    from gcsplan.planner.infeasible import trap_length
+    from gcsplan.planner.problem import PlanningProblem
+    from gcsplan.planner.state_space import Pose2
+    from gcsplan.zones import CircleZone, PolygonZone
+
+    r, margin = 100.0, 10.0
+    wall = PolygonZone(name="wall", vertices_m=((0.0, -2000.0), (500.0, -2000.0), (500.0, 2000.0), (0.0, 2000.0)))
+    walls = PlanningProblem(start=Pose2(0, 0, 0), goal=Pose2(1, 0, 0), zones=(), margin_m=margin,
+                            min_turn_radius_m=r, polygons=(wall,))
+    # facing the wall (east) from d metres: a turn away needs R ahead, so d - margin < R is trapped
+    assert not escapes(walls, Pose2(-(margin + 0.9 * r), 0.0, 0.0), r)
+    assert escapes(walls, Pose2(-(margin + 1.1 * r), 0.0, 0.0), r)
+    assert escapes(walls, Pose2(-(margin + 0.5 * r), 0.0, math.pi / 2), r)  # beside it, along it
+    disc = CircleZone(name="disc", x_m=0.0, y_m=0.0, radius_m=400.0)
+    circles = PlanningProblem(start=Pose2(0, 0, 0), goal=Pose2(1, 0, 0), zones=(disc,), margin_m=margin,
+                              min_turn_radius_m=r, polygons=())
+    zx, zy, zr = np.array([0.0]), np.array([0.0]), np.array([400.0 + margin])
+    agree = 0
+    for d, yaw in itertools.product((0.75, 0.95, 1.05, 1.3, 2.0), (0.0, 0.3, 0.8, 1.3)):
+        pose = Pose2(-(400.0 + margin + d * r), 0.0, yaw)  # west of the disc, heading at it or past it
+        trapped = trap_length(pose, r, zx, zy, zr, math.pi * r)[0] > 0
+        agree += trapped == (not escapes(circles, pose, r))
+    assert agree == 20
+
+
+@pytest.mark.parametrize("k", [3, 5])
+def test_seeded_surveys_with_tight_polygons_are_repaired(tmp_path: Path, k: int) -> None:
+    """Seeded surveys 3 and 5 of tools/make_surveys.py (polygons past the line ends): survey 5's cheapest order
+    has a turn the search cannot fly (re-ordered round it), survey 3's lead-outs end facing a polygon (trapped:
+    that direction is not flown) and its first orders fly too close as simulated (the as-flown re-plan orders
+    the lines again without those turns). Every line is kept, straight, triggered on the line only."""
+    import sys
+
+    sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tools"))
+    from make_surveys import make_survey
+
+    path, spec = make_survey(22, k, tmp_path)
+    mission, outcome = _repair(path, tmp_path / "r", round(spec.min_turn_radius_m, 1), 30.0)
+    sv = _check_lines(mission, outcome, tmp_path / "r")
+    assert outcome.export is not None and outcome.export.stats.asflown_sim_min_clearance_m > 30.0
+    assert sv["n_lines"] == _spec_lines(path)
+
+
+def test_the_as_flown_re_plan_finds_a_survey_turn_and_orders_the_lines_without_it(tmp_path: Path) -> None:
+    """What :func:`gcsplan.asflown.replan.export_with_replans` does when the simulated flight of a repaired survey
+    comes too close on a turn: the turn is named from the point (:func:`survey_turn_at`) and the lines are ordered
+    again without it (``Survey.avoid_turns``)."""
+    import dataclasses
+    import sys
+
+    from gcsplan.app.pipeline import plan
+    from gcsplan.app.survey import expand_survey
+    from gcsplan.asflown.replan import survey_turn_at
+    from gcsplan.mission.survey import unexpanded
+
+    sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tools"))
+    from make_surveys import make_survey
+
+    path, spec = make_survey(22, 5, tmp_path)
+    mission = load_mission_input(path, options=RepairOptions(min_turn_radius_m=round(spec.min_turn_radius_m, 1),
+                                                             safety_margin_m=30.0)).mission
+    result = plan(mission)
+    assert result.solved and result.trajectory is not None and mission.survey_route is not None
+    lines = mission.survey_route.lines
+    signed = [-ln.line.number if ln.reversed else ln.line.number for ln in lines]
+    samples = result.trajectory.sample(1.0)
+
+    def s_near(lat: float, lon: float) -> float:
+        e, n = result.frame.to_local(lat_deg=lat, lon_deg=lon)
+        return float(samples[int(np.argmin(np.hypot(samples[:, 1] - e, samples[:, 2] - n))), 0])
+
+    def xy_at(s_m: float) -> tuple[float, float]:
+        pose = result.trajectory.pose_at(s_m)
+        return (pose.x_m, pose.y_m)
+
+    starts = [s_near(ln.start_lat_deg, ln.start_lon_deg) for ln in lines]
+    ends = [s_near(ln.end_lat_deg, ln.end_lon_deg) for ln in lines]
+    assert survey_turn_at(result, xy_at(0.5 * starts[0])) == (0, signed[0])
+    assert survey_turn_at(result, xy_at(0.5 * (starts[1] + ends[1]))) is None  # on a camera line
+    assert survey_turn_at(result, xy_at(0.5 * (ends[-1] + result.trajectory.length_m))) == (signed[-1], 0)
+    turns = [(signed[p], signed[p + 1]) for p in range(len(lines) - 1)]
+    for p, turn in enumerate(turns):
+        assert survey_turn_at(result, xy_at(0.5 * (ends[p] + starts[p + 1]))) == turn
+    source = unexpanded(mission)
+    assert source.survey_route is None and len(source.via) == len(mission.via) - 4 * len(lines)
+    again = expand_survey(dataclasses.replace(source, survey=dataclasses.replace(source.survey, avoid_turns=(
+        turns[0], (0, signed[0])))))
+    assert again.survey_route is not None
+    order = [-ln.line.number if ln.reversed else ln.line.number for ln in again.survey_route.lines]
+    assert sorted(abs(v) for v in order) == sorted(abs(v) for v in signed)
+    assert order[0] != signed[0] and turns[0] not in set(itertools.pairwise(order))
+
+
+def _spec_lines(path: Path) -> int:
+    doc = json.loads(path.read_text(encoding="utf-8"))
+    items = next(it for it in doc["mission"]["items"] if it.get("type") == "ComplexItem")["TransectStyleComplexItem"]
+    return sum(1 for it in items["Items"] if it.get("command") == 206 and it["params"][0] > 0)
+
+
+def test_a_grown_polygon_holds_every_point_within_the_distance() -> None:
+    """The as-flown re-plan grows a polygon by moving its edges out (:func:`gcsplan.asflown.replan.inflated_polygon`):
+    the grown zone holds every point within the distance of the old one, and its corners stay sharp."""
+    import shapely
+
+    from gcsplan.app.solve import local_frame
+    from gcsplan.asflown.replan import inflated_polygon
+    from gcsplan.mission import NoFlyPolygon, load_mission
+
+    m = load_mission(Path(__file__).resolve().parent.parent / "missions" / "uav-polygons.yaml")
+    frame = local_frame(m)
+
+    def local(p: NoFlyPolygon) -> shapely.Polygon:
+        e, n = frame.to_local(lat_deg=np.array([v[0] for v in p.vertices_deg]),
+                              lon_deg=np.array([v[1] for v in p.vertices_deg]))
+        return shapely.Polygon(np.column_stack([e, n]))
+
+    for poly in m.polygons:
+        grown = inflated_polygon(m, poly, 25.0)
+        assert grown.name == poly.name
+        old, new = local(poly), local(grown)
+        assert new.buffer(1e-6).contains(old.buffer(25.0, quad_segs=32))
+        # mitred: no wider than the distance along each edge (the old edges' distance to the new outline)
+        assert abs(old.exterior.hausdorff_distance(new.exterior) - 25.0) < 25.0 * 9.0
+        assert len(grown.vertices_deg) <= 2 * len(poly.vertices_deg)

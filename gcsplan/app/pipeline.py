@@ -200,6 +200,8 @@ def _plan_and_write(mission: Mission, outdir: Path, autopilot: Autopilot | str, 
         except GcsplanError as exc:  # refused at export: the trajectory is still written, then we fail
             outcome.error = exc
     if outcome.export is not None:
+        if outcome.export.reordered is not None:  # a survey flown in another order: what the files follow
+            result = outcome.export.reordered
         metrics = replace(result.metrics, export=outcome.export.stats, replans=outcome.export.replans)
         result = outcome.result = replace(result, metrics=metrics)
     else:
@@ -295,4 +297,5 @@ def export_as_flown(result: PlanResult, outdir: Path, autopilot: Autopilot | str
         rows.append(("warning", how.note()))
     replans = Replans(replans=how.replans, inflation_m=dict(sorted(how.inflation_m.items())),
                       exported_path_length_m=exported_path_length_m)
-    return replace(out, replans=replans, rows=tuple(rows), warnings=tuple(warnings))
+    return replace(out, replans=replans, rows=tuple(rows), warnings=tuple(warnings),
+                   reordered=how.result if how.avoided_turns else None)

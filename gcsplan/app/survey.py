@@ -44,15 +44,16 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from gcsplan import polygon_geometry as _poly
 from gcsplan.app.solve import build_problem
+from gcsplan.app.survey_clearance import clear_turn_length_m, escapes, segment_clearance_m, shortest_clear
+from gcsplan.app.survey_order import best_directions, exact_order, heuristic_order, pattern, tour_cost
 from gcsplan.errors import MissionFileError
 from gcsplan.geo import LocalFrame
 from gcsplan.mission import Mission
 from gcsplan.mission.route import CarriedItem, ViaPoint
 from gcsplan.mission.survey import OrderedLine, Survey, SurveyLine, SurveyRoute
 from gcsplan.planner.dubins import shortest_length_m
-from gcsplan.planner.problem import PlanningProblem
+from gcsplan.planner.problem import PlanningProblem, PlanStatus
 from gcsplan.planner.state_space import Pose2
 from gcsplan.units import yaw_rad_to_heading_deg
 
@@ -157,47 +158,13 @@ def _cost_to(ends: _Ends, p: Pose2, r: float) -> float:
     return math.hypot(p.x_m - ends.after.x_m, p.y_m - ends.after.y_m)
 
 
-#: a turn between lines whose every Dubins path comes within the margin of a zone costs this many R more (the
-#: search must go round the zone, and may not find a way inside its region): orders avoid such turns
-BLOCKED_TURN_PENALTY_R = 8.0
-#: the sampling step of a turn's clearance check, per metre of margin
-_TURN_STEP_PER_MARGIN = 0.25
-
-
-def _clear_turn_length_m(problem: PlanningProblem | None, a: Pose2, b: Pose2, r: float) -> tuple[float, bool]:
-    """(length, clear): the shortest Dubins path from ``a`` to ``b`` that keeps the margin from every zone
-    (sampled), or the shortest one plus :data:`BLOCKED_TURN_PENALTY_R` R and False when none does (no
-    ``problem``: the shortest)."""
-    if problem is None or (not problem.zones and not problem.polygons):
-        return shortest_length_m(a, b, r), True
-    from gcsplan.planner.dubins import all_paths
-    from gcsplan.trajectory import Trajectory
-
-    paths = sorted(all_paths(a, b, r), key=lambda p: p.length_m)
-    step = max(1.0, _TURN_STEP_PER_MARGIN * problem.margin_m)
-    zones = np.array([(z.x_m, z.y_m, z.radius_m) for z in problem.zones]).reshape(-1, 3)
-    polys = [_poly.counter_clockwise(p.array) for p in problem.polygons]
-    for path in paths:
-        segs = path.segments()
-        if not segs:
-            return path.length_m, True
-        xy = Trajectory(segs).sample(step)[:, 1:3]
-        d = np.hypot(xy[:, :1] - zones[:, 0], xy[:, 1:2] - zones[:, 1]) - zones[:, 2] if zones.size else None
-        clear = d is None or bool((d > problem.margin_m).all())
-        for poly in polys:
-            clear = clear and bool((_poly.point_signed_distance(poly, xy[:, 0], xy[:, 1]) > problem.margin_m).all())
-        if clear:
-            return path.length_m, True
-    return paths[0].length_m + BLOCKED_TURN_PENALTY_R * r, False
-
-
 def _cost_tables(lines: list[_Line], ends: _Ends, r: float, problem: PlanningProblem | None = None
                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Node k = 2 i + d (line i, d = 1 reversed): (first[k], between[k, k'], last[k], straight[k], and
     turn_blocked[k, k']: no Dubins path of that turn keeps the margin).
 
     With ``problem``, a turn between lines costs the shortest Dubins path clear of its zones by the margin
-    (:func:`_clear_turn_length_m`)."""
+    (:func:`clear_turn_length_m`)."""
     n = 2 * len(lines)
     poses = [ln.poses(bool(d)) for ln in lines for d in (0, 1)]
     first = np.array([_cost_from(ends, p[0], r) for p in poses])
@@ -207,125 +174,10 @@ def _cost_tables(lines: list[_Line], ends: _Ends, r: float, problem: PlanningPro
     for k in range(n):
         for q in range(n):
             if k // 2 != q // 2:
-                between[k, q], clear = _clear_turn_length_m(problem, poses[k][1], poses[q][0], r)
+                between[k, q], clear = clear_turn_length_m(problem, poses[k][1], poses[q][0], r)
                 turn_blocked[k, q] = not clear
     straight = np.array([math.dist((p[0].x_m, p[0].y_m), (p[1].x_m, p[1].y_m)) for p in poses])
     return first, between, last, straight, turn_blocked
-
-
-def _tour_cost(tour: Sequence[int], first: np.ndarray, between: np.ndarray, last: np.ndarray,
-               straight: np.ndarray) -> float:
-    c = float(first[tour[0]] + last[tour[-1]] + straight[list(tour)].sum())
-    return c + float(sum(between[a, b] for a, b in itertools.pairwise(tour)))
-
-
-def _exact_order(first: np.ndarray, between: np.ndarray, last: np.ndarray) -> list[int]:
-    """The cheapest tour over all lines (each once, in either direction): DP over subsets."""
-    m = first.size // 2
-    full = (1 << m) - 1
-    dp = np.full((1 << m, 2 * m), np.inf)
-    parent = np.full((1 << m, 2 * m), -1, dtype=np.int64)
-    for k in range(2 * m):
-        dp[1 << (k // 2), k] = first[k]
-    for mask in range(1, full + 1):
-        row = dp[mask]
-        if not np.isfinite(row).any():
-            continue
-        cand = row[:, None] + between  # (from, to)
-        best_from = np.argmin(cand, axis=0)
-        best = cand[best_from, np.arange(2 * m)]
-        for j in range(m):
-            if mask & (1 << j):
-                continue
-            nm = mask | (1 << j)
-            for q in (2 * j, 2 * j + 1):
-                if best[q] < dp[nm, q]:
-                    dp[nm, q] = best[q]
-                    parent[nm, q] = best_from[q]
-    end = int(np.argmin(dp[full] + last))
-    tour = [end]
-    mask = full
-    while parent[mask, tour[-1]] >= 0:
-        prev = int(parent[mask, tour[-1]])
-        mask &= ~(1 << (tour[-1] // 2))
-        tour.append(prev)
-    return tour[::-1]
-
-
-def _heuristic_order(first: np.ndarray, between: np.ndarray, last: np.ndarray, straight: np.ndarray,
-                     seeds: Sequence[Sequence[int]] = ()) -> list[int]:
-    """The cheapest of greedy (from the best first node) and ``seeds``, then 2-opt (with flips) and Or-opt
-    until no move improves."""
-    m = first.size // 2
-
-    def flip(k: int) -> int:
-        return k ^ 1
-
-    k0 = int(np.argmin(first))
-    tour = [k0]
-    used = {k0 // 2}
-    while len(tour) < m:
-        row = between[tour[-1]].copy()
-        for i in used:
-            row[2 * i] = row[2 * i + 1] = np.inf
-        k = int(np.argmin(row))
-        tour.append(k)
-        used.add(k // 2)
-    best = _tour_cost(tour, first, between, last, straight)
-    for seed in seeds:
-        c = _tour_cost(seed, first, between, last, straight)
-        if c < best - 1e-9:
-            tour, best = list(seed), c
-    improved = True
-    while improved:
-        improved = False
-        for i in range(m):
-            for j in range(i + 1, m):
-                cand = tour[:i] + [flip(k) for k in reversed(tour[i:j + 1])] + tour[j + 1:]
-                c = _tour_cost(cand, first, between, last, straight)
-                if c < best - 1e-9:
-                    tour, best, improved = cand, c, True
-        for i in range(m):
-            rest = tour[:i] + tour[i + 1:]
-            for j in range(m):
-                for k in (tour[i], flip(tour[i])):
-                    cand = [*rest[:j], k, *rest[j:]]
-                    c = _tour_cost(cand, first, between, last, straight)
-                    if c < best - 1e-9:
-                        tour, best, improved = cand, c, True
-                        break
-                if improved:
-                    break
-            if improved:
-                break
-    return tour
-
-
-def _pattern(sorted_lines: list[int], skip: int) -> list[list[int]]:
-    """Visit orders of line indices (sorted across the field): every ``skip+1``-th, then back through the rest."""
-    n = len(sorted_lines)
-    if skip <= 0:
-        return [sorted_lines]
-    step = skip + 1
-    order: list[int] = []
-    for phase in range(step):
-        seq = list(range(phase, n, step))
-        order += seq if phase % 2 == 0 else seq[::-1]
-    return [[sorted_lines[i] for i in order]]
-
-
-def _best_directions(seq: list[int], first: np.ndarray, between: np.ndarray, last: np.ndarray,
-                     straight: np.ndarray) -> list[int]:
-    """The pattern ``seq`` (line indices) flown from either end, directions alternating, first direction either way."""
-    best: tuple[float, list[int]] | None = None
-    for s in (seq, seq[::-1]):
-        for d0 in (0, 1):
-            tour = [2 * i + ((d0 + k) % 2) for k, i in enumerate(s)]
-            c = _tour_cost(tour, first, between, last, straight)
-            if best is None or c < best[0] - 1e-9:
-                best = (c, tour)
-    assert best is not None
-    return best[1]
 
 
 def _qgc_length_m(lines: list[_Line], ends: _Ends, r: float) -> float:
@@ -347,57 +199,52 @@ def _signed(tour: Sequence[int], lines: list[_Line]) -> tuple[int, ...]:
     return tuple(-lines[k // 2].line.number if k % 2 else lines[k // 2].line.number for k in tour)
 
 
-def _segment_clearance_m(problem: PlanningProblem, a: tuple[float, float], b: tuple[float, float]
-                         ) -> tuple[float, str]:
-    """Smallest distance from the segment a-b to a zone boundary (negative inside) and that zone's name."""
-    best, name = math.inf, ""
-    dx, dy = b[0] - a[0], b[1] - a[1]
-    ll = dx * dx + dy * dy
-    for z in problem.zones:
-        t = 0.0 if ll == 0 else min(1.0, max(0.0, ((z.x_m - a[0]) * dx + (z.y_m - a[1]) * dy) / ll))
-        d = math.hypot(a[0] + t * dx - z.x_m, a[1] + t * dy - z.y_m) - z.radius_m
-        if d < best:
-            best, name = d, z.name
-    if problem.polygons:
-        n = max(2, math.ceil(math.sqrt(ll) / max(problem.margin_m / 4.0, 1.0)) + 1)
-        u = np.linspace(0.0, 1.0, n)
-        for p in problem.polygons:
-            d = float(_poly.point_signed_distance(_poly.counter_clockwise(p.array), a[0] + u * dx, a[1] + u * dy).min())
-            if d < best:
-                best, name = d, p.name
-    return best, name
+def _node_escapes(problem: PlanningProblem, ln: _Line, reverse: int) -> bool:
+    """The line flown that way can be reached and left: its lead-in start escapes backwards and its lead-out end
+    forwards (:func:`escapes`)."""
+    p_in, p_out = ln.poses(bool(reverse))
+    back = Pose2(p_in.x_m, p_in.y_m, p_in.yaw_rad + math.pi)
+    r = problem.min_turn_radius_m
+    return escapes(problem, p_out, r) and escapes(problem, back, r)
 
 
 def _check_clear(mission: Mission, survey: Survey, lines: list[_Line], problem: PlanningProblem) -> set[int]:
-    """Raise when a camera line is not clear by the margin; the nodes (2 i + reversed) whose lead-in/out is not."""
+    """Raise when a camera line is not clear by the margin; the nodes (2 i + reversed) whose lead-in/out is not,
+    or whose lead-in start or lead-out end is trapped (:func:`_node_escapes`)."""
     margin = problem.margin_m
     blocked: set[int] = set()
     for i, ln in enumerate(lines):
-        checks: list[tuple[int | None, tuple[tuple[float, float], tuple[float, float]]]] = [(None, (ln.a, ln.b))]
-        checks += [(2 * i + d, ((ln.poses(bool(d))[0].x_m, ln.poses(bool(d))[0].y_m),
-                                (ln.poses(bool(d))[1].x_m, ln.poses(bool(d))[1].y_m))) for d in (0, 1)]
-        for node, (p, q) in checks:
-            d, zone = _segment_clearance_m(problem, p, q)
-            if d > margin:
-                continue
-            if node is not None:
-                blocked.add(node)
-                if {2 * i, 2 * i + 1} <= blocked:
-                    what, where = "lead-in or lead-out (either way)", "comes within the margin of"
-                else:
-                    continue
+        d, zone = segment_clearance_m(problem, ln.a, ln.b)
+        if d <= margin:
+            where = "is inside" if d < 0 else "comes within the margin of"
+            raise MissionFileError(f"{_line_where(mission, survey, ln)}: its camera line {where} zone {zone} "
+                                   f"({d:.1f} m from it); every camera line must be clear of the zones by the margin "
+                                   f"({margin:g} m)")
+        why = ""
+        for rev in (0, 1):
+            p_in, p_out = ln.poses(bool(rev))
+            d, zone = segment_clearance_m(problem, (p_in.x_m, p_in.y_m), (p_out.x_m, p_out.y_m))
+            if d <= margin:
+                why = f"comes within the margin of zone {zone} ({d:.1f} m from it)"
+            elif not _node_escapes(problem, ln, rev):
+                why = "ends too close to a zone to turn at R clear of it by the margin"
             else:
-                what, where = "camera line", "is inside" if d < 0 else "comes within the margin of"
-            raise MissionFileError(
-                f"{mission.source}: {survey.where} {ln.line.label} ({ln.line.start_lat_deg:.6f}, "
-                f"{ln.line.start_lon_deg:.6f} -> {ln.line.end_lat_deg:.6f}, {ln.line.end_lon_deg:.6f}): its "
-                f"{what} {where} zone {zone} ({d:.1f} m from it); every camera line must be clear of the zones "
-                f"by the margin ({margin:g} m)")
+                continue
+            blocked.add(2 * i + rev)
+        if {2 * i, 2 * i + 1} <= blocked:
+            raise MissionFileError(f"{_line_where(mission, survey, ln)}: its lead-in or lead-out (either way) {why}; "
+                                   f"every camera line must be clear of the zones by the margin ({margin:g} m)")
     return blocked
 
 
+def _line_where(mission: Mission, survey: Survey, ln: _Line) -> str:
+    s = ln.line
+    return (f"{mission.source}: {survey.where} {s.label} ({s.start_lat_deg:.6f}, {s.start_lon_deg:.6f} -> "
+            f"{s.end_lat_deg:.6f}, {s.end_lon_deg:.6f})")
+
+
 #: the lead-in and lead-out of a line, as fractions of the full ones, tried in turn until one direction is clear
-LEAD_SCALES = (1.0, 0.5, 0.25)
+LEAD_SCALES = (1.0, 0.5, 0.25, 0.1)
 
 
 def _fit_leads(mission: Mission, survey: Survey, frame: LocalFrame, problem: PlanningProblem, lead_in: float,
@@ -467,6 +314,64 @@ def _ends(mission: Mission, frame: LocalFrame, problem: PlanningProblem, after_v
     return _Ends(before=b, before_has_heading=bh, after=a, after_has_heading=ah)
 
 
+def _avoid(survey: Survey, lines: list[_Line], first: np.ndarray, between: np.ndarray, last: np.ndarray) -> None:
+    """Leave the survey's :attr:`~gcsplan.mission.survey.Survey.avoid_turns` out of the cost tables (in place)."""
+    node = {ln.line.number: 2 * i for i, ln in enumerate(lines)}
+
+    def of(signed: int) -> int:
+        return node[abs(signed)] + (1 if signed < 0 else 0)
+
+    for a, b in survey.avoid_turns:
+        if (a and abs(a) not in node) or (b and abs(b) not in node):
+            continue
+        if a == 0:
+            first[of(b)] = np.inf
+        elif b == 0:
+            last[of(a)] = np.inf
+        else:
+            between[of(a), of(b)] = np.inf
+
+
+#: how many times :func:`expand_survey` re-orders the lines round turns the search cannot fly
+MAX_REORDERS = 8
+
+
+def _unsearchable(tour: Sequence[int], lines: list[_Line], ends: _Ends, problem: PlanningProblem, mission: Mission,
+                  searched: dict[tuple[int, int], bool]) -> list[tuple[int, int]]:
+    """The transitions of ``tour`` that the route's search would not fly: (node, node'), with -1 for the pose
+    before or after the survey (when it has a heading; else the leg is the route's to plan).
+
+    A transition whose shortest Dubins path keeps the margin is flown as that path (the route's
+    ``dubins_first``); any other is searched as the route will search it (same planner settings, the survey's
+    region margin), and ``searched`` remembers the outcome.
+    """
+    from gcsplan.app.solve import run_search
+
+    r = problem.min_turn_radius_m
+    config = mission.planner
+    if "region_margin_m" not in dict(mission.planner_overrides):
+        config = replace(config, region_margin_m=max(config.region_margin_m, REGION_MARGIN_PER_RADIUS * r))
+    hops: list[tuple[int, int, Pose2, Pose2]] = []
+    if ends.before_has_heading:
+        hops.append((-1, tour[0], ends.before, lines[tour[0] // 2].poses(bool(tour[0] % 2))[0]))
+    for a, b in itertools.pairwise(tour):
+        hops.append((a, b, lines[a // 2].poses(bool(a % 2))[1], lines[b // 2].poses(bool(b % 2))[0]))
+    if ends.after_has_heading:
+        hops.append((tour[-1], -1, lines[tour[-1] // 2].poses(bool(tour[-1] % 2))[1], ends.after))
+    failed = []
+    for a, b, p, q in hops:
+        if (a, b) not in searched:
+            if shortest_clear(problem, p, q, r):
+                searched[(a, b)] = True
+            else:
+                leg = PlanningProblem(start=p, goal=q, zones=problem.zones, margin_m=problem.margin_m,
+                                      min_turn_radius_m=r, polygons=problem.polygons)
+                searched[(a, b)] = run_search(leg, config).status is PlanStatus.SOLVED
+        if not searched[(a, b)]:
+            failed.append((a, b))
+    return failed
+
+
 def _compass_deg(mission: Mission, frame: LocalFrame, x_m: float, y_m: float, yaw_rad: float) -> float:
     if mission.heading_reference == "grid":
         h = yaw_rad_to_heading_deg(yaw_rad)
@@ -503,13 +408,14 @@ def expand_survey(mission: Mission) -> Mission:
         for k in blocked:  # a direction whose lead-in or lead-out is not clear is not flown
             first[k] = last[k] = np.inf
             between[k, :] = between[:, k] = np.inf
+        _avoid(survey, lines, first, between, last)
         # turns no Dubins path of which keeps the margin are left out when a tour without them exists (the search
         # might not find a way round the zone); otherwise they stay, penalised
         strict = np.where(turn_blocked, np.inf, between)
         if len(lines) > EXACT_MAX_LINES:
             break
-        trial = _exact_order(first, strict, last)
-        if len(trial) == len(lines) and math.isfinite(_tour_cost(trial, first, strict, last, straight)):
+        trial = exact_order(first, strict, last)
+        if len(trial) == len(lines) and math.isfinite(tour_cost(trial, first, strict, last, straight)):
             between = strict
             break
         grow = [i for i in _turn_dead_lines(turn_blocked, blocked, len(lines))
@@ -521,20 +427,34 @@ def expand_survey(mission: Mission) -> Mission:
     across = sorted(range(len(lines)), key=lambda i: (lines[i].offset_m, i))
     spacing = survey.line_spacing_m
     skip = max(1, math.ceil(2.0 * r / spacing) - 1) if spacing > 0 else 1
-    alt = _best_directions(across, first, between, last, straight)
-    skip_tour = _best_directions(_pattern(across, skip)[0], first, between, last, straight)
-    if len(lines) <= EXACT_MAX_LINES:
-        tour, method = _exact_order(first, between, last), "exact"
-    else:
-        tour = _heuristic_order(first, between, last, straight, seeds=(alt, skip_tour))
-        method = "heuristic"
-    if len(tour) != len(lines) or not math.isfinite(_tour_cost(tour, first, between, last, straight)):
+    alt = best_directions(across, first, between, last, straight)
+    skip_tour = best_directions(pattern(across, skip)[0], first, between, last, straight)
+    method = "exact" if len(lines) <= EXACT_MAX_LINES else "heuristic"
+    searched: dict[tuple[int, int], bool] = {}
+    for _ in range(MAX_REORDERS + 1):  # re-order round the turns the search cannot fly (module docstring)
+        if method == "exact":
+            tour = exact_order(first, between, last)
+        else:
+            tour = heuristic_order(first, between, last, straight, seeds=(alt, skip_tour))
+        if len(tour) != len(lines) or not math.isfinite(tour_cost(tour, first, between, last, straight)):
+            break
+        failed = _unsearchable(tour, lines, ends, problem, mission, searched)
+        if not failed:
+            break
+        for a, b in failed:
+            if a < 0:
+                first[b] = np.inf
+            elif b < 0:
+                last[a] = np.inf
+            else:
+                between[a, b] = np.inf
+    if len(tour) != len(lines) or not math.isfinite(tour_cost(tour, first, between, last, straight)):
         raise MissionFileError(f"{mission.source}: {survey.where}: no order flies every camera line clear of the zones "
                                f"by the margin ({problem.margin_m:g} m)")
     orders = (
-        ("gcsplan", _signed(tour, lines), _tour_cost(tour, first, between, last, straight)),
-        ("alternate", _signed(alt, lines), _tour_cost(alt, first, between, last, straight)),
-        (f"skip-{skip}", _signed(skip_tour, lines), _tour_cost(skip_tour, first, between, last, straight)),
+        ("gcsplan", _signed(tour, lines), tour_cost(tour, first, between, last, straight)),
+        ("alternate", _signed(alt, lines), tour_cost(alt, first, between, last, straight)),
+        (f"skip-{skip}", _signed(skip_tour, lines), tour_cost(skip_tour, first, between, last, straight)),
         ("qgc", tuple(ln.line.number for ln in lines), _qgc_length_m(lines, ends, r)),
     )
     new_via: list[ViaPoint] = []
@@ -573,7 +493,9 @@ def expand_survey(mission: Mission) -> Mission:
                         settle_tolerance_m=SETTLE_TOLERANCE_PER_RADIUS * mission.aircraft.min_turn_radius_m,
                         method=method, orders=orders, shortened=shortened,
                         qgc_measure="QGC's stored order and directions, each line with its turnaround "
-                                    f"({survey.turnaround_m:g} m) both sides, Dubins turns at R between")
+                                    f"({survey.turnaround_m:g} m) both sides, Dubins turns at R between",
+                        source_via=mission.via, source_carried_items=mission.carried_items,
+                        source_planner=mission.planner)
     via = mission.via[:k0] + tuple(new_via) + mission.via[k0:]
     planner = mission.planner
     if "region_margin_m" not in dict(mission.planner_overrides):  # a turn between close lines loops out by 2R

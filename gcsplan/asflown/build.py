@@ -320,11 +320,14 @@ PIN_DISTANCE_M = 1.0
 #: converted between true and grid north at two places, leaves sub-millimetre arcs at the point itself)
 PIN_STRAIGHT_M = 2.0
 PIN_TURN_RAD = 1e-3
+#: the turn's last vertex is kept in place when it is at most this far before the lead-in start (m of path)
+PIN_LEAD_BACK_M = 30.0
 
 
 def pin_carried_points(result: PlanResult, waypoints: Sequence[MissionWaypoint]) -> list[MissionWaypoint]:
-    """The resampled waypoints with one more (a ``split``) at every route point that carries items (a camera
-    trigger of a survey line) on a straight part of the planned path, where the resampler left no vertex.
+    """The resampled waypoints with one more (role ``camera``) at every route point that carries items (a camera
+    trigger of a survey line) on a straight part of the planned path, where the resampler left no vertex. The
+    as-flown construction does not move them (:mod:`gcsplan.asflown.construct`): the camera line stays the line.
 
     The carried items follow the waypoint nearest their route point (:mod:`gcsplan.mavlink.route_items`); a
     straight leg merged through the point would otherwise move them to its ends. A waypoint on a straight leg
@@ -336,6 +339,12 @@ def pin_carried_points(result: PlanResult, waypoints: Sequence[MissionWaypoint])
         return wps  # a route's other carried items keep following the nearest waypoint, as before
     stations = route_stations_m(result)
     traj = result.trajectory
+    for line in result.mission.survey_route.lines:  # the lead-in too: the aircraft settles on the line from there
+        s_in = stations[min(line.via_index + 1, len(stations) - 1)]
+        s_on = stations[min(line.via_index + 2, len(stations) - 1)]
+        last = max((i for i, w in enumerate(wps) if w.s_m < s_on - PIN_DISTANCE_M), default=None)
+        if last is not None and wps[last].role in ("arc", "split") and wps[last].s_m > s_in - PIN_LEAD_BACK_M:
+            wps[last] = replace(wps[last], role="camera")  # the vertex the lead-in leaves from (the turn's last)
     for point in sorted({c.point for c in result.mission.carried_items}):
         s = stations[min(point, len(stations) - 1)]
         if any(abs(w.s_m - s) <= PIN_DISTANCE_M for w in wps):
@@ -348,7 +357,7 @@ def pin_carried_points(result: PlanResult, waypoints: Sequence[MissionWaypoint])
             continue  # on a turn the resampler's vertices are the turn; the items stay at the nearest
         pose = traj.pose_at(s)
         lat, lon = geodetic(result, pose.x_m, pose.y_m)
-        wps.insert(k, MissionWaypoint(x_m=pose.x_m, y_m=pose.y_m, lat_deg=lat, lon_deg=lon, role="split", s_m=s))
+        wps.insert(k, MissionWaypoint(x_m=pose.x_m, y_m=pose.y_m, lat_deg=lat, lon_deg=lon, role="camera", s_m=s))
     return wps
 
 

@@ -63,10 +63,13 @@ class AsFlownInfeasibleError(VerificationError):
     ``gaps`` are sentences about gaps between two zones narrower than the aircraft needs.
     """
 
-    def __init__(self, message: str, *, zones: dict[str, float], gaps: tuple[str, ...] = ()) -> None:
+    def __init__(self, message: str, *, zones: dict[str, float], gaps: tuple[str, ...] = (),
+                 at_xy_m: tuple[float, float] | None = None) -> None:
         super().__init__(message)
         self.zones = zones
         self.gaps = gaps
+        #: where the simulated flight came closest to a zone below the clearance (local metres), if it did
+        self.at_xy_m = at_xy_m
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -201,7 +204,7 @@ def _attempt(ci: ConstructInputs, enc: MissionEncoder, wps: list[MissionWaypoint
     flown, fl_loiter = stored.waypoints, stored.loiter
     p2 = np.array([w.acceptance_m for w in flown])
     xy = np.array([(w.x_m, w.y_m) for w in flown]).reshape(-1, 2)
-    movable = np.array([w.role not in ("start", "goal", "loiter_entry") for w in wps])
+    movable = np.array([w.role not in ("start", "goal", "loiter_entry", "camera") for w in wps])
     station = np.array([w.s_m for w in wps])
     g = result.problem.goal
     r_min = result.mission.aircraft.min_turn_radius_m
@@ -293,8 +296,10 @@ def _infeasible(ci: ConstructInputs, c: Constructed) -> AsFlownInfeasibleError:
     for _, j, deficit in c.precomp.stuck:
         zones[names[j]] = max(zones.get(names[j], 0.0), deficit)
     fl = c.report.flight
+    at_xy_m = None
     if fl.min_clearance_zone and fl.min_clearance_m < ci.clearance_m:
         zones[fl.min_clearance_zone] = max(zones.get(fl.min_clearance_zone, 0.0), ci.clearance_m - fl.min_clearance_m)
+        at_xy_m = (float(fl.min_clearance_xy_m[0]), float(fl.min_clearance_xy_m[1]))
     gaps: list[str] = []
     for sq in c.precomp.squeeze:
         if sq.zone_a < 0 or sq.zone_b < 0:
@@ -307,7 +312,7 @@ def _infeasible(ci: ConstructInputs, c: Constructed) -> AsFlownInfeasibleError:
         what += "; " + "; ".join(gaps)
     return AsFlownInfeasibleError(
         f"{m.name}: the {ci.encoder.profile.name} mission cannot keep the margin as flown: {what}", zones=zones,
-        gaps=tuple(gaps))
+        gaps=tuple(gaps), at_xy_m=at_xy_m)
 
 
 def _gap_text(sq: Squeeze, names: Sequence[str], clearance_m: float, r_min: float) -> str:

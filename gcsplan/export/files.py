@@ -38,6 +38,9 @@ class ExportOutcome:
     stats: ExportStats
     items_by_profile: dict[str, int | None] = field(default_factory=dict)
     replans: Replans | None = None
+    #: the re-planned result the files follow when the as-flown re-plan flew a survey's lines in another order
+    #: (:func:`gcsplan.asflown.replan.export_with_replans`); None otherwise
+    reordered: PlanResult | None = None
 
     @property
     def package(self) -> MissionPackage:

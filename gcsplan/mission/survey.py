@@ -32,10 +32,15 @@ from __future__ import annotations
 import itertools
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from typing import TYPE_CHECKING
 
 from gcsplan.errors import MissionFileError
-from gcsplan.mission.route import CarriedItem
+from gcsplan.mission.route import CarriedItem, ViaPoint
+
+if TYPE_CHECKING:
+    from gcsplan.mission.load import Mission
+    from gcsplan.settings import PlannerConfig
 
 #: DO_SET_CAM_TRIGG_DIST: param1 the trigger distance in metres (0: stop triggering)
 CAM_TRIGG_DIST = 206
@@ -92,6 +97,10 @@ class Survey:
     line_spacing_m: float = 0.0
     #: items of the input between the survey and the next route point, flown after the last line
     after_items: tuple[CarriedItem, ...] = ()
+    #: turns the order must not fly: (from, to), each a line number signed by direction (negative: reversed) or 0
+    #: for the route point before (from) or after (to) the survey; set by the as-flown re-plan
+    #: (:func:`gcsplan.asflown.replan.export_with_replans`) for a turn the vehicle could not fly clear
+    avoid_turns: tuple[tuple[int, int], ...] = ()
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -132,6 +141,20 @@ class SurveyRoute:
     qgc_measure: str
     #: lines whose lead-in and lead-out were shortened to clear a zone, in words (report; empty: none)
     shortened: tuple[str, ...] = ()
+    #: the mission's via points, carried items and planner settings before the expansion (:func:`unexpanded`)
+    source_via: tuple[ViaPoint, ...] = ()
+    source_carried_items: tuple[CarriedItem, ...] = ()
+    source_planner: PlannerConfig | None = None
+
+
+def unexpanded(mission: Mission) -> Mission:
+    """A repaired survey's mission as it was before :func:`gcsplan.app.survey.expand_survey` (the survey not yet
+    made via points: expanding it again re-orders the lines for changed zones); any other mission as it is."""
+    route = mission.survey_route
+    if route is None or route.source_planner is None:
+        return mission
+    return replace(mission, via=route.source_via, carried_items=route.source_carried_items,
+                   planner=route.source_planner, survey_route=None)
 
 
 def _xy(lat_deg: float, lon_deg: float, lat0_deg: float, lon0_deg: float) -> tuple[float, float]:

@@ -83,7 +83,8 @@ class MissionWaypoint:
     """One resampled waypoint.
 
     ``role`` is ``"start"``, ``"arc"`` (a polygon vertex of an arc), ``"split"`` (a point that
-    splits a long straight leg) or ``"goal"``. ``curvature_1pm`` is the signed curvature of the
+    splits a long straight leg), ``"camera"`` (a survey line's start or end, added by
+    :func:`gcsplan.asflown.build.pin_carried_points`) or ``"goal"``. ``curvature_1pm`` is the signed curvature of the
     arc the vertex stands for (positive = left, 0 elsewhere), ``turn_rad`` the signed heading
     change of the polygon at the vertex, ``anticipation_m`` the distance before the vertex at which
     a turn of the planned radius starts (``R tan(|turn|/2)``, 0 where there is no turn) and
