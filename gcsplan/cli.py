@@ -111,7 +111,7 @@ def _plan_command(args: argparse.Namespace) -> tuple[Mission, PlanOutcome, list[
     rows[-1:-1] = pr.input_rows(inp, outcome.result.metrics.route_legs, lambda v: fmt_length(v, r))
     if inp.route is not None and outcome.export is not None:
         plan_path = outdir / "mission.plan"
-        rows[-1:-1] = pr.repaired_rows(plan_path, pr.carry_plan_extras(plan_path, inp.route, mission))
+        rows[-1:-1] = pr.repaired_rows(plan_path, pr.carry_plan_extras(plan_path, inp.route, mission), inp.route)
     return mission, outcome, rows
 
 

@@ -194,6 +194,9 @@ def test_a_public_file_repairs_and_reads_back(importers: Importers, tmp_path: Pa
         assert "row 7: NAV_LAND is the goal" in text
     else:
         assert "not placed     row 1: MAV_CMD 22 is a navigation command without a position" in text
+    # a QGC WPL file has no fence: the repaired plan's is its zones' own (--zones), not "the input's"
+    wpl = path.suffix != ".plan"
+    assert ("the QGC WPL input has none" in text) == wpl and ("with the input's geoFence" in text) == (not wpl)
 
 
 # --------------------------------------------------------------------------------------------

@@ -273,9 +273,13 @@ def input_rows(inp: MissionInput, legs: Sequence[RouteLeg] | None, fmt: Callable
     return rows
 
 
-def repaired_rows(plan_path: Path, doc: dict[str, Any]) -> list[tuple[str, str]]:
-    """The summary row of a repaired plan: where it is and what of the input it carries."""
+def repaired_rows(plan_path: Path, doc: dict[str, Any], route: PlanRoute | None = None) -> list[tuple[str, str]]:
+    """The summary row of a repaired plan: where it is and what of the input it carries (a QGC WPL input has no
+    fence of its own: ``route`` says which)."""
     fence = doc.get("geoFence") or {}
     rally = (doc.get("rallyPoints") or {}).get("points") or []
-    return [("repaired", f"{plan_path} with the input's geoFence ({len(fence.get('circles') or [])} circle(s), "
-                         f"{len(fence.get('polygons') or [])} polygon(s)) and {len(rally)} rally point(s)")]
+    counts = f"{len(fence.get('circles') or [])} circle(s), {len(fence.get('polygons') or [])} polygon(s)"
+    if route is not None and route.plan.geofence is None and not route.plan.document:
+        return [("repaired", f"{plan_path} with a geoFence of its zones ({counts}; the QGC WPL input has none) "
+                             f"and {len(rally)} rally point(s)")]
+    return [("repaired", f"{plan_path} with the input's geoFence ({counts}) and {len(rally)} rally point(s)")]
