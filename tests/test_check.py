@@ -31,7 +31,7 @@ from _sim import free_udp_port, make_package  # noqa: E402
 from _sitl import NEEDS_SITL, STORAGE_HOME, sitl  # noqa: E402
 
 SITL_INSTANCE = 8
-PX4_INSTANCE = 7
+PX4_INSTANCE = 4
 
 
 def _plan_file(tmp_path: Path, pkg: MissionPackage, name: str = "mission.plan") -> tuple[Path, MissionPackage]:

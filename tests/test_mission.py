@@ -29,7 +29,14 @@ def _set(data: dict[str, Any], path: str, value: Any) -> dict[str, Any]:
     return d
 
 
-_DELETE = object()
+class _Deleted:
+    """The field is left out (a stable repr: pytest-xdist's workers must collect the same test ids)."""
+
+    def __repr__(self) -> str:
+        return "<deleted>"
+
+
+_DELETE = _Deleted()
 
 CASES = [
     ("no_fly_zones[0].radius_m", -3, "no_fly_zones[0].radius_m must be > 0, got -3"),

@@ -88,8 +88,10 @@ def test_enabled_only_on_a_terminal_and_not_quiet(pty_stream: tuple[io.TextIOWra
     assert progress_enabled(False, closed) is False
 
 
-def test_long_search_draws_one_updating_line_on_a_pty(pty_stream: tuple[io.TextIOWrapper, int]) -> None:
+def test_long_search_draws_one_updating_line_on_a_pty(pty_stream: tuple[io.TextIOWrapper, int],
+                                                      monkeypatch: pytest.MonkeyPatch) -> None:
     tty, master = pty_stream
+    monkeypatch.setenv("COLUMNS", "200")  # the line is cut to the terminal's width (pytest-xdist's workers: 80)
     with search_progress(True, stream=tty, scale=length_scale(90_000.0), node_limit=500_000, delay_s=0.05,
                          interval_s=0.02) as p:
         fake_search(0.4)(p)

@@ -189,7 +189,7 @@ def test_arming_refused_and_flight_timeout() -> None:
 def test_registered_sitl_is_stopped_at_exit(tmp_path: Path) -> None:
     """A process started in a Python that exits without stopping it is stopped by the atexit hook."""
     code = ("from pathlib import Path; from gcsplan.sitl.process import start_sitl, find_binary; "
-            "p = start_sitl((47.0, 8.0, 400.0, 0.0), binary=find_binary(), instance=3, "
+            "p = start_sitl((47.0, 8.0, 400.0, 0.0), binary=find_binary(), instance=5, "
             f"run_dir=Path({str(tmp_path)!r})); print(p.pid, flush=True)")
     p = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True, text=True, timeout=90)
     pid = int(p.stdout.strip().splitlines()[-1])
