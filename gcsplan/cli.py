@@ -1,4 +1,4 @@
-"""Command line: ``gcsplan run | plan | validate | upload | check | fly | sim-vehicle | missions``.
+"""Command line: ``gcsplan run | plan | validate | upload | check | fly | sim-vehicle | serve | missions``.
 
 A thin layer over :mod:`gcsplan.app.pipeline`: argparse, exit codes and printing. Exit codes: 0 success,
 1 handled error (one line on stderr), 2 usage error. The global options ``--quiet`` and ``--debug``
@@ -331,6 +331,12 @@ def _cmd_fly(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_serve(args: argparse.Namespace) -> int:
+    from gcsplan.serve.command import serve_main  # the web framework loads for `serve` only
+
+    return serve_main(args)
+
+
 def _cmd_signing(args: argparse.Namespace) -> int:
     from gcsplan.app.signing import signing_setup_command
 
@@ -524,6 +530,12 @@ def build_parser(command_name: str | None = None) -> argparse.ArgumentParser:
     sg.add_argument("--connect", metavar="URL", required=True, help="a link the vehicle trusts (ArduPilot: serial0)")
     sg.add_argument("--key", metavar="FILE", required=True, help="32 raw bytes or a passphrase, mode 600")
     sg.add_argument("--timeout", type=SECONDS, default=10.0, metavar="S", help="seconds to wait (default 10)")
+
+    sw = command("serve", "plan on a map: a local web page that re-plans as you edit (docs/serve.md)", _cmd_serve)
+    if full("serve"):
+        from gcsplan.serve.command import add_serve_arguments
+
+        add_serve_arguments(sw)
 
     sv = command("validate", "check a mission file only", _cmd_validate)
     sv.add_argument("mission", help="mission YAML file")

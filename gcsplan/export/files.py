@@ -7,8 +7,10 @@ counts the items the other profiles need, writes ``mission.plan``, ``mission.way
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from collections.abc import Mapping
+from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import Any
 
 from gcsplan.asflown.build import BuiltMission, build_mission, export_options_of, polygons_of, zones_of
 from gcsplan.asflown.vehicle_record import built_record
@@ -112,6 +114,56 @@ def export_rows(built: BuiltMission, items_by_profile: dict[str, int | None], ma
     return rows
 
 
+def build_export(result: PlanResult, autopilot: Autopilot | str = Autopilot.ARDUPILOT,
+                 options: ExportOptions | None = None, *, count_profiles: bool = True) -> ExportOutcome:
+    """What :func:`export_all` builds, without writing: the outcome with no ``paths``.
+
+    The files' text is :func:`mission_texts` of it (the live page, :mod:`gcsplan.app.live`, asks for them
+    on request). Parameters and exceptions as :func:`export_all`.
+    """
+    opts = options if options is not None else export_options_of(result.mission)
+    built = build_mission(result, autopilot, opts)
+    counts: dict[str, int | None] = {}
+    for profile in Autopilot:
+        if profile == built.profile.name:
+            counts[profile] = built.item_count
+        elif count_profiles:
+            try:
+                counts[profile] = build_mission(result, profile, opts).item_count
+            except GcsplanError:
+                counts[profile] = None
+    m = result.mission
+    scale = m.aircraft.min_turn_radius_m
+    return ExportOutcome(
+        built=built, paths=(), warnings=built.warnings,
+        rows=tuple(export_rows(built, counts, m.safety_margin_m, scale)),
+        stats=export_stats(built, counts), items_by_profile=counts,
+    )
+
+
+def trajectory_geojson(result: PlanResult, built: BuiltMission) -> dict[str, Any]:
+    """The ``trajectory.geojson`` document (a dict) of a mission built from ``result``."""
+    m = result.mission
+    assert result.trajectory is not None
+    return geojson_document(
+        frame=result.frame, trajectory=result.trajectory, package=built.package, zones=zones_of(result),
+        polygons=polygons_of(result),
+        margin_m=m.safety_margin_m, min_turn_radius_m=m.aircraft.min_turn_radius_m,
+        start_heading_deg=m.start.heading_deg, goal_heading_deg=m.goal.heading_deg,
+        loiter_xy_radius_m=(built.loiter.x_m, built.loiter.y_m, built.loiter.encoded.radius_m),
+        track_xy_m=built.report.flight.track_xy_m,
+    )
+
+
+def mission_texts(result: PlanResult, built: BuiltMission, geojson: Mapping[str, Any] | None = None
+                  ) -> dict[str, str]:
+    """The text of each of :data:`FILES` for a mission built from ``result`` (``geojson``: already made)."""
+    pkg = built.package
+    doc = geojson if geojson is not None else trajectory_geojson(result, built)
+    return {"mission.plan": dumps_plan(pkg, built_record(built, result).as_json()),
+            "mission.waypoints": dumps_wpl(pkg), "trajectory.geojson": dumps_geojson(doc)}
+
+
 def export_all(result: PlanResult, outdir: Path, autopilot: Autopilot | str = Autopilot.ARDUPILOT,
                options: ExportOptions | None = None, *, count_profiles: bool = True) -> ExportOutcome:
     """Build, verify and write ``mission.plan``, ``mission.waypoints`` and ``trajectory.geojson``.
@@ -135,38 +187,11 @@ def export_all(result: PlanResult, outdir: Path, autopilot: Autopilot | str = Au
     ExportError, VerificationError
         As :func:`build_mission`; nothing is written then.
     """
-    opts = options if options is not None else export_options_of(result.mission)
-    built = build_mission(result, autopilot, opts)
-    counts: dict[str, int | None] = {}
-    for profile in Autopilot:
-        if profile == built.profile.name:
-            counts[profile] = built.item_count
-        elif count_profiles:
-            try:
-                counts[profile] = build_mission(result, profile, opts).item_count
-            except GcsplanError:
-                counts[profile] = None
-    m = result.mission
-    assert result.trajectory is not None
-    pkg = built.package
-    doc = geojson_document(
-        frame=result.frame, trajectory=result.trajectory, package=pkg, zones=zones_of(result),
-        polygons=polygons_of(result),
-        margin_m=m.safety_margin_m, min_turn_radius_m=m.aircraft.min_turn_radius_m,
-        start_heading_deg=m.start.heading_deg, goal_heading_deg=m.goal.heading_deg,
-        loiter_xy_radius_m=(built.loiter.x_m, built.loiter.y_m, built.loiter.encoded.radius_m),
-        track_xy_m=built.report.flight.track_xy_m,
-    )
-    texts = {"mission.plan": dumps_plan(pkg, built_record(built, result).as_json()),
-             "mission.waypoints": dumps_wpl(pkg), "trajectory.geojson": dumps_geojson(doc)}
+    out = build_export(result, autopilot, options, count_profiles=count_profiles)
+    texts = mission_texts(result, out.built)
     paths: list[Path] = []
     for name in FILES:
         path = Path(outdir) / name
         write_atomic(path, texts[name])
         paths.append(path)
-    scale = m.aircraft.min_turn_radius_m
-    return ExportOutcome(
-        built=built, paths=tuple(paths), warnings=built.warnings,
-        rows=tuple(export_rows(built, counts, m.safety_margin_m, scale)),
-        stats=export_stats(built, counts), items_by_profile=counts,
-    )
+    return replace(out, paths=tuple(paths))
