@@ -55,7 +55,8 @@ def test_plan_answers_status_metrics_outputs_and_items(client: TestClient, doc: 
     assert m["length_m"] == pytest.approx(expected.result.trajectory.length_m)
     points = {f["properties"]["seq"]: f["geometry"]["coordinates"] for f in body["geojson"]["features"]
               if "seq" in f["properties"]}  # the items as trajectory.geojson places them: [lon, lat]
-    assert [[it["lon_deg"], it["lat_deg"]] for it in body["items"]] == pytest.approx([points[i] for i in sorted(points)])
+    placed = [v for it in body["items"] for v in (it["lon_deg"], it["lat_deg"])]
+    assert placed == pytest.approx([v for i in sorted(points) for v in points[i]], abs=1e-7)
     kinds = {f["properties"]["kind"] for f in body["geojson"]["features"]}
     assert {"path", "simulated_flight", "waypoint", "no_fly_zone", "margin", "final_loiter"} <= kinds
     assert len(body["trajectory"]) > 100 and len(body["flown"]) > 100
