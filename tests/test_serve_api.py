@@ -137,6 +137,17 @@ def test_a_failed_plan_has_the_command_lines_message_and_no_files(client: TestCl
     assert r.status_code == 409 and r.json()["error"] == body["error"]
 
 
+def test_the_command_says_what_is_wrong_in_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from gcsplan.cli import main
+
+    assert main(["serve", str(tmp_path / "none.yaml"), "--port", "0"]) == 1
+    assert capsys.readouterr().err == f"error: {tmp_path / 'none.yaml'}: no such file\n"
+    with pytest.raises(SystemExit) as info:
+        main(["serve", "--port", "70000"])
+    assert info.value.code == 2
+    assert "must be a port number in 0..65535" in capsys.readouterr().err
+
+
 def test_upload_is_refused_without_connect(client: TestClient, doc: dict[str, Any]) -> None:
     r = client.post("/api/upload", json=doc)
     assert r.status_code == 403 and "gcsplan serve --connect URL" in r.json()["error"]

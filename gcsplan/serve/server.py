@@ -133,7 +133,7 @@ class Planner:
                 self._cache.move_to_end(key)
                 return hit
         if self.is_stale(client, seq):
-            self.discarded += 1
+            self._discard()
             raise StalePlanError
         mission = mission_of_document(document, source)
         out = live_plan(mission, autopilot)
@@ -143,9 +143,13 @@ class Planner:
             while len(self._cache) > CACHE_SIZE:
                 self._cache.popitem(last=False)
         if self.is_stale(client, seq):
-            self.discarded += 1
+            self._discard()
             raise StalePlanError
         return out
+
+    def _discard(self) -> None:
+        with self._lock:
+            self.discarded += 1
 
     async def plan(self, document: Mapping[str, Any], source: str, autopilot: str, client: str | None = None,
                    seq: int | None = None) -> LivePlan:
