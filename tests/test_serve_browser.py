@@ -33,7 +33,8 @@ def page() -> Iterator[Any]:
     exe = chromium_path()
     if exe is None:
         pytest.skip("no chromium: set GCSPLAN_CHROMIUM or install chromium (apt-get install chromium)")
-    with serve_process(SOURCE, "--tiles-url", "none") as url, sync_api.sync_playwright() as pw:
+    # a tile source that answers 404 to every tile (this server's /tiles without --tiles): the graticule must follow
+    with serve_process(SOURCE, "--tiles-url", "/tiles/{z}/{x}/{y}") as url, sync_api.sync_playwright() as pw:
         browser = pw.chromium.launch(executable_path=exe, args=CHROMIUM_ARGS)
         try:
             yield open_page(browser, url)
@@ -63,7 +64,8 @@ def test_the_map_shows_zones_margins_path_waypoints_and_track(page: Any) -> None
     assert page.locator("#wind").inner_text() == "no wind"
     assert "solved (verified)" in page.locator("#summary").inner_text()
     assert page.locator("#status").inner_text() == "solved"
-    assert _state(page, "baseMap") == "graticule"  # --tiles-url none: the plain graticule
+    page.wait_for_function("window.gcsplan.baseMap === 'graticule'", timeout=10_000)  # the tiles failed
+    assert _state(page, "tileErrors") >= 2 and _state(page, "tileLoads") == 0
     assert page.locator("#error").is_hidden()
 
 
@@ -122,6 +124,22 @@ def test_a_dropped_zone_file_adds_its_zones(page: Any) -> None:
     names = _state(page, "doc.no_fly_zones.map(z => z.name)")
     assert len(names) > n and "helipad (2)" in names  # the file's helipad, renamed beside the mission's
     assert page.locator("path.zone").count() == len(names)
+    k = next(i for i, z in enumerate(_state(page, "doc.no_fly_zones")) if "vertices" in z)  # a polygon: move it
+    before = _state(page, f"doc.no_fly_zones[{k}].vertices")
+    box = page.locator("path.zone").nth(k).bounding_box()
+    page.mouse.click(box["x"] + box["width"] / 2, box["y"] + box["height"] / 2)
+    centre = page.locator(".zone-centre").bounding_box()
+    x, y = centre["x"] + centre["width"] / 2, centre["y"] + centre["height"] / 2
+    count = _state(page, "planCount")
+    page.mouse.move(x, y)
+    page.mouse.down()
+    page.mouse.move(x, y + 30, steps=3)
+    page.mouse.up()
+    _wait_plan(page, count)
+    after = _state(page, f"doc.no_fly_zones[{k}].vertices")
+    shifts = [(a[0] - b[0], a[1] - b[1]) for a, b in zip(after, before, strict=True)]
+    assert shifts[0][0] < -1e-3  # moved south (30 px), the shape kept: every vertex by the same amount
+    assert all(d == pytest.approx(shifts[0], abs=2e-7) for d in shifts)
 
 
 def test_mission_plan_downloads_and_reads_back(page: Any, tmp_path: Path) -> None:
@@ -134,6 +152,15 @@ def test_mission_plan_downloads_and_reads_back(page: Any, tmp_path: Path) -> Non
     items = _state(page, "lastPlan.items")
     assert [(i.seq, i.command) for i in pkg.items] == [(i["seq"], i["command"]) for i in items]
     assert pkg.fence  # the dropped zones are in the fence too
+    from tests.test_export import Importers  # mavsdk's own .plan importer (a loopback vehicle, about 2 s)
+
+    importers = Importers()
+    try:
+        imported = importers.import_plan(path.read_text()).mission_items
+    finally:
+        importers.close()
+    mission = [i for i in pkg.items if i.seq > 0]  # the home is the file's plannedHomePosition
+    assert [(m.command, m.x, m.y) for m in imported] == [(i.command, i.x, i.y) for i in mission]
 
 
 def test_an_error_is_shown_as_the_command_lines_line_and_the_server_keeps_going(page: Any) -> None:

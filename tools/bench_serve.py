@@ -142,6 +142,8 @@ def bench_drag(drags: int, mission: str | None, live: bool = True) -> tuple[list
                 sign = 1 if i % 2 == 0 else -1
                 times.append(drag_goal(page, sign * (30 + 3 * i), sign * -(20 + 2 * i)))
             server = [float(v) for v in page.evaluate("window.gcsplan.serverMs")]
+            trip = [float(v) for v in page.evaluate("window.gcsplan.roundTripMs")]
+            print(f"round trip (request sent to answer parsed) median {statistics.median(trip[-drags:]):.0f} ms")
         finally:
             browser.close()
     return times[1:], server[-drags:]  # the first drag warms the kernels of the new scene shapes

@@ -8,7 +8,7 @@ const S = {            // the page's state (window.gcsplan, read by the browser 
   doc: null, source: "mission.yaml", autopilot: "ardupilot", config: null,
   client: Math.random().toString(36).slice(2) + Date.now().toString(36),
   seq: 0, drawnSeq: -1, planCount: 0, inFlight: null, lastPlan: null, lastError: "",
-  editStart: {}, lastDragToDrawMs: null, dragToDrawMs: [], serverMs: [], selected: null, mode: null,
+  editStart: {}, lastDragToDrawMs: null, dragToDrawMs: [], serverMs: [], roundTripMs: [], selected: null, mode: null,
   tileErrors: 0, tileLoads: 0, baseMap: "none",
   liveDrag: new URLSearchParams(location.search).get("live") !== "0",   // plan while dragging too
 };
@@ -260,10 +260,12 @@ async function requestPlan(t0) {
   S.inFlight = ctl;
   setStatus("planning", "busy");
   let resp, body;
+  const sent = performance.now();
   try {
     resp = await fetch("/api/plan?geojson=lite&" + query(), { method: "POST", headers: headers(), body: JSON.stringify(S.doc),
       signal: ctl.signal });
     body = await resp.json();
+    S.lastRoundTripMs = performance.now() - sent;
   } catch (err) {
     if (err.name === "AbortError") return;
     if (S.inFlight === ctl) S.inFlight = null;
@@ -328,7 +330,7 @@ function drawPlan(plan, seq) {
   if (t0 != null) {
     requestAnimationFrame(() => setTimeout(() => {
       S.lastDragToDrawMs = performance.now() - t0; S.dragToDrawMs.push(S.lastDragToDrawMs);
-      S.serverMs.push(plan.time_ms);
+      S.serverMs.push(plan.time_ms); S.roundTripMs.push(S.lastRoundTripMs);
     }, 0));
   }
 }
