@@ -18,7 +18,7 @@ import pytest
 
 from gcsplan.errors import MissionFileError
 from gcsplan.export.qgc_plan import read_plan
-from gcsplan.mission import parse_mission
+from gcsplan.mission import load_mission, parse_mission
 
 REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO / "tools"))
@@ -81,6 +81,18 @@ def test_dragging_the_goal_changes_the_route(page: Any, record_property: Any) ->
     assert after != before
     assert after[-1] == pytest.approx([goal1["lat_deg"], goal1["lon_deg"]], abs=2e-4)  # ends at the moved goal
     assert _state(page, "lastPlan.solved")
+    heading0 = _state(page, "doc.start.heading_deg")
+    handle = page.locator(".heading-start").bounding_box()
+    x, y = handle["x"] + handle["width"] / 2, handle["y"] + handle["height"] / 2
+    count = _state(page, "planCount")
+    page.mouse.move(x, y)
+    page.mouse.down()
+    page.mouse.move(x + 40, y + 30, steps=3)  # round the start point, clockwise
+    page.mouse.up()
+    _wait_plan(page, count)
+    heading1 = _state(page, "doc.start.heading_deg")
+    assert 20 < (heading1 - heading0) % 360 < 120
+    assert _state(page, "lastPlan.trajectory")[1] != after[1]  # the path leaves the start on the new heading
 
 
 def test_zones_are_added_resized_and_deleted(page: Any) -> None:
@@ -142,7 +154,7 @@ def test_a_dropped_zone_file_adds_its_zones(page: Any) -> None:
     assert all(d == pytest.approx(shifts[0], abs=2e-7) for d in shifts)
 
 
-def test_mission_plan_downloads_and_reads_back(page: Any, tmp_path: Path) -> None:
+def test_mission_plan_and_yaml_download_and_read_back(page: Any, tmp_path: Path) -> None:
     with page.expect_download() as info:
         page.click("button[data-kind=plan]")
     path = tmp_path / info.value.suggested_filename
@@ -161,6 +173,12 @@ def test_mission_plan_downloads_and_reads_back(page: Any, tmp_path: Path) -> Non
         importers.close()
     mission = [i for i in pkg.items if i.seq > 0]  # the home is the file's plannedHomePosition
     assert [(m.command, m.x, m.y) for m in imported] == [(i.command, i.x, i.y) for i in mission]
+    with page.expect_download() as info:
+        page.click("button[data-kind=yaml]")
+    path = tmp_path / info.value.suggested_filename
+    info.value.save_as(path)
+    doc = _state(page, "doc")
+    assert load_mission(path) == parse_mission(doc, str(path))  # the page's mission, every field
 
 
 def test_an_error_is_shown_as_the_command_lines_line_and_the_server_keeps_going(page: Any) -> None:
