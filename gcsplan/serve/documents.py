@@ -146,8 +146,8 @@ def document_of_plan(data: bytes, name: str, current: Mapping[str, Any]) -> dict
     from gcsplan.app.repair import load_mission_input
     from gcsplan.mission.qgc_repair import RepairOptions
 
-    ac = current.get("aircraft") if isinstance(current.get("aircraft"), Mapping) else {}
-    assert isinstance(ac, Mapping)
+    raw = current.get("aircraft")
+    ac: Mapping[str, Any] = raw if isinstance(raw, Mapping) else {}
 
     def num(value: object) -> float | None:
         return float(value) if isinstance(value, int | float) and not isinstance(value, bool) else None
@@ -160,10 +160,7 @@ def document_of_plan(data: bytes, name: str, current: Mapping[str, Any]) -> dict
             mission = load_mission_input(path, options=options).mission
         except MissionFileError as exc:
             raise _named(exc, path, name) from None
-    doc = document_of_mission(mission)
-    if mission.survey_route is not None:  # a survey's lines were made via points: keep the route the page shows
-        doc["name"] = mission.name
-    return doc
+    return document_of_mission(mission)  # a survey's lines are via points by now: the page shows that route
 
 
 def zones_of_file(data: bytes, name: str, taken: Sequence[str] = ()) -> tuple[list[dict[str, Any]], list[str]]:
