@@ -100,7 +100,7 @@ def test_zones_are_added_resized_and_deleted(page: Any) -> None:
     count = _state(page, "planCount")
     page.click("#add-zone")
     box = page.locator("#map").bounding_box()
-    page.mouse.click(box["x"] + 80, box["y"] + 80)  # a corner away from the route
+    page.mouse.click(box["x"] + 230, box["y"] + 50)  # top left, away from the route and the map controls
     _wait_plan(page, count)
     assert _state(page, "doc.no_fly_zones.length") == n + 1 and page.locator("path.zone").count() == n + 1
     r0 = _state(page, f"doc.no_fly_zones[{n}].radius_m")
