@@ -234,6 +234,40 @@ def test_a_stale_plan_is_discarded(doc: dict[str, Any]) -> None:
         assert r.status_code == 409 and r.json()["stale"] is True
 
 
+def test_a_later_edit_cancels_the_running_search(doc: dict[str, Any]) -> None:
+    from gcsplan.planner._kernels.lattice import PR_CANCEL
+    from gcsplan.planner.problem import SearchProgress
+
+    cancelled = SearchProgress()
+    cancelled.cancel()
+    stopped = live_plan(load_mission(AIRFIELD), progress=cancelled)
+    assert stopped.status == "cancelled" and not stopped.exported
+    assert stopped.error.startswith("uav-airfield: cancelled: the search was stopped after")
+    planner = Planner(workers=1)
+    outcome: list[BaseException] = []
+    moved = {**doc, "goal": {**doc["goal"], "lat_deg": doc["goal"]["lat_deg"] + 0.002}}  # not a cached plan
+    worker = threading.Thread(target=lambda: outcome.extend(_raised(planner.plan_sync, moved, "m.yaml", "ardupilot",
+                                                                    "page", 1)))
+    worker.start()
+    while not planner._running and worker.is_alive():
+        threading.Event().wait(0.001)
+    running = dict(planner._running)
+    planner.note_edit("page", 2)
+    worker.join(30)
+    assert running, "the plan ran without registering its search"
+    assert all(p.array[PR_CANCEL] == 1.0 for p in running.values())  # its search was asked to stop
+    assert len(outcome) == 1 and isinstance(outcome[0], StalePlanError)
+    assert planner.planned == 0 and planner.discarded == 1 and not planner._running  # nothing kept
+
+
+def _raised(fn: Any, *args: Any) -> list[BaseException]:
+    try:
+        fn(*args)
+    except BaseException as exc:
+        return [exc]
+    return []
+
+
 def test_concurrent_plans_each_get_their_own_answer(doc: dict[str, Any]) -> None:
     import uvicorn
     from bench_serve import run_load, scenes, wrong_answers

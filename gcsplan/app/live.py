@@ -20,6 +20,7 @@ import numpy as np
 from gcsplan.app.pipeline import plan
 from gcsplan.errors import GcsplanError
 from gcsplan.mission import Mission
+from gcsplan.planner.problem import SearchProgress
 from gcsplan.result import PlanResult
 from gcsplan.settings import Autopilot
 
@@ -145,18 +146,20 @@ def _latlon(result: PlanResult, x_m: Any, y_m: Any) -> tuple[tuple[float, float]
     return tuple((round(float(a), 7), round(float(o), 7)) for a, o in zip(lat.ravel(), lon.ravel(), strict=True))
 
 
-def live_plan(mission: Mission, autopilot: Autopilot | str = Autopilot.ARDUPILOT) -> LivePlan:
+def live_plan(mission: Mission, autopilot: Autopilot | str = Autopilot.ARDUPILOT,
+              progress: SearchProgress | None = None) -> LivePlan:
     """Plan, verify, resample and build the mission as flown for ``autopilot``: no files, no figures.
 
     Failures (no path, a mission the export refuses, infeasible as flown) are on the record (``status``,
-    ``error``), as ``gcsplan plan`` reports them; only a bug raises.
+    ``error``), as ``gcsplan plan`` reports them; only a bug raises. ``progress`` is shared with the search
+    (another thread may cancel it: the plan is then ``cancelled`` and nothing is built).
     """
     from gcsplan.asflown.replan import AsFlownInfeasibleError, as_flown_infeasible, export_with_replans
     from gcsplan.export.files import build_export, trajectory_geojson
     from gcsplan.report.summary import plan_summary
 
     t0 = time.perf_counter()
-    result = plan(mission)
+    result = plan(mission, progress)
     error = "" if result.solved else f"{mission.name}: {result.status.value}: {result.failure_reason}"
     built = export_result = None
     rows: list[tuple[str, str]] = []

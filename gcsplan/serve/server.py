@@ -3,8 +3,9 @@
 Every plan runs in a worker thread (:class:`Planner`; the compiled kernels release the GIL), so the event
 loop keeps answering while plans run. The page sends each edit with its client id and a sequence number
 (``X-Gcsplan-Client``, ``X-Gcsplan-Seq``); a plan superseded by a later edit of the same client is not started
-when it is still queued, and its result is discarded (409 ``stale``) when it finishes late: the latest edit
-wins. Bad requests are 4xx JSON ``{"error": "<one line>"}``; nothing answers with a traceback.
+when it is still queued, its search is cancelled when it is running, and its result is discarded (409
+``stale``) when it finishes late: the latest edit wins. Bad requests are 4xx JSON ``{"error": "<one line>"}``;
+nothing answers with a traceback.
 """
 
 from __future__ import annotations
@@ -33,6 +34,7 @@ from starlette.staticfiles import StaticFiles
 from gcsplan import __version__
 from gcsplan.app.live import LivePlan, live_plan
 from gcsplan.errors import GcsplanError, MissionFileError, UploadError
+from gcsplan.planner.problem import SearchProgress
 from gcsplan.serve.documents import (
     MAX_FILE_BYTES,
     document_of_plan,
@@ -98,6 +100,7 @@ class Planner:
     pool: ThreadPoolExecutor = field(init=False)
     _latest: collections.OrderedDict[str, int] = field(default_factory=collections.OrderedDict)
     _cache: collections.OrderedDict[tuple[str, str, str], LivePlan] = field(default_factory=collections.OrderedDict)
+    _running: dict[tuple[str, int], SearchProgress] = field(default_factory=dict)
     _lock: threading.Lock = field(default_factory=threading.Lock)
     planned: int = 0
     discarded: int = 0
@@ -106,7 +109,7 @@ class Planner:
         self.pool = ThreadPoolExecutor(max_workers=max(1, self.workers), thread_name_prefix="gcsplan-plan")
 
     def note_edit(self, client: str | None, seq: int | None) -> None:
-        """Record that ``client`` sent edit ``seq`` (a later one makes earlier ones stale)."""
+        """Record that ``client`` sent edit ``seq``: earlier ones are stale, their running searches cancelled."""
         if client is None or seq is None:
             return
         with self._lock:
@@ -115,6 +118,9 @@ class Planner:
                 self._latest.move_to_end(client)
                 while len(self._latest) > 1000:
                     self._latest.popitem(last=False)
+            for (c, s), progress in self._running.items():
+                if c == client and s < seq:
+                    progress.cancel()
 
     def is_stale(self, client: str | None, seq: int | None) -> bool:
         """True when ``client`` has sent an edit after ``seq``."""
@@ -136,15 +142,25 @@ class Planner:
             self._discard()
             raise StalePlanError
         mission = mission_of_document(document, source)
-        out = live_plan(mission, autopilot)
+        progress = SearchProgress()
+        edit = (client, seq) if client is not None and seq is not None else None
+        if edit is not None:
+            with self._lock:
+                self._running[edit] = progress
+        try:
+            out = live_plan(mission, autopilot, progress)
+        finally:
+            if edit is not None:
+                with self._lock:
+                    self._running.pop(edit, None)
+        if self.is_stale(client, seq):  # superseded while it ran (its search perhaps cancelled): not kept
+            self._discard()
+            raise StalePlanError
         with self._lock:
             self.planned += 1
             self._cache[key] = out
             while len(self._cache) > CACHE_SIZE:
                 self._cache.popitem(last=False)
-        if self.is_stale(client, seq):
-            self._discard()
-            raise StalePlanError
         return out
 
     def _discard(self) -> None:
