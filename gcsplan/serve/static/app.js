@@ -252,17 +252,22 @@ function livePlan() {   // while dragging: at most one plan in flight, a few per
 }
 
 async function requestPlan(t0) {
+  const text = JSON.stringify(S.doc), key = query() + "\n" + text;
+  if (S.inFlight && S.inFlightKey === key) {   // the plan of this very mission is on its way (a drag's last move)
+    if (t0 != null) S.editStart[S.seq] = t0;
+    return;
+  }
   S.seq += 1;
   const seq = S.seq;
   if (t0 != null) S.editStart[seq] = t0;
   if (S.inFlight) S.inFlight.abort();
   const ctl = new AbortController();
-  S.inFlight = ctl;
+  S.inFlight = ctl; S.inFlightKey = key;
   setStatus("planning", "busy");
   let resp, body;
   const sent = performance.now();
   try {
-    resp = await fetch("/api/plan?geojson=lite&" + query(), { method: "POST", headers: headers(), body: JSON.stringify(S.doc),
+    resp = await fetch("/api/plan?geojson=lite&" + query(), { method: "POST", headers: headers(), body: text,
       signal: ctl.signal });
     body = await resp.json();
     S.lastRoundTripMs = performance.now() - sent;
