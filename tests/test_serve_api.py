@@ -148,6 +148,12 @@ def test_the_command_says_what_is_wrong_in_one_line(tmp_path: Path, capsys: pyte
     assert "must be a port number in 0..65535" in capsys.readouterr().err
 
 
+def test_a_mission_without_zones_has_no_clearance_point(client: TestClient, doc: dict[str, Any]) -> None:
+    body = client.post("/api/plan", json={**doc, "no_fly_zones": []}).json()
+    assert body["solved"] and body["metrics"]["min_clearance_m"] is None  # inf: JSON has none
+    assert body["metrics"]["min_clearance_lat_deg"] is None and body["metrics"]["min_clearance_zone"] == ""
+
+
 def test_upload_is_refused_without_connect(client: TestClient, doc: dict[str, Any]) -> None:
     r = client.post("/api/upload", json=doc)
     assert r.status_code == 403 and "gcsplan serve --connect URL" in r.json()["error"]

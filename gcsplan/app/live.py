@@ -41,8 +41,9 @@ class LiveMetrics:
     min_clearance_m: float
     min_clearance_zone: str
     min_clearance_at_m: float
-    min_clearance_lat_deg: float
-    min_clearance_lon_deg: float
+    #: where the minimum clearance is (None without zones)
+    min_clearance_lat_deg: float | None
+    min_clearance_lon_deg: float | None
     margin_m: float
     exported_length_m: float | None = None
     asflown_length_m: float | None = None
@@ -189,10 +190,13 @@ def live_plan(mission: Mission, autopilot: Autopilot | str = Autopilot.ARDUPILOT
         pts = traj.sample(step)
         samples = _latlon(result, pts[:, 1], pts[:, 2])
         c = m.clearances
-        at = traj.sample_at(np.array([c.min_clearance_at_m]))
-        (lat, lon), = _latlon(result, at[:, 1], at[:, 2])
+        lat: float | None = None
+        lon: float | None = None
+        if c.min_clearance_zone and math.isfinite(c.min_clearance_m):
+            at = traj.sample_at(np.array([c.min_clearance_at_m]))
+            (lat, lon), = _latlon(result, at[:, 1], at[:, 2])
         metrics = LiveMetrics(
-            length_m=traj.length_m, straight_line_m=m.search.straight_line_m, min_clearance_m=c.min_clearance_m,
+            length_m=float(traj.length_m), straight_line_m=m.search.straight_line_m, min_clearance_m=c.min_clearance_m,
             min_clearance_zone=c.min_clearance_zone, min_clearance_at_m=c.min_clearance_at_m,
             min_clearance_lat_deg=lat, min_clearance_lon_deg=lon, margin_m=mission.safety_margin_m,
             exported_length_m=built.exported_length_m if built is not None else None,
