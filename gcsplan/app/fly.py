@@ -51,6 +51,7 @@ from gcsplan.mavlink.items import MissionPackage
 from gcsplan.mission import GeoPose, Mission, load_mission
 from gcsplan.settings import Autopilot
 from gcsplan.sitl.process import find_binary, free_instance
+from gcsplan.sitl.landing import LandingScore, fly_landing_package, landed_outputs
 from gcsplan.sitl.run import FlightRun, fly_package, has_takeoff, with_takeoff
 from gcsplan.sitl.score import FlightScore, score_flight
 from gcsplan.units import FloatArray, format_length_m
@@ -113,6 +114,7 @@ class FlyOutcome:
     written: tuple[Path, ...]
     #: the camera lines scored (a mission with DO_SET_CAM_TRIGG_DIST lines; issue 22), else None
     camera: CameraLinesScore | None = None
+    landing: LandingScore | None = None  # a mission ending with NAV_LAND: its touchdown (gcsplan.sitl.landing)
 
     def rows(self) -> list[tuple[str, str]]:
         """Summary rows: the run, then quantity: predicted | flown."""
@@ -131,8 +133,7 @@ class FlyOutcome:
         if math.isfinite(self.score.rms_from_predicted_m):
             out.append(("flown vs predicted", f"RMS {self.score.rms_from_predicted_m:.2f} m, "
                                               f"max {self.score.max_from_predicted_m:.2f} m"))
-        if self.camera is not None:
-            out += self.camera.rows()
+        out += [*(self.camera.rows() if self.camera is not None else ()), *(self.landing.rows() if self.landing else ())]
         out.append(("wrote", ", ".join(str(p) for p in self.written)))
         return out
 
@@ -480,9 +481,9 @@ def fly_source(path: str | Path, *, outdir: str | Path | None = None, options: F
         extra = (*extra, str(write_wind_parm(out, scene.wind)))
         say(f"SITL wind {scene.wind.label()}")
     instance = options.instance if options.instance is not None else free_instance()
-    run = fly_package(scene.package, binary=binary, instance=instance, speedup=options.speedup,
-                      home_heading_deg=scene.heading_deg, extra_defaults=extra, progress=say,
-                      signing_key=options.signing_key)
+    fly = fly_landing_package if scene.package.items[-1].command == 21 else fly_package  # 21: NAV_LAND
+    run = fly(scene.package, binary=binary, instance=instance, speedup=options.speedup,
+              home_heading_deg=scene.heading_deg, extra_defaults=extra, progress=say, signing_key=options.signing_key)
     xy = _track_local(scene, run)
     from gcsplan.mavlink.definitions import MAV_CMD_NAV_TAKEOFF
 
@@ -492,7 +493,8 @@ def fly_source(path: str | Path, *, outdir: str | Path | None = None, options: F
     score = _score(scene, run, xy, mask)
     camera = score_flight_lines(scene.package.items, scene.frame, xy, run.track.seq, run.track.camera_feedback)
     written = _write_outputs(out, scene, run, score, xy, camera)
-    return FlyOutcome(scene=scene, run=run, score=score, written=tuple(written), camera=camera)
+    landing = landed_outputs(out, scene.package, xy, run.track, scene.frame, scene.zones, scene.polygons, scene.margin_m)
+    return FlyOutcome(scene=scene, run=run, score=score, written=tuple(written), camera=camera, landing=landing)
 
 
 def _fly_px4(src: Path, out: Path | None, options: FlyOptions, say: Callable[[str], None]) -> FlyOutcome:

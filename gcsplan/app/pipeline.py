@@ -47,7 +47,7 @@ def plan(mission: Mission, progress: SearchProgress | None = None) -> PlanResult
     if mission.via:
         from gcsplan.app.route import plan_route
 
-        return apply_wind(plan_route(mission, progress))
+        return _landing_verified(apply_wind(plan_route(mission, progress)))
     from gcsplan.asflown.replan import climbout_problem
 
     t0 = time.perf_counter()
@@ -71,11 +71,26 @@ def plan(mission: Mission, progress: SearchProgress | None = None) -> PlanResult
         verify_time = 0.0
     metrics = replace(compute_metrics(mission, problem, config, search, trajectory, report),
                       timings=Timings(verify_time_s=verify_time, total_time_s=time.perf_counter() - t0))
-    return apply_wind(PlanResult(
+    return _landing_verified(apply_wind(PlanResult(
         mission=mission, frame=frame, problem=problem, config=config, status=status, failure_reason=reason,
         search=search, trajectory=trajectory if status is PlanStatus.SOLVED else None,
         verification=report, metrics=metrics,
-    ))
+    )))
+
+
+def _landing_verified(result: PlanResult) -> PlanResult:
+    """A solved plan of a mission with ``landing:``: its approach, go-around and altitudes verified too
+    (:func:`gcsplan.mavlink.landing.landing_plan`); a failure is the status ``verification_failed``."""
+    if result.mission.landing is None or not result.solved:
+        return result
+    from gcsplan.asflown.build import export_options_of
+    from gcsplan.mavlink.landing import landing_plan
+
+    lp = landing_plan(result, export_options_of(result.mission))
+    if lp is None or lp.verification.ok:
+        return result
+    return replace(result, status=PlanStatus.VERIFICATION_FAILED, trajectory=None,
+                   failure_reason="the independent verifier rejected the landing: " + "; ".join(lp.verification.problems))
 
 
 @dataclass

@@ -35,6 +35,7 @@ from gcsplan.flight.model import TrackingModel, course_for_heading, default_trac
 from gcsplan.flight.noise import NoisyMinimum, noisy_minimum
 from gcsplan.mavlink.encode import MissionEncoder, geodetic
 from gcsplan.mavlink.items import MissionPackage
+from gcsplan.mavlink.landing import LandingPlan, landing_package, landing_plan
 from gcsplan.mavlink.profiles import AutopilotProfile, FinalLoiter, get_profile
 from gcsplan.mavlink.route_items import route_stations_m
 from gcsplan.metrics import ViaMiss
@@ -88,6 +89,8 @@ class BuiltMission:
     via_misses: tuple[ViaMiss, ...] = ()
     #: the flown minimum clearance to expect with the vehicle's track noise (PX4; None without noise)
     noisy_minimum: NoisyMinimum | None = None
+    #: the landing the mission ends with (``landing:``; :mod:`gcsplan.mavlink.landing`), None: a final loiter
+    landing: LandingPlan | None = None
 
     @property
     def exported_length_m(self) -> float:
@@ -427,12 +430,15 @@ def build_mission(result: PlanResult, autopilot: Autopilot | str = Autopilot.ARD
     via = via_misses(result, out.report.flight, ci.goal_tol_m)
     warnings += via_warnings(via, r_min)
     noisy = _noisy_minimum(out.report.flight, model, zones, polys)
+    package, landing = out.package, landing_plan(result, opts)
+    if landing is not None:  # the closing loiter becomes the landing sequence (gcsplan.mavlink.landing)
+        package = landing_package(landing, result, profile, package, out.waypoints, out.loiter)
     return BuiltMission(
-        profile=profile, package=replace(out.package, warnings=tuple(warnings)), resampling=rs,
+        profile=profile, package=replace(package, warnings=tuple(warnings)), resampling=rs,
         waypoints=out.waypoints, loiter=out.loiter, takeoff_end_xy_m=takeoff_end, model=model, report=out.report,
         tolerance_m=tol, flat_map_tolerance_m=flat, repairs=out.rounds, max_repair_shift_m=out.max_shift_m,
         warnings=tuple(warnings), buffer_m=buffer, baseline_min_clearance_m=out.baseline_min_clearance_m,
-        loiter_entry_xy_m=out.loiter_entry_xy_m, via_misses=via, noisy_minimum=noisy,
+        loiter_entry_xy_m=out.loiter_entry_xy_m, via_misses=via, noisy_minimum=noisy, landing=landing,
     )
 
 

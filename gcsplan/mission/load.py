@@ -18,6 +18,14 @@ import yaml
 from gcsplan.errors import MissionFileError
 from gcsplan.errors import show_value as _show
 from gcsplan.mission.export_options import ExportOptions, parse_export_options
+from gcsplan.mission.landing import (
+    DEFAULT_MAX_CLIMB_RATE_M_S,
+    DEFAULT_MAX_SINK_RATE_M_S,
+    Landing,
+    check_landing_clear,
+    faf_lat_lon,
+    parse_landing,
+)
 from gcsplan.mission.outline import has_area, outline_problem, plane_view
 from gcsplan.mission.route import (
     ALT_RANGE_M,
@@ -85,10 +93,14 @@ class NoFlyPolygon:
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class AircraftLimits:
-    """Minimum turn radius and cruise speed."""
+    """Minimum turn radius and cruise speed; climb and sink limits (None: the SITL plane's TECS limits)."""
 
     min_turn_radius_m: float
     cruise_speed_m_s: float
+    #: ``aircraft.max_climb_rate_m_s`` (None: TECS_CLMB_MAX of the SITL plane, 5 m/s; used by ``landing:``)
+    max_climb_rate_m_s: float | None = None
+    #: ``aircraft.max_sink_rate_m_s`` (None: TECS_SINK_MAX of the SITL plane, 5 m/s; used by ``landing:``)
+    max_sink_rate_m_s: float | None = None
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -124,6 +136,9 @@ class Mission:
     survey: Survey | None = None
     #: how the route flies them, once :func:`gcsplan.app.survey.expand_survey` made them via points
     survey_route: SurveyRoute | None = None
+    #: the runway the mission ends on (``landing:``; :mod:`gcsplan.mission.landing`); ``goal`` is then its
+    #: final-approach fix. None: the mission ends in a loiter at ``goal``
+    landing: Landing | None = None
 
     @property
     def planning_radius_m(self) -> float:
@@ -204,9 +219,9 @@ def _join(path: str, key: str) -> str:
 TOP_KEYS = {
     "name", "description", "heading_reference", "start", "goal", "altitude_m", "aircraft",
     "safety_margin_m", "no_fly_zones", "planner", "earth_radius_m", "export", "via", "zones_from", "wind",
-    "survey",
+    "survey", "landing",
 }
-TOP_REQUIRED = {"start", "goal", "altitude_m", "aircraft", "safety_margin_m"}
+TOP_REQUIRED = {"start", "altitude_m", "aircraft", "safety_margin_m"}
 
 
 def parse_mission(data: object, source: str) -> Mission:
@@ -223,16 +238,35 @@ def parse_mission(data: object, source: str) -> Mission:
         raw_ref = "true"
     ref = rd.string(raw_ref, "heading_reference", HEADING_REFERENCES)
     start = rd.geo_pose(top["start"], "start")
-    goal = rd.geo_pose(top["goal"], "goal")
+    if "goal" in top and top.get("landing") is not None:
+        raise rd.fail("landing", "and goal are both given; expected one of them (a landing's final-approach fix "
+                                 "is the planner's goal)")
+    if "goal" not in top and top.get("landing") is None:
+        raise rd.fail("goal", "is required (or a landing: block)")
     altitude_m = rd.number(top["altitude_m"], "altitude_m", gt=0.0, le=100_000.0)
-    ac = rd.mapping(top["aircraft"], "aircraft", {"min_turn_radius_m", "cruise_speed_m_s"},
+    ac = rd.mapping(top["aircraft"], "aircraft",
+                    {"min_turn_radius_m", "cruise_speed_m_s", "max_climb_rate_m_s", "max_sink_rate_m_s"},
                     {"min_turn_radius_m", "cruise_speed_m_s"})
     aircraft = AircraftLimits(
         min_turn_radius_m=rd.number(ac["min_turn_radius_m"], "aircraft.min_turn_radius_m", gt=0.0),
         cruise_speed_m_s=rd.number(ac["cruise_speed_m_s"], "aircraft.cruise_speed_m_s", gt=0.0),
+        max_climb_rate_m_s=None if ac.get("max_climb_rate_m_s") is None else rd.number(
+            ac["max_climb_rate_m_s"], "aircraft.max_climb_rate_m_s", gt=0.0),
+        max_sink_rate_m_s=None if ac.get("max_sink_rate_m_s") is None else rd.number(
+            ac["max_sink_rate_m_s"], "aircraft.max_sink_rate_m_s", gt=0.0),
     )
     margin = rd.number(top["safety_margin_m"], "safety_margin_m", ge=0.0)
     earth = rd.number(top.get("earth_radius_m", 6_371_000.0), "earth_radius_m", ge=6.0e6, le=6.5e6)
+    landing = parse_landing(
+        rd, top.get("landing"), altitude_m=altitude_m, min_turn_radius_m=aircraft.min_turn_radius_m,
+        cruise_speed_m_s=aircraft.cruise_speed_m_s,
+        max_climb_rate_m_s=aircraft.max_climb_rate_m_s or DEFAULT_MAX_CLIMB_RATE_M_S,
+        max_sink_rate_m_s=aircraft.max_sink_rate_m_s or DEFAULT_MAX_SINK_RATE_M_S)
+    if landing is not None:
+        faf_lat, faf_lon = faf_lat_lon(landing, earth)
+        goal = GeoPose(lat_deg=faf_lat, lon_deg=faf_lon, heading_deg=landing.heading_deg)
+    else:
+        goal = rd.geo_pose(top["goal"], "goal")
 
     zones, polygons = _zones(rd, top.get("no_fly_zones", []))
     wind = parse_wind_block(rd, top.get("wind"), aircraft.cruise_speed_m_s)
@@ -252,6 +286,9 @@ def parse_mission(data: object, source: str) -> Mission:
                                          taken_names=[z.name for z in zones] + [p.name for p in polygons])
     zones += [z for r in zone_files for z in r.circles]
     polygons += [p for r in zone_files for p in r.polygons]
+    if landing is not None:
+        check_landing_clear(rd, landing, zones, polygons, margin_m=margin,
+                            min_turn_radius_m=aircraft.min_turn_radius_m, earth_radius_m=earth)
 
     return Mission(
         name=name,
@@ -274,6 +311,7 @@ def parse_mission(data: object, source: str) -> Mission:
         zone_band_m=band,
         wind=wind,
         survey=_survey(rd, top.get("survey"), altitude_m, len(via)),
+        landing=landing,
     )
 
 

@@ -1,0 +1,206 @@
+"""Fly a mission that ends with NAV_LAND in ArduPlane SITL, to touchdown, and score the landing.
+
+:func:`fly_landing_package` is :func:`gcsplan.sitl.run.fly_package` for a landing mission (:mod:`gcsplan.mavlink.landing`):
+the recording ends a while after NAV_LAND became the active item (the approach from the end of the settling segment,
+the flare and the roll-out) instead of after a closing loiter. :func:`score_landing` measures the touchdown (the
+first sample at most :data:`TOUCHDOWN_HEIGHT_M` above the NAV_LAND altitude once NAV_LAND is active): its distance
+from the touchdown point, along the runway (+ long) and across it (+ right of the landing direction), the ground
+track's heading error there, and the least clearance to the zones from the waypoint before DO_LAND_START's first
+item to touchdown (the approach as flown).
+"""
+
+from __future__ import annotations
+
+import math
+import tempfile
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from gcsplan.mavlink.definitions import MAV_CMD_DO_LAND_START, MAV_CMD_NAV_LAND
+from gcsplan.mavlink.items import MissionPackage
+from gcsplan.sitl.process import SitlError
+from gcsplan.sitl.run import FlightRun, _fly, has_takeoff, path_length_m
+from gcsplan.units import FloatArray
+from gcsplan.zones import CircleZone, PolygonZone
+
+#: a sample this close above the NAV_LAND altitude (m, relative altitude) is on the ground
+TOUCHDOWN_HEIGHT_M = 0.5
+#: ground speed for the time budget (the SITL plane at AIRSPEED_CRUISE 22)
+_BUDGET_SPEED_M_S = 20.0
+#: ArduPlane refuses to arm with a DO_LAND_START while RTL_AUTOLAND is 0 ("PreArm: DO_LAND_START set and RTL_AUTOLAND
+#: disabled", measured): the flight sets 2 (RTL goes straight to the landing sequence)
+LANDING_PARAMS: dict[str, float] = {"RTL_AUTOLAND": 2.0}
+#: recorded after NAV_LAND became active, beyond the glide at the budget speed: flare and roll-out (simulated s)
+ROLLOUT_S = 25.0
+
+
+def land_seq(pkg: MissionPackage) -> int:
+    """The seq of the mission's NAV_LAND (the last one)."""
+    for it in reversed(pkg.items):
+        if it.command == MAV_CMD_NAV_LAND:
+            return it.seq
+    raise SitlError(f"{pkg.name!r} has no NAV_LAND")
+
+
+def fly_landing_package(pkg: MissionPackage, *, binary: Path, instance: int, speedup: float = 10.0,
+                        home_heading_deg: float = 0.0, run_dir: Path | None = None, extra_defaults: tuple[str, ...] = (),
+                        progress: Callable[[str], None] | None = None, signing_key: str | None = None) -> FlightRun:
+    """Start SITL at the package's home, upload and read back, fly AUTO to touchdown, record, stop (by pid).
+
+    Raises
+    ------
+    SitlError
+        As :func:`gcsplan.sitl.run.fly_package`; ``flight timeout`` when NAV_LAND never becomes active.
+    """
+    say = progress or (lambda _text: None)
+    if not has_takeoff(pkg):
+        raise SitlError(f"{pkg.name!r} has no NAV_TAKEOFF: SITL starts on the ground (use with_takeoff)")
+    seq = land_seq(pkg)
+    prev = pkg.items[seq - 1]
+    land = pkg.items[seq]
+    glide_m = math.hypot((land.lat_deg - prev.lat_deg) * 111_195.0,
+                         (land.lon_deg - prev.lon_deg) * 111_195.0 * math.cos(math.radians(land.lat_deg)))
+    after_s = glide_m / _BUDGET_SPEED_M_S + ROLLOUT_S
+    sim_timeout_s = 2.0 * path_length_m(pkg.items) / _BUDGET_SPEED_M_S + after_s + 240.0
+    wall_timeout_s = 3.0 * sim_timeout_s / speedup + 60.0
+    home = (pkg.home_lat_deg, pkg.home_lon_deg, pkg.home_alt_m, home_heading_deg)
+    t0 = time.monotonic()
+    say(f"starting ArduPlane SITL instance {instance} (speed-up {speedup:g}) to fly to touchdown (NAV_LAND item {seq})")
+    with tempfile.TemporaryDirectory(prefix="gcsplan-land-") as tmp:
+        parm = Path(tmp) / "sitl_landing.parm"
+        parm.write_text("".join(f"{k} {v:g}\n" for k, v in LANDING_PARAMS.items()), encoding="utf-8")
+        extra_defaults = (*extra_defaults, str(parm))
+        say("landing: SITL " + ", ".join(f"{k} {v:g}" for k, v in LANDING_PARAMS.items()))
+        track, report, stored, fence, params, texts, setup, note = _fly(
+            pkg, binary=binary, instance=instance, speedup=speedup, home=home, run_dir=run_dir,
+            extra_defaults=extra_defaults, signing_key=signing_key, say=say, camera=False, loiter_seq=seq,
+            loiter_time_s=after_s, sim_timeout_s=sim_timeout_s, wall_timeout_s=wall_timeout_s, t0=t0)
+    say(f"flight recorded to touchdown: {track.t_s.shape[0]} samples, {track.wall_time_s:.1f} s wall; SITL stopped")
+    return FlightRun(package=pkg, upload=report, stored_mission=stored, stored_fence=fence, params=params,
+                     track=track, prearm_text=tuple(texts), instance=instance, speedup=speedup, setup_wall_s=setup,
+                     signing_note=note)
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class LandingScore:
+    """The touchdown as flown against the planned one (module docstring); lengths in m, angles in deg."""
+
+    touched_down: bool
+    touchdown_time_s: float
+    distance_m: float
+    along_m: float
+    across_m: float
+    heading_error_deg: float
+    approach_min_clearance_m: float
+    approach_min_clearance_zone: str
+    margin_m: float
+    stop_along_m: float
+
+    def rows(self) -> list[tuple[str, str]]:
+        """Rows for ``gcsplan fly``'s summary."""
+        if not self.touched_down:
+            return [("landing", "no touchdown recorded")]
+        return [
+            ("touchdown", f"{self.distance_m:.1f} m from the point: {self.along_m:+.1f} m along the runway "
+                          f"(+ long), {self.across_m:+.1f} m across (+ right); heading error "
+                          f"{self.heading_error_deg:+.1f} deg; stopped {self.stop_along_m:+.1f} m along"),
+            ("approach", f"min clearance {self.approach_min_clearance_m:.1f} m ({self.approach_min_clearance_zone}), "
+                         f"margin {self.margin_m:g} m: {'kept' if self.approach_min_clearance_m > self.margin_m else 'NOT kept'}"),
+        ]
+
+    def as_json(self) -> dict[str, Any]:
+        """The ``landing`` block of ``sitl_flight.json``."""
+        return {"touched_down": self.touched_down, "touchdown_time_s": self.touchdown_time_s,
+                "distance_m": self.distance_m, "along_m": self.along_m, "across_m": self.across_m,
+                "heading_error_deg": self.heading_error_deg, "stop_along_m": self.stop_along_m,
+                "approach_min_clearance_m": self.approach_min_clearance_m,
+                "approach_min_clearance_zone": self.approach_min_clearance_zone, "margin_m": self.margin_m}
+
+    def markdown(self) -> list[str]:
+        """The report's landing lines."""
+        return ["", "### Landing (flown to touchdown)", "", "| quantity | flown |", "|---|---|",
+                *(f"| {q} | {v} |" for q, v in self.rows())]
+
+
+def score_landing(pkg: MissionPackage, xy_m: FloatArray, track: Any, *, to_local: Callable[[float, float],
+                  tuple[float, float]], zones: Sequence[CircleZone], polygons: Sequence[PolygonZone],
+                  margin_m: float) -> LandingScore:
+    """Score the flown track ``xy_m`` (local plane; ``track`` the :class:`~gcsplan.sitl.flight.FlightTrack`)."""
+    from gcsplan.waypoints.legs import point_clearances_m
+
+    seq = land_seq(pkg)
+    land, prev = pkg.items[seq], pkg.items[seq - 1]
+    tx, ty = to_local(land.lat_deg, land.lon_deg)
+    px, py = to_local(prev.lat_deg, prev.lon_deg)
+    yaw = math.atan2(ty - py, tx - px)
+    ux, uy = math.cos(yaw), math.sin(yaw)
+    start = next((it.seq for it in pkg.items if it.command == MAV_CMD_DO_LAND_START), seq)
+    approach = np.asarray(track.seq) >= start
+    landing = np.asarray(track.seq) >= seq
+    alt = np.asarray(track.alt_m)
+    low = np.flatnonzero(landing & (alt <= land.z + TOUCHDOWN_HEIGHT_M))
+    nan = math.nan
+    if not low.size:
+        return LandingScore(touched_down=False, touchdown_time_s=nan, distance_m=nan, along_m=nan, across_m=nan,
+                            heading_error_deg=nan, approach_min_clearance_m=nan, approach_min_clearance_zone="",
+                            margin_m=margin_m, stop_along_m=nan)
+    k = int(low[0])
+    dx, dy = float(xy_m[k, 0] - tx), float(xy_m[k, 1] - ty)
+    along, across = dx * ux + dy * uy, dx * uy - dy * ux  # + right of the landing direction
+    ve, vn = float(np.asarray(track.ve_m_s)[k]), float(np.asarray(track.vn_m_s)[k])
+    err = math.degrees(math.remainder(math.atan2(vn, ve) - yaw, 2.0 * math.pi))
+    ex, ey = float(xy_m[-1, 0] - tx), float(xy_m[-1, 1] - ty)
+    part = approach.copy()
+    part[k + 1:] = False
+    clr, zone = math.inf, ""
+    if (zones or polygons) and part.any():
+        c = point_clearances_m(xy_m[part, 0], xy_m[part, 1], zones, polygons)
+        j = np.unravel_index(int(np.argmin(c)), c.shape)
+        clr = float(c[j])
+        zone = ([z.name for z in zones] + [p.name for p in polygons])[int(j[1])]
+    return LandingScore(touched_down=True, touchdown_time_s=float(np.asarray(track.t_s)[k]),
+                        distance_m=math.hypot(dx, dy), along_m=along, across_m=across,
+                        heading_error_deg=err, approach_min_clearance_m=clr, approach_min_clearance_zone=zone,
+                        margin_m=margin_m, stop_along_m=ex * ux + ey * uy)
+
+
+def add_landing_outputs(out: Path, score: LandingScore, flight_file: str = "sitl_flight.json") -> None:
+    """Add the landing to ``sitl_flight.json`` (a ``landing`` block) and ``report.md`` (a table) in ``out``."""
+    import json
+
+    from gcsplan.export.atomic import dumps_json, write_atomic
+
+    doc_path = out / flight_file
+    doc = json.loads(doc_path.read_text(encoding="utf-8"))
+    doc["landing"] = score.as_json()
+    write_atomic(doc_path, dumps_json(doc))
+    report = out / "report.md"
+    if report.exists():
+        write_atomic(report, report.read_text(encoding="utf-8").rstrip("\n") + "\n" + "\n".join(score.markdown()) + "\n")
+
+
+def landed_outputs(out: Path, pkg: MissionPackage, xy_m: FloatArray, track: Any, frame: Any,
+                   zones: Sequence[CircleZone], polygons: Sequence[PolygonZone], margin_m: float) -> LandingScore | None:
+    """For a mission ending with NAV_LAND: :func:`score_landing` written by :func:`add_landing_outputs` (else None).
+
+    ``frame`` is the flight's :class:`~gcsplan.geo.LocalFrame`.
+    """
+    if not pkg.items or pkg.items[-1].command != MAV_CMD_NAV_LAND:
+        return None
+
+    def to_local(lat: float, lon: float) -> tuple[float, float]:
+        e, n = frame.to_local(lat_deg=lat, lon_deg=lon)
+        return float(e), float(n)
+
+    score = score_landing(pkg, xy_m, track, to_local=to_local, zones=zones, polygons=polygons, margin_m=margin_m)
+    add_landing_outputs(out, score)
+    return score
+
+
+__all__ = ["LandingScore", "add_landing_outputs", "fly_landing_package", "land_seq", "landed_outputs",
+           "score_landing"]
