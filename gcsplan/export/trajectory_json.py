@@ -161,6 +161,13 @@ def trajectory_document(result: PlanResult, vehicle: Mapping[str, Any] | None = 
         ]
     if m.survey_route is not None:
         doc["survey"] = survey_document(result)
+    if m.landing is not None and traj is not None:  # the runway, approach, go-around, altitudes (docs/landing.md)
+        from gcsplan.asflown.build import export_options_of
+        from gcsplan.mavlink.landing import landing_plan
+
+        lp = landing_plan(result, export_options_of(m))
+        if lp is not None:
+            doc["landing"] = lp.as_json()
     if vehicle is not None:
         doc["vehicle"] = dict(vehicle)
     return doc

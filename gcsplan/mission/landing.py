@@ -107,21 +107,24 @@ def parse_landing(rd: _Reader, raw: object, *, altitude_m: float, min_turn_radiu
     heading = rd.number(m["heading_deg"], "landing.heading_deg", ge=0.0, lt=360.0)
     alt_amsl = None if m.get("alt_amsl_m") is None else rd.number(m["alt_amsl_m"], "landing.alt_amsl_m", ge=-500.0,
                                                                   le=10_000.0)
-    slope = rd.number(m.get("glide_slope_deg", DEFAULT_GLIDE_SLOPE_DEG), "landing.glide_slope_deg", gt=0.0, lt=30.0)
+    raw_slope = m.get("glide_slope_deg")
+    slope = DEFAULT_GLIDE_SLOPE_DEG if raw_slope is None else rd.number(raw_slope, "landing.glide_slope_deg", gt=0.0,
+                                                                        lt=30.0)
     sink = cruise_speed_m_s * math.tan(math.radians(slope))
     if sink > RATE_FRACTION * max_sink_rate_m_s:
         most = math.degrees(math.atan(RATE_FRACTION * max_sink_rate_m_s / cruise_speed_m_s))
         raise rd.fail("landing.glide_slope_deg", f"needs a sink of {sink:.2f} m/s at the cruise speed "
                       f"{cruise_speed_m_s:g} m/s, more than {RATE_FRACTION:g} x aircraft.max_sink_rate_m_s "
-                      f"({max_sink_rate_m_s:g} m/s), got {_show(m.get('glide_slope_deg'))}; expected at most "
+                      f"({max_sink_rate_m_s:g} m/s), got {_show(raw_slope)}; expected at most "
                       f"{most:.2f} deg")
     settle = SETTLE_PER_RADIUS * min_turn_radius_m
     tan_s = math.tan(math.radians(slope))
     default_length = altitude_m / tan_s + settle
-    length = rd.number(m.get("approach_length_m", default_length), "landing.approach_length_m", gt=0.0)
+    raw_length = m.get("approach_length_m")
+    length = default_length if raw_length is None else rd.number(raw_length, "landing.approach_length_m", gt=0.0)
     if length < settle + min_turn_radius_m:
         raise rd.fail("landing.approach_length_m", f"must be at least the settling segment (2 R_min = {settle:g} m) "
-                      f"plus R_min ({min_turn_radius_m:g} m) of glide, got {_show(m['approach_length_m'])}")
+                      f"plus R_min ({min_turn_radius_m:g} m) of glide, got {_show(raw_length)}")
     approach_alt = min(altitude_m, (length - settle) * tan_s)
     out = Landing(lat_deg=lat, lon_deg=lon, heading_deg=heading, alt_amsl_m=alt_amsl, approach_length_m=length,
                   glide_slope_deg=slope, settle_length_m=settle, approach_alt_m=approach_alt,

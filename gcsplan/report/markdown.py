@@ -393,6 +393,10 @@ def render_report(
     lines += route_section(result, metrics, scale) + zone_files_section(result)
     if "survey" in doc:
         lines += _survey_section(doc["survey"], scale)
+    if "landing" in doc:
+        from gcsplan.report.landing_section import landing_section
+
+        lines += landing_section(doc)
     if extra_metrics:
         clean = {str(k): _plain(v) for k, v in extra_metrics.items()}
         lines += ["", "## Export and as-flown check", ""]
