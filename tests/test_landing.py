@@ -4,6 +4,7 @@ exported landing sequence per profile, read back by MAVSDK's QGC importer and py
 from __future__ import annotations
 
 import copy
+import itertools
 import math
 from collections.abc import Iterator
 from pathlib import Path
@@ -14,13 +15,8 @@ import pytest
 from gcsplan.app.pipeline import plan, plan_and_export
 from gcsplan.errors import MissionFileError
 from gcsplan.export.wpl import load_wpl
-from gcsplan.mavlink.definitions import (
-    MAV_CMD_DO_LAND_START,
-    MAV_CMD_NAV_LAND,
-    MAV_CMD_NAV_LOITER_TO_ALT,
-    MAV_CMD_NAV_LOITER_UNLIM,
-    MAV_CMD_NAV_WAYPOINT,
-)
+from gcsplan.mavlink.definitions import MAV_CMD_NAV_LOITER_TO_ALT, MAV_CMD_NAV_LOITER_UNLIM, MAV_CMD_NAV_WAYPOINT
+from gcsplan.mavlink.landing import MAV_CMD_DO_LAND_START, MAV_CMD_NAV_LAND, MAV_FRAME_MISSION
 from gcsplan.mission import load_mission, parse_mission
 from gcsplan.mission.landing import DEFAULT_GLIDE_SLOPE_DEG, SETTLE_PER_RADIUS
 from gcsplan.planner.problem import PlanStatus
@@ -62,6 +58,13 @@ def _dist_m(lat0: float, lon0: float, lat1: float, lon1: float) -> float:
 
 
 # ---------------------------------------------------------------- the field, its defaults and errors
+
+
+def test_landing_constants_are_pymavlinks() -> None:
+    from pymavlink.dialects.v20 import common as mavlink
+
+    assert (MAV_CMD_NAV_LAND, MAV_CMD_DO_LAND_START, MAV_FRAME_MISSION) == (
+        mavlink.MAV_CMD_NAV_LAND, mavlink.MAV_CMD_DO_LAND_START, mavlink.MAV_FRAME_MISSION)
 
 
 def test_defaults_and_the_goal_is_the_final_approach_fix() -> None:
@@ -176,7 +179,7 @@ def test_export_ends_with_the_landing_sequence(exported: dict[str, Path], import
     assert _dist_m(settle.lat_deg, settle.lon_deg, land.lat_deg, land.lon_deg) == pytest.approx(500.0, abs=0.5)
     # route waypoints descend towards the approach at no more than 0.8 x the 5 m/s sink limit
     wps = [it for it in items if it.command == MAV_CMD_NAV_WAYPOINT][1:]  # row 0: home (AMSL)
-    for a, b in zip(wps, wps[1:], strict=False):
+    for a, b in itertools.pairwise(wps):
         d = _dist_m(a.lat_deg, a.lon_deg, b.lat_deg, b.lon_deg)
         if d > 1.0:
             assert (a.z - b.z) / d * 22.0 <= 5.0  # planned at 4 m/s along the path; a chord is shorter than its arc

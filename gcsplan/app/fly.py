@@ -50,8 +50,8 @@ from gcsplan.mavlink.definitions import MAV_CMD_NAV_WAYPOINT
 from gcsplan.mavlink.items import MissionPackage
 from gcsplan.mission import GeoPose, Mission, load_mission
 from gcsplan.settings import Autopilot
-from gcsplan.sitl.process import find_binary, free_instance
 from gcsplan.sitl.landing import LandingScore, fly_landing_package, landed_outputs
+from gcsplan.sitl.process import find_binary, free_instance
 from gcsplan.sitl.run import FlightRun, fly_package, has_takeoff, with_takeoff
 from gcsplan.sitl.score import FlightScore, score_flight
 from gcsplan.units import FloatArray, format_length_m
@@ -133,7 +133,7 @@ class FlyOutcome:
         if math.isfinite(self.score.rms_from_predicted_m):
             out.append(("flown vs predicted", f"RMS {self.score.rms_from_predicted_m:.2f} m, "
                                               f"max {self.score.max_from_predicted_m:.2f} m"))
-        out += [*(self.camera.rows() if self.camera is not None else ()), *(self.landing.rows() if self.landing else ())]
+        out += [*(self.camera.rows() if self.camera else ()), *(self.landing.rows() if self.landing else ())]
         out.append(("wrote", ", ".join(str(p) for p in self.written)))
         return out
 
@@ -490,10 +490,10 @@ def fly_source(path: str | Path, *, outdir: str | Path | None = None, options: F
     takeoff_seq = next(it.seq for it in scene.package.items if it.command == MAV_CMD_NAV_TAKEOFF)
     # the mission part: from the first planned waypoint reached (the climb-out joined) to the closing loiter
     mask = (run.track.seq > takeoff_seq + 1) & (run.track.seq < len(scene.package.items) - 1)
-    score = _score(scene, run, xy, mask)
+    score, margin = _score(scene, run, xy, mask), scene.margin_m
     camera = score_flight_lines(scene.package.items, scene.frame, xy, run.track.seq, run.track.camera_feedback)
     written = _write_outputs(out, scene, run, score, xy, camera)
-    landing = landed_outputs(out, scene.package, xy, run.track, scene.frame, scene.zones, scene.polygons, scene.margin_m)
+    landing = landed_outputs(out, scene.package, xy, run.track, scene.frame, scene.zones, scene.polygons, margin)
     return FlyOutcome(scene=scene, run=run, score=score, written=tuple(written), camera=camera, landing=landing)
 
 

@@ -89,8 +89,8 @@ def _landing_verified(result: PlanResult) -> PlanResult:
     lp = landing_plan(result, export_options_of(result.mission))
     if lp is None or lp.verification.ok:
         return result
-    return replace(result, status=PlanStatus.VERIFICATION_FAILED, trajectory=None,
-                   failure_reason="the independent verifier rejected the landing: " + "; ".join(lp.verification.problems))
+    why = "the independent verifier rejected the landing: " + "; ".join(lp.verification.problems)
+    return replace(result, status=PlanStatus.VERIFICATION_FAILED, trajectory=None, failure_reason=why)
 
 
 @dataclass

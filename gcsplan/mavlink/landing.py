@@ -30,14 +30,7 @@ import math
 from dataclasses import dataclass, replace
 from typing import Any
 
-from gcsplan.mavlink.definitions import (
-    MAV_CMD_DO_LAND_START,
-    MAV_CMD_NAV_LAND,
-    MAV_CMD_NAV_LOITER_TO_ALT,
-    MAV_CMD_NAV_LOITER_UNLIM,
-    MAV_CMD_NAV_WAYPOINT,
-    MAV_FRAME_MISSION,
-)
+from gcsplan.mavlink.definitions import MAV_CMD_NAV_LOITER_TO_ALT, MAV_CMD_NAV_LOITER_UNLIM, MAV_CMD_NAV_WAYPOINT
 from gcsplan.mavlink.encode import geodetic
 from gcsplan.mavlink.items import MissionPackage, RawItem
 from gcsplan.mavlink.profiles import AutopilotProfile, FinalLoiter
@@ -47,9 +40,20 @@ from gcsplan.planner.state_space import Pose2
 from gcsplan.result import PlanResult, problem_polygons
 from gcsplan.settings import Autopilot
 from gcsplan.units import deg_to_deg_e7
-from gcsplan.verify.landing import LandingPaths, LandingVerification, check_altitude_profile, landing_paths, verify_landing
+from gcsplan.verify.landing import (
+    LandingPaths,
+    LandingVerification,
+    check_altitude_profile,
+    landing_paths,
+    verify_landing,
+)
 from gcsplan.waypoints.resample import MissionWaypoint
 from gcsplan.zones import CircleZone
+
+#: pymavlink's common.xml values of the landing commands (tests/test_landing.py checks them against pymavlink)
+MAV_CMD_NAV_LAND = 21
+MAV_CMD_DO_LAND_START = 189
+MAV_FRAME_MISSION = 2
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -228,10 +232,12 @@ def landing_package(plan: LandingPlan, result: PlanResult, profile: AutopilotPro
     land_p4 = 1.0 if profile.name == Autopilot.ARDUPILOT else math.nan
     app_z = round(plan.approach_alt_m, 3)
 
-    def add(command: int, xy: tuple[float, float] | None, z: float, fr: int = frame, **params: float) -> None:
+    def add(command: int, xy: tuple[float, float] | None, z: float, fr: int = frame, *, param1: float = 0.0,
+            param2: float = 0.0, param3: float = 0.0, param4: float = 0.0) -> None:
         lat, lon = geodetic(result, *xy) if xy is not None else (0.0, 0.0)
         out.append(RawItem(seq=len(out), frame=fr, command=command, x=deg_to_deg_e7(lat) if xy else 0,
-                           y=deg_to_deg_e7(lon) if xy else 0, z=z, **params))
+                           y=deg_to_deg_e7(lon) if xy else 0, z=z, param1=param1, param2=param2, param3=param3,
+                           param4=param4))
 
     add(MAV_CMD_DO_LAND_START, None, 0.0, MAV_FRAME_MISSION)
     faf = (plan.faf.x_m, plan.faf.y_m)
@@ -257,4 +263,5 @@ def is_landing(package: MissionPackage) -> bool:
     return bool(package.items) and package.items[-1].command == MAV_CMD_NAV_LAND
 
 
-__all__ = ["AltitudeProfile", "LandingPlan", "is_landing", "landing_package", "landing_plan"]
+__all__ = ["MAV_CMD_DO_LAND_START", "MAV_CMD_NAV_LAND", "MAV_FRAME_MISSION", "AltitudeProfile", "LandingPlan",
+           "is_landing", "landing_package", "landing_plan"]

@@ -4,9 +4,9 @@ glide_slope_deg?}`` (docs/landing.md).
 :func:`parse_landing` validates the block and resolves the defaults from the aircraft (``aircraft.max_sink_rate_m_s``,
 ``aircraft.max_climb_rate_m_s``: the SITL plane's TECS_SINK_MAX / TECS_CLMB_MAX, 5 m/s each) and the mission:
 
-- ``glide_slope_deg``: 4.5 deg (under PX4's FW_LND_ANG default of 5 deg; ArduPlane has no slope parameter, it descends on the line
-  from the waypoint before NAV_LAND to the touchdown), refused when the sink it needs at cruise speed,
-  ``V tan(slope)``, exceeds the sink limit;
+- ``glide_slope_deg``: 4.5 deg (under PX4's FW_LND_ANG default of 5 deg; ArduPlane has no slope parameter, it
+  descends on the line from the waypoint before NAV_LAND to the touchdown), refused when the sink it needs at
+  cruise speed, ``V tan(slope)``, exceeds 0.8 x the sink limit;
 - ``approach_length_m``: the glide from the cruise altitude, ``altitude_m / tan(slope)``, plus a straight settling
   segment of 2 R_min at the approach altitude before the glide starts (the final-approach fix, FAF, is its start);
 - the approach altitude (at the FAF, above the touchdown) is ``(approach_length - settle) tan(slope)``, at most the

@@ -1,12 +1,12 @@
 """Fly a mission that ends with NAV_LAND in ArduPlane SITL, to touchdown, and score the landing.
 
-:func:`fly_landing_package` is :func:`gcsplan.sitl.run.fly_package` for a landing mission (:mod:`gcsplan.mavlink.landing`):
-the recording ends a while after NAV_LAND became the active item (the approach from the end of the settling segment,
-the flare and the roll-out) instead of after a closing loiter. :func:`score_landing` measures the touchdown (the
-first sample at most :data:`TOUCHDOWN_HEIGHT_M` above the NAV_LAND altitude once NAV_LAND is active): its distance
-from the touchdown point, along the runway (+ long) and across it (+ right of the landing direction), the ground
-track's heading error there, and the least clearance to the zones from the waypoint before DO_LAND_START's first
-item to touchdown (the approach as flown).
+:func:`fly_landing_package` is :func:`gcsplan.sitl.run.fly_package` for a landing mission
+(:mod:`gcsplan.mavlink.landing`): the recording ends a while after NAV_LAND became the active item (the approach
+from the end of the settling segment, the flare and the roll-out) instead of after a closing loiter.
+:func:`score_landing` measures the touchdown (the first sample at most :data:`TOUCHDOWN_HEIGHT_M` above the NAV_LAND
+altitude once NAV_LAND is active): its distance from the touchdown point, along the runway (+ long) and across it
+(+ right of the landing direction), the ground track's heading error there, and the least clearance to the zones
+from DO_LAND_START to touchdown (the approach as flown).
 """
 
 from __future__ import annotations
@@ -21,8 +21,8 @@ from typing import Any
 
 import numpy as np
 
-from gcsplan.mavlink.definitions import MAV_CMD_DO_LAND_START, MAV_CMD_NAV_LAND
 from gcsplan.mavlink.items import MissionPackage
+from gcsplan.mavlink.landing import MAV_CMD_DO_LAND_START, MAV_CMD_NAV_LAND
 from gcsplan.sitl.process import SitlError
 from gcsplan.sitl.run import FlightRun, _fly, has_takeoff, path_length_m
 from gcsplan.units import FloatArray
@@ -48,7 +48,8 @@ def land_seq(pkg: MissionPackage) -> int:
 
 
 def fly_landing_package(pkg: MissionPackage, *, binary: Path, instance: int, speedup: float = 10.0,
-                        home_heading_deg: float = 0.0, run_dir: Path | None = None, extra_defaults: tuple[str, ...] = (),
+                        home_heading_deg: float = 0.0, run_dir: Path | None = None,
+                        extra_defaults: tuple[str, ...] = (),
                         progress: Callable[[str], None] | None = None, signing_key: str | None = None) -> FlightRun:
     """Start SITL at the package's home, upload and read back, fly AUTO to touchdown, record, stop (by pid).
 
@@ -105,12 +106,13 @@ class LandingScore:
         """Rows for ``gcsplan fly``'s summary."""
         if not self.touched_down:
             return [("landing", "no touchdown recorded")]
+        kept = "kept" if self.approach_min_clearance_m > self.margin_m else "NOT kept"
         return [
             ("touchdown", f"{self.distance_m:.1f} m from the point: {self.along_m:+.1f} m along the runway "
                           f"(+ long), {self.across_m:+.1f} m across (+ right); heading error "
                           f"{self.heading_error_deg:+.1f} deg; stopped {self.stop_along_m:+.1f} m along"),
             ("approach", f"min clearance {self.approach_min_clearance_m:.1f} m ({self.approach_min_clearance_zone}), "
-                         f"margin {self.margin_m:g} m: {'kept' if self.approach_min_clearance_m > self.margin_m else 'NOT kept'}"),
+                         f"margin {self.margin_m:g} m: {kept}"),
         ]
 
     def as_json(self) -> dict[str, Any]:
@@ -181,11 +183,13 @@ def add_landing_outputs(out: Path, score: LandingScore, flight_file: str = "sitl
     write_atomic(doc_path, dumps_json(doc))
     report = out / "report.md"
     if report.exists():
-        write_atomic(report, report.read_text(encoding="utf-8").rstrip("\n") + "\n" + "\n".join(score.markdown()) + "\n")
+        text = report.read_text(encoding="utf-8").rstrip("\n")
+        write_atomic(report, text + "\n" + "\n".join(score.markdown()) + "\n")
 
 
 def landed_outputs(out: Path, pkg: MissionPackage, xy_m: FloatArray, track: Any, frame: Any,
-                   zones: Sequence[CircleZone], polygons: Sequence[PolygonZone], margin_m: float) -> LandingScore | None:
+                   zones: Sequence[CircleZone], polygons: Sequence[PolygonZone], margin_m: float
+                   ) -> LandingScore | None:
     """For a mission ending with NAV_LAND: :func:`score_landing` written by :func:`add_landing_outputs` (else None).
 
     ``frame`` is the flight's :class:`~gcsplan.geo.LocalFrame`.

@@ -78,14 +78,16 @@ def landing_paths(*, faf: Pose2, touchdown_xy_m: tuple[float, float], climb_leng
         turn = _turn_to_point(gx, gy, yaw, r, left, faf.x_m, faf.y_m)
         if turn is not None:
             arc, straight = turn
+            k = (1.0 if left else -1.0) / r
             if arc > 0.0:
-                segs.append(Segment(start=segs[-1].end, curvature_1pm=(1.0 if left else -1.0) / r, length_m=arc, source="landing"))
+                segs.append(Segment(start=segs[-1].end, curvature_1pm=k, length_m=arc, source="landing"))
             if straight > 0.0:
                 segs.append(Segment(start=segs[-1].end, curvature_1pm=0.0, length_m=straight, source="landing"))
         go.append((name, Trajectory(segs)))
     back = Pose2(faf.x_m, faf.y_m, yaw + math.pi)
-    reentry = tuple((name, Trajectory([Segment(start=back, curvature_1pm=k / r, length_m=2.0 * math.pi * r, source="landing")]))
-                    for name, k in (("left", 1.0), ("right", -1.0)))
+    reentry = tuple(
+        (name, Trajectory([Segment(start=back, curvature_1pm=sign / r, length_m=2.0 * math.pi * r, source="landing")]))
+        for name, sign in (("left", 1.0), ("right", -1.0)))
     return LandingPaths(approach=approach, go_around=tuple(go), reentry=reentry, touchdown_xy_m=(tx, ty),
                         climb_end_xy_m=(gx, gy))
 
