@@ -50,7 +50,7 @@ from gcsplan.mavlink.definitions import MAV_CMD_NAV_WAYPOINT
 from gcsplan.mavlink.items import MissionPackage
 from gcsplan.mission import GeoPose, Mission, load_mission
 from gcsplan.settings import Autopilot
-from gcsplan.sitl.landing import LandingScore, fly_landing_package, landed_outputs
+from gcsplan.sitl.landing import LandingScore, fly_landing_package, fly_px4_landing_package, landed_outputs
 from gcsplan.sitl.process import find_binary, free_instance
 from gcsplan.sitl.run import FlightRun, fly_package, has_takeoff, with_takeoff
 from gcsplan.sitl.score import FlightScore, score_flight
@@ -517,15 +517,16 @@ def _fly_px4(src: Path, out: Path | None, options: FlyOptions, say: Callable[[st
     if options.speedup > 10.0:
         say(f"speed-up {options.speedup:g} capped at 10 for PX4 (beyond it a Python ground station falls behind the "
             "SIH lockstep's message rate)")
-    run = fly_px4_package(scene.package, binary=binary, instance=instance, speedup=min(options.speedup, 10.0),
-                          progress=say)
+    run = (fly_px4_landing_package if scene.package.items[-1].command == 21 else fly_px4_package)(  # 21: NAV_LAND
+        scene.package, binary=binary, instance=instance, speedup=min(options.speedup, 10.0), progress=say)
     xy = _track_local(scene, run)
     # the mission part: after the take-off (item 0) and the first waypoint, up to the closing loiter
     mask = (run.track.seq > 1) & (run.track.seq < len(scene.package.items) - 1)
-    score = _score(scene, run, xy, mask)
+    score, margin = _score(scene, run, xy, mask), scene.margin_m
     camera = score_flight_lines(scene.package.items, scene.frame, xy, run.track.seq, run.track.camera_feedback)
     written = _write_outputs(folder, scene, run, score, xy, camera)
-    return FlyOutcome(scene=scene, run=run, score=score, written=tuple(written), camera=camera)
+    landing = landed_outputs(folder, scene.package, xy, run.track, scene.frame, scene.zones, scene.polygons, margin)
+    return FlyOutcome(scene=scene, run=run, score=score, written=tuple(written), camera=camera, landing=landing)
 
 
 def _score(scene: FlightScene, run: FlightRun, xy: FloatArray, mask: Any) -> FlightScore:

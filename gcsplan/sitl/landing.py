@@ -3,8 +3,8 @@
 :func:`fly_landing_package` is :func:`gcsplan.sitl.run.fly_package` for a landing mission
 (:mod:`gcsplan.mavlink.landing`): the recording ends a while after NAV_LAND became the active item (the approach
 from the end of the settling segment, the flare and the roll-out) instead of after a closing loiter.
-:func:`score_landing` measures the touchdown (the first sample at most :data:`TOUCHDOWN_HEIGHT_M` above the NAV_LAND
-altitude once NAV_LAND is active): its distance from the touchdown point, along the runway (+ long) and across it
+:func:`score_landing` measures the touchdown (the first sample at most :data:`TOUCHDOWN_HEIGHT_M` above the altitude
+where the aircraft came to rest, once NAV_LAND is active): its distance from the touchdown point, along the runway (+ long) and across it
 (+ right of the landing direction), the ground track's heading error there, and the least clearance to the zones
 from DO_LAND_START to touchdown (the approach as flown).
 """
@@ -28,8 +28,10 @@ from gcsplan.sitl.run import FlightRun, _fly, has_takeoff, path_length_m
 from gcsplan.units import FloatArray
 from gcsplan.zones import CircleZone, PolygonZone
 
-#: a sample this close above the NAV_LAND altitude (m, relative altitude) is on the ground
-TOUCHDOWN_HEIGHT_M = 0.5
+#: a sample this close above the ground's altitude (m, relative altitude, where the aircraft came to rest) is on it
+TOUCHDOWN_HEIGHT_M = 0.15
+#: ground speed below which the aircraft has stopped (m/s)
+STOPPED_M_S = 1.0
 #: ground speed for the time budget (the SITL plane at AIRSPEED_CRUISE 22)
 _BUDGET_SPEED_M_S = 20.0
 #: ArduPlane refuses to arm with a DO_LAND_START while RTL_AUTOLAND is 0 ("PreArm: DO_LAND_START set and RTL_AUTOLAND
@@ -85,6 +87,52 @@ def fly_landing_package(pkg: MissionPackage, *, binary: Path, instance: int, spe
     return FlightRun(package=pkg, upload=report, stored_mission=stored, stored_fence=fence, params=params,
                      track=track, prearm_text=tuple(texts), instance=instance, speedup=speedup, setup_wall_s=setup,
                      signing_note=note)
+
+
+def _glide_s(pkg: MissionPackage, seq: int, speed_m_s: float) -> float:
+    prev, land = pkg.items[seq - 1], pkg.items[seq]
+    glide_m = math.hypot((land.lat_deg - prev.lat_deg) * 111_195.0,
+                         (land.lon_deg - prev.lon_deg) * 111_195.0 * math.cos(math.radians(land.lat_deg)))
+    return glide_m / speed_m_s + ROLLOUT_S
+
+
+def fly_px4_landing_package(pkg: MissionPackage, *, binary: Path, instance: int, speedup: float = 10.0,
+                            progress: Callable[[str], None] | None = None) -> FlightRun:
+    """:func:`gcsplan.sitl.px4_run.fly_px4_package` for a mission ending with NAV_LAND: PX4 SITL flies it to
+    touchdown (the recording ends :data:`ROLLOUT_S` after the glide); started and stopped by pid."""
+    from gcsplan.settings import Autopilot
+    from gcsplan.sitl.flight import record_flight
+    from gcsplan.sitl.px4 import px4_running
+    from gcsplan.sitl.px4_flight import arm_in_mission, connect_px4, read_px4_params, set_px4_params
+    from gcsplan.sitl.px4_run import PX4_FLIGHT_PARAMS, _upload_and_read_back
+
+    say = progress or (lambda _text: None)
+    if pkg.profile != Autopilot.PX4:
+        raise SitlError(f"PX4 SITL flies px4 missions; {pkg.name!r} is encoded for {pkg.profile}")
+    seq = land_seq(pkg)
+    after_s = _glide_s(pkg, seq, 12.0)
+    sim_timeout_s = 2.0 * path_length_m(pkg.items) / 12.0 + after_s + 240.0
+    wall_timeout_s = 3.0 * sim_timeout_s / speedup + 60.0
+    t0 = time.monotonic()
+    say(f"starting PX4 SITL instance {instance} (SIH fixed wing, speed-up {speedup:g}) to fly to touchdown")
+    with px4_running((pkg.home_lat_deg, pkg.home_lon_deg, pkg.home_alt_m), binary=binary, instance=instance,
+                     speedup=speedup) as proc:
+        mav = connect_px4(proc.gcs_url)
+        try:
+            set_px4_params(mav, dict(PX4_FLIGHT_PARAMS))
+            reported = read_px4_params(mav)
+            report, stored, fence = _upload_and_read_back(pkg, proc.url, mav, say)
+            setup = time.monotonic() - t0
+            texts = arm_in_mission(mav)
+            say("armed: taking off")
+            track = record_flight(mav, loiter_seq=seq, loiter_time_s=after_s, sim_timeout_s=sim_timeout_s,
+                                  wall_timeout_s=wall_timeout_s,
+                                  progress=lambda t, k: say(f"flying: simulated {t:.0f} s, mission item {k} of {seq}"))
+        finally:
+            mav.close()
+    say(f"flight recorded to touchdown: {track.t_s.shape[0]} samples, {track.wall_time_s:.1f} s wall; PX4 stopped")
+    return FlightRun(package=pkg, upload=report, stored_mission=stored, stored_fence=fence, params=reported,
+                     track=track, prearm_text=tuple(texts), instance=instance, speedup=speedup, setup_wall_s=setup)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -145,7 +193,11 @@ def score_landing(pkg: MissionPackage, xy_m: FloatArray, track: Any, *, to_local
     approach = np.asarray(track.seq) >= start
     landing = np.asarray(track.seq) >= seq
     alt = np.asarray(track.alt_m)
-    low = np.flatnonzero(landing & (alt <= land.z + TOUCHDOWN_HEIGHT_M))
+    speed = np.hypot(np.asarray(track.ve_m_s), np.asarray(track.vn_m_s))
+    # the ground's altitude: where the aircraft stopped (PX4's SIH plane rests 0.7 m up, ArduPlane's at 0.1 m)
+    stop = np.flatnonzero(landing & (speed < STOPPED_M_S) & (alt < land.z + 3.0))
+    ground = float(alt[stop[0]]) if stop.size else land.z
+    low = np.flatnonzero(landing & (alt <= ground + TOUCHDOWN_HEIGHT_M))
     nan = math.nan
     if not low.size:
         return LandingScore(touched_down=False, touchdown_time_s=nan, distance_m=nan, along_m=nan, across_m=nan,
@@ -206,5 +258,5 @@ def landed_outputs(out: Path, pkg: MissionPackage, xy_m: FloatArray, track: Any,
     return score
 
 
-__all__ = ["LandingScore", "add_landing_outputs", "fly_landing_package", "land_seq", "landed_outputs",
-           "score_landing"]
+__all__ = ["LandingScore", "add_landing_outputs", "fly_landing_package", "fly_px4_landing_package", "land_seq",
+           "landed_outputs", "score_landing"]
