@@ -1,12 +1,13 @@
-"""Fly a mission that ends with NAV_LAND in ArduPlane SITL, to touchdown, and score the landing.
+"""Fly a mission that ends with NAV_LAND in ArduPlane or PX4 SITL, to touchdown, and score the landing.
 
 :func:`fly_landing_package` is :func:`gcsplan.sitl.run.fly_package` for a landing mission
-(:mod:`gcsplan.mavlink.landing`): the recording ends a while after NAV_LAND became the active item (the approach
-from the end of the settling segment, the flare and the roll-out) instead of after a closing loiter.
-:func:`score_landing` measures the touchdown (the first sample at most :data:`TOUCHDOWN_HEIGHT_M` above the altitude
-where the aircraft came to rest, once NAV_LAND is active): its distance from the touchdown point, along the runway (+ long) and across it
-(+ right of the landing direction), the ground track's heading error there, and the least clearance to the zones
-from DO_LAND_START to touchdown (the approach as flown).
+(:mod:`gcsplan.mavlink.landing`), :func:`fly_px4_landing_package` the PX4 one: the recording ends a while after
+NAV_LAND became the active item (the approach from the end of the settling segment, the flare and the roll-out)
+instead of after a closing loiter. :func:`score_landing` measures the touchdown (the first sample at most
+:data:`TOUCHDOWN_HEIGHT_M` above the altitude where the aircraft came to rest, once NAV_LAND is active): its
+distance from the touchdown point, along the runway (+ long) and across it (+ right of the landing direction),
+the ground track's heading error there, and the least clearance to the zones from DO_LAND_START to touchdown
+(the approach as flown).
 """
 
 from __future__ import annotations
