@@ -50,7 +50,7 @@ from gcsplan.mavlink.definitions import MAV_CMD_NAV_WAYPOINT
 from gcsplan.mavlink.items import MissionPackage
 from gcsplan.mission import GeoPose, Mission, load_mission
 from gcsplan.settings import Autopilot
-from gcsplan.sitl.landing import LandingScore, fly_landing_package, fly_px4_landing_package, landed_outputs
+from gcsplan.sitl import landing as sitl_landing
 from gcsplan.sitl.process import find_binary, free_instance
 from gcsplan.sitl.run import FlightRun, fly_package, has_takeoff, with_takeoff
 from gcsplan.sitl.score import FlightScore, score_flight
@@ -114,7 +114,7 @@ class FlyOutcome:
     written: tuple[Path, ...]
     #: the camera lines scored (a mission with DO_SET_CAM_TRIGG_DIST lines; issue 22), else None
     camera: CameraLinesScore | None = None
-    landing: LandingScore | None = None  # a mission ending with NAV_LAND: its touchdown (gcsplan.sitl.landing)
+    landing: sitl_landing.LandingScore | None = None  # a mission ending with NAV_LAND: its touchdown
 
     def rows(self) -> list[tuple[str, str]]:
         """Summary rows: the run, then quantity: predicted | flown."""
@@ -481,7 +481,7 @@ def fly_source(path: str | Path, *, outdir: str | Path | None = None, options: F
         extra = (*extra, str(write_wind_parm(out, scene.wind)))
         say(f"SITL wind {scene.wind.label()}")
     instance = options.instance if options.instance is not None else free_instance()
-    fly = fly_landing_package if scene.package.items[-1].command == 21 else fly_package  # 21: NAV_LAND
+    fly = sitl_landing.fly_landing_package if sitl_landing.is_landing(scene.package) else fly_package
     run = fly(scene.package, binary=binary, instance=instance, speedup=options.speedup,
               home_heading_deg=scene.heading_deg, extra_defaults=extra, progress=say, signing_key=options.signing_key)
     xy = _track_local(scene, run)
@@ -489,11 +489,11 @@ def fly_source(path: str | Path, *, outdir: str | Path | None = None, options: F
 
     takeoff_seq = next(it.seq for it in scene.package.items if it.command == MAV_CMD_NAV_TAKEOFF)
     # the mission part: from the first planned waypoint reached (the climb-out joined) to the closing loiter
-    mask = (run.track.seq > takeoff_seq + 1) & (run.track.seq < len(scene.package.items) - 1)
-    score, margin = _score(scene, run, xy, mask), scene.margin_m
+    mask = (run.track.seq > takeoff_seq + 1) & (run.track.seq < sitl_landing.mission_end_seq(scene.package))
+    score = _score(scene, run, xy, mask)
     camera = score_flight_lines(scene.package.items, scene.frame, xy, run.track.seq, run.track.camera_feedback)
     written = _write_outputs(out, scene, run, score, xy, camera)
-    landing = landed_outputs(out, scene.package, xy, run.track, scene.frame, scene.zones, scene.polygons, margin)
+    landing = sitl_landing.landed_outputs(out, scene, xy, run.track)
     return FlyOutcome(scene=scene, run=run, score=score, written=tuple(written), camera=camera, landing=landing)
 
 
@@ -517,15 +517,15 @@ def _fly_px4(src: Path, out: Path | None, options: FlyOptions, say: Callable[[st
     if options.speedup > 10.0:
         say(f"speed-up {options.speedup:g} capped at 10 for PX4 (beyond it a Python ground station falls behind the "
             "SIH lockstep's message rate)")
-    run = (fly_px4_landing_package if scene.package.items[-1].command == 21 else fly_px4_package)(  # 21: NAV_LAND
+    run = (sitl_landing.fly_px4_landing_package if sitl_landing.is_landing(scene.package) else fly_px4_package)(
         scene.package, binary=binary, instance=instance, speedup=min(options.speedup, 10.0), progress=say)
     xy = _track_local(scene, run)
     # the mission part: after the take-off (item 0) and the first waypoint, up to the closing loiter
-    mask = (run.track.seq > 1) & (run.track.seq < len(scene.package.items) - 1)
-    score, margin = _score(scene, run, xy, mask), scene.margin_m
+    mask = (run.track.seq > 1) & (run.track.seq < sitl_landing.mission_end_seq(scene.package))
+    score = _score(scene, run, xy, mask)
     camera = score_flight_lines(scene.package.items, scene.frame, xy, run.track.seq, run.track.camera_feedback)
     written = _write_outputs(folder, scene, run, score, xy, camera)
-    landing = landed_outputs(folder, scene.package, xy, run.track, scene.frame, scene.zones, scene.polygons, margin)
+    landing = sitl_landing.landed_outputs(folder, scene, xy, run.track)
     return FlyOutcome(scene=scene, run=run, score=score, written=tuple(written), camera=camera, landing=landing)
 
 

@@ -18,7 +18,7 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -40,6 +40,19 @@ _BUDGET_SPEED_M_S = 20.0
 LANDING_PARAMS: dict[str, float] = {"RTL_AUTOLAND": 2.0}
 #: recorded after NAV_LAND became active, beyond the glide at the budget speed: flare and roll-out (simulated s)
 ROLLOUT_S = 25.0
+
+
+def is_landing(pkg: MissionPackage) -> bool:
+    """True when the mission ends with NAV_LAND (:func:`gcsplan.mavlink.landing.landing_package`)."""
+    return bool(pkg.items) and pkg.items[-1].command == MAV_CMD_NAV_LAND
+
+
+def mission_end_seq(pkg: MissionPackage) -> int:
+    """The first item after the mission part scored against the planned path: DO_LAND_START of a landing (the
+    approach after it is scored by :func:`score_landing`), else the closing loiter (the last item)."""
+    if is_landing(pkg):
+        return next(it.seq for it in pkg.items if it.command == MAV_CMD_DO_LAND_START)
+    return len(pkg.items) - 1
 
 
 def land_seq(pkg: MissionPackage) -> int:
@@ -240,24 +253,39 @@ def add_landing_outputs(out: Path, score: LandingScore, flight_file: str = "sitl
         write_atomic(report, text + "\n" + "\n".join(score.markdown()) + "\n")
 
 
-def landed_outputs(out: Path, pkg: MissionPackage, xy_m: FloatArray, track: Any, frame: Any,
-                   zones: Sequence[CircleZone], polygons: Sequence[PolygonZone], margin_m: float
-                   ) -> LandingScore | None:
+class FlightSceneLike(Protocol):
+    """What :func:`landed_outputs` reads of ``gcsplan fly``'s flight scene."""
+
+    @property
+    def package(self) -> MissionPackage: ...
+    @property
+    def frame(self) -> Any: ...
+    @property
+    def zones(self) -> tuple[CircleZone, ...]: ...
+    @property
+    def polygons(self) -> tuple[PolygonZone, ...]: ...
+    @property
+    def margin_m(self) -> float: ...
+
+
+def landed_outputs(out: Path, scene: FlightSceneLike, xy_m: FloatArray, track: Any) -> LandingScore | None:
     """For a mission ending with NAV_LAND: :func:`score_landing` written by :func:`add_landing_outputs` (else None).
 
-    ``frame`` is the flight's :class:`~gcsplan.geo.LocalFrame`.
+    ``scene`` is ``gcsplan fly``'s flight scene (its package, local frame, zones and margin).
     """
-    if not pkg.items or pkg.items[-1].command != MAV_CMD_NAV_LAND:
+    pkg, frame = scene.package, scene.frame
+    if not is_landing(pkg):
         return None
 
     def to_local(lat: float, lon: float) -> tuple[float, float]:
         e, n = frame.to_local(lat_deg=lat, lon_deg=lon)
         return float(e), float(n)
 
-    score = score_landing(pkg, xy_m, track, to_local=to_local, zones=zones, polygons=polygons, margin_m=margin_m)
+    score = score_landing(pkg, xy_m, track, to_local=to_local, zones=scene.zones, polygons=scene.polygons,
+                          margin_m=scene.margin_m)
     add_landing_outputs(out, score)
     return score
 
 
-__all__ = ["LandingScore", "add_landing_outputs", "fly_landing_package", "fly_px4_landing_package", "land_seq",
-           "landed_outputs", "score_landing"]
+__all__ = ["LandingScore", "add_landing_outputs", "fly_landing_package", "fly_px4_landing_package", "is_landing",
+           "land_seq", "landed_outputs", "mission_end_seq", "score_landing"]
