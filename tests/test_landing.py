@@ -100,6 +100,7 @@ def test_defaults_and_the_goal_is_the_final_approach_fix() -> None:
      "x.yaml: landing: the go-around's turn back (R_min either side of the climb's end) is inside zone 'pen'"),
     ({"landing": {"approach_length_m": 350}}, "x.yaml: landing.approach_length_m must be at least"),
     ({"aircraft": {"max_climb_rate_m_s": -1}}, "x.yaml: aircraft.max_climb_rate_m_s must be > 0, got -1"),
+    ({"heading_reference": "grid"}, "x.yaml: landing needs heading_reference: true"),
 ])
 def test_bad_landings_are_one_line_errors(changes: dict[str, Any], expected: str) -> None:
     with pytest.raises(MissionFileError) as err:

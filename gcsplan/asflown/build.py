@@ -35,7 +35,7 @@ from gcsplan.flight.model import TrackingModel, course_for_heading, default_trac
 from gcsplan.flight.noise import NoisyMinimum, noisy_minimum
 from gcsplan.mavlink.encode import MissionEncoder, geodetic
 from gcsplan.mavlink.items import MissionPackage
-from gcsplan.mavlink.landing import LandingPlan, landing_package, landing_plan
+from gcsplan.mavlink.landing import LandingPlan, landing_notes, landing_package, landing_plan
 from gcsplan.mavlink.profiles import AutopilotProfile, FinalLoiter, get_profile
 from gcsplan.mavlink.route_items import route_stations_m
 from gcsplan.metrics import ViaMiss
@@ -433,6 +433,7 @@ def build_mission(result: PlanResult, autopilot: Autopilot | str = Autopilot.ARD
     package, landing = out.package, landing_plan(result, opts)
     if landing is not None:  # the closing loiter becomes the landing sequence (gcsplan.mavlink.landing)
         package = landing_package(landing, result, profile, package, out.waypoints, out.loiter)
+        warnings += landing_notes(landing, profile)
     return BuiltMission(
         profile=profile, package=replace(package, warnings=tuple(warnings)), resampling=rs,
         waypoints=out.waypoints, loiter=out.loiter, takeoff_end_xy_m=takeoff_end, model=model, report=out.report,

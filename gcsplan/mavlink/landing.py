@@ -258,10 +258,24 @@ def landing_package(plan: LandingPlan, result: PlanResult, profile: AutopilotPro
     return replace(package, items=tuple(seq))
 
 
+def landing_notes(plan: LandingPlan, profile: AutopilotProfile) -> list[str]:
+    """What the operator must know of an exported landing (the summary's and the report's warnings)."""
+    p = plan.profile
+    spiral = f"(NAV_LOITER_TO_ALT, a spiral of {p.spiral_turns:.1f} turns) " if p.spiral_length_m > 0 else ""
+    out = [f"landing: the final loiter is replaced by DO_LAND_START, the final-approach fix {spiral}at "
+           f"{plan.approach_alt_m:.1f} m, the glide start and NAV_LAND (abort altitude "
+           f"{plan.abort_alt_m - plan.touchdown_alt_m:.0f} m); the descent starts {p.descent_start_m:.0f} m along "
+           f"the path"]
+    if profile.name == Autopilot.ARDUPILOT:
+        out.append("landing: ArduPlane refuses to arm with a DO_LAND_START while RTL_AUTOLAND is 0: set RTL_AUTOLAND "
+                   "(2: RTL flies the landing sequence; gcsplan fly sets it)")
+    return out
+
+
 def is_landing(package: MissionPackage) -> bool:
     """True when the mission ends with NAV_LAND (a landing sequence of :func:`landing_package`)."""
     return bool(package.items) and package.items[-1].command == MAV_CMD_NAV_LAND
 
 
 __all__ = ["MAV_CMD_DO_LAND_START", "MAV_CMD_NAV_LAND", "MAV_FRAME_MISSION", "AltitudeProfile", "LandingPlan",
-           "is_landing", "landing_package", "landing_plan"]
+           "is_landing", "landing_notes", "landing_package", "landing_plan"]

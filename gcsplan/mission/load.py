@@ -263,6 +263,9 @@ def parse_mission(data: object, source: str) -> Mission:
         max_climb_rate_m_s=aircraft.max_climb_rate_m_s or DEFAULT_MAX_CLIMB_RATE_M_S,
         max_sink_rate_m_s=aircraft.max_sink_rate_m_s or DEFAULT_MAX_SINK_RATE_M_S)
     if landing is not None:
+        if ref != "true":
+            raise rd.fail("landing", f"needs heading_reference: true (the runway heading is a true heading), got "
+                                     f"heading_reference {ref!r}")
         faf_lat, faf_lon = faf_lat_lon(landing, earth)
         goal = GeoPose(lat_deg=faf_lat, lon_deg=faf_lon, heading_deg=landing.heading_deg)
     else:
