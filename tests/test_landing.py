@@ -223,3 +223,37 @@ def test_a_go_around_into_a_zone_fails_verification() -> None:
     result = plan(parse_mission(data, "x.yaml"))
     assert result.status is PlanStatus.VERIFICATION_FAILED
     assert "the independent verifier rejected the landing: go-around" in result.failure_reason
+
+
+def test_landing_score_measures_the_touchdown_along_and_across() -> None:
+    """A synthetic westbound landing: ground contact 30 m past the point and 2 m right of the line, roll-out 20 m."""
+    from types import SimpleNamespace
+
+    import numpy as np
+
+    from gcsplan.mavlink.items import MissionPackage, RawItem
+    from gcsplan.sitl.landing import score_landing
+
+    k = 1e7 / 111_195.0  # degE7 per metre (north); a local plane where 1e-5 deg of latitude is ~1.1 m
+
+    def item(seq: int, command: int, north_m: float, east_m: float, z: float) -> RawItem:
+        return RawItem(seq=seq, frame=3, command=command, x=round(north_m * k), y=round(east_m * k), z=z)
+
+    pkg = MissionPackage(profile="ardupilot", items=(
+        item(0, 16, 0.0, 0.0, 0.0), item(1, MAV_CMD_DO_LAND_START, 0.0, 0.0, 0.0), item(2, 16, 0.0, 500.0, 40.0),
+        item(3, MAV_CMD_NAV_LAND, 0.0, 0.0, 0.0)))
+    east = np.linspace(500.0, -50.0, 551)  # 1 m per sample, westbound
+    north = np.full_like(east, 2.0)  # right of a westbound landing is north
+    alt = np.clip((east + 30.0) * 40.0 / 530.0, 0.0, None)
+    t = np.arange(east.size, dtype=float) * 0.05
+    speed = np.where(east > -30.0, 20.0, np.maximum(0.0, 20.0 * (east + 50.0) / 20.0))
+    track = SimpleNamespace(seq=np.full(east.size, 3), alt_m=alt, ve_m_s=-speed, vn_m_s=np.zeros_like(east), t_s=t)
+    xy = np.column_stack([east, north])
+    zone = CircleZone(name="barn", x_m=200.0, y_m=-100.0, radius_m=20.0)
+    got = score_landing(pkg, xy, track, to_local=lambda la, lo: (lo * 111_195.0, la * 111_195.0), zones=[zone],
+                        polygons=[], margin_m=50.0)
+    assert got.touched_down
+    assert got.along_m == pytest.approx(30.0, abs=1.1) and got.across_m == pytest.approx(2.0, abs=0.01)
+    assert abs(got.heading_error_deg) < 1e-6 and got.stop_along_m == pytest.approx(50.0, abs=0.01)
+    assert got.approach_min_clearance_m == pytest.approx(math.hypot(0.0, 102.0) - 20.0, abs=1.0)
+    assert got.approach_min_clearance_zone == "barn" and got.rows()[0][0] == "touchdown"
