@@ -198,6 +198,21 @@ class MapDraw:
         self.handles.append(Line2D([], [], color=FLOWN_COLOR, lw=1.3, ls=(0, (4, 2)),
                                    label="as flown (simulated)"))
 
+    def landing(self) -> None:
+        """A landing's final approach (solid), its go-around either way (dotted) and the touchdown (docs/landing.md)."""
+        pieces = landing_pieces(self.result)
+        if not pieces:
+            return
+        approach, *go = pieces
+        xy = self.xy(approach)
+        self.ax.plot(xy[:, 0], xy[:, 1], color=LANDING_COLOR, lw=2.4, zorder=6, gid="landing-approach")
+        for g in go:
+            gxy = self.xy(g)
+            self.ax.plot(gxy[:, 0], gxy[:, 1], color=LANDING_COLOR, lw=1.0, ls=":", zorder=6, gid="landing-go-around")
+        self.ax.plot([xy[-1, 0]], [xy[-1, 1]], marker="v", ms=9, color=LANDING_COLOR, mec="white", ls="none", zorder=9)
+        self.handles.append(Line2D([], [], color=LANDING_COLOR, lw=2.4, marker="v", label="final approach / touchdown"))
+        self.handles.append(Line2D([], [], color=LANDING_COLOR, lw=1.0, ls=":", label="go-around (either way)"))
+
     def min_clearance(self) -> None:
         """The point of minimum clearance and the gap to the zone boundary."""
         c = self.result.metrics.clearances
@@ -251,6 +266,25 @@ class MapDraw:
     def row(self, fig: Figure, *, weight: float = 1.0) -> Row:
         """The map's row for :func:`arrange`: its axes, legend and colour bar."""
         return Row((self.ax,), weight=weight, legend=self.legend(fig), colorbar=self.colorbar_ax)
+
+
+#: the landing's approach and go-around (figures 1 and 2)
+LANDING_COLOR = "#1b7837"
+
+
+def landing_pieces(result: PlanResult) -> list[FloatArray]:
+    """The final approach, then the go-around either way, sampled (local m); empty without a landing."""
+    if result.mission.landing is None or result.trajectory is None:
+        return []
+    from gcsplan.asflown.build import export_options_of
+    from gcsplan.mavlink.landing import landing_plan
+
+    lp = landing_plan(result, export_options_of(result.mission))
+    if lp is None:
+        return []
+    step = draw_step(result)
+    trajs = [lp.paths.approach, *(t for _, t in lp.paths.go_around)]
+    return [t.sample(step)[:, 1:3] for t in trajs]
 
 
 #: the expanded nodes are thinned on a grid of this many cells across the larger side of their box
@@ -317,6 +351,7 @@ class _MapLayers:
         """Map limits (m) and heading-arrow length, as :func:`map_extent`; a failed plan adds its nodes."""
         extras = [e for e in (self.waypoints_m, self.flown_m) if e is not None] + [r.xy_m for r in self.rejected]
         extras.append(via_local(self.result))
+        extras += landing_pieces(self.result)
         if self.result.trajectory is None and self.result.search.trace.x_m.size:
             t = self.result.search.trace
             extras.append(np.column_stack([t.x_m, t.y_m]))
@@ -330,6 +365,7 @@ class _MapLayers:
         md.path(self.runs)
         md.path(self.rejected, color=ZONE_EDGE, label="trajectory rejected by the verifier", lw=1.6)
         md.flown(self.flown_m)
+        md.landing()
         md.waypoints(self.waypoints_m)
         md.via_points()
         md.min_clearance()
