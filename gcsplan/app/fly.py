@@ -50,6 +50,7 @@ from gcsplan.mavlink.definitions import MAV_CMD_NAV_WAYPOINT
 from gcsplan.mavlink.items import MissionPackage
 from gcsplan.mission import GeoPose, Mission, load_mission
 from gcsplan.settings import Autopilot
+from gcsplan.sitl import landing as sitl_landing
 from gcsplan.sitl.process import find_binary, free_instance
 from gcsplan.sitl.run import FlightRun, fly_package, has_takeoff, with_takeoff
 from gcsplan.sitl.score import FlightScore, score_flight
@@ -113,6 +114,7 @@ class FlyOutcome:
     written: tuple[Path, ...]
     #: the camera lines scored (a mission with DO_SET_CAM_TRIGG_DIST lines; issue 22), else None
     camera: CameraLinesScore | None = None
+    landing: sitl_landing.LandingScore | None = None  # a mission ending with NAV_LAND: its touchdown
 
     def rows(self) -> list[tuple[str, str]]:
         """Summary rows: the run, then quantity: predicted | flown."""
@@ -131,8 +133,7 @@ class FlyOutcome:
         if math.isfinite(self.score.rms_from_predicted_m):
             out.append(("flown vs predicted", f"RMS {self.score.rms_from_predicted_m:.2f} m, "
                                               f"max {self.score.max_from_predicted_m:.2f} m"))
-        if self.camera is not None:
-            out += self.camera.rows()
+        out += [*(self.camera.rows() if self.camera else ()), *(self.landing.rows() if self.landing else ())]
         out.append(("wrote", ", ".join(str(p) for p in self.written)))
         return out
 
@@ -480,19 +481,20 @@ def fly_source(path: str | Path, *, outdir: str | Path | None = None, options: F
         extra = (*extra, str(write_wind_parm(out, scene.wind)))
         say(f"SITL wind {scene.wind.label()}")
     instance = options.instance if options.instance is not None else free_instance()
-    run = fly_package(scene.package, binary=binary, instance=instance, speedup=options.speedup,
-                      home_heading_deg=scene.heading_deg, extra_defaults=extra, progress=say,
-                      signing_key=options.signing_key)
+    fly = sitl_landing.fly_landing_package if sitl_landing.is_landing(scene.package) else fly_package
+    run = fly(scene.package, binary=binary, instance=instance, speedup=options.speedup,
+              home_heading_deg=scene.heading_deg, extra_defaults=extra, progress=say, signing_key=options.signing_key)
     xy = _track_local(scene, run)
     from gcsplan.mavlink.definitions import MAV_CMD_NAV_TAKEOFF
 
     takeoff_seq = next(it.seq for it in scene.package.items if it.command == MAV_CMD_NAV_TAKEOFF)
     # the mission part: from the first planned waypoint reached (the climb-out joined) to the closing loiter
-    mask = (run.track.seq > takeoff_seq + 1) & (run.track.seq < len(scene.package.items) - 1)
+    mask = (run.track.seq > takeoff_seq + 1) & (run.track.seq < sitl_landing.mission_end_seq(scene.package))
     score = _score(scene, run, xy, mask)
     camera = score_flight_lines(scene.package.items, scene.frame, xy, run.track.seq, run.track.camera_feedback)
     written = _write_outputs(out, scene, run, score, xy, camera)
-    return FlyOutcome(scene=scene, run=run, score=score, written=tuple(written), camera=camera)
+    landing = sitl_landing.landed_outputs(out, scene, xy, run.track)
+    return FlyOutcome(scene=scene, run=run, score=score, written=tuple(written), camera=camera, landing=landing)
 
 
 def _fly_px4(src: Path, out: Path | None, options: FlyOptions, say: Callable[[str], None]) -> FlyOutcome:
@@ -515,15 +517,16 @@ def _fly_px4(src: Path, out: Path | None, options: FlyOptions, say: Callable[[st
     if options.speedup > 10.0:
         say(f"speed-up {options.speedup:g} capped at 10 for PX4 (beyond it a Python ground station falls behind the "
             "SIH lockstep's message rate)")
-    run = fly_px4_package(scene.package, binary=binary, instance=instance, speedup=min(options.speedup, 10.0),
-                          progress=say)
+    run = (sitl_landing.fly_px4_landing_package if sitl_landing.is_landing(scene.package) else fly_px4_package)(
+        scene.package, binary=binary, instance=instance, speedup=min(options.speedup, 10.0), progress=say)
     xy = _track_local(scene, run)
     # the mission part: after the take-off (item 0) and the first waypoint, up to the closing loiter
-    mask = (run.track.seq > 1) & (run.track.seq < len(scene.package.items) - 1)
+    mask = (run.track.seq > 1) & (run.track.seq < sitl_landing.mission_end_seq(scene.package))
     score = _score(scene, run, xy, mask)
     camera = score_flight_lines(scene.package.items, scene.frame, xy, run.track.seq, run.track.camera_feedback)
     written = _write_outputs(folder, scene, run, score, xy, camera)
-    return FlyOutcome(scene=scene, run=run, score=score, written=tuple(written), camera=camera)
+    landing = sitl_landing.landed_outputs(folder, scene, xy, run.track)
+    return FlyOutcome(scene=scene, run=run, score=score, written=tuple(written), camera=camera, landing=landing)
 
 
 def _score(scene: FlightScene, run: FlightRun, xy: FloatArray, mask: Any) -> FlightScore:
