@@ -116,7 +116,7 @@ def _plan_command(args: argparse.Namespace) -> tuple[Mission, PlanOutcome, list[
 
 
 def _cmd_plan(args: argparse.Namespace) -> int:
-    if len(args.mission) > 1 or Path(args.mission[0]).is_dir() or args.jobs is not None:
+    if len(args.mission) > 1 or Path(args.mission[0]).is_dir() or args.jobs is not None or args.dask:
         return _cmd_plan_batch(args)
     args.mission = args.mission[0]
     mission, outcome, rows = _plan_command(args)
@@ -148,11 +148,12 @@ def _cmd_plan_batch(args: argparse.Namespace) -> int:
             for p in mission_paths(args.mission)]
     check_outdirs(jobs)
     n = min(args.jobs or default_jobs(), len(jobs))
-    results = run_batch(jobs, n)
+    results = run_batch(jobs, n, dask=args.dask)
     bad = failed(results)
     if not args.quiet:
         print(f"gcsplan plan: {len(jobs)} missions, {len(jobs) - len(bad)} written, {len(bad)} failed "
-              f"({n} process{'es' if n > 1 else ''}, {time.perf_counter() - t0:.2f} s)")
+              f"({'dask ' + args.dask if args.dask else f'{n} process' + ('es' if n > 1 else '')}, "
+              f"{time.perf_counter() - t0:.2f} s)")
         print("\n".join(summary_lines(results)))
     if bad:
         print(f"error: {len(bad)} of {len(jobs)} missions failed: "
@@ -465,6 +466,8 @@ def build_parser(command_name: str | None = None) -> argparse.ArgumentParser:
     _add_plan_options(sp)
     sp.add_argument("-j", "--jobs", type=number(int, "a whole number >= 1", lambda v: v >= 1), metavar="N",
                     help="plan a batch on N processes (default: one per core)")
+    sp.add_argument("--dask", metavar="ADDRESS", help="plan the batch on the dask.distributed cluster whose "
+                    "scheduler is at ADDRESS, e.g. tcp://10.0.0.5:8786 (the dask extra)")
 
     sr = command("run", "plan, verify, write every output, upload, read back and compare (the main job)", _cmd_run)
     sr.add_argument("mission", nargs="?", default=None,

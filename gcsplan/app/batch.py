@@ -1,9 +1,10 @@
-"""Batches: many missions, one output folder each, on a process pool (``gcsplan plan A.yaml B.yaml -j N``).
+"""Batches: many missions, one output folder each, on a process pool (``gcsplan plan A.yaml B.yaml -j N``) or
+on a dask.distributed cluster (``--dask ADDRESS``, :func:`run_batch_dask`).
 
 :func:`run_job` plans and writes one mission and never raises: every failure becomes a
 :class:`JobResult`. It is a plain picklable function of a picklable :class:`BatchJob`, so the same
-batch runs on an existing engine over several machines, e.g. ``dask.distributed.Client.map(run_job,
-jobs)`` or ``ray.get([ray.remote(run_job).remote(j) for j in jobs])``.
+batch runs on any engine over several machines: :func:`run_batch_dask` maps it over a dask cluster
+(each worker warms the kernels once), ``ray.get([ray.remote(run_job).remote(j) for j in jobs])`` on Ray.
 
 Each mission is written into a staging folder next to its output folder and moved into place only
 when every file of it was written; a mission that fails with an error leaves its output folder as
@@ -24,6 +25,7 @@ from collections.abc import Callable, Iterable, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 from gcsplan.errors import GcsplanError, MissionFileError
 from gcsplan.mission import Mission
@@ -230,13 +232,18 @@ def check_outdirs(jobs: Sequence[BatchJob]) -> None:
 
 
 def run_batch(jobs: Sequence[BatchJob], n_jobs: int | None = None,
-              on_result: Callable[[JobResult], None] | None = None) -> list[JobResult]:
+              on_result: Callable[[JobResult], None] | None = None, *, dask: str | None = None) -> list[JobResult]:
     """Run ``jobs`` on a pool of ``n_jobs`` processes (default: every core); results in job order.
 
     The parent loads (or compiles, once) the numba kernels before the pool starts, so the workers
     only load them from the cache. ``on_result`` is called in the parent as each job finishes.
+    With ``dask`` (a scheduler address, ``gcsplan plan --dask``) the jobs run on that cluster instead
+    (:func:`run_batch_dask`; ``n_jobs`` does not apply).
     """
     from gcsplan.planner.search import warm_up
+
+    if dask is not None:
+        return run_batch_dask(jobs, dask, on_result)
 
     n = min(default_jobs() if n_jobs is None else max(1, n_jobs), max(1, len(jobs)))
     warm_up()
@@ -261,6 +268,83 @@ def run_batch(jobs: Sequence[BatchJob], n_jobs: int | None = None,
             if on_result is not None:
                 on_result(out[-1])
     return out
+
+
+DASK_MISSING = ("--dask: dask.distributed is not installed; install gcsplan's dask extra "
+                "(pip install 'gcsplan[dask]') or plan the batch with -j")
+
+
+def _run_job_in(cwd: str, job: BatchJob) -> JobResult:
+    """:func:`run_job` with the client's working folder (the batch's relative paths are the client's)."""
+    if os.getcwd() != cwd and os.path.isdir(cwd):
+        os.chdir(cwd)
+    return run_job(job)
+
+
+def _warm_plugin() -> object:
+    """A dask worker plugin that loads the compiled kernels once, when a worker starts (or joins later)."""
+    from distributed import WorkerPlugin
+
+    class WarmKernels(WorkerPlugin):  # type: ignore[misc]
+        name = "gcsplan-warm-kernels"
+
+        def setup(self, worker: object) -> None:
+            _warm_worker()
+
+    return WarmKernels()
+
+
+def _dask_client(address: str) -> object:
+    """A client of the scheduler at ``address``.
+
+    Raises
+    ------
+    GcsplanError
+        When dask.distributed is not installed, or the scheduler cannot be reached.
+    """
+    try:
+        from distributed import Client
+    except ImportError:
+        raise GcsplanError(DASK_MISSING) from None
+    try:
+        return Client(address, timeout="10s", set_as_default=False)  # type: ignore[no-untyped-call]
+    except (OSError, TimeoutError, ValueError) as exc:
+        raise GcsplanError(f"--dask {address}: cannot reach the dask scheduler: {exc}") from None
+
+
+def run_batch_dask(jobs: Sequence[BatchJob], address: str,
+                   on_result: Callable[[JobResult], None] | None = None) -> list[JobResult]:
+    """Run ``jobs`` on the dask.distributed cluster whose scheduler is at ``address``; results in job order.
+
+    The same :func:`run_job` as :func:`run_batch` (the same outputs, results and failures); paths are taken in
+    this process's working folder, so the workers must see the same files (one machine, or a shared file
+    system). Each worker loads the compiled kernels once (a worker plugin, also for workers that join later).
+    A job whose worker died is a failed :class:`JobResult`, as in :func:`run_batch`. ``on_result`` is called
+    here as each job's result arrives, in job order.
+
+    Raises
+    ------
+    GcsplanError
+        When dask.distributed is not installed (:data:`DASK_MISSING`) or the scheduler cannot be reached.
+    """
+    client: Any = _dask_client(address)
+    try:
+        client.register_plugin(_warm_plugin())
+        cwd = os.getcwd()
+        futures = client.map(_run_job_in, [cwd] * len(jobs),
+                             [dataclasses.replace(job, figures_in_background=False) for job in jobs], pure=False)
+        out: list[JobResult] = []
+        for job, fut in zip(jobs, futures, strict=True):
+            try:
+                out.append(fut.result())
+            except Exception as exc:  # the worker died (killed, out of memory): this job failed, not the batch
+                out.append(JobResult(mission=job.mission, name=Path(job.mission).stem, ok=False, status="error",
+                                     message=f"the dask worker failed: {type(exc).__name__}: {exc}"))
+            if on_result is not None:
+                on_result(out[-1])
+        return out
+    finally:
+        client.close()
 
 
 def failed(results: Iterable[JobResult]) -> list[JobResult]:

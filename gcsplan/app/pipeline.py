@@ -2,6 +2,8 @@
 
 - :func:`plan` (like OMPL's SimpleSetup): project the mission, search, verify, measure; a
   :class:`~gcsplan.result.PlanResult` whose failures are statuses, not exceptions.
+- :func:`plan_in_memory`: plan and build the mission as flown, re-planning where the flight needs it, and
+  the ``trajectory.json`` document; nothing written (what a live editor calls on every change).
 - :func:`plan_and_export`: everything ``gcsplan plan`` writes into one folder (``trajectory.json``,
   the mission files, figures and ``report.md``), callable from Python.
 """
@@ -28,7 +30,7 @@ from gcsplan.verify import VerificationReport
 from gcsplan.wind_plan import apply_wind
 
 if TYPE_CHECKING:
-    from gcsplan.export.files import ExportOutcome
+    from gcsplan.export.files import ExportBuild, ExportOutcome
     from gcsplan.report.forked import BackgroundFigures
 
 
@@ -176,12 +178,84 @@ def plan_and_export(
     return outcome
 
 
+@dataclass
+class MemoryPlan:
+    """What :func:`plan_in_memory` produced (nothing written).
+
+    Attributes
+    ----------
+    result : PlanResult
+        The plan, solved or failed; with the export's metrics and re-plans when a mission was built, or the
+        status ``infeasible_as_flown`` when no re-plan keeps the margin as flown.
+    export : ExportBuild or None
+        The mission as flown (typed items, as-flown track, GeoJSON document, file texts on demand), or None.
+    error : GcsplanError or None
+        Why the mission export was refused, else ``None``.
+    """
+
+    result: PlanResult
+    export: ExportBuild | None = None
+    error: GcsplanError | None = None
+
+    def document(self) -> dict[str, Any]:
+        """The ``trajectory.json`` document (:func:`gcsplan.export.trajectory_json.trajectory_document`; built on
+        each call: the planned samples every ``output_step_m`` make it the dearest part of a live update)."""
+        from gcsplan.export.trajectory_json import trajectory_document
+
+        return trajectory_document(self.result, self.export.vehicle if self.export is not None else None)
+
+
+def plan_in_memory(mission: Mission, autopilot: Autopilot | str = Autopilot.ARDUPILOT, *,
+                   progress: SearchProgress | None = None, count_profiles: bool = False) -> MemoryPlan:
+    """Plan, verify, resample and construct the mission as flown, in this process, writing nothing.
+
+    The chain of ``gcsplan plan`` without files or figures (:func:`plan`, then :func:`build_in_memory`; the
+    ``trajectory.json`` document on demand, :meth:`MemoryPlan.document`):
+    what a live editor (``gcsplan serve``) runs for every edit. Failures are on the outcome, not raised.
+    ``tools/bench_live.py`` times it. Call :func:`gcsplan.planner.search.warm_up` once before the first plan
+    (it loads the compiled kernels).
+
+    Parameters
+    ----------
+    mission : Mission
+        A loaded mission (:func:`gcsplan.mission.load_mission`, or the schema's dict through the loader).
+    autopilot : Autopilot or str
+        The MAVLink encoding profile: ``ardupilot`` (default), ``px4`` or ``generic``.
+    progress : SearchProgress, optional
+        Shared with the running search: another thread may read it, or :meth:`SearchProgress.cancel` it (a
+        stale plan: the result is then ``cancelled`` and nothing is built).
+    count_profiles : bool
+        Also build the other profiles to count their items (as :func:`plan_and_export`).
+    """
+    return build_in_memory(plan(mission, progress), autopilot, count_profiles=count_profiles)
+
+
+def build_in_memory(result: PlanResult, autopilot: Autopilot | str = Autopilot.ARDUPILOT, *,
+                    count_profiles: bool = False) -> MemoryPlan:
+    """The mission of a plan as flown (:func:`build_as_flown`, re-planning with :func:`plan` where the flight
+    needs it); nothing written, failures on the outcome."""
+    from gcsplan.asflown.replan import AsFlownInfeasibleError, as_flown_infeasible
+
+    outcome = MemoryPlan(result=result)
+    if result.solved:
+        try:
+            outcome.export = build_as_flown(result, autopilot, plan, count_profiles=count_profiles)
+        except AsFlownInfeasibleError as exc:  # no mission keeps the margin as flown: a planning outcome
+            result = outcome.result = as_flown_infeasible(result, exc)
+        except GcsplanError as exc:  # refused at export: the trajectory is still written, then we fail
+            outcome.error = exc
+    if outcome.export is not None:
+        metrics = replace(result.metrics, export=outcome.export.stats, replans=outcome.export.replans)
+        outcome.result = replace(result, metrics=metrics)
+    return outcome
+
+
 def _plan_and_write(mission: Mission, outdir: Path, autopilot: Autopilot | str, *, progress: bool,
                     count_profiles: bool) -> PlanOutcome:
     """Plan, export as flown and write ``trajectory.json`` (what plan_and_export does before the figures)."""
-    from gcsplan.asflown.replan import AsFlownInfeasibleError, as_flown_infeasible
     from gcsplan.export.atomic import write_atomic
-    from gcsplan.export.trajectory_json import dumps_trajectory_document, trajectory_document
+    from gcsplan.export.files import write_exports
+    from gcsplan.export.trajectory_json import dumps_trajectory_document
     from gcsplan.report.progress import progress_enabled, run_with_search_progress
     from gcsplan.units import length_scale
 
@@ -191,25 +265,12 @@ def _plan_and_write(mission: Mission, outdir: Path, autopilot: Autopilot | str, 
         scale=length_scale(mission.aircraft.min_turn_radius_m),
         node_limit=mission.planner.node_limit,
     )
-    outcome = PlanOutcome(result=result)
-    if result.solved:
-        try:
-            outcome.export = export_as_flown(result, outdir, autopilot, plan, count_profiles=count_profiles)
-        except AsFlownInfeasibleError as exc:  # no mission keeps the margin as flown: a planning outcome
-            result = outcome.result = as_flown_infeasible(result, exc)
-        except GcsplanError as exc:  # refused at export: the trajectory is still written, then we fail
-            outcome.error = exc
-    if outcome.export is not None:
-        metrics = replace(result.metrics, export=outcome.export.stats, replans=outcome.export.replans)
-        result = outcome.result = replace(result, metrics=metrics)
+    mem = build_in_memory(result, autopilot, count_profiles=count_profiles)
+    outcome = PlanOutcome(result=mem.result, error=mem.error, document=mem.document())
+    if mem.export is not None:
+        outcome.export = write_exports(mem.export, outdir)
     else:
         outcome.removed = _remove_stale_exports(outdir)
-    vehicle = None
-    if outcome.export is not None:  # the vehicle the mission was built for (gcsplan.asflown.vehicle_record)
-        from gcsplan.asflown.vehicle_record import built_record
-
-        vehicle = built_record(outcome.export.built, result).as_json()
-    outcome.document = trajectory_document(result, vehicle)
     path = outdir / "trajectory.json"
     write_atomic(path, dumps_trajectory_document(outcome.document))
     outcome.written.append(path)
@@ -262,29 +323,29 @@ def _remove_stale_exports(outdir: Path) -> list[Path]:
     return removed
 
 
-def export_as_flown(result: PlanResult, outdir: Path, autopilot: Autopilot | str,
-                    plan_fn: Callable[[Mission], PlanResult], *, count_profiles: bool = False) -> ExportOutcome:
-    """:func:`~gcsplan.export.files.export_all`, re-planning with more clearance where the flight needs it.
+def build_as_flown(result: PlanResult, autopilot: Autopilot | str, plan_fn: Callable[[Mission], PlanResult], *,
+                   count_profiles: bool = False) -> ExportBuild:
+    """:func:`~gcsplan.export.files.build_exports`, re-planning with more clearance where the flight needs it.
 
-    The re-planning is :mod:`gcsplan.asflown.replan`.
+    The re-planning is :mod:`gcsplan.asflown.replan`; nothing is written.
 
-    The outcome gains :class:`~gcsplan.metrics.Replans` (with, after a re-plan, the length of the path
+    The build gains :class:`~gcsplan.metrics.Replans` (with, after a re-plan, the length of the path
     the exported mission follows); the planned trajectory
     of ``result`` is what ``trajectory.json`` keeps. ``count_profiles`` as
-    :func:`~gcsplan.export.files.export_all` (off here: ``gcsplan plan --count-profiles`` turns it on).
+    :func:`~gcsplan.export.files.build_exports` (off here: ``gcsplan plan --count-profiles`` turns it on).
 
     Raises
     ------
     AsFlownInfeasibleError
         When no re-plan keeps the margin as flown.
     ExportError
-        As :func:`~gcsplan.export.files.export_all`.
+        As :func:`~gcsplan.export.files.build_exports`.
     """
     from gcsplan.asflown.replan import export_with_replans
-    from gcsplan.export.files import export_all
+    from gcsplan.export.files import build_exports
 
-    out, how = export_with_replans(
-        result, lambda r: export_all(r, outdir, autopilot, count_profiles=count_profiles), plan_fn)
+    out, how = export_with_replans(result, lambda r: build_exports(r, autopilot, count_profiles=count_profiles),
+                                   plan_fn)
     rows = list(out.rows)
     warnings = list(out.warnings)
     exported_path_length_m = None
@@ -296,3 +357,19 @@ def export_as_flown(result: PlanResult, outdir: Path, autopilot: Autopilot | str
     replans = Replans(replans=how.replans, inflation_m=dict(sorted(how.inflation_m.items())),
                       exported_path_length_m=exported_path_length_m)
     return replace(out, replans=replans, rows=tuple(rows), warnings=tuple(warnings))
+
+
+def export_as_flown(result: PlanResult, outdir: Path, autopilot: Autopilot | str,
+                    plan_fn: Callable[[Mission], PlanResult], *, count_profiles: bool = False) -> ExportOutcome:
+    """:func:`build_as_flown` and :func:`~gcsplan.export.files.write_exports` into ``outdir``.
+
+    Raises
+    ------
+    AsFlownInfeasibleError
+        When no re-plan keeps the margin as flown.
+    ExportError
+        As :func:`~gcsplan.export.files.export_all`.
+    """
+    from gcsplan.export.files import write_exports
+
+    return write_exports(build_as_flown(result, autopilot, plan_fn, count_profiles=count_profiles), outdir)

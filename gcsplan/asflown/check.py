@@ -34,8 +34,10 @@ from gcsplan.geo import LocalFrame
 from gcsplan.planner.state_space import Segment, propagate_array
 from gcsplan.trajectory import Trajectory
 from gcsplan.units import FloatArray
+from gcsplan.waypoints import _kernels as _wk
 from gcsplan.waypoints.legs import (
     FlatMap,
+    arc_center,
     circle_min_clearance,
     flat_map_leg_deviation_m,
     leg_clearances,
@@ -184,8 +186,64 @@ def check_flight(
                           trajectory, goal_xy_yaw, loiter, model.speed_m_s, polygons)
 
 
+def segment_table(segments: Sequence[Segment]) -> FloatArray:
+    """The (S, SEG_COLUMNS) table of :func:`gcsplan.waypoints._kernels.path_distances`: each segment's constants
+    as :func:`~gcsplan.waypoints.legs.point_arc_distance` computes them, and a box that contains it (its end
+    points and, for an arc, the extreme points of its circle that it sweeps; padded for rounding)."""
+    tab = np.zeros((len(segments), _wk.SEG_COLUMNS))
+    for i, seg in enumerate(segments):
+        x, y, yaw = seg.start
+        row = tab[i]
+        if seg.is_straight:
+            row[_wk.SEG_STRAIGHT] = 1.0
+            ux, uy = math.cos(yaw), math.sin(yaw)
+            row[_wk.SEG_X], row[_wk.SEG_Y], row[_wk.SEG_UX], row[_wk.SEG_UY] = x, y, ux, uy
+            row[_wk.SEG_LEN] = seg.length_m
+            xs = [x, x + seg.length_m * ux]
+            ys = [y, y + seg.length_m * uy]
+            size = seg.length_m
+        else:
+            k = seg.curvature_1pm
+            r = 1.0 / abs(k)
+            side = 1.0 if k > 0 else -1.0
+            cx, cy = arc_center(seg)
+            a0 = math.atan2(y - cy, x - cx)
+            sweep = abs(k) * seg.length_m
+            a1 = a0 + side * sweep
+            row[_wk.SEG_CX], row[_wk.SEG_CY], row[_wk.SEG_R], row[_wk.SEG_SIDE] = cx, cy, r, side
+            row[_wk.SEG_A0], row[_wk.SEG_SWEEP] = a0, sweep
+            row[_wk.SEG_EX0], row[_wk.SEG_EY0] = cx + r * math.cos(a0), cy + r * math.sin(a0)
+            row[_wk.SEG_EX1], row[_wk.SEG_EY1] = cx + r * math.cos(a1), cy + r * math.sin(a1)
+            xs = [row[_wk.SEG_EX0], row[_wk.SEG_EX1]]
+            ys = [row[_wk.SEG_EY0], row[_wk.SEG_EY1]]
+            for q in range(4):  # the circle's extreme points the arc passes (within a rounding allowance)
+                if sweep >= 2.0 * math.pi or (side * (0.5 * math.pi * q - a0)) % (2.0 * math.pi) <= sweep + 1e-9:
+                    xs.append(cx + r * (1.0, 0.0, -1.0, 0.0)[q])
+                    ys.append(cy + r * (0.0, 1.0, 0.0, -1.0)[q])
+            size = r
+        pad = 1e-6 * (1.0 + size + abs(x) + abs(y))
+        row[_wk.SEG_BOX:_wk.SEG_BOX + 4] = (min(xs) - pad, max(xs) + pad, min(ys) - pad, max(ys) + pad)
+    return tab
+
+
 def distance_to_path(trajectory: Trajectory, px: FloatArray, py: FloatArray) -> FloatArray:
     """Exact distance from points to the planned path (minimum over its merged segments).
+
+    Compiled (:func:`gcsplan.waypoints._kernels.path_distances`): each point against every segment whose box is
+    not farther than the nearest found so far, with the operations of
+    :func:`~gcsplan.waypoints.legs.point_arc_distance` (:func:`distance_to_path_reference` is the numpy version).
+    """
+    if px.shape[0] == 0:
+        return np.full(0, math.inf)
+    tab = segment_table(merge_segments(trajectory.segments))
+    out: FloatArray = _wk.path_distances(tab, np.ascontiguousarray(px, dtype=np.float64),
+                                         np.ascontiguousarray(py, dtype=np.float64))
+    return out
+
+
+def distance_to_path_reference(trajectory: Trajectory, px: FloatArray, py: FloatArray) -> FloatArray:
+    """:func:`distance_to_path` in numpy, one segment at a time (the reference the compiled kernel is tested
+    against, and the baseline of ``tools/bench_live.py``).
 
     Each point is first measured only against the segments whose bounding box, grown by a reach
     ``c``, contains it; that minimum is exact whenever it is <= ``c`` (a nearer segment would have

@@ -1,14 +1,21 @@
-"""Write a plan's mission files: the MAVLink mission for one profile as ``.plan``, ``.waypoints`` and GeoJSON.
+"""A plan's mission files: the MAVLink mission for one profile as ``.plan``, ``.waypoints`` and GeoJSON.
 
-:func:`export_all` builds the mission for the requested profile (:func:`gcsplan.asflown.build.build_mission`),
-counts the items the other profiles need, writes ``mission.plan``, ``mission.waypoints`` and
-``trajectory.geojson`` atomically and returns the summary rows and the metrics for ``trajectory.json``.
+Building and writing are separate steps:
+
+- :func:`build_exports` builds the mission for the requested profile (:func:`gcsplan.asflown.build.build_mission`),
+  counts the items the other profiles need and returns an :class:`ExportBuild`: the typed items, the as-flown
+  track, the summary rows and the metrics for ``trajectory.json``; the GeoJSON document and the file texts on
+  demand. It writes
+  nothing (what ``gcsplan serve`` calls on every edit).
+- :func:`write_exports` writes ``mission.plan``, ``mission.waypoints`` and ``trajectory.geojson`` of a build
+  atomically; :func:`export_all` is the two in a row.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 from gcsplan.asflown.build import BuiltMission, build_mission, export_options_of, polygons_of, zones_of
 from gcsplan.asflown.vehicle_record import built_record
@@ -25,6 +32,78 @@ from gcsplan.settings import Autopilot
 from gcsplan.units import format_length_m
 
 FILES = ("mission.plan", "mission.waypoints", "trajectory.geojson")
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class ExportBuild:
+    """What :func:`build_exports` built: the mission of one profile, verified as flown, nothing written.
+
+    Attributes
+    ----------
+    built : BuiltMission
+        The mission: ``built.package.items`` are the typed MAVLink items (:class:`~gcsplan.mavlink.items.MissionItem`)
+        as uploaded, ``built.waypoints`` the waypoints, ``built.report.flight.track_xy_m`` the simulated
+        as-flown track (local plane) and ``built.report`` both as-flown checks.
+    result : PlanResult
+        The plan the mission follows (after a re-plan, the re-planned path with the true zones).
+    vehicle : dict
+        The vehicle record ``mission.plan`` and ``trajectory.json`` carry
+        (:func:`gcsplan.asflown.vehicle_record.built_record`).
+    rows : tuple of (str, str)
+        The summary rows ``gcsplan plan`` prints.
+    stats : ExportStats
+        The export's metrics (``trajectory.json`` ``metrics``).
+    warnings : tuple of str
+        What the export warns about.
+    items_by_profile : dict
+        Mission items per profile (the requested one; all with ``count_profiles``; None: that profile fails).
+    replans : Replans or None
+        Set by :func:`gcsplan.app.pipeline.build_as_flown` (re-plans the construction asked for).
+    """
+
+    built: BuiltMission
+    result: PlanResult
+    vehicle: dict[str, Any]
+    rows: tuple[tuple[str, str], ...]
+    stats: ExportStats
+    warnings: tuple[str, ...]
+    items_by_profile: dict[str, int | None] = field(default_factory=dict)
+    replans: Replans | None = None
+
+    @property
+    def package(self) -> MissionPackage:
+        """The package for the requested profile (what ``gcsplan run`` uploads)."""
+        return self.built.package
+
+    def geojson(self) -> dict[str, Any]:
+        """The ``trajectory.geojson`` document (planned path, waypoints, zones and margin rings, the loiter, the
+        simulated as-flown track; WGS84), built on each call (rounding every coordinate is most of its cost)."""
+        result, built = self.result, self.built
+        m = result.mission
+        assert result.trajectory is not None
+        return geojson_document(
+            frame=result.frame, trajectory=result.trajectory, package=built.package, zones=zones_of(result),
+            polygons=polygons_of(result),
+            margin_m=m.safety_margin_m, min_turn_radius_m=m.aircraft.min_turn_radius_m,
+            start_heading_deg=m.start.heading_deg, goal_heading_deg=m.goal.heading_deg,
+            loiter_xy_radius_m=(built.loiter.x_m, built.loiter.y_m, built.loiter.encoded.radius_m),
+            track_xy_m=built.report.flight.track_xy_m,
+        )
+
+    def text(self, name: str) -> str:
+        """The text of one of :data:`FILES` (``mission.plan``, ``mission.waypoints``, ``trajectory.geojson``),
+        byte for byte what :func:`write_exports` writes."""
+        if name == "mission.plan":
+            return dumps_plan(self.package, self.vehicle)
+        if name == "mission.waypoints":
+            return dumps_wpl(self.package)
+        if name == "trajectory.geojson":
+            return dumps_geojson(self.geojson())
+        raise ValueError(f"export file {name!r}: expected one of {', '.join(FILES)}")
+
+    def texts(self) -> dict[str, str]:
+        """Every file's text, by name (:meth:`text`)."""
+        return {name: self.text(name) for name in FILES}
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -112,16 +191,20 @@ def export_rows(built: BuiltMission, items_by_profile: dict[str, int | None], ma
     return rows
 
 
-def export_all(result: PlanResult, outdir: Path, autopilot: Autopilot | str = Autopilot.ARDUPILOT,
-               options: ExportOptions | None = None, *, count_profiles: bool = True) -> ExportOutcome:
-    """Build, verify and write ``mission.plan``, ``mission.waypoints`` and ``trajectory.geojson``.
+def build_exports(result: PlanResult, autopilot: Autopilot | str = Autopilot.ARDUPILOT,
+                  options: ExportOptions | None = None, *, count_profiles: bool = True) -> ExportBuild:
+    """Build and verify the mission of ``result`` for ``autopilot``, in memory (nothing is written).
+
+    The in-process export a live editor calls on every change (``gcsplan serve``): resampling, encoding and
+    the as-flown construction; the file texts (:meth:`ExportBuild.text`) and the GeoJSON document
+    (:meth:`ExportBuild.geojson`) only when asked. :func:`export_all` is this and :func:`write_exports`. It
+    does not re-plan: :func:`gcsplan.app.pipeline.build_as_flown` wraps it with the re-planning the
+    construction may ask for.
 
     Parameters
     ----------
     result : PlanResult
-        A solved plan.
-    outdir : Path
-        Output folder (created if needed); files are written atomically.
+        A solved plan (:func:`gcsplan.app.pipeline.plan`).
     autopilot : Autopilot or str
         ``ardupilot`` (default), ``px4`` or ``generic``.
     options : ExportOptions, optional
@@ -133,7 +216,8 @@ def export_all(result: PlanResult, outdir: Path, autopilot: Autopilot | str = Au
     Raises
     ------
     ExportError, VerificationError
-        As :func:`build_mission`; nothing is written then.
+        As :func:`build_mission` (:class:`~gcsplan.asflown.construct.AsFlownInfeasibleError` names the zones
+        the flight cannot clear).
     """
     opts = options if options is not None else export_options_of(result.mission)
     built = build_mission(result, autopilot, opts)
@@ -147,26 +231,55 @@ def export_all(result: PlanResult, outdir: Path, autopilot: Autopilot | str = Au
             except GcsplanError:
                 counts[profile] = None
     m = result.mission
-    assert result.trajectory is not None
-    pkg = built.package
-    doc = geojson_document(
-        frame=result.frame, trajectory=result.trajectory, package=pkg, zones=zones_of(result),
-        polygons=polygons_of(result),
-        margin_m=m.safety_margin_m, min_turn_radius_m=m.aircraft.min_turn_radius_m,
-        start_heading_deg=m.start.heading_deg, goal_heading_deg=m.goal.heading_deg,
-        loiter_xy_radius_m=(built.loiter.x_m, built.loiter.y_m, built.loiter.encoded.radius_m),
-        track_xy_m=built.report.flight.track_xy_m,
-    )
-    texts = {"mission.plan": dumps_plan(pkg, built_record(built, result).as_json()),
-             "mission.waypoints": dumps_wpl(pkg), "trajectory.geojson": dumps_geojson(doc)}
-    paths: list[Path] = []
-    for name in FILES:
-        path = Path(outdir) / name
-        write_atomic(path, texts[name])
-        paths.append(path)
     scale = m.aircraft.min_turn_radius_m
-    return ExportOutcome(
-        built=built, paths=tuple(paths), warnings=built.warnings,
+    return ExportBuild(
+        built=built, result=result, vehicle=built_record(built, result).as_json(), warnings=built.warnings,
         rows=tuple(export_rows(built, counts, m.safety_margin_m, scale)),
         stats=export_stats(built, counts), items_by_profile=counts,
     )
+
+
+def write_exports(build: ExportBuild, outdir: Path) -> ExportOutcome:
+    """Write :data:`FILES` of ``build`` into ``outdir`` (created if needed), each atomically.
+
+    Raises
+    ------
+    ExportError
+        When a file cannot be written.
+    """
+    paths: list[Path] = []
+    for name in FILES:
+        path = Path(outdir) / name
+        write_atomic(path, build.text(name))
+        paths.append(path)
+    return ExportOutcome(
+        built=build.built, paths=tuple(paths), warnings=build.warnings, rows=build.rows, stats=build.stats,
+        items_by_profile=build.items_by_profile, replans=build.replans,
+    )
+
+
+def export_all(result: PlanResult, outdir: Path, autopilot: Autopilot | str = Autopilot.ARDUPILOT,
+               options: ExportOptions | None = None, *, count_profiles: bool = True) -> ExportOutcome:
+    """Build, verify and write ``mission.plan``, ``mission.waypoints`` and ``trajectory.geojson``.
+
+    :func:`build_exports` then :func:`write_exports`; nothing is written when the build fails.
+
+    Parameters
+    ----------
+    result : PlanResult
+        A solved plan.
+    outdir : Path
+        Output folder (created if needed); files are written atomically.
+    autopilot : Autopilot or str
+        ``ardupilot`` (default), ``px4`` or ``generic``.
+    options : ExportOptions, optional
+        Default: the mission's ``export:`` block.
+    count_profiles : bool
+        As :func:`build_exports`.
+
+    Raises
+    ------
+    ExportError, VerificationError
+        As :func:`build_mission`; nothing is written then.
+    """
+    return write_exports(build_exports(result, autopilot, options, count_profiles=count_profiles), outdir)

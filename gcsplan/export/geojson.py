@@ -21,6 +21,7 @@ from __future__ import annotations
 import json
 import math
 from collections.abc import Mapping, Sequence
+from itertools import repeat
 from typing import Any, TextIO
 
 import numpy as np
@@ -44,8 +45,11 @@ def _pos(lon: float, lat: float) -> list[float]:
 
 
 def _line(frame: LocalFrame, x: FloatArray, y: FloatArray) -> list[list[float]]:
+    """``[_pos(lon, lat), ...]`` of the points, without a call per point (the same ``round`` of the same floats)."""
     lat, lon = frame.to_geodetic(np.asarray(x), np.asarray(y))
-    return [_pos(a, b) for a, b in zip(np.atleast_1d(lon), np.atleast_1d(lat), strict=True)]
+    lons = map(round, np.atleast_1d(lon).astype(np.float64).tolist(), repeat(8))
+    lats = map(round, np.atleast_1d(lat).astype(np.float64).tolist(), repeat(8))
+    return [[a, b] for a, b in zip(lons, lats, strict=True)]
 
 
 def _ring(frame: LocalFrame, cx: float, cy: float, r: float) -> list[list[float]]:

@@ -122,3 +122,83 @@ def simplify_check(shape, window, path, zones):  # pragma: no cover - numba
         if lowest < margin + keep * m:
             return -1.0
     return dev
+
+
+#: columns of the segment table of :func:`path_distances` (built by :func:`gcsplan.asflown.check.segment_table`)
+SEG_STRAIGHT = 0  # 1.0 for a line, 0.0 for an arc
+SEG_X = 1  # line: start x, y, direction ux, uy, length
+SEG_Y = 2
+SEG_UX = 3
+SEG_UY = 4
+SEG_LEN = 5
+SEG_CX = 6  # arc: centre, radius, side (+1 left), start angle, sweep, end points
+SEG_CY = 7
+SEG_R = 8
+SEG_SIDE = 9
+SEG_A0 = 10
+SEG_SWEEP = 11
+SEG_EX0 = 12
+SEG_EY0 = 13
+SEG_EX1 = 14
+SEG_EY1 = 15
+SEG_BOX = 16  # x0, x1, y0, y1: a box that contains the segment
+SEG_COLUMNS = 20
+
+
+@njit(cache=True)
+def _segment_point_distance(seg, i, px, py):  # pragma: no cover - numba
+    """Distance from (px, py) to segment ``i`` of the table: the operations of
+    :func:`gcsplan.waypoints.legs.point_arc_distance`, one point at a time."""
+    if seg[i, SEG_STRAIGHT] != 0.0:
+        x = seg[i, SEG_X]
+        y = seg[i, SEG_Y]
+        ux = seg[i, SEG_UX]
+        uy = seg[i, SEG_UY]
+        t = min(max((px - x) * ux + (py - y) * uy, 0.0), seg[i, SEG_LEN])
+        return math.hypot(px - (x + t * ux), py - (y + t * uy))
+    cx = seg[i, SEG_CX]
+    cy = seg[i, SEG_CY]
+    r = seg[i, SEG_R]
+    ang = math.atan2(py - cy, px - cx)
+    travel = np.mod(seg[i, SEG_SIDE] * (ang - seg[i, SEG_A0]), 2 * math.pi)
+    on_arc = travel <= seg[i, SEG_SWEEP]
+    dc = math.hypot(px - cx, py - cy)
+    d0 = math.hypot(px - seg[i, SEG_EX0], py - seg[i, SEG_EY0])
+    d1 = math.hypot(px - seg[i, SEG_EX1], py - seg[i, SEG_EY1])
+    d_end = min(d0, d1)
+    d_arc = abs(dc - r)
+    if on_arc and d_arc <= d_end:
+        return d_arc
+    return d_end
+
+
+@njit(cache=True)
+def path_distances(seg, px, py):  # pragma: no cover - numba
+    """Exact distance from each point to the nearest segment of the table ``seg`` ((S, SEG_COLUMNS)).
+
+    A segment whose box lies farther from the point than the nearest distance found so far cannot be nearer
+    and is skipped (the box contains the segment); the previous point's nearest segment is tried first.
+    """
+    n = px.shape[0]
+    ns = seg.shape[0]
+    out = np.empty(n)
+    last = 0
+    for p in range(n):
+        x = px[p]
+        y = py[p]
+        best = _segment_point_distance(seg, last, x, y) if ns else math.inf
+        arg = last
+        for i in range(ns):
+            if i == last:
+                continue
+            dx = max(seg[i, SEG_BOX] - x, 0.0, x - seg[i, SEG_BOX + 1])
+            dy = max(seg[i, SEG_BOX + 2] - y, 0.0, y - seg[i, SEG_BOX + 3])
+            if dx > best or dy > best or dx * dx + dy * dy > best * best * (1.0 + 1e-9):
+                continue
+            d = _segment_point_distance(seg, i, x, y)
+            if d < best:
+                best = d
+                arg = i
+        out[p] = best
+        last = arg
+    return out

@@ -94,6 +94,10 @@ class Simplifier:
         ], dtype=np.float64).reshape(-1, 5)
         # the polygons' vertices one after the other, polygon p from row starts[p] (compiled checks)
         packed = np.vstack(self.pverts) if self.pverts else np.zeros((0, 2))
+        # cost(j) depends on j's neighbours only: the leg a→b replacing it and the corners at a and b with their
+        # neighbours; both checks are pure functions of those vertex indices and are kept once computed
+        self._legs: dict[tuple[int, int], float | None] = {}
+        self._corners: dict[tuple[int, int, int], bool] = {}
         self._polygons = PolygonSet(
             vertices=np.ascontiguousarray(packed, dtype=np.float64),
             starts=np.cumsum([0] + [v.shape[0] for v in self.pverts], dtype=np.int64), boxes=self._far,
@@ -144,34 +148,43 @@ class Simplifier:
             ys.append(pb[1] + over * math.sin(on))
         return np.array(xs), np.array(ys)
 
-    def cost(self, j: int) -> float | None:
-        """Deviation added by removing vertex j, or None when the removal is not allowed."""
-        a, b = self.prev[j], self.next[j]
-        if a < 0 or b < 0 or self.pts[j][2] in ("start", "goal"):
-            return None
+    def _leg(self, a: int, b: int) -> float | None:
+        """The deviation of the leg a→b from the planned path, or None when the leg is refused."""
+        key = (a, b)
+        if key in self._legs:
+            return self._legs[key]
         pa, pb = self.pts[a], self.pts[b]
         shape = CheckedShape(leg=True, ax_m=pa[0], ay_m=pa[1], bx_m=pb[0], by_m=pb[1], px_m=_NO_POINTS, py_m=_NO_POINTS,
                              leg_fractions=_LEG_FRACTIONS)
         window = self._window(self._section(pa[3], pb[3]))
         dev: float = simplify_check(shape, window, self._path, self._zones)
-        if dev < 0.0:
+        out = dev if dev >= 0.0 and self._polygons_ok(shape, window) else None
+        self._legs[key] = out
+        return out
+
+    def _corner(self, pu: int, u: int, nu: int) -> bool:
+        """The modelled corner at u between the legs pu→u→nu keeps the tolerance and the slack."""
+        key = (pu, u, nu)
+        ok = self._corners.get(key)
+        if ok is None:
+            cx, cy = self._corner_points(pu, u, nu)
+            ok = self._corners[key] = self._points_ok(cx, cy, self._section(self.pts[pu][3], self.pts[nu][3]))
+        return ok
+
+    def cost(self, j: int) -> float | None:
+        """Deviation added by removing vertex j, or None when the removal is not allowed."""
+        a, b = self.prev[j], self.next[j]
+        if a < 0 or b < 0 or self.pts[j][2] in ("start", "goal"):
             return None
-        if not self._polygons_ok(shape, window):
+        dev = self._leg(a, b)
+        if dev is None:
             return None
-        # the corners at a and b change
-        self.alive[j] = False
-        self.next[a], self.prev[b] = b, a
-        try:
-            for u in (a, b):
-                pu, nu = self.prev[u], self.next[u]
-                if pu < 0 or nu < 0:
-                    continue
-                cx, cy = self._corner_points(pu, u, nu)
-                if not self._points_ok(cx, cy, self._section(self.pts[pu][3], self.pts[nu][3])):
-                    return None
-        finally:
-            self.alive[j] = True
-            self.next[a], self.prev[b] = j, j
+        # the corners at a and b change: a's next and b's previous vertex would be each other
+        pa, nb = self.prev[a], self.next[b]
+        if pa >= 0 and not self._corner(pa, a, b):
+            return None
+        if nb >= 0 and not self._corner(a, b, nb):
+            return None
         return dev
 
     def run(self) -> list[Vertex]:

@@ -12,6 +12,7 @@ from gcsplan.planner._kernels.collision import dubins_path_free, seg_free
 from gcsplan.planner._kernels.dubins import dubins_shortest
 from gcsplan.planner._kernels.lattice import (
     NF_G,
+    NF_H,
     NF_X,
     NF_Y,
     NF_YAW,
@@ -25,7 +26,6 @@ from gcsplan.planner._kernels.lattice import (
     ST_OPEN_EXHAUSTED,
     ST_SOLVED,
     child_pose,
-    float_dict,
     grow_rows,
     lattice_key,
     pool_columns,
@@ -33,6 +33,33 @@ from gcsplan.planner._kernels.lattice import (
     pool_set,
 )
 from gcsplan.planner._kernels.scene import Lattice, Scene
+
+#: Fibonacci hashing multiplier of the lattice-key table (2^64 / golden ratio)
+_HASH_MUL = np.uint64(11400714819323198485)
+
+
+@jit
+def _slot(keys: np.ndarray, key: int) -> int:
+    """The slot of ``key`` in the open-addressing table ``keys`` (its own, or the empty one it would take)."""
+    mask = keys.shape[0] - 1
+    shift = np.uint64(64 - int(math.log2(keys.shape[0])))
+    i = int((np.uint64(key) * _HASH_MUL) >> shift) & mask
+    while keys[i] != key and keys[i] != -1:
+        i = (i + 1) & mask
+    return int(i)
+
+
+@jit
+def _grown(keys: np.ndarray, vals: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The table with twice the slots, every entry kept."""
+    k2 = np.full(2 * keys.shape[0], -1, dtype=np.int64)
+    v2 = np.empty(2 * keys.shape[0])
+    for i in range(keys.shape[0]):
+        if keys[i] != -1:
+            j = _slot(k2, keys[i])
+            k2[j] = keys[i]
+            v2[j] = vals[i]
+    return k2, v2
 
 
 @jit
@@ -87,10 +114,16 @@ def weighted_astar(lat: Lattice, s: Scene, weight: float, progress: np.ndarray):
     y = lat.start[1]
     yaw = lat.start[2]
 
-    best = float_dict()
+    # the best g per lattice key: an open-addressing table (keys >= 0, -1 = empty), kept at most half full
+    bkeys = np.full(4096, -1, dtype=np.int64)
+    bvals = np.empty(4096)
+    n_best = 0
     pool_set(pf, pi_, 0, x, y, yaw, 0.0, 0.0, -1, -1)
     n_nodes = 1
-    best[lattice_key(x, y, yaw, xmin, ymin, cell, nh, ny)] = 0.0
+    i0 = _slot(bkeys, lattice_key(x, y, yaw, xmin, ymin, cell, nh, ny))
+    bkeys[i0] = lattice_key(x, y, yaw, xmin, ymin, cell, nh, ny)
+    bvals[i0] = 0.0
+    n_best = 1
     _, h0 = dubins_shortest(x, y, yaw, gx, gy, gyaw, radius, work)
     heap = [(weight * h0, 0, 0)]
     counter = 1
@@ -106,9 +139,14 @@ def weighted_astar(lat: Lattice, s: Scene, weight: float, progress: np.ndarray):
         y = pf[node, NF_Y]
         yaw = pf[node, NF_YAW]
         g = pf[node, NF_G]
-        if g > best[lattice_key(x, y, yaw, xmin, ymin, cell, nh, ny)]:
+        if g > bvals[_slot(bkeys, lattice_key(x, y, yaw, xmin, ymin, cell, nh, ny))]:
             continue  # lazy discard: a cheaper node took this key after we were pushed
-        wi, h = dubins_shortest(x, y, yaw, gx, gy, gyaw, radius, work)
+        near_goal = math.hypot(x - gx, y - gy) <= connect_dist
+        if near_goal or node == 0:
+            wi, h = dubins_shortest(x, y, yaw, gx, gy, gyaw, radius, work)
+        else:  # the h stored when the node was generated: the same call on the same pose
+            wi = -1
+            h = pf[node, NF_H]
         if n_trace == trace.shape[0]:
             trace = grow_rows(trace, n_trace)
         _record(trace, n_trace, node, x, y, yaw, g, h, g + weight * h, len(heap))
@@ -123,7 +161,7 @@ def weighted_astar(lat: Lattice, s: Scene, weight: float, progress: np.ndarray):
                 break
         # terminal Dubins connection, checked when the node is expanded (Eq. 25-26)
         if (
-            math.hypot(x - gx, y - gy) <= connect_dist
+            near_goal
             and wi >= 0
             and dubins_path_free(x, y, yaw, wi, work[wi, 0], work[wi, 1], work[wi, 2], radius, s)
         ):
@@ -138,12 +176,20 @@ def weighted_astar(lat: Lattice, s: Scene, weight: float, progress: np.ndarray):
         for pi in range(nprims):
             k = curvatures[pi]
             cxn, cyn, cyaw = child_pose(x, y, yaw, k, prim_len)
+            # the key test before the collision test: both must pass and neither changes the other's answer
+            ck = lattice_key(cxn, cyn, cyaw, xmin, ymin, cell, nh, ny)
+            ci = _slot(bkeys, ck)
+            if bkeys[ci] == ck and not (gc < bvals[ci] - eps):
+                continue
             if not seg_free(x, y, yaw, k, prim_len, s):
                 continue
-            ck = lattice_key(cxn, cyn, cyaw, xmin, ymin, cell, nh, ny)
-            if ck in best and not (gc < best[ck] - eps):
-                continue
-            best[ck] = gc
+            if bkeys[ci] != ck:
+                n_best += 1
+                if 2 * n_best > bkeys.shape[0]:
+                    bkeys, bvals = _grown(bkeys, bvals)
+                    ci = _slot(bkeys, ck)
+                bkeys[ci] = ck
+            bvals[ci] = gc
             _, hc = dubins_shortest(cxn, cyn, cyaw, gx, gy, gyaw, radius, work)
             if n_nodes == pf.shape[0]:
                 pf = grow_rows(pf, n_nodes)
