@@ -12,7 +12,13 @@ import pytest
 
 from gcsplan.app.pipeline import plan
 from gcsplan.asflown.build import AsFlownInfeasibleError, build_mission
-from gcsplan.asflown.check import check_flight, check_legs, circle_clearance_m, distance_to_path
+from gcsplan.asflown.check import (
+    check_flight,
+    check_legs,
+    circle_clearance_m,
+    distance_to_path,
+    distance_to_path_reference,
+)
 from gcsplan.asflown.construct import LOITER_OUTSIDE_PER_RADIUS
 from gcsplan.errors import VerificationError
 from gcsplan.flight.model import K_TURN, FlownLoiter, FlownWaypoint, TrackingModel, default_tracking_model
@@ -153,6 +159,19 @@ def test_distance_to_path_matches_dense_sampling() -> None:
     dense = np.hypot(px[:, None] - smp[None, :, 1], py[:, None] - smp[None, :, 2]).min(1)
     assert exact == pytest.approx(dense, abs=1e-4)
     assert (exact <= dense + 1e-12).all()
+
+
+def test_compiled_distance_to_path_is_the_numpy_reference_bit_for_bit(uav_result) -> None:  # type: ignore[no-untyped-def]
+    """The kernel takes the same operations point by point: equal floats, near the path and far from it."""
+    traj = uav_result.trajectory
+    rng = np.random.default_rng(7)
+    smp = traj.sample(traj.length_m / 1500)
+    px = np.concatenate([smp[:, 1] + rng.normal(0, 20, smp.shape[0]), rng.uniform(-3000, 6000, 500)])
+    py = np.concatenate([smp[:, 2] + rng.normal(0, 20, smp.shape[0]), rng.uniform(-3000, 3000, 500)])
+    fast = distance_to_path(traj, px, py)
+    assert np.array_equal(fast, distance_to_path_reference(traj, px, py))
+    assert float(fast[: smp.shape[0]].max()) < 100 < float(fast[smp.shape[0]:].max())
+    assert distance_to_path(traj, np.zeros(0), np.zeros(0)).shape == (0,)
 
 
 # ------------------------------------------------------------------------------------------ missions

@@ -29,7 +29,7 @@ import pytest
 from gcsplan.app.pipeline import plan
 from gcsplan.asflown.build import build_mission
 from gcsplan.errors import ExportError, MissionFileError, VerificationError
-from gcsplan.export.files import FILES, export_all
+from gcsplan.export.files import FILES, build_exports, export_all, write_exports
 from gcsplan.export.qgc_plan import dumps_plan
 from gcsplan.export.wpl import dumps_wpl, load_wpl, wpl_items
 from gcsplan.mavlink.definitions import (
@@ -198,6 +198,45 @@ def test_golden_files_are_byte_identical(golden: PlanResult, tmp_path: Path) -> 
         assert path.read_bytes() == golden_file.read_bytes(), (
             f"{path.name} differs from {golden_file.name}; if the change is intended run tools/regen_golden.py"
         )
+
+
+def test_build_exports_is_export_all_without_the_files(golden: PlanResult, tmp_path: Path) -> None:
+    """What a live editor builds in memory is, byte for byte, what ``gcsplan plan`` writes."""
+    built = build_exports(golden, "ardupilot", count_profiles=False)
+    out = write_exports(built, tmp_path)
+    assert [p.name for p in out.paths] == list(FILES)
+    for path in out.paths:
+        golden_bytes = (GOLDEN_DIR / GOLDEN_FILES[path.name]).read_bytes()
+        assert path.read_bytes() == built.text(path.name).encode() == golden_bytes
+    assert built.texts() == {p.name: p.read_text() for p in out.paths}
+    assert built.package.items == out.package.items and len(built.package.items) == built.stats.mission_items
+    track = built.built.report.flight.track_xy_m
+    assert track.ndim == 2 and track.shape[0] > 100
+    assert built.geojson()["type"] == "FeatureCollection"
+    with pytest.raises(ValueError, match=r"'mission\.kml': expected one of mission\.plan"):
+        built.text("mission.kml")
+
+
+def test_plan_in_memory_writes_nothing_and_documents_what_plan_writes(tmp_path: Path) -> None:
+    from gcsplan.app.pipeline import plan_and_export, plan_in_memory
+
+    mission = golden_result().mission
+    mem = plan_in_memory(mission, "px4")
+    assert mem.result.solved and mem.error is None and mem.export is not None
+    assert list(tmp_path.iterdir()) == []
+    written = plan_and_export(mission, tmp_path, autopilot="px4", figures=False)
+    assert {p.name for p in written.written} == {"trajectory.json", *FILES}
+    for name in FILES:
+        assert (tmp_path / name).read_text() == mem.export.text(name)
+    doc = json.loads((tmp_path / "trajectory.json").read_text())
+    mine = mem.document()
+
+    def untimed(d: Any) -> Any:
+        if isinstance(d, dict):
+            return {k: untimed(v) for k, v in d.items() if not k.endswith("_time_s")}
+        return [untimed(v) for v in d] if isinstance(d, list) else d
+
+    assert untimed(json.loads(json.dumps(mine))) == untimed(doc)
 
 
 # --------------------------------------------------------------------------------------------

@@ -7,9 +7,11 @@ with its own closed forms, and cross-checks the closed-form clearance against de
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -17,6 +19,9 @@ from gcsplan import polygon_geometry as _poly
 from gcsplan.trajectory import Trajectory
 from gcsplan.units import FloatArray, wrap_to_pi
 from gcsplan.zones import CircleZone, PolygonZone
+
+if TYPE_CHECKING:  # the type only: the segments are measured with this module's own closed forms
+    from gcsplan.planner.state_space import Segment
 
 POSITION_TOL_M = 1e-3
 YAW_TOL_RAD = 1e-6
@@ -155,23 +160,25 @@ class _Clearances:
 
 def _circle_clearances(trajectory: Trajectory, zones: Sequence[CircleZone], cx: FloatArray, cy: FloatArray,
                        rr: FloatArray) -> _Clearances:
-    """Exact clearance of the path to each circle, from the closed-form closest points."""
+    """Exact clearance of the path to each circle, from the closed-form closest points.
+
+    :func:`_closest` for every segment at once: the per-segment constants with the same scalar operations,
+    then one (segments, zones) array per step; each zone's least clearance is on the first segment that
+    reaches it, as a scan keeping strict improvements finds it.
+    """
     names = [z.name for z in zones]
     best = np.full(len(zones), math.inf)
     best_at = np.zeros(len(zones))
     best_xy = np.zeros((len(zones), 2))
-    s_base = 0.0
-    for sg in trajectory.segments:
-        if len(zones) == 0:
-            break
-        x, y, yaw = sg.start
-        d, s = _closest(x, y, yaw, sg.curvature_1pm, sg.length_m, cx, cy)
-        clr = d - rr
-        better = clr < best
-        if better.any():
-            best[better] = clr[better]
-            best_at[better] = s_base + s[better]
-        s_base += sg.length_m
+    segs = trajectory.segments
+    if len(zones) and segs:
+        d, s = _closest_all(segs, cx, cy)
+        clr = d - rr[None, :]
+        first = np.argmin(clr, axis=0)
+        cols = np.arange(len(zones))
+        bases = np.array([0.0, *itertools.accumulate(sg.length_m for sg in segs)][:-1])
+        best = clr[first, cols]
+        best_at = bases[first] + s[first, cols]
     out = _Clearances(zone_min={n: float(v) for n, v in zip(names, best, strict=True)},
                       zone_at={n: float(v) for n, v in zip(names, best_at, strict=True)}, sides={})
     if len(zones):
@@ -180,6 +187,55 @@ def _circle_clearances(trajectory: Trajectory, zones: Sequence[CircleZone], cx: 
     for i, n in enumerate(names):
         out.sides[n] = _octant(best_xy[i, 0] - cx[i], best_xy[i, 1] - cy[i])
     return out
+
+
+def _closest_all(segs: Sequence[Segment], cx: FloatArray, cy: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """:func:`_closest` of every segment: (segments, centres) distances and arc lengths, the same floats."""
+    n = len(segs)
+    line = np.zeros(n, dtype=bool)
+    # a line's x, y, ux, uy, length, sagitta; an arc's x, y, ox, oy, a0, side, r, sweep, length
+    c = np.zeros((n, 9))
+    ends = np.zeros((n, 2))
+    for i, sg in enumerate(segs):
+        x, y, yaw = sg.start
+        k, length = sg.curvature_1pm, sg.length_m
+        sagitta = abs(k) * length * length / 8.0
+        if k == 0.0 or sagitta <= NEARLY_STRAIGHT / abs(k):
+            line[i] = True
+            c[i, :6] = (x, y, math.cos(yaw), math.sin(yaw), length, sagitta)
+            continue
+        r = 1.0 / abs(k)
+        side = 1.0 if k > 0 else -1.0
+        ox = x - side * r * math.sin(yaw)
+        oy = y + side * r * math.cos(yaw)
+        c[i, :] = (x, y, ox, oy, math.atan2(y - oy, x - ox), side, r, abs(k) * length, length)
+        ex, ey, _ = _end(x, y, yaw, k, length)
+        ends[i] = (ex, ey)
+    dist = np.empty((n, cx.shape[0]))
+    s = np.empty((n, cx.shape[0]))
+    zx, zy = cx[None, :], cy[None, :]
+    li = np.nonzero(line)[0]
+    if li.size:
+        x, y, ux, uy, length, sag = (c[li, j, None] for j in range(6))
+        t = np.clip((zx - x) * ux + (zy - y) * uy, 0.0, length)
+        dist[li] = np.hypot(zx - (x + t * ux), zy - (y + t * uy)) - sag
+        s[li] = t
+    ai = np.nonzero(~line)[0]
+    if ai.size:
+        x, y, ox, oy, a0, side, r, sweep, length = (c[ai, j, None] for j in range(9))
+        ex, ey = ends[ai, 0, None], ends[ai, 1, None]
+        ac = np.arctan2(zy - oy, zx - ox)
+        travel = np.mod(side * (ac - a0), 2 * math.pi)
+        dc = np.hypot(zx - ox, zy - oy)
+        on_arc = travel <= sweep
+        d_arc = np.abs(dc - r)
+        d0 = np.hypot(zx - x, zy - y)
+        d1 = np.hypot(zx - ex, zy - ey)
+        d_end = np.minimum(d0, d1)
+        s_end = np.where(d0 <= d1, 0.0, length)
+        dist[ai] = np.where(on_arc, np.minimum(d_arc, d_end), d_end)
+        s[ai] = np.where(on_arc & (d_arc <= d_end), travel * r, s_end)
+    return dist, s
 
 
 def _polygon_clearances(trajectory: Trajectory, polygons: Sequence[PolygonZone], pverts: Sequence[FloatArray],
