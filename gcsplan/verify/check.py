@@ -216,25 +216,25 @@ def _closest_all(segs: Sequence[Segment], cx: FloatArray, cy: FloatArray) -> tup
     zx, zy = cx[None, :], cy[None, :]
     li = np.nonzero(line)[0]
     if li.size:
-        x, y, ux, uy, length, sag = (c[li, j, None] for j in range(6))
-        t = np.clip((zx - x) * ux + (zy - y) * uy, 0.0, length)
-        dist[li] = np.hypot(zx - (x + t * ux), zy - (y + t * uy)) - sag
+        lx, ly, ux, uy, ll, sag = (c[li, j, None] for j in range(6))
+        t = np.clip((zx - lx) * ux + (zy - ly) * uy, 0.0, ll)
+        dist[li] = np.hypot(zx - (lx + t * ux), zy - (ly + t * uy)) - sag
         s[li] = t
     ai = np.nonzero(~line)[0]
     if ai.size:
-        x, y, ox, oy, a0, side, r, sweep, length = (c[ai, j, None] for j in range(9))
-        ex, ey = ends[ai, 0, None], ends[ai, 1, None]
-        ac = np.arctan2(zy - oy, zx - ox)
-        travel = np.mod(side * (ac - a0), 2 * math.pi)
-        dc = np.hypot(zx - ox, zy - oy)
+        ax, ay, ox_, oy_, a0, side_, r_, sweep, al = (c[ai, j, None] for j in range(9))
+        ex_, ey_ = ends[ai, 0, None], ends[ai, 1, None]
+        ac = np.arctan2(zy - oy_, zx - ox_)
+        travel = np.mod(side_ * (ac - a0), 2 * math.pi)
+        dc = np.hypot(zx - ox_, zy - oy_)
         on_arc = travel <= sweep
-        d_arc = np.abs(dc - r)
-        d0 = np.hypot(zx - x, zy - y)
-        d1 = np.hypot(zx - ex, zy - ey)
+        d_arc = np.abs(dc - r_)
+        d0 = np.hypot(zx - ax, zy - ay)
+        d1 = np.hypot(zx - ex_, zy - ey_)
         d_end = np.minimum(d0, d1)
-        s_end = np.where(d0 <= d1, 0.0, length)
+        s_end = np.where(d0 <= d1, 0.0, al)
         dist[ai] = np.where(on_arc, np.minimum(d_arc, d_end), d_end)
-        s[ai] = np.where(on_arc & (d_arc <= d_end), travel * r, s_end)
+        s[ai] = np.where(on_arc & (d_arc <= d_end), travel * r_, s_end)
     return dist, s
 
 
