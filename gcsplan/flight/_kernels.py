@@ -166,9 +166,25 @@ def _turn_angle_deg(kind, wn, we, i, pn, pe):
 
 
 @njit(cache=True)
-def fly_kernel(plan, state, P, duration):
+def loiter_swept(kind, wn, we, i, n, e, circling, a_prev, swept):
+    """The angle swept about the closing loiter's centre once the aircraft flies it (the last item, a
+    KIND_LOITER, is active): (circling, angle now, swept so far), one step on (steps are far below pi)."""
+    last = kind.shape[0] - 1
+    if last < 0 or i < last or kind[last] != KIND_LOITER:
+        return circling, a_prev, swept
+    a = math.atan2(n - wn[last], e - we[last])
+    if not circling:
+        return True, a, 0.0
+    return True, a, swept + _wrap_pi(a - a_prev)
+
+
+@njit(cache=True)
+def fly_kernel(plan, state, P, duration, stop_rad=0.0):
     """Fly ``plan`` (:class:`FlightPlan`) from ``state`` (:class:`FlightState`) with the vehicle ``P``
-    (:class:`FlightParams`) for ``duration`` seconds: the :class:`FlightTrack`."""
+    (:class:`FlightParams`) for ``duration`` seconds: the :class:`FlightTrack`.
+
+    With ``stop_rad > 0`` the flight ends early, once it has swept ``stop_rad`` about the closing loiter's
+    centre (:func:`loiter_swept`): the steps up to there are the same."""
     kind = plan.kind; wn = plan.north_m; we = plan.east_m; p2 = plan.acceptance_m; rad = plan.loiter_radius_m
     ldir = plan.loiter_direction
     i0 = state.item_index; pn0 = state.prev_north_m; pe0 = state.prev_east_m; xt0 = state.crosstrack
@@ -199,6 +215,7 @@ def fly_kernel(plan, state, P, duration):
     ndelay = int(round(delay / dt))
     buf = np.full(ndelay + 1, phi0)
     bi = 0
+    circling = False; a_prev = 0.0; swept = 0.0; used = nsteps
     for k in range(nsteps):
         if k % nav_every == 0 and i < nwp:
             gn = V * math.cos(chi); ge = V * math.sin(chi)
@@ -345,7 +362,12 @@ def fly_kernel(plan, state, P, duration):
         T[k] = (k + 1) * dt; N[k] = n; E[k] = e; C[k] = chi; R[k] = phi; NR[k] = nav_roll
         A[k] = i
         GC[k] = math.atan2(V * math.sin(chi) + wnd_e, V * math.cos(chi) + wnd_n) if windy else chi
-    return FlightTrack(T, N, E, C, R, NR, A, GC)
+        if stop_rad > 0.0:
+            circling, a_prev, swept = loiter_swept(kind, wn, we, i, n, e, circling, a_prev, swept)
+            if abs(swept) >= stop_rad:
+                used = k + 1
+                break
+    return FlightTrack(T[:used], N[:used], E[:used], C[:used], R[:used], NR[:used], A[:used], GC[:used])
 
 
 @njit(cache=True)

@@ -31,7 +31,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from gcsplan.flight._kernels import KIND_WP, FlightTrack
+from gcsplan.flight._kernels import KIND_WP, FlightTrack, loiter_swept
 
 __all__ = ["NpfgParams", "fly_npfg_kernel"]
 
@@ -67,8 +67,9 @@ def _wrap_pi(a):
 
 
 @njit(cache=True)
-def fly_npfg_kernel(plan, state, P, duration):
-    """Fly ``plan`` from ``state`` with the PX4 vehicle ``P`` (:class:`NpfgParams`) for ``duration`` seconds."""
+def fly_npfg_kernel(plan, state, P, duration, stop_rad=0.0):
+    """Fly ``plan`` from ``state`` with the PX4 vehicle ``P`` (:class:`NpfgParams`) for ``duration`` seconds
+    (``stop_rad``: as :func:`gcsplan.flight._kernels.fly_kernel`)."""
     kind = plan.kind; wn = plan.north_m; we = plan.east_m; rad = plan.loiter_radius_m; ldir = plan.loiter_direction
     V = P.speed_m_s; per = P.period_s; zeta = P.damping; kp = P.p_gain_1ps; ksw = P.switch_multiplier
     acc_rad = P.acceptance_radius_m; loit_def = P.loiter_radius_m; Gv = P.gravity_m_s2
@@ -84,6 +85,7 @@ def fly_npfg_kernel(plan, state, P, duration):
     i = state.item_index; pn = state.prev_north_m; pe = state.prev_east_m; direct = not state.crosstrack
     sw = 0.0
     lag = 1.0 - math.exp(-dt / tau) if tau > 0 else 1.0
+    circling = False; a_prev = 0.0; swept = 0.0; used = nsteps
     for k in range(nsteps):
         gn = V * math.cos(chi) + wnd_n; ge = V * math.sin(chi) + wnd_e
         vg = math.hypot(gn, ge)
@@ -183,4 +185,9 @@ def fly_npfg_kernel(plan, state, P, duration):
         T[k] = (k + 1) * dt; N[k] = n; E[k] = e; C[k] = chi; R[k] = phi; NR[k] = phi_sp
         A[k] = i
         GC[k] = math.atan2(V * math.sin(chi) + wnd_e, V * math.cos(chi) + wnd_n)
-    return FlightTrack(T, N, E, C, R, NR, A, GC)
+        if stop_rad > 0.0:
+            circling, a_prev, swept = loiter_swept(kind, wn, we, i, n, e, circling, a_prev, swept)
+            if abs(swept) >= stop_rad:
+                used = k + 1
+                break
+    return FlightTrack(T[:used], N[:used], E[:used], C[:used], R[:used], NR[:used], A[:used], GC[:used])

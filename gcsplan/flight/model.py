@@ -461,6 +461,11 @@ class SimulatedFlight:
         return float(np.hypot(seg[:, 0], seg[:, 1]).sum())
 
 
+#: how far (rad) past the loiter turns :func:`simulate` keeps the kernel flying: far above the rounding of
+#: the swept angle, so the cut (numpy's unwrapped angle) always falls within what was flown
+LOITER_STOP_SLACK_RAD = 0.1
+
+
 def simulate(
     waypoints: Sequence[FlownWaypoint],
     *,
@@ -516,10 +521,12 @@ def simulate(
     state = FlightState(item_index=0, prev_north_m=float(py), prev_east_m=float(px),
                         crosstrack=bool(crosstrack_first_leg), north_m=float(y0), east_m=float(x0),
                         course_rad=float(chi0), roll_rad=math.radians(start_roll_deg))
+    # the kernel stops a little after the loiter turns counted below (the track is cut there anyway)
+    stop = 2 * math.pi * loiter_turns + LOITER_STOP_SLACK_RAD if loiter is not None and loiter_turns > 0 else 0.0
     if model.rule == Autopilot.PX4:
-        flown: FlightTrack = fly_npfg_kernel(plan, state, model.npfg_params(), float(duration_s))
+        flown: FlightTrack = fly_npfg_kernel(plan, state, model.npfg_params(), float(duration_s), stop)
     else:
-        flown = fly_kernel(plan, state, model.kernel_params(), float(duration_s))
+        flown = fly_kernel(plan, state, model.kernel_params(), float(duration_s), stop)
     n_arr, e_arr, r_arr, act, course = (flown.north_m, flown.east_m, flown.roll_rad, flown.active_index,
                                         flown.ground_course_rad)
     gw = n_wp - 1 if goal_waypoint is None else goal_waypoint
