@@ -202,3 +202,57 @@ def path_distances(seg, px, py):  # pragma: no cover - numba
         out[p] = best
         last = arg
     return out
+
+
+@njit(cache=True)
+def circle_clearance_matrix(px, py, zx, zy, zr):  # pragma: no cover - numba
+    """(N, Z) ``hypot(px - zx, py - zy) - zr``: the operations of the numpy broadcast, without its temporaries."""
+    n = px.shape[0]
+    nz = zx.shape[0]
+    out = np.empty((n, nz))
+    for i in range(n):
+        for j in range(nz):
+            out[i, j] = math.hypot(px[i] - zx[j], py[i] - zy[j]) - zr[j]
+    return out
+
+
+@njit(cache=True)
+def circle_min_clearance_kernel(px, py, zx, zy, zr, block):  # pragma: no cover - numba
+    """The least ``hypot(px - zx, py - zy) - zr`` and its first (point, circle) in row-major order.
+
+    A block of ``block`` consecutive points is measured only when some centre's distance to the block's
+    bounding box, less the radius (a lower bound), does not exceed the best value so far.
+    """
+    n = px.shape[0]
+    nz = zx.shape[0]
+    best = math.inf
+    bi = 0
+    bj = 0
+    for b0 in range(0, n, block):
+        b1 = min(n, b0 + block)
+        x0 = px[b0]
+        x1 = px[b0]
+        y0 = py[b0]
+        y1 = py[b0]
+        for i in range(b0 + 1, b1):
+            x0 = min(x0, px[i])
+            x1 = max(x1, px[i])
+            y0 = min(y0, py[i])
+            y1 = max(y1, py[i])
+        near = False
+        for j in range(nz):
+            gx = max(max(x0 - zx[j], zx[j] - x1), 0.0)
+            gy = max(max(y0 - zy[j], zy[j] - y1), 0.0)
+            if math.hypot(gx, gy) - zr[j] <= best:
+                near = True
+                break
+        if not near:
+            continue
+        for i in range(b0, b1):
+            for j in range(nz):
+                d = math.hypot(px[i] - zx[j], py[i] - zy[j]) - zr[j]
+                if d < best:
+                    best = d
+                    bi = i
+                    bj = j
+    return best, bi, bj

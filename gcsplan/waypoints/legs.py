@@ -17,6 +17,7 @@ from gcsplan import polygon_geometry as _poly
 from gcsplan.geo import LocalFrame
 from gcsplan.planner.state_space import STRAIGHT_EPS_1PM, Segment
 from gcsplan.units import FloatArray
+from gcsplan.waypoints import _kernels as _wk
 from gcsplan.zones import CircleZone, PolygonZone
 
 #: relative curvature difference below which consecutive segments are merged
@@ -155,8 +156,11 @@ def leg_clearances(ax: float, ay: float, bx: float, by: float, zx: FloatArray, z
 def point_clearances(px: FloatArray, py: FloatArray, zx: FloatArray, zy: FloatArray, zr: FloatArray,
                      pverts: Sequence[FloatArray]) -> FloatArray:
     """(N, Z + P) clearance of points to each circle, then each polygon (negative inside)."""
-    cols = [np.hypot(px[:, None] - zx[None, :], py[:, None] - zy[None, :]) - zr[None, :]]
-    cols += [_poly.point_signed_distance(v, px, py)[:, None] for v in pverts]
+    circles: FloatArray = _wk.circle_clearance_matrix(*(np.ascontiguousarray(a, dtype=np.float64)
+                                                        for a in (px, py, zx, zy, zr)))
+    if not pverts:
+        return circles
+    cols = [circles, *(_poly.point_signed_distance(v, px, py)[:, None] for v in pverts)]
     return np.concatenate(cols, axis=1)
 
 
@@ -205,8 +209,18 @@ def circle_min_clearance(px: FloatArray, py: FloatArray, zx: FloatArray, zy: Flo
     The same value and the same first (point, circle) in row-major order as ``argmin`` of the whole
     (N, Z) matrix of ``hypot(px - zx, py - zy) - zr``, computed on fewer rows: a block of consecutive
     points is measured only when the distance of some centre to the block's bounding box (a lower bound,
-    also in floating point) does not exceed the best value of the blocks' first points.
+    also in floating point) does not exceed the best value so far (compiled:
+    :func:`gcsplan.waypoints._kernels.circle_min_clearance_kernel`; :func:`circle_min_clearance_reference`
+    is the numpy version).
     """
+    v, i, j = _wk.circle_min_clearance_kernel(*(np.ascontiguousarray(a, dtype=np.float64)
+                                                for a in (px, py, zx, zy, zr)), _BLOCK)
+    return float(v), int(i), int(j)
+
+
+def circle_min_clearance_reference(px: FloatArray, py: FloatArray, zx: FloatArray, zy: FloatArray, zr: FloatArray
+                                   ) -> tuple[float, int, int]:
+    """:func:`circle_min_clearance` in numpy (the blocks against the best value of their first points)."""
     n = px.shape[0]
     starts = np.arange(0, n, _BLOCK)
     x0 = np.minimum.reduceat(px, starts)[:, None]
