@@ -156,8 +156,8 @@ def leg_clearances(ax: float, ay: float, bx: float, by: float, zx: FloatArray, z
 def point_clearances(px: FloatArray, py: FloatArray, zx: FloatArray, zy: FloatArray, zr: FloatArray,
                      pverts: Sequence[FloatArray]) -> FloatArray:
     """(N, Z + P) clearance of points to each circle, then each polygon (negative inside)."""
-    circles: FloatArray = _wk.circle_clearance_matrix(*(np.ascontiguousarray(a, dtype=np.float64)
-                                                        for a in (px, py, zx, zy, zr)))
+    ax, ay, cx, cy, cr = (np.ascontiguousarray(a, dtype=np.float64) for a in (px, py, zx, zy, zr))
+    circles: FloatArray = _wk.circle_clearance_matrix(ax, ay, cx, cy, cr)
     if not pverts:
         return circles
     cols = [circles, *(_poly.point_signed_distance(v, px, py)[:, None] for v in pverts)]
@@ -213,8 +213,8 @@ def circle_min_clearance(px: FloatArray, py: FloatArray, zx: FloatArray, zy: Flo
     :func:`gcsplan.waypoints._kernels.circle_min_clearance_kernel`; :func:`circle_min_clearance_reference`
     is the numpy version).
     """
-    v, i, j = _wk.circle_min_clearance_kernel(*(np.ascontiguousarray(a, dtype=np.float64)
-                                                for a in (px, py, zx, zy, zr)), _BLOCK)
+    ax, ay, cx, cy, cr = (np.ascontiguousarray(a, dtype=np.float64) for a in (px, py, zx, zy, zr))
+    v, i, j = _wk.circle_min_clearance_kernel(ax, ay, cx, cy, cr, _BLOCK)
     return float(v), int(i), int(j)
 
 
