@@ -39,7 +39,7 @@ from gcsplan.waypoints.legs import (
     FlatMap,
     arc_center,
     circle_min_clearance,
-    flat_map_leg_deviation_m,
+    flat_map_leg_deviations_m,
     leg_clearances,
     merge_segments,
     point_arc_distance,
@@ -124,9 +124,12 @@ def check_legs(
     best = np.full(n_obs, math.inf)
     best_leg = np.zeros(n_obs, dtype=int)
     max_dev = 0.0
+    xs, ys = np.array([p[0] for p in pts], dtype=np.float64), np.array([p[1] for p in pts], dtype=np.float64)
+    devs = (np.zeros(max(0, len(pts) - 1)) if flat_map == FlatMap.PLANE else
+            flat_map_leg_deviations_m(frame, xs[:-1], ys[:-1], xs[1:], ys[1:]))  # every leg's, all at once
     for i in range(1, len(pts)):
         (ax, ay), (bx, by) = pts[i - 1], pts[i]
-        dev = 0.0 if flat_map == FlatMap.PLANE else flat_map_leg_deviation_m(frame, ax, ay, bx, by)
+        dev = float(devs[i - 1])
         # the flat-map curve is sampled; 1 % on top covers the sampling of a smooth bulge
         dev *= 1.01
         max_dev = max(max_dev, dev)

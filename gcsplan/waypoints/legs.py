@@ -198,6 +198,39 @@ def flat_map_leg_deviation_m(
     return float(d.max())
 
 
+def flat_map_leg_deviations_m(frame: LocalFrame, ax_m: FloatArray, ay_m: FloatArray, bx_m: FloatArray,
+                              by_m: FloatArray, *, n: int = 33) -> FloatArray:
+    """:func:`flat_map_leg_deviation_m` of many legs A→B at once (two projections in all): the same floats.
+
+    Each leg's scalars are computed as there (``math``); the arrays are the same element-wise numpy and PROJ
+    operations on more rows.
+    """
+    ax, ay, bx, by = (np.asarray(v, dtype=np.float64).reshape(-1) for v in (ax_m, ay_m, bx_m, by_m))
+    m = ax.shape[0]
+    out = np.zeros(m)
+    if m == 0:
+        return out
+    lat, lon = frame.to_geodetic(np.concatenate([ax, bx]), np.concatenate([ay, by]))
+    lat_a, lat_b, lon_a, lon_b = lat[:m].tolist(), lat[m:].tolist(), lon[:m].tolist(), lon[m:].tolist()
+    t = np.linspace(0.0, 1.0, n)
+    dlon = np.array([(b - a + 180.0) % 360.0 - 180.0 for a, b in zip(lon_a, lon_b, strict=True)])
+    scale_b = np.array([math.cos(math.radians(0.5 * (a + b))) for a, b in zip(lat_a, lat_b, strict=True)])
+    la, lb = np.array(lat_a)[:, None], np.array(lat_b)[:, None]
+    lat_p = la + t[None, :] * (lb - la)
+    scale_p = np.maximum(np.cos(np.radians(0.5 * (la + lat_p))), 0.01)
+    lon_p = np.array(lon_a)[:, None] + t[None, :] * dlon[:, None] * scale_b[:, None] / scale_p
+    px, py = frame.to_local(lat_deg=lat_p.reshape(-1), lon_deg=lon_p.reshape(-1))
+    px, py = px.reshape(m, n), py.reshape(m, n)
+    for i, (xa, ya, xb, yb) in enumerate(zip(ax.tolist(), ay.tolist(), bx.tolist(), by.tolist(), strict=True)):
+        ux, uy = xb - xa, yb - ya
+        length = math.hypot(ux, uy)
+        if length == 0.0:
+            continue
+        ux, uy = ux / length, uy / length
+        out[i] = float(np.abs((px[i] - xa) * uy - (py[i] - ya) * ux).max())
+    return out
+
+
 #: points per block of :func:`circle_min_clearance`'s bound
 _BLOCK = 32
 

@@ -62,6 +62,7 @@ from gcsplan.waypoints.legs import (
     FlatMap,
     arc_center,
     flat_map_leg_deviation_m,
+    flat_map_leg_deviations_m,
     merge_segments,
     point_arc_distance,
     polygon_vertices,
@@ -324,9 +325,12 @@ def _split_for_flat_map(frame: LocalFrame, clean: Sequence[Vertex], settings: Re
     final: list[Vertex] = [clean[0]]
     n_split = 0
     max_flat = 0.0
-    for p in clean[1:]:
-        q = final[-1]
-        dev = 0.0 if settings.flat_map == FlatMap.PLANE else flat_map_leg_deviation_m(frame, q[0], q[1], p[0], p[1])
+    xs, ys = np.array([v[0] for v in clean]), np.array([v[1] for v in clean])
+    first = (np.zeros(max(0, len(clean) - 1)) if settings.flat_map == FlatMap.PLANE else
+             flat_map_leg_deviations_m(frame, xs[:-1], ys[:-1], xs[1:], ys[1:]))  # each leg's, all at once
+    for leg, p in enumerate(clean[1:]):
+        q = final[-1]  # the previous vertex: its leg's splits go in before p
+        dev = float(first[leg])
         k = 1
         while dev > settings.flat_map_tolerance_m and k < 10_000:
             k = max(k + 1, math.ceil(k * math.sqrt(dev / settings.flat_map_tolerance_m)))
