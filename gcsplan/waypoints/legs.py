@@ -126,6 +126,45 @@ def point_arc_distance(seg: Segment, px: FloatArray, py: FloatArray) -> tuple[Fl
     return dist, -c
 
 
+def arc_point_distances(segs: Sequence[Segment], px: FloatArray, py: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """:func:`point_arc_distance` of every arc of ``segs`` (none straight) to the points at once: (S, P) arrays.
+
+    Each arc's scalars are computed as there; the arrays are the same element-wise numpy operations on more
+    rows, so every value is the same float.
+    """
+    n = len(segs)
+    col = np.zeros((n, 11))  # cx, cy, r, side, a0, sweep, ex0, ey0, ex1, ey1 per arc
+    for i, seg in enumerate(segs):
+        x, y, _ = seg.start
+        k = seg.curvature_1pm
+        rk = 1.0 / abs(k)
+        sk = 1.0 if k > 0 else -1.0
+        ox, oy = arc_center(seg)
+        b0 = math.atan2(y - oy, x - ox)
+        sw = abs(k) * seg.length_m
+        b1 = b0 + sk * sw
+        col[i, :10] = (ox, oy, rk, sk, b0, sw, ox + rk * math.cos(b0), oy + rk * math.sin(b0),
+                       ox + rk * math.cos(b1), oy + rk * math.sin(b1))
+    cx, cy, r, side, a0, sweep, ex0, ey0, ex1, ey1 = (col[:, j, None] for j in range(10))
+    qx_, qy_ = np.asarray(px, dtype=np.float64)[None, :], np.asarray(py, dtype=np.float64)[None, :]
+    ang = np.arctan2(qy_ - cy, qx_ - cx)
+    travel = np.mod(side * (ang - a0), 2 * math.pi)
+    on_arc = travel <= sweep
+    dc = np.hypot(qx_ - cx, qy_ - cy)
+    d0 = np.hypot(qx_ - ex0, qy_ - ey0)
+    d1 = np.hypot(qx_ - ex1, qy_ - ey1)
+    d_end = np.minimum(d0, d1)
+    d_arc = np.abs(dc - r)
+    use_arc = on_arc & (d_arc <= d_end)
+    dist = np.where(use_arc, d_arc, d_end)
+    qx = np.where(use_arc, cx + r * np.cos(ang), np.where(d0 <= d1, ex0, ex1))
+    qy = np.where(use_arc, cy + r * np.sin(ang), np.where(d0 <= d1, ey0, ey1))
+    rx, ry = (qx - cx) / r, (qy - cy) / r
+    with np.errstate(invalid="ignore", divide="ignore"):
+        c = np.where(dist > 0, ((qx_ - qx) * rx + (qy_ - qy) * ry) / np.where(dist > 0, dist, 1.0), 0.0)
+    return dist, -c
+
+
 def segment_distance(ax: float, ay: float, bx: float, by: float, px: FloatArray, py: FloatArray) -> FloatArray:
     """Exact distance from points to the straight leg A→B (its end points included)."""
     ux, uy = bx - ax, by - ay

@@ -61,6 +61,7 @@ from gcsplan.waypoints.corners import ArcModel, ResampleSettings, SwitchModel, p
 from gcsplan.waypoints.legs import (
     FlatMap,
     arc_center,
+    arc_point_distances,
     flat_map_leg_deviation_m,
     flat_map_leg_deviations_m,
     merge_segments,
@@ -177,19 +178,21 @@ def _box(vertices: FloatArray) -> _Box:
 
 
 def _slacks(seg: Segment, zones: Sequence[CircleZone], margin_m: float, polygons: Sequence[FloatArray] = (),
-            settings: ResampleSettings | None = None, boxes: Sequence[_Box] = ()) -> tuple[float, float]:
+            settings: ResampleSettings | None = None, boxes: Sequence[_Box] = (),
+            circles: tuple[FloatArray, FloatArray] | None = None) -> tuple[float, float]:
     """Clearance beyond the margin this arc has on its inner and outer side (polygons: counter-clockwise
     vertex arrays).
 
     With ``settings`` and the polygons' ``boxes`` (:func:`_box`), a polygon so far from the arc that its
     slack, whichever side it counts for, leaves the allowance at ``tolerance_m`` (``slack_fraction * slack
     >= tolerance_m``, :func:`_far_polygon`) is left out: the allowances :func:`_arc_vertices` takes from
-    the result stay the same.
+    the result stay the same. ``circles``: this arc's :func:`~gcsplan.waypoints.legs.point_arc_distance` to the
+    zone centres, when computed already (:func:`~gcsplan.waypoints.legs.arc_point_distances`).
     """
     if not zones and not polygons:
         return math.inf, math.inf
     zx, zy, zr = zone_arrays(zones)
-    d, c = point_arc_distance(seg, zx, zy)
+    d, c = circles if circles is not None else point_arc_distance(seg, zx, zy)
     slack_l = (d - zr - margin_m).tolist()
     c_l = c.tolist()
     far = settings is not None and settings.slack_fraction > 0 and len(boxes) == len(polygons)
@@ -256,17 +259,24 @@ def _arc_vertices(segs: Sequence[Segment], start: Vertex, zones: Sequence[Circle
     out = _ArcVertices(pts=[start], arcs=[], model_max_deviation_m=0.0)
     pverts = polygon_vertices(polygons)
     boxes = [_box(v) for v in pverts]
+    placed = [i for i, seg in enumerate(segs)
+              if not (seg.is_straight or abs(seg.curvature_1pm) * seg.length_m < MIN_ARC_SWEEP_RAD)]
+    row = {i: j for j, i in enumerate(placed)}
+    zx, zy, _ = zone_arrays(zones)
+    # every placed arc's distances to the zone centres at once (the same floats as one arc at a time)
+    dist, cos = arc_point_distances([segs[i] for i in placed], zx, zy) if placed and zones else (None, None)
     s_base = 0.0
     for i, seg in enumerate(segs):
         sweep = abs(seg.curvature_1pm) * seg.length_m
-        if seg.is_straight or sweep < MIN_ARC_SWEEP_RAD:
+        if i not in row:
             s_base += seg.length_m
             continue
         r = 1.0 / abs(seg.curvature_1pm)
         side = 1.0 if seg.curvature_1pm > 0 else -1.0
         cx, cy = arc_center(seg)
         a0 = math.atan2(seg.start.y_m - cy, seg.start.x_m - cx)
-        slack_in, slack_out = _slacks(seg, zones, margin_m, pverts, settings, boxes)
+        circles = (dist[row[i]], cos[row[i]]) if dist is not None and cos is not None else None
+        slack_in, slack_out = _slacks(seg, zones, margin_m, pverts, settings, boxes, circles)
         allow_in = min(settings.tolerance_m, settings.slack_fraction * slack_in)
         allow_out = min(settings.tolerance_m, settings.slack_fraction * slack_out)
         model = ArcModel(r, sweep, settings)
