@@ -57,9 +57,9 @@ def _fingerprints(out: Path) -> dict[str, str]:
 
 
 def _summary(text: str, out: Path) -> list[str]:
-    """The summary table with the measured times and the output folder taken out."""
+    """The summary table with the measured times, the output folder and the column padding taken out."""
     lines = [line for line in text.splitlines() if not line.startswith("gcsplan plan:")]
-    return [re.sub(r"\d+\.\d+ (ms|s)\b", "T", line).replace(str(out), "OUT") for line in lines]
+    return [" ".join(re.sub(r"\d+\.\d+ (ms|s)\b", "T", line).replace(str(out), "OUT").split()) for line in lines]
 
 
 def test_each_worker_warms_the_kernels_once(cluster: Any) -> None:

@@ -153,9 +153,9 @@ def export_stats(built: BuiltMission, items_by_profile: dict[str, int | None]) -
     )
 
 
-def export_rows(built: BuiltMission, items_by_profile: dict[str, int | None], margin_m: float, scale_m: float
-                ) -> list[tuple[str, str]]:
-    """Summary rows for ``gcsplan plan``."""
+def export_rows(built: BuiltMission, items_by_profile: dict[str, int | None], margin_m: float, scale_m: float,
+                stats: ExportStats | None = None) -> list[tuple[str, str]]:
+    """Summary rows for ``gcsplan plan`` (``stats``: :func:`export_stats` of ``built``, when measured already)."""
     rep = built.report
 
     def fmt(value_m: float) -> str:
@@ -185,8 +185,9 @@ def export_rows(built: BuiltMission, items_by_profile: dict[str, int | None], ma
                      + (f"; {built.repairs} pre-compensation round(s), waypoints moved up to "
                         f"{fmt(built.max_repair_shift_m)}" if built.repairs else "")),
     ]
-    rows.append(("exported", f"length {fmt(built.exported_length_m)} (waypoints), as flown "
-                           f"{fmt(built.asflown_length_m)} (simulated)"))
+    exported_m = stats.exported_length_m if stats is not None else built.exported_length_m
+    asflown_m = stats.asflown_length_m if stats is not None else built.asflown_length_m
+    rows.append(("exported", f"length {fmt(exported_m)} (waypoints), as flown {fmt(asflown_m)} (simulated)"))
     rows += [("warning", w) for w in built.warnings]
     return rows
 
@@ -232,10 +233,10 @@ def build_exports(result: PlanResult, autopilot: Autopilot | str = Autopilot.ARD
                 counts[profile] = None
     m = result.mission
     scale = m.aircraft.min_turn_radius_m
+    stats = export_stats(built, counts)
     return ExportBuild(
         built=built, result=result, vehicle=built_record(built, result).as_json(), warnings=built.warnings,
-        rows=tuple(export_rows(built, counts, m.safety_margin_m, scale)),
-        stats=export_stats(built, counts), items_by_profile=counts,
+        rows=tuple(export_rows(built, counts, m.safety_margin_m, scale, stats)), stats=stats, items_by_profile=counts,
     )
 
 

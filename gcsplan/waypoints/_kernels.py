@@ -15,6 +15,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+from gcsplan.polygon_geometry import CheckedShape, SlackWindow
 from gcsplan.units import FloatArray
 
 
@@ -256,3 +257,12 @@ def circle_min_clearance_kernel(px, py, zx, zy, zr, block):  # pragma: no cover 
                     bi = i
                     bj = j
     return best, bi, bj
+
+
+@njit(cache=True)
+def simplify_check_args(leg, ax, ay, bx, by, px, py, fractions, slack, lo, hi, margin, keep, sx, sy, tol, near,
+                        zones):  # pragma: no cover - numba
+    """:func:`simplify_check` with its records' fields as plain arguments (built here): a call numba types
+    without looking into records, for the simplifier's many small checks."""
+    shape = CheckedShape(leg, ax, ay, bx, by, px, py, fractions)
+    return simplify_check(shape, SlackWindow(slack, lo, hi, margin, keep), SampledPath(sx, sy, tol, near), zones)

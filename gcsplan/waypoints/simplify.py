@@ -18,7 +18,7 @@ import numpy as np
 from gcsplan.polygon_geometry import CheckedShape, PolygonSet, SlackWindow, polygons_clear
 from gcsplan.trajectory import Trajectory
 from gcsplan.units import FloatArray, wrap_to_pi
-from gcsplan.waypoints._kernels import SampledPath, simplify_check
+from gcsplan.waypoints._kernels import SampledPath, simplify_check_args
 from gcsplan.waypoints.corners import ResampleSettings, corner_model
 from gcsplan.waypoints.legs import point_clearances, polygon_vertices, zone_arrays
 from gcsplan.zones import CircleZone, PolygonZone
@@ -120,13 +120,24 @@ class Simplifier:
         ok: bool = polygons_clear(self._polygons, shape, window)
         return ok
 
+    def _circles(self, leg: bool, ax: float, ay: float, bx: float, by: float, px: FloatArray, py: FloatArray,
+                 sec: slice) -> float:
+        """:func:`simplify_check` of the shape against the circles (the records' fields passed one by one)."""
+        p = self._path
+        dev: float = simplify_check_args(leg, ax, ay, bx, by, px, py, _LEG_FRACTIONS, self._slack, sec.start,
+                                         sec.stop, self.margin, self.keep, p.x_m, p.y_m, p.tolerance_m, p.near_m,
+                                         self._zones)
+        return dev
+
     def _points_ok(self, px: FloatArray, py: FloatArray, sec: slice) -> bool:
         """Points of the modelled flown path: near the planned path and clear of zones."""
+        if not self._circles(False, 0.0, 0.0, 0.0, 0.0, px, py, sec) >= 0.0:
+            return False
+        if not self.pverts:
+            return True
         shape = CheckedShape(leg=False, ax_m=0.0, ay_m=0.0, bx_m=0.0, by_m=0.0, px_m=px, py_m=py,
                              leg_fractions=_LEG_FRACTIONS)
-        window = self._window(sec)
-        ok: bool = simplify_check(shape, window, self._path, self._zones) >= 0.0
-        return ok and self._polygons_ok(shape, window)
+        return self._polygons_ok(shape, self._window(sec))
 
     def _corner_points(self, a: int, b: int, c: int) -> tuple[FloatArray, FloatArray]:
         """Modelled apex and overshoot points of the corner at b (legs a→b→c)."""
@@ -154,11 +165,13 @@ class Simplifier:
         if key in self._legs:
             return self._legs[key]
         pa, pb = self.pts[a], self.pts[b]
-        shape = CheckedShape(leg=True, ax_m=pa[0], ay_m=pa[1], bx_m=pb[0], by_m=pb[1], px_m=_NO_POINTS, py_m=_NO_POINTS,
-                             leg_fractions=_LEG_FRACTIONS)
-        window = self._window(self._section(pa[3], pb[3]))
-        dev: float = simplify_check(shape, window, self._path, self._zones)
-        out = dev if dev >= 0.0 and self._polygons_ok(shape, window) else None
+        sec = self._section(pa[3], pb[3])
+        dev = self._circles(True, pa[0], pa[1], pb[0], pb[1], _NO_POINTS, _NO_POINTS, sec)
+        out = dev if dev >= 0.0 else None
+        if out is not None and self.pverts:
+            shape = CheckedShape(leg=True, ax_m=pa[0], ay_m=pa[1], bx_m=pb[0], by_m=pb[1], px_m=_NO_POINTS,
+                                 py_m=_NO_POINTS, leg_fractions=_LEG_FRACTIONS)
+            out = dev if self._polygons_ok(shape, self._window(sec)) else None
         self._legs[key] = out
         return out
 
