@@ -78,6 +78,8 @@ class Simplifier:
         self.step = float(np.median(np.diff(samples.s))) if samples.s.shape[0] > 1 else 0.0
         # what the compiled checks read
         self._s = samples.s.tolist()
+        self._left = [bisect.bisect_left(self._s, p[3]) for p in pts]
+        self._right = [bisect.bisect_right(self._s, p[3]) for p in pts]
         self._slack = np.ascontiguousarray(samples.slack, dtype=np.float64).reshape(len(self._s), -1)
         self._zones = np.ascontiguousarray(np.column_stack([self.zx, self.zy, self.zr]), dtype=np.float64)
         self._path = SampledPath(x_m=np.ascontiguousarray(samples.x, dtype=np.float64),
@@ -103,9 +105,11 @@ class Simplifier:
             starts=np.cumsum([0] + [v.shape[0] for v in self.pverts], dtype=np.int64), boxes=self._far,
             first_column=nz)
 
-    def _section(self, s0: float, s1: float) -> slice:
-        lo = bisect.bisect_left(self._s, min(s0, s1))
-        hi = bisect.bisect_right(self._s, max(s0, s1))
+    def _section(self, a: int, b: int) -> slice:
+        """The samples between vertices a and b (and one beyond each end): ``bisect_left`` of the smaller
+        station, ``bisect_right`` of the larger (both monotone, so taken per vertex once)."""
+        lo = min(self._left[a], self._left[b])
+        hi = max(self._right[a], self._right[b])
         return slice(max(0, lo - 1), min(len(self._s), hi + 1))
 
     def _window(self, sec: slice) -> SlackWindow:
@@ -165,7 +169,7 @@ class Simplifier:
         if key in self._legs:
             return self._legs[key]
         pa, pb = self.pts[a], self.pts[b]
-        sec = self._section(pa[3], pb[3])
+        sec = self._section(a, b)
         dev = self._circles(True, pa[0], pa[1], pb[0], pb[1], _NO_POINTS, _NO_POINTS, sec)
         out = dev if dev >= 0.0 else None
         if out is not None and self.pverts:
@@ -181,7 +185,7 @@ class Simplifier:
         ok = self._corners.get(key)
         if ok is None:
             cx, cy = self._corner_points(pu, u, nu)
-            ok = self._corners[key] = self._points_ok(cx, cy, self._section(self.pts[pu][3], self.pts[nu][3]))
+            ok = self._corners[key] = self._points_ok(cx, cy, self._section(pu, nu))
         return ok
 
     def cost(self, j: int) -> float | None:
