@@ -7,6 +7,7 @@ Points are ``(east_m, north_m)``; geodetic values are passed by keyword.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 
@@ -16,6 +17,20 @@ import pyproj
 from gcsplan.units import FloatArray, wrap_to_pi
 
 DEFAULT_EARTH_RADIUS_M = 6_371_000.0
+
+
+@functools.lru_cache(maxsize=64)
+def _projections(lat_deg: float, lon_deg: float, r: float
+                 ) -> tuple[pyproj.Transformer, pyproj.Transformer, pyproj.Geod]:
+    """The forward and inverse transformers and the sphere of a frame, made once per centre (creating a
+    Transformer costs about a millisecond; a live editor re-plans around the same start). pyproj's
+    Transformer and Geod are thread-safe."""
+    geog = pyproj.CRS.from_proj4(f"+proj=longlat +R={r!r} +no_defs")
+    aeqd = pyproj.CRS.from_proj4(
+        f"+proj=aeqd +lat_0={lat_deg!r} +lon_0={lon_deg!r} +x_0=0 +y_0=0 +R={r!r} +units=m +no_defs"
+    )
+    return (pyproj.Transformer.from_crs(geog, aeqd, always_xy=True),
+            pyproj.Transformer.from_crs(aeqd, geog, always_xy=True), pyproj.Geod(a=r, b=r))
 
 
 @dataclass(frozen=True, slots=True)
@@ -30,15 +45,11 @@ class LocalFrame:
     _geod: pyproj.Geod = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        r = self.earth_radius_m
-        geog = pyproj.CRS.from_proj4(f"+proj=longlat +R={r!r} +no_defs")
-        aeqd = pyproj.CRS.from_proj4(
-            f"+proj=aeqd +lat_0={self.origin_lat_deg!r} +lon_0={self.origin_lon_deg!r} "
-            f"+x_0=0 +y_0=0 +R={r!r} +units=m +no_defs"
-        )
-        object.__setattr__(self, "_fwd", pyproj.Transformer.from_crs(geog, aeqd, always_xy=True))
-        object.__setattr__(self, "_inv", pyproj.Transformer.from_crs(aeqd, geog, always_xy=True))
-        object.__setattr__(self, "_geod", pyproj.Geod(a=r, b=r))
+        fwd, inv, geod = _projections(float(self.origin_lat_deg), float(self.origin_lon_deg),
+                                      float(self.earth_radius_m))
+        object.__setattr__(self, "_fwd", fwd)
+        object.__setattr__(self, "_inv", inv)
+        object.__setattr__(self, "_geod", geod)
 
     def to_local(self, *, lat_deg: FloatArray | float, lon_deg: FloatArray | float) -> tuple[FloatArray, FloatArray]:
         """Geodetic degrees to (east_m, north_m); scalars or arrays of equal shape."""
