@@ -178,3 +178,30 @@ def test_simulate_returns_the_kernel_track_by_name() -> None:
     assert float(np.abs(err).max()) < 0.02
     assert flight.active_index[0] == 0 and flight.active_index[flight.goal_index] == 2
     assert np.isclose(flight.track_xy_m[flight.goal_index, 0], 1200.0, atol=150.0)
+
+
+@pytest.mark.parametrize("rule", ["ardupilot", "px4"])
+def test_the_kernel_stops_after_the_loiter_turns_with_the_same_track(rule: str) -> None:
+    """simulate() lets the kernel stop once the closing loiter's turns are flown: the track it keeps is, step for
+    step, the one of the kernel flying the whole duration."""
+    from gcsplan.flight._kernels import FlightPlan, FlightState, fly_kernel
+    from gcsplan.flight._npfg import fly_npfg_kernel
+    from gcsplan.flight.model import FlownLoiter, default_tracking_model
+
+    model = default_tracking_model(rule, min_turn_radius_m=150.0, cruise_speed_m_s=22.0)
+    wps = [FlownWaypoint(x_m=800.0, y_m=0.0), FlownWaypoint(x_m=1600.0, y_m=500.0)]
+    loiter = FlownLoiter(x_m=1600.0, y_m=650.0, radius_m=150.0, planned_radius_m=150.0, ccw=True)
+    flight = simulate(wps, start_xy_yaw=(0.0, 0.0, 0.0), model=model, loiter=loiter, path_length_m=1700.0)
+    plan = FlightPlan(kind=np.array([0, 0, 1]), north_m=np.array([0.0, 500.0, 650.0]),
+                      east_m=np.array([800.0, 1600.0, 1600.0]), acceptance_m=np.zeros(3),
+                      loiter_radius_m=np.array([0.0, 0.0, 150.0]), loiter_direction=np.array([1.0, 1.0, -1.0]))
+    state = FlightState(item_index=0, prev_north_m=0.0, prev_east_m=0.0, crosstrack=True, north_m=0.0, east_m=0.0,
+                        course_rad=0.5 * math.pi, roll_rad=0.0)
+    whole = (fly_npfg_kernel(plan, state, model.npfg_params(), 600.0) if rule == "px4"
+             else fly_kernel(plan, state, model.kernel_params(), 600.0))
+    end = flight.track_xy_m.shape[0]
+    assert 0 < flight.goal_index < end < whole.north_m.shape[0] // 2, "the loiter turn ends well before 600 s"
+    assert np.array_equal(flight.track_xy_m, np.column_stack([whole.east_m[:end], whole.north_m[:end]]))
+    ang = np.unwrap(np.arctan2(flight.track_xy_m[:, 1] - 650.0, flight.track_xy_m[:, 0] - 1600.0)[
+        int(np.nonzero(flight.active_index >= 2)[0][0]):])
+    assert abs(ang[-1] - ang[0]) >= 2 * math.pi > abs(ang[-2] - ang[0]), "cut right after one full turn"
