@@ -41,9 +41,11 @@ class ExportBuild:
     Attributes
     ----------
     built : BuiltMission
-        The mission: ``built.package.items`` are the typed MAVLink items (:class:`~gcsplan.mavlink.items.MissionItem`)
-        as uploaded, ``built.waypoints`` the waypoints, ``built.report.flight.track_xy_m`` the simulated
-        as-flown track (local plane) and ``built.report`` both as-flown checks.
+        The mission: ``built.package.items`` (and ``.fence``) are the typed MAVLink items
+        (:class:`~gcsplan.mavlink.items.RawItem`) as uploaded, ``built.waypoints`` the waypoints (local plane and
+        WGS84), ``built.report.flight.track_xy_m`` the simulated as-flown track (local plane, east/north m;
+        ``result.frame.to_geodetic`` gives WGS84) and ``built.report`` both as-flown checks (minimum clearance,
+        its zone and where).
     result : PlanResult
         The plan the mission follows (after a re-plan, the re-planned path with the true zones).
     vehicle : dict
