@@ -6,9 +6,10 @@ The batch is ``--seeds`` random small-UAV scenes (the generator of ``tools/bench
 mission files) by :func:`gcsplan.app.batch.run_job`. The process pool is :func:`gcsplan.app.batch.run_batch`
 with ``--workers`` processes; the dask side is :func:`gcsplan.app.batch.run_batch_dask` against a
 ``LocalCluster(n_workers=--workers, threads_per_worker=1, processes=True)`` started here (its start-up, workers
-warming the kernels, is timed apart). Each side runs ``--repeat`` times after one warm-up batch; printed: the
-median wall time, missions per second and the ratio, and whether both wrote byte-identical files
-(``trajectory.json`` without its measured times).
+warming the kernels and freezing their start-up heap as the ``-j`` workers forked from ``gcsplan plan`` have it,
+is timed apart). Each side runs ``--repeat`` times after one warm-up batch, the two alternating (the machine's
+load changes); printed: the median wall time, missions per second, the ratio, the sum of the jobs' own wall
+times, and whether both wrote byte-identical files (``trajectory.json`` without its measured times).
 
 Run: ``python tools/bench_batch.py [--seeds 1-16] [--workers 2] [--repeat 3]`` (needs the ``dask`` extra).
 """
@@ -16,6 +17,7 @@ Run: ``python tools/bench_batch.py [--seeds 1-16] [--workers 2] [--repeat 3]`` (
 from __future__ import annotations
 
 import argparse
+import gc
 import hashlib
 import json
 import shutil
@@ -86,6 +88,7 @@ def main(argv: list[str] | None = None) -> int:
         print("error: dask.distributed is not installed (pip install 'gcsplan[dask]')", file=sys.stderr)
         return 1
     warm_up()
+    gc.freeze()  # as `gcsplan plan` does before a batch (gcsplan.process.resume_collection): -j workers fork from here
     with tempfile.TemporaryDirectory(prefix="bench_batch-") as tmp:
         work = Path(tmp)
         missions = sorted((REPO / "missions").glob("*.yaml"))

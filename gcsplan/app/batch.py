@@ -282,14 +282,22 @@ def _run_job_in(cwd: str, job: BatchJob) -> JobResult:
 
 
 def _warm_plugin() -> object:
-    """A dask worker plugin that loads the compiled kernels once, when a worker starts (or joins later)."""
+    """A dask worker plugin that loads the compiled kernels once, when a worker starts (or joins later).
+
+    Then what the worker's start-up made (gcsplan, numba, numpy, pyproj: objects that live as long as the
+    process) is frozen out of the cyclic collector's reach, as in a ``-j`` worker forked from the command
+    (:func:`gcsplan.process.resume_collection`): the collector does not walk them again on every mission.
+    """
     from distributed import WorkerPlugin
 
     class WarmKernels(WorkerPlugin):  # type: ignore[misc]
         name = "gcsplan-warm-kernels"
 
         def setup(self, worker: object) -> None:
+            import gc
+
             _warm_worker()
+            gc.freeze()
 
     return WarmKernels()
 
