@@ -273,7 +273,8 @@ def test_missions_lists_the_packaged_examples(capsys: pytest.CaptureFixture[str]
     out = capsys.readouterr().out
     for p in sorted((REPO / "missions").glob("*.yaml")):
         assert p.name in out
-    assert "5 example missions" in out and "24 no-fly zones" in out
+    n = len(list((REPO / "missions").glob("*.yaml")))
+    assert f"{n} example missions" in out and "24 no-fly zones" in out
 
 
 def test_missions_copy_copies_them_and_never_overwrites_a_changed_file(tmp_path: Path,

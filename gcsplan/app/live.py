@@ -5,7 +5,7 @@ export built as flown with the re-plans of :func:`gcsplan.asflown.replan.export_
 :class:`LivePlan`: status, metrics, the ``trajectory.geojson`` document (path, simulated flight, waypoints,
 zones and margins), the MAVLink items and the summary rows the command line prints. The bytes of
 ``mission.plan``, ``mission.waypoints`` and ``trajectory.geojson`` are made on request
-(:meth:`LivePlan.file_bytes`), by the export's own writers (:func:`gcsplan.export.files.mission_texts`).
+(:meth:`LivePlan.file_bytes`), by the export's own writers (:meth:`gcsplan.export.files.ExportBuild.text`).
 """
 
 from __future__ import annotations
@@ -26,6 +26,7 @@ from gcsplan.settings import Autopilot
 
 if TYPE_CHECKING:
     from gcsplan.asflown.build import BuiltMission
+    from gcsplan.export.files import ExportBuild
     from gcsplan.mavlink.items import MissionPackage
 
 #: the files a live plan can give (the names ``gcsplan plan`` writes)
@@ -78,8 +79,17 @@ class LivePlan:
     summary: tuple[tuple[str, str], ...]
     geojson: dict[str, Any] | None
     time_s: float
-    export_result: PlanResult | None = None
-    built: BuiltMission | None = None
+    export: ExportBuild | None = None
+
+    @property
+    def built(self) -> BuiltMission | None:
+        """The exported mission (None without one)."""
+        return self.export.built if self.export is not None else None
+
+    @property
+    def export_result(self) -> PlanResult | None:
+        """The plan the exported mission follows (None without one)."""
+        return self.export.result if self.export is not None else None
 
     @property
     def exported(self) -> bool:
@@ -98,11 +108,9 @@ class LivePlan:
         """
         if name not in LIVE_FILES:
             raise KeyError(name)
-        if self.built is None or self.export_result is None:
+        if self.export is None:
             raise GcsplanError(self.error or f"{self.mission.name}: no mission to export")
-        from gcsplan.export.files import mission_texts
-
-        return mission_texts(self.export_result, self.built, self.geojson)[name].encode("utf-8")
+        return self.export.text(name).encode("utf-8")
 
     @property
     def package(self) -> MissionPackage:
@@ -155,32 +163,31 @@ def live_plan(mission: Mission, autopilot: Autopilot | str = Autopilot.ARDUPILOT
     ``error``), as ``gcsplan plan`` reports them; only a bug raises. ``progress`` is shared with the search
     (another thread may cancel it: the plan is then ``cancelled`` and nothing is built).
     """
-    from gcsplan.asflown.replan import AsFlownInfeasibleError, as_flown_infeasible, export_with_replans
-    from gcsplan.export.files import build_export, trajectory_geojson
+    from gcsplan.app.pipeline import build_as_flown
+    from gcsplan.asflown.replan import AsFlownInfeasibleError, as_flown_infeasible
     from gcsplan.report.summary import plan_summary
 
     t0 = time.perf_counter()
     result = plan(mission, progress)
     error = "" if result.solved else f"{mission.name}: {result.status.value}: {result.failure_reason}"
-    built = export_result = None
+    export: ExportBuild | None = None
     rows: list[tuple[str, str]] = []
     warnings: list[str] = []
     if result.solved:
         try:
-            out, how = export_with_replans(result, lambda r: build_export(r, autopilot, count_profiles=False), plan)
+            export = build_as_flown(result, autopilot, plan, count_profiles=False)  # re-plan notes included
         except AsFlownInfeasibleError as exc:
             result = as_flown_infeasible(result, exc)
             error = f"{mission.name}: {result.status.value}: {result.failure_reason}"
         except GcsplanError as exc:
             error = f"{mission.name}: the mission was not exported: {exc}"
         else:
-            built, export_result = out.built, how.result
-            rows, warnings = list(out.rows), list(out.warnings)
-            if how.replans:
-                warnings.append(how.note())
-                rows.append(("warning", how.note()))
-            result = replace(result, metrics=replace(result.metrics, export=out.stats))
-    geojson = trajectory_geojson(export_result, built) if built is not None and export_result is not None else None
+            rows, warnings = list(export.rows), list(export.warnings)
+            planned = export.reordered if export.reordered is not None else result  # a re-ordered survey: its plan
+            result = replace(planned, metrics=replace(planned.metrics, export=export.stats))
+    geojson = export.geojson() if export is not None else None
+    built = export.built if export is not None else None
+    export_result = export.result if export is not None else None
     traj = result.trajectory
     samples: tuple[tuple[float, float], ...] = ()
     metrics = None
@@ -214,7 +221,7 @@ def live_plan(mission: Mission, autopilot: Autopilot | str = Autopilot.ARDUPILOT
         status=result.status.value, solved=result.solved, error=error, metrics=metrics,
         trajectory_latlon=samples, flown_latlon=flown, items=_items(built.package) if built is not None else (),
         warnings=tuple(warnings), summary=tuple(plan_summary(result) + rows), geojson=geojson,
-        time_s=time.perf_counter() - t0, export_result=export_result, built=built,
+        time_s=time.perf_counter() - t0, export=export,
     )
 
 

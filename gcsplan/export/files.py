@@ -1,14 +1,19 @@
-"""Write a plan's mission files: the MAVLink mission for one profile as ``.plan``, ``.waypoints`` and GeoJSON.
+"""A plan's mission files: the MAVLink mission for one profile as ``.plan``, ``.waypoints`` and GeoJSON.
 
-:func:`export_all` builds the mission for the requested profile (:func:`gcsplan.asflown.build.build_mission`),
-counts the items the other profiles need, writes ``mission.plan``, ``mission.waypoints`` and
-``trajectory.geojson`` atomically and returns the summary rows and the metrics for ``trajectory.json``.
+Building and writing are separate steps:
+
+- :func:`build_exports` builds the mission for the requested profile (:func:`gcsplan.asflown.build.build_mission`),
+  counts the items the other profiles need and returns an :class:`ExportBuild`: the typed items, the as-flown
+  track, the summary rows and the metrics for ``trajectory.json``; the GeoJSON document and the file texts on
+  demand. It writes
+  nothing (what ``gcsplan serve`` calls on every edit).
+- :func:`write_exports` writes ``mission.plan``, ``mission.waypoints`` and ``trajectory.geojson`` of a build
+  atomically; :func:`export_all` is the two in a row.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -27,6 +32,83 @@ from gcsplan.settings import Autopilot
 from gcsplan.units import format_length_m
 
 FILES = ("mission.plan", "mission.waypoints", "trajectory.geojson")
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class ExportBuild:
+    """What :func:`build_exports` built: the mission of one profile, verified as flown, nothing written.
+
+    Attributes
+    ----------
+    built : BuiltMission
+        The mission: ``built.package.items`` (and ``.fence``) are the typed MAVLink items
+        (:class:`~gcsplan.mavlink.items.RawItem`) as uploaded, ``built.waypoints`` the waypoints (local plane and
+        WGS84), ``built.report.flight.track_xy_m`` the simulated as-flown track (local plane, east/north m;
+        ``result.frame.to_geodetic`` gives WGS84) and ``built.report`` both as-flown checks (minimum clearance,
+        its zone and where).
+    result : PlanResult
+        The plan the mission follows (after a re-plan, the re-planned path with the true zones).
+    vehicle : dict
+        The vehicle record ``mission.plan`` and ``trajectory.json`` carry
+        (:func:`gcsplan.asflown.vehicle_record.built_record`).
+    rows : tuple of (str, str)
+        The summary rows ``gcsplan plan`` prints.
+    stats : ExportStats
+        The export's metrics (``trajectory.json`` ``metrics``).
+    warnings : tuple of str
+        What the export warns about.
+    items_by_profile : dict
+        Mission items per profile (the requested one; all with ``count_profiles``; None: that profile fails).
+    replans : Replans or None
+        Set by :func:`gcsplan.app.pipeline.build_as_flown` (re-plans the construction asked for).
+    """
+
+    built: BuiltMission
+    result: PlanResult
+    vehicle: dict[str, Any]
+    rows: tuple[tuple[str, str], ...]
+    stats: ExportStats
+    warnings: tuple[str, ...]
+    items_by_profile: dict[str, int | None] = field(default_factory=dict)
+    replans: Replans | None = None
+    #: the re-planned result the mission follows when the as-flown re-plan flew a survey's lines in another order
+    #: (:func:`gcsplan.asflown.replan.export_with_replans`; ``result`` then holds it too); None otherwise
+    reordered: PlanResult | None = None
+
+    @property
+    def package(self) -> MissionPackage:
+        """The package for the requested profile (what ``gcsplan run`` uploads)."""
+        return self.built.package
+
+    def geojson(self) -> dict[str, Any]:
+        """The ``trajectory.geojson`` document (planned path, waypoints, zones and margin rings, the loiter, the
+        simulated as-flown track; WGS84), built on each call (rounding every coordinate is most of its cost)."""
+        result, built = self.result, self.built
+        m = result.mission
+        assert result.trajectory is not None
+        return geojson_document(
+            frame=result.frame, trajectory=result.trajectory, package=built.package, zones=zones_of(result),
+            polygons=polygons_of(result),
+            margin_m=m.safety_margin_m, min_turn_radius_m=m.aircraft.min_turn_radius_m,
+            start_heading_deg=m.start.heading_deg, goal_heading_deg=m.goal.heading_deg,
+            loiter_xy_radius_m=(built.loiter.x_m, built.loiter.y_m, built.loiter.encoded.radius_m),
+            track_xy_m=built.report.flight.track_xy_m,
+        )
+
+    def text(self, name: str) -> str:
+        """The text of one of :data:`FILES` (``mission.plan``, ``mission.waypoints``, ``trajectory.geojson``),
+        byte for byte what :func:`write_exports` writes."""
+        if name == "mission.plan":
+            return dumps_plan(self.package, self.vehicle)
+        if name == "mission.waypoints":
+            return dumps_wpl(self.package)
+        if name == "trajectory.geojson":
+            return dumps_geojson(self.geojson())
+        raise ValueError(f"export file {name!r}: expected one of {', '.join(FILES)}")
+
+    def texts(self) -> dict[str, str]:
+        """Every file's text, by name (:meth:`text`)."""
+        return {name: self.text(name) for name in FILES}
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -79,9 +161,9 @@ def export_stats(built: BuiltMission, items_by_profile: dict[str, int | None]) -
     )
 
 
-def export_rows(built: BuiltMission, items_by_profile: dict[str, int | None], margin_m: float, scale_m: float
-                ) -> list[tuple[str, str]]:
-    """Summary rows for ``gcsplan plan``."""
+def export_rows(built: BuiltMission, items_by_profile: dict[str, int | None], margin_m: float, scale_m: float,
+                stats: ExportStats | None = None) -> list[tuple[str, str]]:
+    """Summary rows for ``gcsplan plan`` (``stats``: :func:`export_stats` of ``built``, when measured already)."""
     rep = built.report
 
     def fmt(value_m: float) -> str:
@@ -111,18 +193,40 @@ def export_rows(built: BuiltMission, items_by_profile: dict[str, int | None], ma
                      + (f"; {built.repairs} pre-compensation round(s), waypoints moved up to "
                         f"{fmt(built.max_repair_shift_m)}" if built.repairs else "")),
     ]
-    rows.append(("exported", f"length {fmt(built.exported_length_m)} (waypoints), as flown "
-                           f"{fmt(built.asflown_length_m)} (simulated)"))
+    exported_m = stats.exported_length_m if stats is not None else built.exported_length_m
+    asflown_m = stats.asflown_length_m if stats is not None else built.asflown_length_m
+    rows.append(("exported", f"length {fmt(exported_m)} (waypoints), as flown {fmt(asflown_m)} (simulated)"))
     rows += [("warning", w) for w in built.warnings]
     return rows
 
 
-def build_export(result: PlanResult, autopilot: Autopilot | str = Autopilot.ARDUPILOT,
-                 options: ExportOptions | None = None, *, count_profiles: bool = True) -> ExportOutcome:
-    """What :func:`export_all` builds, without writing: the outcome with no ``paths``.
+def build_exports(result: PlanResult, autopilot: Autopilot | str = Autopilot.ARDUPILOT,
+                  options: ExportOptions | None = None, *, count_profiles: bool = True) -> ExportBuild:
+    """Build and verify the mission of ``result`` for ``autopilot``, in memory (nothing is written).
 
-    The files' text is :func:`mission_texts` of it (the live page, :mod:`gcsplan.app.live`, asks for them
-    on request). Parameters and exceptions as :func:`export_all`.
+    The in-process export a live editor calls on every change (``gcsplan serve``): resampling, encoding and
+    the as-flown construction; the file texts (:meth:`ExportBuild.text`) and the GeoJSON document
+    (:meth:`ExportBuild.geojson`) only when asked. :func:`export_all` is this and :func:`write_exports`. It
+    does not re-plan: :func:`gcsplan.app.pipeline.build_as_flown` wraps it with the re-planning the
+    construction may ask for.
+
+    Parameters
+    ----------
+    result : PlanResult
+        A solved plan (:func:`gcsplan.app.pipeline.plan`).
+    autopilot : Autopilot or str
+        ``ardupilot`` (default), ``px4`` or ``generic``.
+    options : ExportOptions, optional
+        Default: the mission's ``export:`` block.
+    count_profiles : bool
+        Also build (and verify) the other profiles to report their item counts (each is a whole build:
+        resampling and as-flown construction). Without, ``items_by_profile`` holds only ``autopilot``.
+
+    Raises
+    ------
+    ExportError, VerificationError
+        As :func:`build_mission` (:class:`~gcsplan.asflown.construct.AsFlownInfeasibleError` names the zones
+        the flight cannot clear).
     """
     opts = options if options is not None else export_options_of(result.mission)
     built = build_mission(result, autopilot, opts)
@@ -137,39 +241,37 @@ def build_export(result: PlanResult, autopilot: Autopilot | str = Autopilot.ARDU
                 counts[profile] = None
     m = result.mission
     scale = m.aircraft.min_turn_radius_m
+    stats = export_stats(built, counts)
+    return ExportBuild(
+        built=built, result=result, vehicle=built_record(built, result).as_json(), warnings=built.warnings,
+        rows=tuple(export_rows(built, counts, m.safety_margin_m, scale, stats)), stats=stats, items_by_profile=counts,
+    )
+
+
+def write_exports(build: ExportBuild, outdir: Path) -> ExportOutcome:
+    """Write :data:`FILES` of ``build`` into ``outdir`` (created if needed), each atomically.
+
+    Raises
+    ------
+    ExportError
+        When a file cannot be written.
+    """
+    paths: list[Path] = []
+    for name in FILES:
+        path = Path(outdir) / name
+        write_atomic(path, build.text(name))
+        paths.append(path)
     return ExportOutcome(
-        built=built, paths=(), warnings=built.warnings,
-        rows=tuple(export_rows(built, counts, m.safety_margin_m, scale)),
-        stats=export_stats(built, counts), items_by_profile=counts,
+        built=build.built, paths=tuple(paths), warnings=build.warnings, rows=build.rows, stats=build.stats,
+        items_by_profile=build.items_by_profile, replans=build.replans, reordered=build.reordered,
     )
-
-
-def trajectory_geojson(result: PlanResult, built: BuiltMission) -> dict[str, Any]:
-    """The ``trajectory.geojson`` document (a dict) of a mission built from ``result``."""
-    m = result.mission
-    assert result.trajectory is not None
-    return geojson_document(
-        frame=result.frame, trajectory=result.trajectory, package=built.package, zones=zones_of(result),
-        polygons=polygons_of(result),
-        margin_m=m.safety_margin_m, min_turn_radius_m=m.aircraft.min_turn_radius_m,
-        start_heading_deg=m.start.heading_deg, goal_heading_deg=m.goal.heading_deg,
-        loiter_xy_radius_m=(built.loiter.x_m, built.loiter.y_m, built.loiter.encoded.radius_m),
-        track_xy_m=built.report.flight.track_xy_m,
-    )
-
-
-def mission_texts(result: PlanResult, built: BuiltMission, geojson: Mapping[str, Any] | None = None
-                  ) -> dict[str, str]:
-    """The text of each of :data:`FILES` for a mission built from ``result`` (``geojson``: already made)."""
-    pkg = built.package
-    doc = geojson if geojson is not None else trajectory_geojson(result, built)
-    return {"mission.plan": dumps_plan(pkg, built_record(built, result).as_json()),
-            "mission.waypoints": dumps_wpl(pkg), "trajectory.geojson": dumps_geojson(doc)}
 
 
 def export_all(result: PlanResult, outdir: Path, autopilot: Autopilot | str = Autopilot.ARDUPILOT,
                options: ExportOptions | None = None, *, count_profiles: bool = True) -> ExportOutcome:
     """Build, verify and write ``mission.plan``, ``mission.waypoints`` and ``trajectory.geojson``.
+
+    :func:`build_exports` then :func:`write_exports`; nothing is written when the build fails.
 
     Parameters
     ----------
@@ -182,19 +284,11 @@ def export_all(result: PlanResult, outdir: Path, autopilot: Autopilot | str = Au
     options : ExportOptions, optional
         Default: the mission's ``export:`` block.
     count_profiles : bool
-        Also build (and verify) the other profiles to report their item counts (each is a whole build:
-        resampling and as-flown construction). Without, ``items_by_profile`` holds only ``autopilot``.
+        As :func:`build_exports`.
 
     Raises
     ------
     ExportError, VerificationError
         As :func:`build_mission`; nothing is written then.
     """
-    out = build_export(result, autopilot, options, count_profiles=count_profiles)
-    texts = mission_texts(result, out.built)
-    paths: list[Path] = []
-    for name in FILES:
-        path = Path(outdir) / name
-        write_atomic(path, texts[name])
-        paths.append(path)
-    return replace(out, paths=tuple(paths))
+    return write_exports(build_exports(result, autopilot, options, count_profiles=count_profiles), outdir)

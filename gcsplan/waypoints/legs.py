@@ -17,6 +17,7 @@ from gcsplan import polygon_geometry as _poly
 from gcsplan.geo import LocalFrame
 from gcsplan.planner.state_space import STRAIGHT_EPS_1PM, Segment
 from gcsplan.units import FloatArray
+from gcsplan.waypoints import _kernels as _wk
 from gcsplan.zones import CircleZone, PolygonZone
 
 #: relative curvature difference below which consecutive segments are merged
@@ -125,6 +126,45 @@ def point_arc_distance(seg: Segment, px: FloatArray, py: FloatArray) -> tuple[Fl
     return dist, -c
 
 
+def arc_point_distances(segs: Sequence[Segment], px: FloatArray, py: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """:func:`point_arc_distance` of every arc of ``segs`` (none straight) to the points at once: (S, P) arrays.
+
+    Each arc's scalars are computed as there; the arrays are the same element-wise numpy operations on more
+    rows, so every value is the same float.
+    """
+    n = len(segs)
+    col = np.zeros((n, 11))  # cx, cy, r, side, a0, sweep, ex0, ey0, ex1, ey1 per arc
+    for i, seg in enumerate(segs):
+        x, y, _ = seg.start
+        k = seg.curvature_1pm
+        rk = 1.0 / abs(k)
+        sk = 1.0 if k > 0 else -1.0
+        ox, oy = arc_center(seg)
+        b0 = math.atan2(y - oy, x - ox)
+        sw = abs(k) * seg.length_m
+        b1 = b0 + sk * sw
+        col[i, :10] = (ox, oy, rk, sk, b0, sw, ox + rk * math.cos(b0), oy + rk * math.sin(b0),
+                       ox + rk * math.cos(b1), oy + rk * math.sin(b1))
+    cx, cy, r, side, a0, sweep, ex0, ey0, ex1, ey1 = (col[:, j, None] for j in range(10))
+    qx_, qy_ = np.asarray(px, dtype=np.float64)[None, :], np.asarray(py, dtype=np.float64)[None, :]
+    ang = np.arctan2(qy_ - cy, qx_ - cx)
+    travel = np.mod(side * (ang - a0), 2 * math.pi)
+    on_arc = travel <= sweep
+    dc = np.hypot(qx_ - cx, qy_ - cy)
+    d0 = np.hypot(qx_ - ex0, qy_ - ey0)
+    d1 = np.hypot(qx_ - ex1, qy_ - ey1)
+    d_end = np.minimum(d0, d1)
+    d_arc = np.abs(dc - r)
+    use_arc = on_arc & (d_arc <= d_end)
+    dist = np.where(use_arc, d_arc, d_end)
+    qx = np.where(use_arc, cx + r * np.cos(ang), np.where(d0 <= d1, ex0, ex1))
+    qy = np.where(use_arc, cy + r * np.sin(ang), np.where(d0 <= d1, ey0, ey1))
+    rx, ry = (qx - cx) / r, (qy - cy) / r
+    with np.errstate(invalid="ignore", divide="ignore"):
+        c = np.where(dist > 0, ((qx_ - qx) * rx + (qy_ - qy) * ry) / np.where(dist > 0, dist, 1.0), 0.0)
+    return dist, -c
+
+
 def segment_distance(ax: float, ay: float, bx: float, by: float, px: FloatArray, py: FloatArray) -> FloatArray:
     """Exact distance from points to the straight leg A→B (its end points included)."""
     ux, uy = bx - ax, by - ay
@@ -155,8 +195,11 @@ def leg_clearances(ax: float, ay: float, bx: float, by: float, zx: FloatArray, z
 def point_clearances(px: FloatArray, py: FloatArray, zx: FloatArray, zy: FloatArray, zr: FloatArray,
                      pverts: Sequence[FloatArray]) -> FloatArray:
     """(N, Z + P) clearance of points to each circle, then each polygon (negative inside)."""
-    cols = [np.hypot(px[:, None] - zx[None, :], py[:, None] - zy[None, :]) - zr[None, :]]
-    cols += [_poly.point_signed_distance(v, px, py)[:, None] for v in pverts]
+    ax, ay, cx, cy, cr = (np.ascontiguousarray(a, dtype=np.float64) for a in (px, py, zx, zy, zr))
+    circles: FloatArray = _wk.circle_clearance_matrix(ax, ay, cx, cy, cr)
+    if not pverts:
+        return circles
+    cols = [circles, *(_poly.point_signed_distance(v, px, py)[:, None] for v in pverts)]
     return np.concatenate(cols, axis=1)
 
 
@@ -194,6 +237,39 @@ def flat_map_leg_deviation_m(
     return float(d.max())
 
 
+def flat_map_leg_deviations_m(frame: LocalFrame, ax_m: FloatArray, ay_m: FloatArray, bx_m: FloatArray,
+                              by_m: FloatArray, *, n: int = 33) -> FloatArray:
+    """:func:`flat_map_leg_deviation_m` of many legs A→B at once (two projections in all): the same floats.
+
+    Each leg's scalars are computed as there (``math``); the arrays are the same element-wise numpy and PROJ
+    operations on more rows.
+    """
+    ax, ay, bx, by = (np.asarray(v, dtype=np.float64).reshape(-1) for v in (ax_m, ay_m, bx_m, by_m))
+    m = ax.shape[0]
+    out = np.zeros(m)
+    if m == 0:
+        return out
+    lat, lon = frame.to_geodetic(np.concatenate([ax, bx]), np.concatenate([ay, by]))
+    lat_a, lat_b, lon_a, lon_b = lat[:m].tolist(), lat[m:].tolist(), lon[:m].tolist(), lon[m:].tolist()
+    t = np.linspace(0.0, 1.0, n)
+    dlon = np.array([(b - a + 180.0) % 360.0 - 180.0 for a, b in zip(lon_a, lon_b, strict=True)])
+    scale_b = np.array([math.cos(math.radians(0.5 * (a + b))) for a, b in zip(lat_a, lat_b, strict=True)])
+    la, lb = np.array(lat_a)[:, None], np.array(lat_b)[:, None]
+    lat_p = la + t[None, :] * (lb - la)
+    scale_p = np.maximum(np.cos(np.radians(0.5 * (la + lat_p))), 0.01)
+    lon_p = np.array(lon_a)[:, None] + t[None, :] * dlon[:, None] * scale_b[:, None] / scale_p
+    px, py = frame.to_local(lat_deg=lat_p.reshape(-1), lon_deg=lon_p.reshape(-1))
+    px, py = px.reshape(m, n), py.reshape(m, n)
+    for i, (xa, ya, xb, yb) in enumerate(zip(ax.tolist(), ay.tolist(), bx.tolist(), by.tolist(), strict=True)):
+        ux, uy = xb - xa, yb - ya
+        length = math.hypot(ux, uy)
+        if length == 0.0:
+            continue
+        ux, uy = ux / length, uy / length
+        out[i] = float(np.abs((px[i] - xa) * uy - (py[i] - ya) * ux).max())
+    return out
+
+
 #: points per block of :func:`circle_min_clearance`'s bound
 _BLOCK = 32
 
@@ -205,8 +281,18 @@ def circle_min_clearance(px: FloatArray, py: FloatArray, zx: FloatArray, zy: Flo
     The same value and the same first (point, circle) in row-major order as ``argmin`` of the whole
     (N, Z) matrix of ``hypot(px - zx, py - zy) - zr``, computed on fewer rows: a block of consecutive
     points is measured only when the distance of some centre to the block's bounding box (a lower bound,
-    also in floating point) does not exceed the best value of the blocks' first points.
+    also in floating point) does not exceed the best value so far (compiled:
+    :func:`gcsplan.waypoints._kernels.circle_min_clearance_kernel`; :func:`circle_min_clearance_reference`
+    is the numpy version).
     """
+    ax, ay, cx, cy, cr = (np.ascontiguousarray(a, dtype=np.float64) for a in (px, py, zx, zy, zr))
+    v, i, j = _wk.circle_min_clearance_kernel(ax, ay, cx, cy, cr, _BLOCK)
+    return float(v), int(i), int(j)
+
+
+def circle_min_clearance_reference(px: FloatArray, py: FloatArray, zx: FloatArray, zy: FloatArray, zr: FloatArray
+                                   ) -> tuple[float, int, int]:
+    """:func:`circle_min_clearance` in numpy (the blocks against the best value of their first points)."""
     n = px.shape[0]
     starts = np.arange(0, n, _BLOCK)
     x0 = np.minimum.reduceat(px, starts)[:, None]

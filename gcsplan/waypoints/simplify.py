@@ -18,7 +18,7 @@ import numpy as np
 from gcsplan.polygon_geometry import CheckedShape, PolygonSet, SlackWindow, polygons_clear
 from gcsplan.trajectory import Trajectory
 from gcsplan.units import FloatArray, wrap_to_pi
-from gcsplan.waypoints._kernels import SampledPath, simplify_check
+from gcsplan.waypoints._kernels import SampledPath, simplify_check_args
 from gcsplan.waypoints.corners import ResampleSettings, corner_model
 from gcsplan.waypoints.legs import point_clearances, polygon_vertices, zone_arrays
 from gcsplan.zones import CircleZone, PolygonZone
@@ -78,6 +78,8 @@ class Simplifier:
         self.step = float(np.median(np.diff(samples.s))) if samples.s.shape[0] > 1 else 0.0
         # what the compiled checks read
         self._s = samples.s.tolist()
+        self._left = [bisect.bisect_left(self._s, p[3]) for p in pts]
+        self._right = [bisect.bisect_right(self._s, p[3]) for p in pts]
         self._slack = np.ascontiguousarray(samples.slack, dtype=np.float64).reshape(len(self._s), -1)
         self._zones = np.ascontiguousarray(np.column_stack([self.zx, self.zy, self.zr]), dtype=np.float64)
         self._path = SampledPath(x_m=np.ascontiguousarray(samples.x, dtype=np.float64),
@@ -94,14 +96,20 @@ class Simplifier:
         ], dtype=np.float64).reshape(-1, 5)
         # the polygons' vertices one after the other, polygon p from row starts[p] (compiled checks)
         packed = np.vstack(self.pverts) if self.pverts else np.zeros((0, 2))
+        # cost(j) depends on j's neighbours only: the leg a→b replacing it and the corners at a and b with their
+        # neighbours; both checks are pure functions of those vertex indices and are kept once computed
+        self._legs: dict[tuple[int, int], float | None] = {}
+        self._corners: dict[tuple[int, int, int], bool] = {}
         self._polygons = PolygonSet(
             vertices=np.ascontiguousarray(packed, dtype=np.float64),
             starts=np.cumsum([0] + [v.shape[0] for v in self.pverts], dtype=np.int64), boxes=self._far,
             first_column=nz)
 
-    def _section(self, s0: float, s1: float) -> slice:
-        lo = bisect.bisect_left(self._s, min(s0, s1))
-        hi = bisect.bisect_right(self._s, max(s0, s1))
+    def _section(self, a: int, b: int) -> slice:
+        """The samples between vertices a and b (and one beyond each end): ``bisect_left`` of the smaller
+        station, ``bisect_right`` of the larger (both monotone, so taken per vertex once)."""
+        lo = min(self._left[a], self._left[b])
+        hi = max(self._right[a], self._right[b])
         return slice(max(0, lo - 1), min(len(self._s), hi + 1))
 
     def _window(self, sec: slice) -> SlackWindow:
@@ -116,13 +124,24 @@ class Simplifier:
         ok: bool = polygons_clear(self._polygons, shape, window)
         return ok
 
+    def _circles(self, leg: bool, ax: float, ay: float, bx: float, by: float, px: FloatArray, py: FloatArray,
+                 sec: slice) -> float:
+        """:func:`simplify_check` of the shape against the circles (the records' fields passed one by one)."""
+        p = self._path
+        dev: float = simplify_check_args(leg, ax, ay, bx, by, px, py, _LEG_FRACTIONS, self._slack, sec.start,
+                                         sec.stop, self.margin, self.keep, p.x_m, p.y_m, p.tolerance_m, p.near_m,
+                                         self._zones)
+        return dev
+
     def _points_ok(self, px: FloatArray, py: FloatArray, sec: slice) -> bool:
         """Points of the modelled flown path: near the planned path and clear of zones."""
+        if not self._circles(False, 0.0, 0.0, 0.0, 0.0, px, py, sec) >= 0.0:
+            return False
+        if not self.pverts:
+            return True
         shape = CheckedShape(leg=False, ax_m=0.0, ay_m=0.0, bx_m=0.0, by_m=0.0, px_m=px, py_m=py,
                              leg_fractions=_LEG_FRACTIONS)
-        window = self._window(sec)
-        ok: bool = simplify_check(shape, window, self._path, self._zones) >= 0.0
-        return ok and self._polygons_ok(shape, window)
+        return self._polygons_ok(shape, self._window(sec))
 
     def _corner_points(self, a: int, b: int, c: int) -> tuple[FloatArray, FloatArray]:
         """Modelled apex and overshoot points of the corner at b (legs a→b→c)."""
@@ -144,34 +163,45 @@ class Simplifier:
             ys.append(pb[1] + over * math.sin(on))
         return np.array(xs), np.array(ys)
 
+    def _leg(self, a: int, b: int) -> float | None:
+        """The deviation of the leg a→b from the planned path, or None when the leg is refused."""
+        key = (a, b)
+        if key in self._legs:
+            return self._legs[key]
+        pa, pb = self.pts[a], self.pts[b]
+        sec = self._section(a, b)
+        dev = self._circles(True, pa[0], pa[1], pb[0], pb[1], _NO_POINTS, _NO_POINTS, sec)
+        out = dev if dev >= 0.0 else None
+        if out is not None and self.pverts:
+            shape = CheckedShape(leg=True, ax_m=pa[0], ay_m=pa[1], bx_m=pb[0], by_m=pb[1], px_m=_NO_POINTS,
+                                 py_m=_NO_POINTS, leg_fractions=_LEG_FRACTIONS)
+            out = dev if self._polygons_ok(shape, self._window(sec)) else None
+        self._legs[key] = out
+        return out
+
+    def _corner(self, pu: int, u: int, nu: int) -> bool:
+        """The modelled corner at u between the legs pu→u→nu keeps the tolerance and the slack."""
+        key = (pu, u, nu)
+        ok = self._corners.get(key)
+        if ok is None:
+            cx, cy = self._corner_points(pu, u, nu)
+            ok = self._corners[key] = self._points_ok(cx, cy, self._section(pu, nu))
+        return ok
+
     def cost(self, j: int) -> float | None:
         """Deviation added by removing vertex j, or None when the removal is not allowed."""
         a, b = self.prev[j], self.next[j]
         if a < 0 or b < 0 or self.pts[j][2] in ("start", "goal"):
             return None
-        pa, pb = self.pts[a], self.pts[b]
-        shape = CheckedShape(leg=True, ax_m=pa[0], ay_m=pa[1], bx_m=pb[0], by_m=pb[1], px_m=_NO_POINTS, py_m=_NO_POINTS,
-                             leg_fractions=_LEG_FRACTIONS)
-        window = self._window(self._section(pa[3], pb[3]))
-        dev: float = simplify_check(shape, window, self._path, self._zones)
-        if dev < 0.0:
+        dev = self._leg(a, b)
+        if dev is None:
             return None
-        if not self._polygons_ok(shape, window):
+        # the corners at a and b change: a's next and b's previous vertex would be each other
+        pa, nb = self.prev[a], self.next[b]
+        if pa >= 0 and not self._corner(pa, a, b):
             return None
-        # the corners at a and b change
-        self.alive[j] = False
-        self.next[a], self.prev[b] = b, a
-        try:
-            for u in (a, b):
-                pu, nu = self.prev[u], self.next[u]
-                if pu < 0 or nu < 0:
-                    continue
-                cx, cy = self._corner_points(pu, u, nu)
-                if not self._points_ok(cx, cy, self._section(self.pts[pu][3], self.pts[nu][3])):
-                    return None
-        finally:
-            self.alive[j] = True
-            self.next[a], self.prev[b] = j, j
+        if nb >= 0 and not self._corner(a, b, nb):
+            return None
         return dev
 
     def run(self) -> list[Vertex]:
