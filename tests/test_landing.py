@@ -213,6 +213,8 @@ def test_a_short_route_descends_in_a_spiral_at_the_fix(tmp_path: Path) -> None:
     assert abs(loiter.param2) == 150.0 and loiter.param4 == 1.0 and loiter.z == pytest.approx(39.35, abs=0.01)
     assert outcome.export is not None and outcome.export.built.landing is not None
     assert outcome.export.built.landing.profile.spiral_turns > 0.1
+    mission_row = dict(outcome.export.rows)["mission"]  # the summary says how it ends: no final loiter
+    assert "landing: DO_LAND_START" in mission_row and "final loiter" not in mission_row
 
 
 def test_a_go_around_into_a_zone_fails_verification() -> None:

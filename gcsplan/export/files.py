@@ -174,10 +174,13 @@ def export_rows(built: BuiltMission, items_by_profile: dict[str, int | None], ma
         others += " (the other profiles: --count-profiles)"
     lo = built.loiter
     takeoff = ", take-off" if built.takeoff_end_xy_m is not None else ""
+    ld = built.landing
+    ending = (f"final loiter {fmt(lo.encoded.radius_m)} {'ccw' if lo.ccw else 'cw'}" if ld is None else
+              f"landing: DO_LAND_START, final-approach fix at {fmt(ld.approach_alt_m)}, NAV_LAND on "
+              f"{ld.landing.heading_deg:g} deg at {ld.landing.glide_slope_deg:g} deg glide slope")
     rows = [
         ("mission", f"{built.item_count} items for {built.profile.name} ({len(built.waypoints)} waypoints{takeoff}, "
-                    f"final loiter {fmt(lo.encoded.radius_m)} {'ccw' if lo.ccw else 'cw'}); "
-                    f"items per profile: {others}"),
+                    f"{ending}); items per profile: {others}"),
         ("resampling", f"cross-track tolerance {fmt(built.tolerance_m)}, flat-map tolerance "
                        f"{fmt(built.flat_map_tolerance_m)}, {built.resampling.n_merged_segments} merged "
                        f"segments"),
