@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from gcsplan import __version__
+from gcsplan.app.failsafe_args import failsafe_fractions
 from gcsplan.cli_types import COUNT, HEADING, LATITUDE, LONGITUDE, METRES, POSITIVE_METRES, SECONDS, WIND, number
 from gcsplan.cli_types import choice_of as _choice_of
 from gcsplan.errors import GcsplanError, UploadError
@@ -324,7 +325,8 @@ def _cmd_fly(args: argparse.Namespace) -> int:
 
     options = FlyOptions(sitl=args.sitl, px4=args.px4, speedup=args.speedup, instance=args.instance,
                          progress=not args.quiet, wind=args.wind, signing_key=args.signing_key,
-                         autopilot=None if args.autopilot is None else Autopilot(args.autopilot))
+                         autopilot=None if args.autopilot is None else Autopilot(args.autopilot),
+                         failsafe_at=args.failsafe_at or ())
     outcome = fly_source(args.file, outdir=args.output, options=options)
     if not args.quiet:
         print_rows(f"gcsplan fly: {args.file}", outcome.rows())
@@ -518,6 +520,9 @@ def build_parser(command_name: str | None = None) -> argparse.ArgumentParser:
     sf.add_argument("--px4", metavar="PATH", help="the PX4 SITL: the px4 binary or its folder (default $GCSPLAN_PX4, "
                                                   "else px4 on PATH)")
     sf.add_argument("--signing-key", metavar="FILE", help=SIGNING_HELP)
+    sf.add_argument("--failsafe-at", metavar="F[,F...]", type=failsafe_fractions,
+                    help="after the flight, fly a failsafe return at each fraction of the mission's length (RTL "
+                         "commanded; at the first also a lost GCS link), each its own SITL flight, scored")
 
     sg = command("signing", "MAVLink 2 signing: 'setup' sends a key to a vehicle over a link it trusts", _cmd_signing)
     sg.add_argument("action", choices=["setup"])

@@ -38,6 +38,7 @@ from typing import Any
 
 import numpy as np
 
+from gcsplan.app.failsafe import fly_and_write  # issue 19: --failsafe-at, each return its own flight
 from gcsplan.app.pipeline import plan_and_export
 from gcsplan.app.solve import heading_to_yaw_rad, local_frame
 from gcsplan.errors import GcsplanError
@@ -46,7 +47,7 @@ from gcsplan.flight.camera_lines import CameraLinesScore, score_flight_lines
 from gcsplan.flight.model import PX4_NOISE_CORRELATION_S, PX4_NOISE_SD_M, PX4_REFERENCE_GROUND_SPEED_M_S
 from gcsplan.flight.noise import TrackNoise
 from gcsplan.geo import LocalFrame
-from gcsplan.mavlink.definitions import MAV_CMD_NAV_WAYPOINT
+from gcsplan.mavlink.definitions import MAV_CMD_NAV_TAKEOFF, MAV_CMD_NAV_WAYPOINT
 from gcsplan.mavlink.items import MissionPackage
 from gcsplan.mission import GeoPose, Mission, load_mission
 from gcsplan.settings import Autopilot
@@ -78,6 +79,7 @@ class FlyOptions:
     progress: bool = True
     wind: Wind | None = None
     signing_key: str | None = None  # a MAVLink 2 key file: the upload is signed (gcsplan.upload.signed)
+    failsafe_at: tuple[float, ...] = ()  # issue 19: failsafe returns at these fractions (gcsplan.app.failsafe)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -113,6 +115,7 @@ class FlyOutcome:
     written: tuple[Path, ...]
     #: the camera lines scored (a mission with DO_SET_CAM_TRIGG_DIST lines; issue 22), else None
     camera: CameraLinesScore | None = None
+    failsafe_rows: tuple[tuple[str, str], ...] = ()  # the failsafe returns flown (gcsplan.app.failsafe)
 
     def rows(self) -> list[tuple[str, str]]:
         """Summary rows: the run, then quantity: predicted | flown."""
@@ -133,6 +136,7 @@ class FlyOutcome:
                                               f"max {self.score.max_from_predicted_m:.2f} m"))
         if self.camera is not None:
             out += self.camera.rows()
+        out += self.failsafe_rows
         out.append(("wrote", ", ".join(str(p) for p in self.written)))
         return out
 
@@ -484,15 +488,14 @@ def fly_source(path: str | Path, *, outdir: str | Path | None = None, options: F
                       home_heading_deg=scene.heading_deg, extra_defaults=extra, progress=say,
                       signing_key=options.signing_key)
     xy = _track_local(scene, run)
-    from gcsplan.mavlink.definitions import MAV_CMD_NAV_TAKEOFF
-
     takeoff_seq = next(it.seq for it in scene.package.items if it.command == MAV_CMD_NAV_TAKEOFF)
     # the mission part: from the first planned waypoint reached (the climb-out joined) to the closing loiter
     mask = (run.track.seq > takeoff_seq + 1) & (run.track.seq < len(scene.package.items) - 1)
     score = _score(scene, run, xy, mask)
     camera = score_flight_lines(scene.package.items, scene.frame, xy, run.track.seq, run.track.camera_feedback)
     written = _write_outputs(out, scene, run, score, xy, camera)
-    return FlyOutcome(scene=scene, run=run, score=score, written=tuple(written), camera=camera)
+    rows = fly_and_write(scene, options.failsafe_at, binary, instance, options.speedup, extra, out, say, written)
+    return FlyOutcome(scene=scene, run=run, score=score, written=tuple(written), camera=camera, failsafe_rows=rows)
 
 
 def _fly_px4(src: Path, out: Path | None, options: FlyOptions, say: Callable[[str], None]) -> FlyOutcome:

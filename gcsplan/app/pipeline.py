@@ -246,6 +246,9 @@ def _write_figures_and_report(outcome: PlanOutcome, outdir: Path, notes: Sequenc
         warnings.append(f"mission export refused: {outcome.error}")
     warnings += notes
     written = [write_report(outcome.result, outdir, figures=figs, document=outcome.document, warnings=warnings)]
+    from gcsplan.report.returns_section import plan_returns_section  # issue 19: the failsafe returns
+
+    written += plan_returns_section(outdir, export, outcome.result, figure=bool(figs))
     if figs:
         written.append(outdir / "figures")
     return written

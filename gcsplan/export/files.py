@@ -7,7 +7,7 @@ counts the items the other profiles need, writes ``mission.plan``, ``mission.way
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from gcsplan.asflown.build import BuiltMission, build_mission, export_options_of, polygons_of, zones_of
@@ -16,6 +16,7 @@ from gcsplan.errors import GcsplanError
 from gcsplan.export.atomic import write_atomic
 from gcsplan.export.geojson import dumps_geojson, geojson_document
 from gcsplan.export.qgc_plan import dumps_plan
+from gcsplan.export.rally import ReturnPlan, export_returns, summarise, with_rally
 from gcsplan.export.wpl import dumps_wpl
 from gcsplan.mavlink.items import MissionPackage
 from gcsplan.metrics import ExportStats, Replans
@@ -41,6 +42,8 @@ class ExportOutcome:
     #: the re-planned result the files follow when the as-flown re-plan flew a survey's lines in another order
     #: (:func:`gcsplan.asflown.replan.export_with_replans`); None otherwise
     reordered: PlanResult | None = None
+    #: the failsafe returns and the rally points placed (gcsplan.export.rally; None: not an ArduPilot build)
+    returns: ReturnPlan | None = None
 
     @property
     def package(self) -> MissionPackage:
@@ -151,6 +154,8 @@ def export_all(result: PlanResult, outdir: Path, autopilot: Autopilot | str = Au
                 counts[profile] = None
     m = result.mission
     assert result.trajectory is not None
+    returns = export_returns(result, built, opts)  # issue 19: rally points where a failsafe return misses the margin
+    built = replace(built, package=with_rally(built.package, returns, result.frame, m.altitude_m))
     pkg = built.package
     doc = geojson_document(
         frame=result.frame, trajectory=result.trajectory, package=pkg, zones=zones_of(result),
@@ -170,6 +175,6 @@ def export_all(result: PlanResult, outdir: Path, autopilot: Autopilot | str = Au
     scale = m.aircraft.min_turn_radius_m
     return ExportOutcome(
         built=built, paths=tuple(paths), warnings=built.warnings,
-        rows=tuple(export_rows(built, counts, m.safety_margin_m, scale)),
-        stats=export_stats(built, counts), items_by_profile=counts,
+        rows=(*export_rows(built, counts, m.safety_margin_m, scale), *(summarise(returns) if returns else ())),
+        stats=export_stats(built, counts), items_by_profile=counts, returns=returns,
     )

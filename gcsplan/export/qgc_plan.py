@@ -40,7 +40,7 @@ from gcsplan.mavlink.definitions import (
     MAV_TYPE_FIXED_WING,
 )
 from gcsplan.mavlink.frames import GLOBAL_FRAMES
-from gcsplan.mavlink.items import MISSION_TYPE_FENCE, MissionPackage, RawItem
+from gcsplan.mavlink.items import MISSION_TYPE_FENCE, MISSION_TYPE_RALLY, MissionPackage, RawItem
 from gcsplan.mavlink.profiles import get_profile
 from gcsplan.mission.plan_file import (
     GEOFENCE_VERSION,
@@ -60,6 +60,8 @@ from gcsplan.settings import Autopilot
 from gcsplan.units import deg_e7_to_deg, deg_to_deg_e7
 
 RALLY_VERSION = 2
+#: MAV_CMD_NAV_RALLY_POINT: rallyPoints.points become mission_type RALLY items (uploaded and read back; issue 19)
+_NAV_RALLY_POINT = 5100
 FENCE_CIRCLE_VERSION = 1
 FENCE_POLYGON_VERSION = 1
 GROUND_STATION = "gcsplan"
@@ -167,7 +169,7 @@ def plan_document(pkg: MissionPackage, vehicle: Mapping[str, Any] | None = None)
             "items": [_simple_item(it, k + 1) for k, it in enumerate(items)],
         },
         "geoFence": {"version": GEOFENCE_VERSION, "circles": circles, "polygons": polygons},
-        "rallyPoints": {"version": RALLY_VERSION, "points": []},
+        "rallyPoints": {"version": RALLY_VERSION, "points": [[_deg(r.x), _deg(r.y), _alt(r.z)] for r in pkg.rally]},
         **({"gcsplan": {"vehicle": dict(vehicle)}} if vehicle is not None else {}),
     }
 
@@ -221,8 +223,8 @@ def loads_plan(text: str, path: str | os.PathLike[str] = "mission.plan") -> Miss
     MAVSDK's importer do); other complex items are refused. The profile comes from ``mission.firmwareType``
     (3 ArduPilot, 12 PX4, 0 generic); for ArduPilot a home item built from ``plannedHomePosition`` becomes
     seq 0; DO_JUMP targets (``doJumpId``) are renumbered to sequence numbers; fence circles and polygons
-    become mission_type FENCE items; rally points are not uploaded (warning). Item 0 is made the single
-    ``current`` item. Keys the reader does not know are ignored.
+    become mission_type FENCE items; rally points mission_type RALLY items (MAV_CMD_NAV_RALLY_POINT). Item 0 is
+    made the single ``current`` item. Keys the reader does not know are ignored.
 
     Raises
     ------
@@ -257,12 +259,15 @@ def loads_plan(text: str, path: str | os.PathLike[str] = "mission.plan") -> Miss
     parsed[0] = replace(parsed[0], current=1)
 
     fence_items, warnings = _plan_fence(plan, file)
-    if plan.rally is not None and plan.rally.points:
-        warnings.append(f"{len(plan.rally.points)} rally points in {file.name} are not uploaded")
+    rally = tuple(RawItem(seq=k, frame=MAV_FRAME_GLOBAL_RELATIVE_ALT, command=_NAV_RALLY_POINT, autocontinue=0,
+                          x=deg_to_deg_e7(p.lat_deg), y=deg_to_deg_e7(p.lon_deg), z=float(p.alt_m),
+                          mission_type=MISSION_TYPE_RALLY)
+                  for k, p in enumerate(plan.rally.points if plan.rally is not None else ()))
     return MissionPackage(
         profile=profile,
         items=tuple(parsed),
         fence=tuple(fence_items),
+        rally=rally,
         home_lat_deg=home.lat_deg,
         home_lon_deg=home.lon_deg,
         home_alt_m=home.alt_amsl_m,

@@ -68,3 +68,5 @@ class MissionPackage:
     cruise_speed_m_s: float = 0.0
     name: str = "mission"
     warnings: tuple[str, ...] = field(default=())
+    #: rally points (mission_type RALLY, MAV_CMD_NAV_RALLY_POINT; issue 19): uploaded and read back with the rest
+    rally: tuple[RawItem, ...] = ()

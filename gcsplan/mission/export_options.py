@@ -13,6 +13,7 @@ mission file::
       takeoff_climb_angle_deg: 12      # climb-out length = altitude / tan(angle)
       final_loiter_radius_m: 200       # >= aircraft.min_turn_radius_m (default: equal to it)
       final_loiter_direction: auto     # auto | cw | ccw
+      rally: auto                      # auto | off: rally points where a failsafe return misses the margin
       home_altitude_amsl_m: 488        # plannedHomePosition altitude
       goal_tolerance_m: 15             # simulated flight must pass this close to the goal
       asflown_buffer_m: 2              # kept beyond the margin in the simulation (default 2 m × R_min / 150 m)
@@ -55,6 +56,8 @@ from gcsplan.errors import MissionFileError
 from gcsplan.errors import show_value as _show
 
 LOITER_DIRECTIONS = ("auto", "cw", "ccw")
+#: export.rally: ``auto`` places rally points when a failsafe return (RTL) would miss the margin; ``off`` never
+RALLY_CHOICES = ("auto", "off")
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -127,6 +130,9 @@ class ExportOptions:
         largest model error measured against SITL, scaled with the aircraft).
     vehicle : VehicleOptions
         The simulated autopilot.
+    rally : str
+        ``auto`` (default): rally points where a failsafe return would miss the margin (ArduPilot profile;
+        docs/returns.md); ``off``: none, the returns are still reported.
     """
 
     cross_track_tolerance_m: float | None = None
@@ -144,6 +150,7 @@ class ExportOptions:
     max_repairs: int = 40
     asflown_buffer_m: float | None = None
     vehicle: VehicleOptions = VehicleOptions()
+    rally: str = "auto"
 
     def tolerance_m(self, min_turn_radius_m: float, margin_m: float) -> float:
         """The cross-track tolerance in force for an aircraft and margin."""
@@ -199,7 +206,7 @@ PX4_VEHICLE_NAMES = {
     "NAV_LOITER_RAD": "wp_loiter_radius_m",
 }
 SIMILARITY_CHOICES = ("auto", "on", "off")
-_OTHER_FIELDS = ("takeoff", "final_loiter_direction", "max_repairs", "vehicle")
+_OTHER_FIELDS = ("takeoff", "final_loiter_direction", "max_repairs", "vehicle", "rally")
 
 
 
@@ -279,6 +286,11 @@ def parse_export_options(raw: Mapping[str, Any], source: str) -> ExportOptions:
                 f"{source}: export.final_loiter_direction must be one of {', '.join(LOITER_DIRECTIONS)}, got {_show(d)}"
             )
         values["final_loiter_direction"] = d
+    if "rally" in raw:
+        if raw["rally"] not in RALLY_CHOICES:
+            raise MissionFileError(f"{source}: export.rally must be one of {', '.join(RALLY_CHOICES)}, "
+                                   f"got {_show(raw['rally'])}")
+        values["rally"] = raw["rally"]
     if "max_repairs" in raw:
         n = raw["max_repairs"]
         if isinstance(n, bool) or not isinstance(n, int) or n < 0:

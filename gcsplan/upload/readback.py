@@ -120,7 +120,8 @@ class _ItemComparer:
     def compare(self, received: RawItem) -> None:
         sent = self.sent
         # autocontinue means nothing for fence items, and ArduPilot's fence storage does not keep it.
-        names = ("command", "mission_type") if self.kind == "fence" else ("command", "autocontinue", "mission_type")
+        names = (("command", "mission_type") if self.kind in ("fence", "rally")
+                 else ("command", "autocontinue", "mission_type"))
         for name in names:
             s_val, r_val = getattr(sent, name), getattr(received, name)
             if s_val != r_val:

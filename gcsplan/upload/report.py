@@ -57,11 +57,14 @@ class UploadReport:
     identity: MissionIdentity | None = None
     #: how the adaptive transfer went (round trip, retransmissions); "" for mavsdk's transfer
     link_note: str = ""
+    #: the rally points read back (issue 19); None when the package had none
+    rally_readback: ReadbackComparison | None = None
 
     @property
     def readback_ok(self) -> bool:
         """True: the vehicle holds what was planned (always True in a returned report)."""
-        return self.mission_readback.ok and (self.fence_readback is None or self.fence_readback.ok)
+        return (self.mission_readback.ok and (self.fence_readback is None or self.fence_readback.ok)
+                and (self.rally_readback is None or self.rally_readback.ok))
 
     def summary_lines(self) -> tuple[str, ...]:
         """Lines for the command line summary."""
@@ -76,6 +79,8 @@ class UploadReport:
         ]
         if self.fence_readback is not None:
             lines.append("read-back " + self.fence_readback.summary())
+        if self.rally_readback is not None:
+            lines.append("read-back " + self.rally_readback.summary())
         if self.identity is not None:
             lines.append("vehicle ids: " + self.identity.describe())
         if self.link_note:

@@ -385,6 +385,10 @@ async def upload_package(
         fence_items = pkg.fence if fence else ()
         if fence_items:
             await _upload_fence(link, fence_items)
+        if pkg.rally:  # issue 19: rally points (gcsplan.upload.rally)
+            from gcsplan.upload.rally import download_rally, upload_rally
+
+            await upload_rally(link, pkg.rally)
         upload_time_s = time.monotonic() - t0
 
         t1 = time.monotonic()
@@ -402,7 +406,9 @@ async def upload_package(
             got_mission, got_fence = await _download(link, fence=True, n_items=len(pkg.items))
             mission_cmp = compare_readback(pkg.items, got_mission, storage, kind="mission")
             fence_cmp = compare_readback(fence_items, got_fence, storage, kind="fence")
-        _verify((mission_cmp, fence_cmp), url)
+        rally_cmp = (compare_readback(pkg.rally, await download_rally(link, len(pkg.rally)), storage, kind="rally")
+                     if pkg.rally else None)
+        _verify((mission_cmp, fence_cmp, rally_cmp), url)
         identity = ids.identity(got_mission, got_fence if fence_items else None, storage)
         return UploadReport(
             url=url,
@@ -420,6 +426,7 @@ async def upload_package(
             readback_time_s=readback_time_s,
             mission_readback=mission_cmp,
             fence_readback=fence_cmp,
+            rally_readback=rally_cmp,
             warnings=tuple(warnings),
             identity=identity,
         )

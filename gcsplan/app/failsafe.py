@@ -1,0 +1,244 @@
+"""``gcsplan fly --failsafe-at F[,F…]``: failsafe returns flown in ArduPlane SITL and scored (issue 19, part 4).
+
+At each fraction F of the mission's as-flown length (the prediction from the climb-out end to the goal) one
+flight (:func:`gcsplan.sitl.failsafe.fly_failsafe`, its own SITL) flies AUTO there and then returns: ``rtl``
+(RTL commanded by the ground station) at every F, and ``gcs`` (the ground-station heartbeat stopped: the
+vehicle's own long failsafe, FS_GCS_ENABL 1, FS_LONG_ACTN 1) at the first F. Flights run on the SITL
+instances given, one per instance at a time.
+
+Each return is scored against the zones from the moment the vehicle reported RTL for the simulated length of
+the model's return (its turn, the line, the loiter entry and one turn): the minimum clearance, the zone and
+where, whether it kept the margin; and against the model (:func:`gcsplan.asflown.returns.simulate_return`
+started from the SITL's own state at the RTL: position, course, bank): the largest distance of the flown
+return from the modelled one and the modelled minimum clearance.
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+from collections.abc import Callable, Sequence
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from gcsplan.asflown.returns import MissionState, ReturnParams, return_clearance, rtl_target, simulate_return
+from gcsplan.flight.model import TrackingModel
+from gcsplan.geo import LocalFrame
+from gcsplan.mavlink.items import MissionPackage
+from gcsplan.sitl.failsafe import FailsafeFlight, fly_failsafe
+from gcsplan.sitl.score import distance_to_polyline
+from gcsplan.units import FloatArray
+from gcsplan.zones import CircleZone, PolygonZone
+
+_SCORING = threading.Lock()
+
+__all__ = ["FailsafeReturn", "failsafe_rows", "fly_failsafes", "scene_failsafes", "score_return"]
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class FailsafeReturn:
+    """One failsafe return flown in SITL, scored (lengths m, local plane)."""
+
+    fraction: float
+    kind: str
+    trigger_along_m: float
+    rtl_delay_s: float
+    target: str
+    flown_min_clearance_m: float
+    flown_zone: str
+    flown_at_xy_m: tuple[float, float]
+    kept_margin: bool
+    model_min_clearance_m: float
+    model_max_deviation_m: float
+    model_rms_deviation_m: float
+    wall_time_s: float
+    rally_stored: int
+    flown_xy_m: FloatArray = field(repr=False, compare=False)
+    model_xy_m: FloatArray = field(repr=False, compare=False)
+
+    def document(self) -> dict[str, Any]:
+        """The JSON record (``sitl_flight.json`` ``failsafe_returns``)."""
+        def num(v: float) -> float | None:
+            return round(v, 3) if math.isfinite(v) else None
+
+        return {"fraction": self.fraction, "kind": self.kind, "trigger_along_m": num(self.trigger_along_m),
+                "rtl_delay_s": num(self.rtl_delay_s), "target": self.target,
+                "flown_min_clearance_m": num(self.flown_min_clearance_m), "flown_zone": self.flown_zone,
+                "flown_at_xy_m": [num(v) for v in self.flown_at_xy_m], "kept_margin": self.kept_margin,
+                "model_min_clearance_m": num(self.model_min_clearance_m),
+                "model_max_deviation_m": num(self.model_max_deviation_m),
+                "model_rms_deviation_m": num(self.model_rms_deviation_m), "rally_stored": self.rally_stored,
+                "flown_xy_m": np.round(self.flown_xy_m, 2).tolist()}
+
+
+def _local(frame: LocalFrame, fl: FailsafeFlight) -> FloatArray:
+    e, n = frame.to_local(lat_deg=fl.lat_deg, lon_deg=fl.lon_deg)
+    return np.column_stack([e, n])
+
+
+def score_return(fl: FailsafeFlight, fraction: float, *, frame: LocalFrame, home_xy_m: tuple[float, float],
+                 rally_xy_m: Sequence[tuple[float, float]], model: TrackingModel, params: ReturnParams,
+                 zones: Sequence[CircleZone], polygons: Sequence[PolygonZone], margin_m: float) -> FailsafeReturn:
+    """The flown return against the zones and against the model started from the SITL state at the RTL."""
+    xy = _local(frame, fl)
+    i0 = fl.rtl_index
+    if i0 < 0:
+        raise ValueError(f"failsafe {fl.kind} at {fl.trigger_along_m:.0f} m: the vehicle never reported RTL")
+    x0, y0 = float(xy[i0, 0]), float(xy[i0, 1])
+    yaw = math.atan2(float(fl.vn_m_s[i0]), float(fl.ve_m_s[i0]))
+    st = MissionState(along_m=fl.trigger_along_m, x_m=x0, y_m=y0, yaw_rad=yaw, roll_deg=float(fl.roll_deg[i0]))
+    k = rtl_target(x0, y0, home_xy_m, rally_xy_m, params)
+    target_xy = home_xy_m if k < 0 else rally_xy_m[k]
+    modelled = simulate_return(st, target_xy, model, params)
+    duration = modelled.shape[0] * model.step_s
+    t = fl.t_s - fl.t_s[i0]
+    flown = xy[i0:][t[i0:] <= duration]
+    c, zone, at = return_clearance(flown, zones, polygons)
+    mc, _, _ = return_clearance(modelled, zones, polygons)
+    dev = distance_to_polyline(flown[:, 0], flown[:, 1], modelled)
+    return FailsafeReturn(
+        fraction=fraction, kind=fl.kind, trigger_along_m=fl.trigger_along_m,
+        rtl_delay_s=float(fl.t_s[i0] - fl.t_s[fl.trigger_index]), target="home" if k < 0 else f"rally {k + 1}",
+        flown_min_clearance_m=c, flown_zone=zone, flown_at_xy_m=at, kept_margin=c >= margin_m,
+        model_min_clearance_m=mc, model_max_deviation_m=float(dev.max()) if dev.size else math.nan,
+        model_rms_deviation_m=float(np.sqrt(np.mean(dev ** 2))) if dev.size else math.nan,
+        wall_time_s=fl.wall_time_s, rally_stored=len(fl.stored_rally), flown_xy_m=flown, model_xy_m=modelled)
+
+
+def fly_failsafes(pkg: MissionPackage, fractions: Sequence[float], *, track_xy_m: FloatArray, frame: LocalFrame,
+                  home_xy_m: tuple[float, float], rally_xy_m: Sequence[tuple[float, float]], model: TrackingModel,
+                  params: ReturnParams, zones: Sequence[CircleZone], polygons: Sequence[PolygonZone], margin_m: float,
+                  binary: Path, instances: Sequence[int], speedup: float = 10.0, home_heading_deg: float = 0.0,
+                  mission_start_seq: int = 2, kinds: Sequence[str] | None = None,
+                  extra_defaults: tuple[str, ...] = (), say: Callable[[str], None] | None = None
+                  ) -> list[FailsafeReturn]:
+    """One SITL flight per (fraction, kind) (module doc), scored; in the order of the fractions, rtl before gcs.
+
+    ``track_xy_m`` is the predicted mission (climb-out end to goal): its length is what the fractions are of.
+    """
+    jobs = [(f, "rtl") for f in fractions]
+    if kinds is None:
+        jobs += [(fractions[0], "gcs")] if fractions else []
+    else:
+        jobs = [(f, kd) for f in fractions for kd in kinds]
+    seg = np.hypot(*np.diff(track_xy_m, axis=0).T)
+    along = np.concatenate([[0.0], np.cumsum(seg)])
+    length_m = float(along[-1])
+
+    def return_time_s(f: float) -> float:
+        i = min(int(np.searchsorted(along, f * length_m)), along.shape[0] - 1)
+        px, py = float(track_xy_m[i, 0]), float(track_xy_m[i, 1])
+        k = rtl_target(px, py, home_xy_m, rally_xy_m, params)
+        tx, ty = home_xy_m if k < 0 else rally_xy_m[k]
+        r = params.radius_m * model.eas2tas_sq
+        d = math.hypot(tx - px, ty - py) + 1.2 * math.pi * model.turn_radius_m + 4.0 * r
+        return (1.25 * d + 2.0 * math.pi * r) / model.speed_m_s + 30.0
+
+    def one(job: tuple[int, tuple[float, str]]) -> FailsafeReturn:
+        n, (f, kd) = job
+        fl = fly_failsafe(pkg, binary=binary, instance=instances[n % len(instances)], trigger_along_m=f * length_m,
+                          kind=kd, speedup=speedup, home_heading_deg=home_heading_deg, return_time_s=return_time_s(f),
+                          mission_start_seq=mission_start_seq, extra_defaults=extra_defaults, progress=say)
+        with _SCORING:  # the model's kernels are not entered from two threads at once
+            return score_return(fl, f, frame=frame, home_xy_m=home_xy_m, rally_xy_m=rally_xy_m, model=model,
+                                params=params, zones=zones, polygons=polygons, margin_m=margin_m)
+
+    with ThreadPoolExecutor(max_workers=max(1, len(instances))) as pool:
+        # each worker takes the jobs of one instance in turn, so two flights never share an instance
+        by_instance = [[(n, j) for n, j in enumerate(jobs) if n % len(instances) == k] for k in range(len(instances))]
+        futures = [pool.submit(lambda lst: [one(j) for j in lst], lst) for lst in by_instance]
+        done = {n: r for fut, lst in zip(futures, by_instance, strict=True)
+                for (n, _), r in zip(lst, fut.result(), strict=True)}
+    return [done[n] for n in range(len(jobs))]
+
+
+def failsafe_rows(returns: Sequence[FailsafeReturn], margin_m: float) -> list[tuple[str, str]]:
+    """Summary rows for ``gcsplan fly``: one per return."""
+    rows = []
+    for r in returns:
+        kind = "RTL commanded" if r.kind == "rtl" else "GCS link lost"
+        rows.append((f"failsafe {r.fraction:g} ({kind})",
+                     f"{r.trigger_along_m:.0f} m along, to {r.target} (RTL {r.rtl_delay_s:.1f} s after the trigger): "
+                     f"flown min clearance {r.flown_min_clearance_m:.1f} m ({r.flown_zone or '-'}), "
+                     f"{'kept' if r.kept_margin else 'MISSED'} the {margin_m:g} m margin; model "
+                     f"{r.model_min_clearance_m:.1f} m, flown vs model max {r.model_max_deviation_m:.1f} m "
+                     f"(RMS {r.model_rms_deviation_m:.1f} m)"))
+    return rows
+
+
+def scene_failsafes(scene: Any, fractions: Sequence[float], *, binary: Path, instances: Sequence[int],
+                    speedup: float = 10.0, extra_defaults: tuple[str, ...] = (), kinds: Sequence[str] | None = None,
+                    say: Callable[[str], None] | None = None) -> list[FailsafeReturn]:
+    """:func:`fly_failsafes` for a ``gcsplan fly`` scene (:class:`gcsplan.app.fly.FlightScene`)."""
+    from gcsplan.flight.model import default_tracking_model
+    from gcsplan.mavlink.definitions import MAV_CMD_NAV_TAKEOFF
+    from gcsplan.settings import Autopilot
+
+    pkg: MissionPackage = scene.package
+    frame: LocalFrame = scene.frame
+    hx, hy = frame.to_local(lat_deg=pkg.home_lat_deg, lon_deg=pkg.home_lon_deg)
+    rally = []
+    for it in pkg.rally:
+        rx, ry = frame.to_local(lat_deg=it.lat_deg, lon_deg=it.lon_deg)
+        rally.append((float(rx), float(ry)))
+    model = default_tracking_model(Autopilot.ARDUPILOT, min_turn_radius_m=scene.min_turn_radius_m,
+                                   cruise_speed_m_s=pkg.cruise_speed_m_s or 22.0)
+    pred = scene.predicted_xy_m
+    end = scene.predicted_goal_index if scene.predicted_goal_index >= 0 else pred.shape[0]
+    takeoff_seq = next(it.seq for it in pkg.items if it.command == MAV_CMD_NAV_TAKEOFF)
+    return fly_failsafes(pkg, fractions, track_xy_m=pred[:end], frame=frame, home_xy_m=(float(hx), float(hy)),
+                         rally_xy_m=rally, model=model, params=ReturnParams(loiter_radius_m=model.wp_loiter_radius_m),
+                         zones=scene.zones, polygons=scene.polygons, margin_m=scene.margin_m, binary=binary,
+                         instances=instances, speedup=speedup, home_heading_deg=scene.heading_deg,
+                         mission_start_seq=takeoff_seq + 1, kinds=kinds, extra_defaults=extra_defaults, say=say)
+
+
+def fly_and_write(scene: Any, fractions: Sequence[float], binary: Path, instance: int, speedup: float,
+                  extra_defaults: tuple[str, ...], out: Path, say: Callable[[str], None], written: list[Path]
+                  ) -> tuple[tuple[str, str], ...]:
+    """``gcsplan fly --failsafe-at``: the returns flown (:func:`scene_failsafes` on ``instance``), their rows, and
+    ``failsafe_returns`` in ``sitl_flight.json`` and the ``## Failsafe returns`` section (with its figure) of
+    ``report.md``; nothing without ``fractions`` or for a PX4 scene."""
+    import json
+
+    from gcsplan.asflown.rally import returns_with
+    from gcsplan.export.atomic import dumps_json, write_atomic
+    from gcsplan.flight.model import default_tracking_model
+    from gcsplan.report.returns_section import append_returns_section
+    from gcsplan.settings import Autopilot
+
+    if not fractions or scene.package.profile != Autopilot.ARDUPILOT:
+        return ()
+    say(f"failsafe returns at {', '.join(f'{f:g}' for f in fractions)} of the mission: one SITL flight each")
+    returns = scene_failsafes(scene, fractions, binary=binary, instances=[instance], speedup=speedup,
+                              extra_defaults=extra_defaults, say=say)
+    path = out / "sitl_flight.json"
+    doc = json.loads(path.read_text(encoding="utf-8")) if path.exists() else {}
+    doc["failsafe_returns"] = [r.document() for r in returns]
+    write_atomic(path, dumps_json(doc))
+    pkg = scene.package
+    frame = scene.frame
+    hx, hy = frame.to_local(lat_deg=pkg.home_lat_deg, lon_deg=pkg.home_lon_deg)
+    rally: list[tuple[float, float]] = []
+    for it in pkg.rally:
+        rx, ry = frame.to_local(lat_deg=it.lat_deg, lon_deg=it.lon_deg)
+        rally.append((float(rx), float(ry)))
+    model = default_tracking_model(Autopilot.ARDUPILOT, min_turn_radius_m=scene.min_turn_radius_m,
+                                   cruise_speed_m_s=pkg.cruise_speed_m_s or 22.0)
+    pred = scene.predicted_xy_m
+    end = scene.predicted_goal_index if scene.predicted_goal_index >= 0 else pred.shape[0]
+    plan = returns_with(pred[:end], rally, model=model, zones=scene.zones, polygons=scene.polygons,
+                        margin_m=scene.margin_m, home_xy_m=(float(hx), float(hy)),
+                        params=ReturnParams(loiter_radius_m=model.wp_loiter_radius_m))
+    table = [(f"{r.fraction:g}", "RTL commanded" if r.kind == "rtl" else "GCS link lost", f"{r.trigger_along_m:.0f}",
+              r.target, f"{r.flown_min_clearance_m:.1f}", r.flown_zone or "-", "kept" if r.kept_margin else "MISSED",
+              f"{r.model_min_clearance_m:.1f}", f"{r.model_max_deviation_m:.1f}") for r in returns]
+    written += [p for p in append_returns_section(out, plan, frame=frame, model=model, mission_xy_m=pred[:end],
+                                                  zones=scene.zones, polygons=scene.polygons,
+                                                  min_turn_radius_m=scene.min_turn_radius_m, flown=table,
+                                                  flown_tracks=[r.flown_xy_m for r in returns]) if p not in written]
+    return tuple(failsafe_rows(returns, scene.margin_m))

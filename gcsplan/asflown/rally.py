@@ -1,0 +1,357 @@
+"""Rally points that make every failsafe return keep the margin as flown (issue 19, part 3).
+
+:func:`plan_returns` flies ArduPlane's RTL (:mod:`gcsplan.asflown.returns`) from states every
+``spacing_m`` along the simulated mission. When every stock return (to home) keeps the margin, no rally
+point is placed. Otherwise rally points are chosen greedily (deterministic) from a hexagonal grid of
+candidates, each clear of every zone by the margin plus the loiter radius flown (× EAS2TAS²) plus
+:data:`CANDIDATE_SLACK_M`:
+
+1. a return from state *i* to candidate *j* is *safe* when the simulated RTL track (the turn from the
+   current heading onto the line, the line, the loiter entry and one turn) keeps the margin; it is only
+   simulated when the straight line itself keeps the margin (a pre-filter) and, for the selection scores,
+   when *j* is within :data:`LOCAL_REACH_M` of *i*;
+2. the vehicle goes to the *nearest* rally point (``AP_Rally``), so a set is scored by assigning each
+   state to its nearest selected point (home past ``RALLY_LIMIT_KM``) and counting the safe returns;
+3. each round adds the candidate whose pessimistic score (pairs not simulated count as unsafe) is best,
+   checks the new set exactly (every assigned pair simulated) and keeps it only when it has more safe
+   returns; rounds stop when every return is safe, nothing improves or ``max_points`` are placed;
+4. the result is checked again at every state; states still unsafe are named as stretches (from–to
+   along the mission, the zone, why).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from gcsplan.asflown.returns import (
+    MissionState,
+    ReturnParams,
+    ReturnSample,
+    evaluate_returns,
+    return_clearance,
+    simulate_return,
+)
+from gcsplan.flight.model import TrackingModel
+from gcsplan.units import FloatArray
+from gcsplan.waypoints.legs import point_clearances_m
+from gcsplan.zones import CircleZone, PolygonZone
+
+__all__ = ["CANDIDATE_SLACK_M", "LOCAL_REACH_M", "ReturnPlan", "UnsafeStretch", "plan_returns", "returns_with",
+           "summarise"]
+
+#: extra clearance of a candidate rally point beyond margin + loiter radius (the loiter entry overshoots)
+CANDIDATE_SLACK_M = 20.0
+#: candidates farther than this from a state are not simulated for the selection scores
+LOCAL_REACH_M = 1500.0
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class UnsafeStretch:
+    """A stretch of the mission (along-track metres) whose returns do not keep the margin, the zone and why."""
+
+    from_m: float
+    to_m: float
+    zone: str
+    min_clearance_m: float
+    why: str
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class ReturnPlan:
+    """Rally points (local metres) and how every return flies, stock (to home) and with them."""
+
+    rally_xy_m: tuple[tuple[float, float], ...]
+    params: ReturnParams
+    margin_m: float
+    spacing_m: float
+    stock: tuple[ReturnSample, ...] = field(repr=False)
+    planned: tuple[ReturnSample, ...] = field(repr=False)
+    stretches: tuple[UnsafeStretch, ...]
+    home_xy_m: tuple[float, float]
+
+    @property
+    def stock_clear(self) -> int:
+        """Stock returns (no rally point) that keep the margin."""
+        return sum(s.min_clearance_m >= self.margin_m for s in self.stock)
+
+    @property
+    def planned_clear(self) -> int:
+        """Returns with the rally points that keep the margin."""
+        return sum(s.min_clearance_m >= self.margin_m for s in self.planned)
+
+    @property
+    def needed_params(self) -> dict[str, float]:
+        """The vehicle parameters these returns assume (ArduPlane names)."""
+        out = {"RTL_RADIUS": self.params.rtl_radius_m, "WP_LOITER_RAD": self.params.loiter_radius_m,
+               "RALLY_INCL_HOME": float(self.params.rally_incl_home), "RTL_AUTOLAND": 0.0}
+        if self.rally_xy_m:
+            far = max((math.dist((s.state.x_m, s.state.y_m), self.rally_xy_m[s.target])
+                       for s in self.planned if s.target >= 0), default=0.0)
+            out["RALLY_LIMIT_KM"] = self.params.rally_limit_km
+            out["RALLY_TOTAL"] = float(len(self.rally_xy_m))
+            out["farthest_rally_km"] = round(far / 1000.0, 3)
+        return out
+
+
+def _hex_grid(x0: float, y0: float, x1: float, y1: float, step_m: float) -> FloatArray:
+    pts: list[tuple[float, float]] = []
+    dy = step_m * math.sqrt(3.0) / 2.0
+    row = 0
+    y = y0
+    while y <= y1:
+        x = x0 + (0.5 * step_m if row % 2 else 0.0)
+        while x <= x1:
+            pts.append((x, y))
+            x += step_m
+        y += dy
+        row += 1
+    return np.array(pts, dtype=np.float64).reshape(-1, 2)
+
+
+def _line_clear(ax: float, ay: float, bxy: FloatArray, zones: Sequence[CircleZone], polygons: Sequence[PolygonZone],
+                margin_m: float, step_m: float = 25.0) -> np.ndarray:
+    """For each end point of ``bxy`` (K, 2): does the straight line from (ax, ay) keep ``margin_m``?"""
+    if not (zones or polygons) or bxy.shape[0] == 0:
+        return np.ones(bxy.shape[0], dtype=bool)
+    length = np.hypot(bxy[:, 0] - ax, bxy[:, 1] - ay)
+    n = max(2, math.ceil(float(length.max()) / step_m) + 1)
+    t = np.linspace(0.0, 1.0, n)
+    px = (ax + t[None, :] * (bxy[:, 0:1] - ax)).ravel()
+    py = (ay + t[None, :] * (bxy[:, 1:2] - ay)).ravel()
+    clr = point_clearances_m(px, py, zones, polygons).min(axis=1).reshape(bxy.shape[0], n)
+    return np.asarray(clr.min(axis=1) >= margin_m)
+
+
+class _Pairs:
+    """Lazily simulated returns: safe[(state, candidate)], the straight-line pre-filter row by row."""
+
+    def __init__(self, states: Sequence[MissionState], cand: FloatArray, model: TrackingModel, params: ReturnParams,
+                 zones: Sequence[CircleZone], polygons: Sequence[PolygonZone], margin_m: float) -> None:
+        self.states, self.cand, self.model, self.params = states, cand, model, params
+        self.zones, self.polygons, self.margin_m = zones, polygons, margin_m
+        self.memo: dict[tuple[int, int], bool] = {}
+        self.rows: dict[int, np.ndarray] = {}
+        sx = np.array([s.x_m for s in states]).reshape(-1, 1)
+        sy = np.array([s.y_m for s in states]).reshape(-1, 1)
+        self.dist = np.hypot(sx - cand[None, :, 0], sy - cand[None, :, 1])
+
+    def line_ok(self, i: int) -> np.ndarray:
+        """Row ``i`` of the pre-filter: the straight line from state ``i`` to each candidate keeps the margin."""
+        if i not in self.rows:
+            ok = np.zeros(self.cand.shape[0], dtype=bool)
+            near = np.nonzero(self.dist[i] <= LOCAL_REACH_M)[0]
+            st = self.states[i]
+            ok[near] = _line_clear(st.x_m, st.y_m, self.cand[near], self.zones, self.polygons, self.margin_m)
+            self.rows[i] = ok
+        return self.rows[i]
+
+    def safe(self, i: int, j: int) -> bool:
+        key = (i, j)
+        if key not in self.memo:
+            row = self.line_ok(i)
+            if self.dist[i, j] <= LOCAL_REACH_M:
+                ok = bool(row[j])
+            else:
+                st = self.states[i]
+                ok = bool(_line_clear(st.x_m, st.y_m, self.cand[j:j + 1], self.zones, self.polygons,
+                                      self.margin_m)[0])
+            if ok:
+                track = simulate_return(self.states[i], (float(self.cand[j, 0]), float(self.cand[j, 1])), self.model,
+                                        self.params)
+                ok = return_clearance(track, self.zones, self.polygons)[0] >= self.margin_m
+            self.memo[key] = ok
+        return self.memo[key]
+
+    def local(self, idx: Sequence[int]) -> np.ndarray:
+        """(len(idx), K) known-safe matrix over the pairs within :data:`LOCAL_REACH_M` (simulated now)."""
+        out = np.zeros((len(idx), self.cand.shape[0]), dtype=bool)
+        for r, i in enumerate(idx):
+            for j in np.nonzero(self.line_ok(i))[0]:
+                out[r, j] = self.safe(i, int(j))
+        return out
+
+
+def _assign(dist: FloatArray, chosen: Sequence[int], params: ReturnParams, home_d: FloatArray) -> np.ndarray:
+    """Each state's target column in ``chosen`` order (-1 home), AP_Rally's rule."""
+    if not chosen:
+        return np.full(dist.shape[0], -1, dtype=np.int64)
+    d = dist[:, list(chosen)]
+    k = np.argmin(d, axis=1)
+    dk = d[np.arange(d.shape[0]), k]
+    out: np.ndarray = np.asarray(chosen, dtype=np.int64)[k]
+    if params.rally_limit_km > 0.0:
+        out[dk > params.rally_limit_km * 1000.0] = -1
+    if params.rally_incl_home:
+        out[home_d <= dk] = -1
+    return out
+
+
+def _place(idx: Sequence[int], home_safe: np.ndarray, pairs: _Pairs, params: ReturnParams,
+           home_d: FloatArray, max_points: int, start: Sequence[int] = ()) -> list[int]:
+    chosen = list(start)
+    known = pairs.local(idx)
+    dist = pairs.dist[list(idx)]
+
+    def exact(ch: Sequence[int]) -> int:
+        tgt = _assign(dist, ch, params, home_d)
+        return sum(bool(home_safe[r]) if t < 0 else pairs.safe(i, int(t)) for r, (i, t) in enumerate(zip(idx, tgt,
+                                                                                                       strict=True)))
+
+    best = exact(chosen)
+    n = len(idx)
+    while best < n and len(chosen) < max_points:
+        scores = []
+        for j in range(pairs.cand.shape[0]):
+            if j in chosen or not known[:, j].any():
+                scores.append(-1)
+                continue
+            tgt = _assign(dist, [*chosen, j], params, home_d)
+            rows = np.arange(n)
+            ok = np.where(tgt < 0, home_safe, known[rows, np.maximum(tgt, 0)])
+            scores.append(int(ok.sum()))
+        order = sorted(range(len(scores)), key=lambda j: (-scores[j], j))
+        improved = False
+        for j in order[:8]:
+            if scores[j] < 0:
+                break
+            value = exact([*chosen, j])
+            if value > best:
+                chosen.append(j)
+                best = value
+                improved = True
+                break
+        if not improved:
+            break
+    return chosen
+
+
+def _why(sample: ReturnSample, target_xy: tuple[float, float], zones: Sequence[CircleZone],
+         polygons: Sequence[PolygonZone], margin_m: float, any_candidate: bool) -> str:
+    st = sample.state
+    line = bool(_line_clear(st.x_m, st.y_m, np.array([target_xy]), zones, polygons, margin_m)[0])
+    where = "home" if sample.target < 0 else f"rally point {sample.target + 1}"
+    if not any_candidate:
+        return (f"no rally point clear of the zones by the margin and the loiter radius has a clear return from here "
+                f"(returns to {where})")
+    if line:
+        return f"the turn from the mission heading onto the straight line to {where} passes the zone"
+    return f"the straight line to {where} passes within the margin of the zone"
+
+
+def _stretches(samples: Sequence[ReturnSample], plan_xy: Sequence[tuple[float, float]], home_xy: tuple[float, float],
+               zones: Sequence[CircleZone], polygons: Sequence[PolygonZone], margin_m: float, spacing_m: float,
+               any_safe: Sequence[bool]) -> list[UnsafeStretch]:
+    out: list[UnsafeStretch] = []
+    run: list[int] = []
+    for k, s in enumerate([*samples, None]):
+        if s is not None and s.min_clearance_m < margin_m:
+            run.append(k)
+            continue
+        if run:
+            worst = min(run, key=lambda i: samples[i].min_clearance_m)
+            w = samples[worst]
+            tgt = home_xy if w.target < 0 else plan_xy[w.target]
+            out.append(UnsafeStretch(from_m=samples[run[0]].state.along_m, to_m=samples[run[-1]].state.along_m,
+                                     zone=w.zone, min_clearance_m=w.min_clearance_m,
+                                     why=_why(w, tgt, zones, polygons, margin_m, any(any_safe[i] for i in run))))
+            run = []
+    return out
+
+
+def plan_returns(track_xy_m: FloatArray, *, model: TrackingModel, zones: Sequence[CircleZone],
+                 polygons: Sequence[PolygonZone], margin_m: float, home_xy_m: tuple[float, float],
+                 params: ReturnParams | None = None, spacing_m: float = 25.0, placement_spacing_m: float = 75.0,
+                 grid_m: float = 300.0, max_points: int = 10, place: bool = True) -> ReturnPlan:
+    """Stock returns, rally points (when a stock return misses the margin and ``place``), the returns with them."""
+    from gcsplan.asflown.returns import mission_states
+
+    params = params if params is not None else ReturnParams()
+
+    states = mission_states(track_xy_m, model, spacing_m=spacing_m)
+    stock = evaluate_returns(states, home_xy_m=home_xy_m, rally_xy_m=(), model=model, params=params, zones=zones,
+                             polygons=polygons)
+    bad = [s for s in stock if s.min_clearance_m < margin_m]
+    if not bad or not place or not (zones or polygons):
+        st = tuple(stock)
+        return ReturnPlan(rally_xy_m=(), params=params, margin_m=margin_m, spacing_m=spacing_m, stock=st, planned=st,
+                          stretches=tuple(_stretches(stock, (), home_xy_m, zones, polygons, margin_m, spacing_m,
+                                                     [False] * len(stock))),
+                          home_xy_m=home_xy_m)
+    step = max(1, round(placement_spacing_m / spacing_m))
+    idx = list(range(0, len(states), step))
+    xy = np.array([[s.state.x_m, s.state.y_m] for s in stock])
+    pad = LOCAL_REACH_M * 0.6
+    grid = _hex_grid(float(xy[:, 0].min()) - pad, float(xy[:, 1].min()) - pad, float(xy[:, 0].max()) + pad,
+                     float(xy[:, 1].max()) + pad, grid_m)
+    need = margin_m + params.radius_m * model.eas2tas_sq + CANDIDATE_SLACK_M
+    clr = point_clearances_m(grid[:, 0], grid[:, 1], zones, polygons).min(axis=1)
+    near = np.hypot(grid[:, 0:1] - xy[None, :, 0], grid[:, 1:2] - xy[None, :, 1]).min(axis=1) <= LOCAL_REACH_M
+    cand = grid[(clr >= need) & near]
+    chosen: list[int] = []
+    planned = stock
+    pairs = _Pairs(states, cand, model, params, zones, polygons, margin_m)
+    home_all = np.array([s.min_clearance_m >= margin_m for s in stock])
+    home_d_all = np.array([math.hypot(s.x_m - home_xy_m[0], s.y_m - home_xy_m[1]) for s in states])
+    for _round in range(4):
+        chosen = _place(idx, home_all[idx], pairs, params, home_d_all[idx], max_points, chosen)
+        rally = [(float(cand[j, 0]), float(cand[j, 1])) for j in chosen]
+        planned = evaluate_returns(states, home_xy_m=home_xy_m, rally_xy_m=rally, model=model, params=params,
+                                   zones=zones, polygons=polygons)
+        missed = [k for k, s in enumerate(planned) if s.min_clearance_m < margin_m and k not in idx]
+        if not missed or len(chosen) >= max_points:
+            break
+        idx = sorted({*idx, *missed})
+    rally_xy = tuple((float(cand[j, 0]), float(cand[j, 1])) for j in chosen)
+    bad_rows = [k for k, s in enumerate(planned) if s.min_clearance_m < margin_m]
+    known = pairs.local(bad_rows)
+    any_safe = [True] * len(planned)
+    for r, k in enumerate(bad_rows):
+        any_safe[k] = bool(known[r].any())
+    return ReturnPlan(rally_xy_m=rally_xy, params=params, margin_m=margin_m, spacing_m=spacing_m,
+                      stock=tuple(stock), planned=tuple(planned),
+                      stretches=tuple(_stretches(planned, rally_xy, home_xy_m, zones, polygons, margin_m, spacing_m,
+                                                 any_safe)),
+                      home_xy_m=home_xy_m)
+
+
+def summarise(plan: ReturnPlan) -> list[tuple[str, str]]:
+    """Summary rows: returns clear stock and with the rally points, the points, the stretches, the parameters."""
+    n = len(plan.stock)
+    worst_stock = min((s.min_clearance_m for s in plan.stock), default=math.inf)
+    worst = min((s.min_clearance_m for s in plan.planned), default=math.inf)
+    rows = [("failsafe returns", f"RTL every {plan.spacing_m:g} m: stock (home) {plan.stock_clear}/{n} keep the "
+                                 f"{plan.margin_m:g} m margin (worst {worst_stock:.1f} m)")]
+    if plan.rally_xy_m:
+        rows.append(("rally points", f"{len(plan.rally_xy_m)}: {plan.planned_clear}/{n} returns keep the margin "
+                                     f"(worst {worst:.1f} m)"))
+    for s in plan.stretches:
+        rows.append(("unsafe return", f"{s.from_m:.0f}-{s.to_m:.0f} m along the mission: {s.zone} "
+                                      f"{s.min_clearance_m:.1f} m: {s.why}"))
+    if plan.rally_xy_m or plan.stretches:
+        rows.append(("return parameters", ", ".join(f"{k} {v:g}" for k, v in plan.needed_params.items())))
+    return rows
+
+
+def returns_with(track_xy_m: FloatArray, rally_xy_m: Sequence[tuple[float, float]], *, model: TrackingModel,
+                 zones: Sequence[CircleZone], polygons: Sequence[PolygonZone], margin_m: float,
+                 home_xy_m: tuple[float, float], params: ReturnParams | None = None, spacing_m: float = 25.0
+                 ) -> ReturnPlan:
+    """The returns with given rally points (a flown mission's own), stock beside them; no placement."""
+    from gcsplan.asflown.returns import mission_states
+
+    params = params if params is not None else ReturnParams()
+
+    states = mission_states(track_xy_m, model, spacing_m=spacing_m)
+    stock = evaluate_returns(states, home_xy_m=home_xy_m, rally_xy_m=(), model=model, params=params, zones=zones,
+                             polygons=polygons)
+    planned = stock if not rally_xy_m else evaluate_returns(states, home_xy_m=home_xy_m, rally_xy_m=rally_xy_m,
+                                                            model=model, params=params, zones=zones, polygons=polygons)
+    rally = tuple((float(x), float(y)) for x, y in rally_xy_m)
+    return ReturnPlan(rally_xy_m=rally, params=params, margin_m=margin_m, spacing_m=spacing_m, stock=tuple(stock),
+                      planned=tuple(planned), home_xy_m=home_xy_m,
+                      stretches=tuple(_stretches(planned, rally, home_xy_m, zones, polygons, margin_m, spacing_m,
+                                                 [True] * len(planned))))

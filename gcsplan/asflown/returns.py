@@ -1,0 +1,177 @@
+"""The failsafe return as ArduPlane flies it (issue 19, part 3): RTL from any point of the mission.
+
+ArduPlane's RTL (``ModeRTL::_enter`` → ``Plane::do_RTL``, ``ModeRTL::_navigate``): ``prev_WP_loc`` is the
+current location, the target is :func:`rtl_target` (``AP_Rally::calc_best_rally_or_home_location``: the
+nearest rally point; home when there is none or every rally point is farther than ``RALLY_LIMIT_KM``;
+home also when ``RALLY_INCL_HOME`` is 1 and home is nearer), cross-tracking is off and the vehicle runs
+``update_loiter(RTL_RADIUS or WP_LOITER_RAD)`` from the first step: the L1 loiter law's capture, which
+turns the aircraft from its current heading onto the target and then circles it clockwise (``loiter.direction``
+is 1 for a positive ``WP_LOITER_RAD``; ``RTL_RADIUS`` < 0 circles counter-clockwise).
+
+:func:`simulate_return` flies exactly that with the calibrated flight model (:func:`gcsplan.flight.model.simulate`:
+no waypoint, the loiter as the first item, ``crosstrack_first_leg`` False, so the kernel is in the loiter law
+from the start), from the state (position, course, bank) of the as-flown mission at the failsafe.
+:func:`mission_states` cuts the simulated mission track into such states every few metres;
+:func:`evaluate_returns` flies the return from each and measures its clearance to every zone.
+
+The altitude (``RTL_ALTITUDE``) does not enter: the horizontal track of the return is what crosses zones.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from gcsplan.flight.model import FlownLoiter, TrackingModel, simulate
+from gcsplan.units import FloatArray
+from gcsplan.waypoints.legs import point_clearances_m
+from gcsplan.zones import CircleZone, PolygonZone
+
+__all__ = [
+    "MissionState",
+    "ReturnParams",
+    "ReturnSample",
+    "evaluate_returns",
+    "mission_states",
+    "return_clearance",
+    "rtl_target",
+    "simulate_return",
+]
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class ReturnParams:
+    """The vehicle parameters an ArduPlane RTL depends on (ArduPlane defaults; WP_LOITER_RAD as the SITL reports it)."""
+
+    #: WP_LOITER_RAD (RTL_RADIUS 0: the loiter radius at the target); a negative value circles counter-clockwise
+    loiter_radius_m: float = 80.0
+    #: RTL_RADIUS (0: WP_LOITER_RAD)
+    rtl_radius_m: float = 0.0
+    #: RALLY_LIMIT_KM (ArduPlane default 5; 0: the nearest rally point whatever its distance)
+    rally_limit_km: float = 5.0
+    #: RALLY_INCL_HOME (ArduPlane default 0)
+    rally_incl_home: bool = False
+    #: RTL_ALTITUDE m (reported; the horizontal return does not depend on it)
+    rtl_altitude_m: float = 100.0
+
+    @property
+    def radius_m(self) -> float:
+        """The loiter radius flown at the target (stored value, before EAS2TAS²)."""
+        return abs(self.rtl_radius_m) if self.rtl_radius_m != 0.0 else abs(self.loiter_radius_m)
+
+    @property
+    def ccw(self) -> bool:
+        """True when the target is circled counter-clockwise."""
+        return self.rtl_radius_m < 0.0 if self.rtl_radius_m != 0.0 else self.loiter_radius_m < 0.0
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class MissionState:
+    """Where a failsafe may start: ``along_m`` along the flown mission, position, ENU course, bank (right +)."""
+
+    along_m: float
+    x_m: float
+    y_m: float
+    yaw_rad: float
+    roll_deg: float
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class ReturnSample:
+    """One return: from ``state`` to target ``target`` (-1 home, else the rally index), its minimum clearance."""
+
+    state: MissionState
+    target: int
+    min_clearance_m: float
+    zone: str
+    at_xy_m: tuple[float, float]
+    track_xy_m: FloatArray = field(repr=False, compare=False, default_factory=lambda: np.zeros((0, 2)))
+
+
+def rtl_target(x_m: float, y_m: float, home_xy_m: tuple[float, float], rally_xy_m: Sequence[tuple[float, float]],
+               params: ReturnParams) -> int:
+    """The RTL target from (x, y): -1 home, else the index of the rally point (``AP_Rally`` rules)."""
+    if not rally_xy_m:
+        return -1
+    d = [math.hypot(rx - x_m, ry - y_m) for rx, ry in rally_xy_m]
+    k = int(np.argmin(d))
+    if params.rally_limit_km > 0.0 and d[k] > params.rally_limit_km * 1000.0:
+        return -1
+    if params.rally_incl_home and math.hypot(home_xy_m[0] - x_m, home_xy_m[1] - y_m) <= d[k]:
+        return -1
+    return k
+
+
+def mission_states(track_xy_m: FloatArray, model: TrackingModel, *, spacing_m: float = 10.0,
+                   start_m: float = 0.0, end_m: float | None = None) -> list[MissionState]:
+    """States every ``spacing_m`` along a simulated mission track (course from the track, bank from its turn rate).
+
+    The bank inverts the model's kinematics (course rate = k_turn·g·tan φ / V), so the state is what the
+    simulated vehicle held there.
+    """
+    xy = np.asarray(track_xy_m, dtype=np.float64)
+    if xy.shape[0] < 3:
+        return []
+    seg = np.diff(xy, axis=0)
+    ds = np.hypot(seg[:, 0], seg[:, 1])
+    along = np.concatenate([[0.0], np.cumsum(ds)])
+    yaw = np.unwrap(np.arctan2(seg[:, 1], seg[:, 0]))
+    yaw = np.concatenate([yaw[:1], yaw])
+    rate = np.gradient(yaw, along, edge_order=1) * model.speed_m_s  # rad/m × m/s (ENU: left +)
+    rate = np.convolve(rate, np.ones(5) / 5.0, mode="same")
+    roll = -np.degrees(np.arctan(rate * model.speed_m_s / (model.k_turn * model.gravity_m_s2)))
+    stop = along[-1] if end_m is None else min(end_m, along[-1])
+    out: list[MissionState] = []
+    for s in np.arange(start_m, stop + 1e-9, spacing_m):
+        i = min(int(np.searchsorted(along, s)), xy.shape[0] - 1)
+        out.append(MissionState(along_m=float(s), x_m=float(xy[i, 0]), y_m=float(xy[i, 1]),
+                                yaw_rad=float(yaw[i]), roll_deg=float(roll[i])))
+    return out
+
+
+def simulate_return(state: MissionState, target_xy_m: tuple[float, float], model: TrackingModel,
+                    params: ReturnParams, *, loiter_turns: float = 1.0) -> FloatArray:
+    """The RTL track (N, 2) from ``state`` to the target and ``loiter_turns`` round it (module doc)."""
+    r = params.radius_m
+    loiter = FlownLoiter(x_m=target_xy_m[0], y_m=target_xy_m[1], radius_m=r, planned_radius_m=r, ccw=params.ccw)
+    dist = math.hypot(target_xy_m[0] - state.x_m, target_xy_m[1] - state.y_m)
+    r_flown = r * model.eas2tas_sq
+    # the turn round (at most a half circle at R_min and a little more for the roll-in), the line, the loiter
+    # entry and its turns, with a quarter more time for the capture: the kernel flies all of it, then it is cut
+    duration_s = (1.25 * (dist + 1.2 * math.pi * model.turn_radius_m + 4.0 * r_flown)
+                  + 2.0 * math.pi * r_flown * loiter_turns) / model.speed_m_s + 10.0
+    flight = simulate((), start_xy_yaw=(state.x_m, state.y_m, state.yaw_rad), model=model, loiter=loiter,
+                      path_length_m=dist, loiter_turns=loiter_turns, crosstrack_first_leg=False,
+                      start_roll_deg=state.roll_deg, duration_s=duration_s)
+    return flight.track_xy_m
+
+
+def return_clearance(track_xy_m: FloatArray, zones: Sequence[CircleZone], polygons: Sequence[PolygonZone]
+                     ) -> tuple[float, str, tuple[float, float]]:
+    """(minimum clearance m, the zone's name, where) of a return track; (inf, "", (nan, nan)) without zones."""
+    if not (zones or polygons) or track_xy_m.shape[0] == 0:
+        return math.inf, "", (math.nan, math.nan)
+    clr = point_clearances_m(track_xy_m[:, 0], track_xy_m[:, 1], zones, polygons)
+    k = int(np.argmin(clr.min(axis=1)))
+    j = int(np.argmin(clr[k]))
+    names = [z.name for z in zones] + [p.name for p in polygons]
+    return float(clr[k, j]), names[j], (float(track_xy_m[k, 0]), float(track_xy_m[k, 1]))
+
+
+def evaluate_returns(states: Sequence[MissionState], *, home_xy_m: tuple[float, float],
+                     rally_xy_m: Sequence[tuple[float, float]], model: TrackingModel, params: ReturnParams,
+                     zones: Sequence[CircleZone], polygons: Sequence[PolygonZone], keep_tracks: bool = False
+                     ) -> list[ReturnSample]:
+    """Fly the RTL from every state to its target (:func:`rtl_target`) and measure each track."""
+    out: list[ReturnSample] = []
+    for st in states:
+        k = rtl_target(st.x_m, st.y_m, home_xy_m, rally_xy_m, params)
+        target = home_xy_m if k < 0 else rally_xy_m[k]
+        track = simulate_return(st, target, model, params)
+        c, name, at = return_clearance(track, zones, polygons)
+        out.append(ReturnSample(state=st, target=k, min_clearance_m=c, zone=name, at_xy_m=at,
+                                track_xy_m=track if keep_tracks else np.zeros((0, 2))))
+    return out

@@ -1,0 +1,62 @@
+"""Rally points of an exported mission (issue 19, part 3): planned from the as-flown track, added to the package.
+
+:func:`export_returns` runs :func:`gcsplan.asflown.rally.plan_returns` on the export's simulated flight (ArduPilot
+profile; ``export.rally: off`` keeps the package without rally points but still reports the returns);
+:func:`with_rally` puts the points into the package as mission_type RALLY items (MAV_CMD_NAV_RALLY_POINT,
+relative altitude = the mission's altitude, whole metres as ArduPilot stores them), which the ``.plan``
+writer turns into ``rallyPoints`` and the upload sends and reads back. A mission whose stock returns all keep
+the margin gets none: its files are what they were.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+from gcsplan.asflown.build import BuiltMission, polygons_of, zones_of
+from gcsplan.asflown.rally import ReturnPlan, plan_returns, summarise
+from gcsplan.asflown.returns import ReturnParams
+from gcsplan.geo import LocalFrame
+from gcsplan.mavlink.definitions import MAV_FRAME_GLOBAL_RELATIVE_ALT
+from gcsplan.mavlink.items import MISSION_TYPE_RALLY, MissionPackage, RawItem
+from gcsplan.mission.export_options import ExportOptions
+from gcsplan.result import PlanResult
+from gcsplan.settings import Autopilot
+from gcsplan.units import deg_to_deg_e7
+
+__all__ = ["MAV_CMD_NAV_RALLY_POINT", "ReturnPlan", "export_returns", "rally_items", "summarise", "with_rally"]
+
+MAV_CMD_NAV_RALLY_POINT = 5100
+
+
+def rally_items(points: list[tuple[float, float]], altitude_m: float) -> tuple[RawItem, ...]:
+    """(lat, lon) points as mission_type RALLY items at ``altitude_m`` above home (whole metres)."""
+    return tuple(RawItem(seq=k, frame=MAV_FRAME_GLOBAL_RELATIVE_ALT, command=MAV_CMD_NAV_RALLY_POINT, autocontinue=0,
+                         x=deg_to_deg_e7(lat), y=deg_to_deg_e7(lon), z=float(round(altitude_m)),
+                         mission_type=MISSION_TYPE_RALLY) for k, (lat, lon) in enumerate(points))
+
+
+def export_returns(result: PlanResult, built: BuiltMission, opts: ExportOptions) -> ReturnPlan | None:
+    """The failsafe returns of the built mission and its rally points (None: not an ArduPilot build)."""
+    if built.profile.name != Autopilot.ARDUPILOT or result.trajectory is None:
+        return None
+    pkg = built.package
+    frame = result.frame
+    hx, hy = frame.to_local(lat_deg=pkg.home_lat_deg, lon_deg=pkg.home_lon_deg)
+    flight = built.report.flight
+    end = flight.goal_index if flight.reached_goal else flight.track_xy_m.shape[0]
+    params = ReturnParams(loiter_radius_m=built.model.wp_loiter_radius_m)
+    return plan_returns(flight.track_xy_m[:end], model=built.model, zones=zones_of(result),
+                        polygons=polygons_of(result),
+                        margin_m=result.mission.safety_margin_m, home_xy_m=(float(hx), float(hy)), params=params,
+                        place=opts.rally == "auto")
+
+
+def with_rally(pkg: MissionPackage, plan: ReturnPlan | None, frame: LocalFrame, altitude_m: float) -> MissionPackage:
+    """``pkg`` with the plan's rally points (unchanged when there are none)."""
+    if plan is None or not plan.rally_xy_m:
+        return pkg
+    pts = []
+    for x, y in plan.rally_xy_m:
+        lat, lon = frame.to_geodetic(x, y)
+        pts.append((float(lat), float(lon)))
+    return replace(pkg, rally=rally_items(pts, altitude_m))
