@@ -18,8 +18,14 @@ import pytest
 from gcsplan.app.failsafe_args import failsafe_fractions
 from gcsplan.app.pipeline import plan_and_export
 from gcsplan.asflown.rally import plan_returns
-from gcsplan.asflown.returns import MissionState, ReturnParams, mission_states, return_clearance, rtl_target, \
-    simulate_return
+from gcsplan.asflown.returns import (
+    MissionState,
+    ReturnParams,
+    mission_states,
+    return_clearance,
+    rtl_target,
+    simulate_return,
+)
 from gcsplan.errors import MissionFileError
 from gcsplan.export.qgc_plan import read_plan
 from gcsplan.flight.model import default_tracking_model

@@ -32,21 +32,35 @@ from gcsplan.asflown.returns import (
     ReturnParams,
     ReturnSample,
     evaluate_returns,
-    return_clearance,
-    simulate_return,
+    fast_return_clearance,
 )
 from gcsplan.flight.model import TrackingModel
 from gcsplan.units import FloatArray
 from gcsplan.waypoints.legs import point_clearances_m
 from gcsplan.zones import CircleZone, PolygonZone
 
-__all__ = ["CANDIDATE_SLACK_M", "LOCAL_REACH_M", "ReturnPlan", "UnsafeStretch", "plan_returns", "returns_with",
-           "summarise"]
+__all__ = ["CANDIDATE_SLACK_M", "LOCAL_REACH_M", "MAX_STATES", "ReturnPlan", "UnsafeStretch", "plan_returns",
+           "return_spacing_m", "returns_with", "summarise"]
 
-#: extra clearance of a candidate rally point beyond margin + loiter radius (the loiter entry overshoots)
+#: extra clearance of a candidate rally point beyond margin + loiter radius (the loiter entry overshoots), at
+#: R_min 150 m (every length of the placement scales with R_min / 150 m)
 CANDIDATE_SLACK_M = 20.0
-#: candidates farther than this from a state are not simulated for the selection scores
+#: candidates farther than this from a state are not simulated for the selection scores (at R_min 150 m)
 LOCAL_REACH_M = 1500.0
+#: at most this many states along a mission (the spacing grows for a long one)
+MAX_STATES = 400
+
+
+def _r_min(model: TrackingModel, min_turn_radius_m: float | None) -> float:
+    """The aircraft's R_min (the planning radius; default: the SITL plane's ratio to the model's tightest turn)."""
+    return min_turn_radius_m if min_turn_radius_m is not None else model.turn_radius_m * 150.0 / 34.04
+
+
+def return_spacing_m(track_xy_m: FloatArray, min_turn_radius_m: float) -> float:
+    """States every 25 m × R_min/150 m along the mission, at most :data:`MAX_STATES` of them."""
+    xy = np.asarray(track_xy_m, dtype=np.float64)
+    length = float(np.hypot(*np.diff(xy, axis=0).T).sum()) if xy.shape[0] > 1 else 0.0
+    return max(25.0 * min_turn_radius_m / 150.0, length / MAX_STATES)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -130,11 +144,14 @@ class _Pairs:
     """Lazily simulated returns: safe[(state, candidate)], the straight-line pre-filter row by row."""
 
     def __init__(self, states: Sequence[MissionState], cand: FloatArray, model: TrackingModel, params: ReturnParams,
-                 zones: Sequence[CircleZone], polygons: Sequence[PolygonZone], margin_m: float) -> None:
+                 zones: Sequence[CircleZone], polygons: Sequence[PolygonZone], margin_m: float, r_min_m: float
+                 ) -> None:
         self.states, self.cand, self.model, self.params = states, cand, model, params
         self.zones, self.polygons, self.margin_m = zones, polygons, margin_m
         self.memo: dict[tuple[int, int], bool] = {}
         self.rows: dict[int, np.ndarray] = {}
+        self.scale = r_min_m / 150.0
+        self.reach = LOCAL_REACH_M * self.scale
         sx = np.array([s.x_m for s in states]).reshape(-1, 1)
         sy = np.array([s.y_m for s in states]).reshape(-1, 1)
         self.dist = np.hypot(sx - cand[None, :, 0], sy - cand[None, :, 1])
@@ -143,9 +160,10 @@ class _Pairs:
         """Row ``i`` of the pre-filter: the straight line from state ``i`` to each candidate keeps the margin."""
         if i not in self.rows:
             ok = np.zeros(self.cand.shape[0], dtype=bool)
-            near = np.nonzero(self.dist[i] <= LOCAL_REACH_M)[0]
+            near = np.nonzero(self.dist[i] <= self.reach)[0]
             st = self.states[i]
-            ok[near] = _line_clear(st.x_m, st.y_m, self.cand[near], self.zones, self.polygons, self.margin_m)
+            ok[near] = _line_clear(st.x_m, st.y_m, self.cand[near], self.zones, self.polygons, self.margin_m,
+                                   25.0 * self.scale)
             self.rows[i] = ok
         return self.rows[i]
 
@@ -153,16 +171,16 @@ class _Pairs:
         key = (i, j)
         if key not in self.memo:
             row = self.line_ok(i)
-            if self.dist[i, j] <= LOCAL_REACH_M:
+            if self.dist[i, j] <= self.reach:
                 ok = bool(row[j])
             else:
                 st = self.states[i]
                 ok = bool(_line_clear(st.x_m, st.y_m, self.cand[j:j + 1], self.zones, self.polygons,
-                                      self.margin_m)[0])
+                                      self.margin_m, 25.0 * self.scale)[0])
             if ok:
-                track = simulate_return(self.states[i], (float(self.cand[j, 0]), float(self.cand[j, 1])), self.model,
-                                        self.params)
-                ok = return_clearance(track, self.zones, self.polygons)[0] >= self.margin_m
+                c = fast_return_clearance(self.states[i], (float(self.cand[j, 0]), float(self.cand[j, 1])),
+                                          self.model, self.params, self.zones, self.polygons)
+                ok = c[0] >= self.margin_m
             self.memo[key] = ok
         return self.memo[key]
 
@@ -264,12 +282,20 @@ def _stretches(samples: Sequence[ReturnSample], plan_xy: Sequence[tuple[float, f
 
 def plan_returns(track_xy_m: FloatArray, *, model: TrackingModel, zones: Sequence[CircleZone],
                  polygons: Sequence[PolygonZone], margin_m: float, home_xy_m: tuple[float, float],
-                 params: ReturnParams | None = None, spacing_m: float = 25.0, placement_spacing_m: float = 75.0,
-                 grid_m: float = 300.0, max_points: int = 10, place: bool = True) -> ReturnPlan:
-    """Stock returns, rally points (when a stock return misses the margin and ``place``), the returns with them."""
+                 params: ReturnParams | None = None, spacing_m: float | None = None, max_points: int = 10,
+                 place: bool = True, min_turn_radius_m: float | None = None) -> ReturnPlan:
+    """Stock returns, rally points (when a stock return misses the margin and ``place``), the returns with them.
+
+    ``spacing_m`` (default :func:`return_spacing_m`) between the states; the placement scores every third state
+    first; candidates on a grid of 2 R_min (R_min: the model's turn radius).
+    """
     from gcsplan.asflown.returns import mission_states
 
     params = params if params is not None else ReturnParams()
+    r_min = _r_min(model, min_turn_radius_m)
+    scale = r_min / 150.0
+    spacing_m = spacing_m if spacing_m is not None else return_spacing_m(track_xy_m, r_min)
+    placement_spacing_m, grid_m, reach = 3.0 * spacing_m, 2.0 * r_min, LOCAL_REACH_M * scale
 
     states = mission_states(track_xy_m, model, spacing_m=spacing_m)
     stock = evaluate_returns(states, home_xy_m=home_xy_m, rally_xy_m=(), model=model, params=params, zones=zones,
@@ -284,16 +310,16 @@ def plan_returns(track_xy_m: FloatArray, *, model: TrackingModel, zones: Sequenc
     step = max(1, round(placement_spacing_m / spacing_m))
     idx = list(range(0, len(states), step))
     xy = np.array([[s.state.x_m, s.state.y_m] for s in stock])
-    pad = LOCAL_REACH_M * 0.6
+    pad = reach * 0.6
     grid = _hex_grid(float(xy[:, 0].min()) - pad, float(xy[:, 1].min()) - pad, float(xy[:, 0].max()) + pad,
                      float(xy[:, 1].max()) + pad, grid_m)
-    need = margin_m + params.radius_m * model.eas2tas_sq + CANDIDATE_SLACK_M
+    need = margin_m + params.radius_m * model.eas2tas_sq + CANDIDATE_SLACK_M * scale
     clr = point_clearances_m(grid[:, 0], grid[:, 1], zones, polygons).min(axis=1)
-    near = np.hypot(grid[:, 0:1] - xy[None, :, 0], grid[:, 1:2] - xy[None, :, 1]).min(axis=1) <= LOCAL_REACH_M
+    near = np.hypot(grid[:, 0:1] - xy[None, :, 0], grid[:, 1:2] - xy[None, :, 1]).min(axis=1) <= reach
     cand = grid[(clr >= need) & near]
     chosen: list[int] = []
     planned = stock
-    pairs = _Pairs(states, cand, model, params, zones, polygons, margin_m)
+    pairs = _Pairs(states, cand, model, params, zones, polygons, margin_m, r_min)
     home_all = np.array([s.min_clearance_m >= margin_m for s in stock])
     home_d_all = np.array([math.hypot(s.x_m - home_xy_m[0], s.y_m - home_xy_m[1]) for s in states])
     for _round in range(4):
@@ -323,7 +349,7 @@ def summarise(plan: ReturnPlan) -> list[tuple[str, str]]:
     n = len(plan.stock)
     worst_stock = min((s.min_clearance_m for s in plan.stock), default=math.inf)
     worst = min((s.min_clearance_m for s in plan.planned), default=math.inf)
-    rows = [("failsafe returns", f"RTL every {plan.spacing_m:g} m: stock (home) {plan.stock_clear}/{n} keep the "
+    rows = [("failsafe returns", f"RTL every {plan.spacing_m:.0f} m: stock (home) {plan.stock_clear}/{n} keep the "
                                  f"{plan.margin_m:g} m margin (worst {worst_stock:.1f} m)")]
     if plan.rally_xy_m:
         rows.append(("rally points", f"{len(plan.rally_xy_m)}: {plan.planned_clear}/{n} returns keep the margin "
@@ -338,13 +364,13 @@ def summarise(plan: ReturnPlan) -> list[tuple[str, str]]:
 
 def returns_with(track_xy_m: FloatArray, rally_xy_m: Sequence[tuple[float, float]], *, model: TrackingModel,
                  zones: Sequence[CircleZone], polygons: Sequence[PolygonZone], margin_m: float,
-                 home_xy_m: tuple[float, float], params: ReturnParams | None = None, spacing_m: float = 25.0
+                 home_xy_m: tuple[float, float], params: ReturnParams | None = None, spacing_m: float | None = None
                  ) -> ReturnPlan:
     """The returns with given rally points (a flown mission's own), stock beside them; no placement."""
     from gcsplan.asflown.returns import mission_states
 
     params = params if params is not None else ReturnParams()
-
+    spacing_m = spacing_m if spacing_m is not None else return_spacing_m(track_xy_m, _r_min(model, None))
     states = mission_states(track_xy_m, model, spacing_m=spacing_m)
     stock = evaluate_returns(states, home_xy_m=home_xy_m, rally_xy_m=(), model=model, params=params, zones=zones,
                              polygons=polygons)

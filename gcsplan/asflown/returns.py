@@ -35,6 +35,7 @@ __all__ = [
     "ReturnParams",
     "ReturnSample",
     "evaluate_returns",
+    "fast_return_clearance",
     "mission_states",
     "return_clearance",
     "rtl_target",
@@ -161,6 +162,55 @@ def return_clearance(track_xy_m: FloatArray, zones: Sequence[CircleZone], polygo
     return float(clr[k, j]), names[j], (float(track_xy_m[k, 0]), float(track_xy_m[k, 1]))
 
 
+#: a return is simulated for this many turn radii of flight; beyond, it flies straight at the target (no cross-track)
+CONVERGED_TURN_RADII = 10.0
+#: the loiter entry at the target flies outside the loiter circle by up to this many turn radii (capture overshoot),
+#: and the circle settles up to half as much inside and outside the flown radius
+LOITER_OVERSHOOT_TURN_RADII = 0.35
+
+
+def _segment_clearance(a: tuple[float, float], b: tuple[float, float], zones: Sequence[CircleZone],
+                       polygons: Sequence[PolygonZone], step_m: float) -> tuple[float, str, tuple[float, float]]:
+    n = max(2, math.ceil(math.dist(a, b) / step_m) + 1)
+    t = np.linspace(0.0, 1.0, n)
+    pts = np.column_stack([a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])])
+    return return_clearance(pts, zones, polygons)
+
+
+def fast_return_clearance(state: MissionState, target_xy_m: tuple[float, float], model: TrackingModel,
+                          params: ReturnParams, zones: Sequence[CircleZone], polygons: Sequence[PolygonZone]
+                          ) -> tuple[float, str, tuple[float, float]]:
+    """:func:`return_clearance` of :func:`simulate_return` for a long return, without flying all of it.
+
+    RTL has no cross-track: once the turn is flown (:data:`CONVERGED_TURN_RADII` turn radii of flight, simulated),
+    the aircraft flies straight from where it is at the target, so the rest is that segment (sampled every
+    R/10) and an annulus about the loiter circle (:data:`LOITER_OVERSHOOT_TURN_RADII`). Short returns are flown
+    whole. Against the whole flight (200 random returns among 20 zones): up to 25 m lower, at most 1.3 m higher.
+    """
+    rt = model.turn_radius_m
+    r_flown = params.radius_m * model.eas2tas_sq
+    reach = CONVERGED_TURN_RADII * rt
+    if math.hypot(target_xy_m[0] - state.x_m, target_xy_m[1] - state.y_m) <= reach + 4.0 * r_flown:
+        return return_clearance(simulate_return(state, target_xy_m, model, params), zones, polygons)
+    loiter = FlownLoiter(x_m=target_xy_m[0], y_m=target_xy_m[1], radius_m=params.radius_m,
+                         planned_radius_m=params.radius_m, ccw=params.ccw)
+    head = simulate((), start_xy_yaw=(state.x_m, state.y_m, state.yaw_rad), model=model, loiter=loiter,
+                    path_length_m=reach, loiter_turns=1.0, crosstrack_first_leg=False, start_roll_deg=state.roll_deg,
+                    duration_s=reach / model.speed_m_s).track_xy_m
+    best = return_clearance(head, zones, polygons)
+    end = (float(head[-1, 0]), float(head[-1, 1]))
+    d = math.dist(end, target_xy_m)
+    k = max(0.0, (d - r_flown) / d) if d > 0 else 0.0
+    stop = (end[0] + k * (target_xy_m[0] - end[0]), end[1] + k * (target_xy_m[1] - end[1]))
+    line = _segment_clearance(end, stop, zones, polygons, rt / 10.0)
+    ang = np.tile(np.linspace(0.0, 2.0 * math.pi, 73), 5)
+    rr = np.repeat(np.linspace(r_flown - 0.5 * LOITER_OVERSHOOT_TURN_RADII * rt,
+                               r_flown + LOITER_OVERSHOOT_TURN_RADII * rt, 5), 73)
+    ring = np.column_stack([target_xy_m[0] + rr * np.cos(ang), target_xy_m[1] + rr * np.sin(ang)])
+    circle = return_clearance(ring, zones, polygons)  # the loiter entry and circle: an annulus about the flown radius
+    return min(best, line, circle, key=lambda c: c[0])
+
+
 def evaluate_returns(states: Sequence[MissionState], *, home_xy_m: tuple[float, float],
                      rally_xy_m: Sequence[tuple[float, float]], model: TrackingModel, params: ReturnParams,
                      zones: Sequence[CircleZone], polygons: Sequence[PolygonZone], keep_tracks: bool = False
@@ -170,8 +220,9 @@ def evaluate_returns(states: Sequence[MissionState], *, home_xy_m: tuple[float, 
     for st in states:
         k = rtl_target(st.x_m, st.y_m, home_xy_m, rally_xy_m, params)
         target = home_xy_m if k < 0 else rally_xy_m[k]
-        track = simulate_return(st, target, model, params)
-        c, name, at = return_clearance(track, zones, polygons)
+        track = simulate_return(st, target, model, params) if keep_tracks else np.zeros((0, 2))
+        c, name, at = (return_clearance(track, zones, polygons) if keep_tracks
+                       else fast_return_clearance(st, target, model, params, zones, polygons))
         out.append(ReturnSample(state=st, target=k, min_clearance_m=c, zone=name, at_xy_m=at,
-                                track_xy_m=track if keep_tracks else np.zeros((0, 2))))
+                                track_xy_m=track))
     return out

@@ -48,7 +48,7 @@ def export_returns(result: PlanResult, built: BuiltMission, opts: ExportOptions)
     return plan_returns(flight.track_xy_m[:end], model=built.model, zones=zones_of(result),
                         polygons=polygons_of(result),
                         margin_m=result.mission.safety_margin_m, home_xy_m=(float(hx), float(hy)), params=params,
-                        place=opts.rally == "auto")
+                        place=opts.rally == "auto", min_turn_radius_m=result.mission.aircraft.min_turn_radius_m)
 
 
 def with_rally(pkg: MissionPackage, plan: ReturnPlan | None, frame: LocalFrame, altitude_m: float) -> MissionPackage:

@@ -33,7 +33,7 @@ def returns_lines(plan: ReturnPlan, frame: LocalFrame, *, figure: Path | None, o
     worst_stock = min((s.min_clearance_m for s in plan.stock), default=math.inf)
     worst = min((s.min_clearance_m for s in plan.planned), default=math.inf)
     out = [RETURNS_TITLE, "",
-           f"ArduPlane RTL from every {plan.spacing_m:g} m of the mission as flown (the turn from the mission heading "
+           f"ArduPlane RTL from every {plan.spacing_m:.0f} m of the mission as flown (the turn from the mission heading "
            "onto the straight line to the nearest rally point or home, the line, the loiter there; the calibrated "
            "flight model, docs/returns.md).", "",
            f"- stock (no rally point, to home): **{plan.stock_clear} of {n}** returns keep the {plan.margin_m:g} m "

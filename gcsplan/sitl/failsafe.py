@@ -111,7 +111,8 @@ def fly_failsafe(pkg: MissionPackage, *, binary: Path, instance: int, trigger_al
 
 
 def _record(mav: Any, params: dict[str, float], *, kind: str, trigger_along_m: float, start_seq: int,
-            return_time_s: float, sim_budget_s: float, wall_budget_s: float, say: Callable[[str], None]) -> dict[str, Any]:
+            return_time_s: float, sim_budget_s: float, wall_budget_s: float, say: Callable[[str], None]
+            ) -> dict[str, Any]:
     for msg_id in _STREAMS:
         mav.mav.command_long_send(mav.target_system, mav.target_component,
                                   mavutil.mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, 0, msg_id, 100_000, 0, 0, 0, 0, 0)
