@@ -146,7 +146,7 @@ def test_plan_writes_rally_points_and_reads_them_back(tmp_path: Path) -> None:
         [(it.x, it.y, 5100, 2) for it in outcome.export.package.rally]
     assert not any("rally" in w for w in pkg.warnings)
     rows = dict(outcome.export.rows)
-    assert "rally points" in rows and "RALLY_TOTAL" in rows["return parameters"]
+    assert "rally points" in rows and "RALLY_TOTAL" in rows["RTL params"]
 
 
 def test_rally_off_keeps_the_plan_without_rally_points(tmp_path: Path) -> None:
@@ -158,3 +158,28 @@ def test_rally_off_keeps_the_plan_without_rally_points(tmp_path: Path) -> None:
     assert outcome.export is not None and outcome.export.returns is not None
     assert json.loads((tmp_path / "mission.plan").read_text())["rallyPoints"]["points"] == []
     assert outcome.export.returns.stretches  # still reported
+
+
+def test_rally_points_round_trip_through_the_test_vehicle(tmp_path: Path) -> None:
+    """mavsdk's upload_rally_points / download_rallypoints against the mission-protocol test vehicle."""
+    from dataclasses import replace
+
+    from gcsplan.export.rally import rally_items
+    from gcsplan.upload.session import upload_package_sync
+    from tests._sim import make_package, vehicle_process
+
+    pkg = make_package("ardupilot", 6, n_fence=1)
+    pkg = replace(pkg, rally=rally_items([(47.40, 8.55), (47.41, 8.56)], 120.0))
+    with vehicle_process("ardupilot", tmp_path) as vehicle:
+        report = upload_package_sync(pkg, vehicle.url)
+    assert report.readback_ok and report.rally_readback is not None
+    assert report.rally_readback.ok and report.rally_readback.n_received == 2
+    assert any(line.startswith("read-back rally") for line in report.summary_lines())
+
+
+def test_cli_refuses_a_fraction_outside_the_mission() -> None:
+    from gcsplan.cli import main
+
+    with pytest.raises(SystemExit) as exc:
+        main(["fly", "m.yaml", "--failsafe-at", "0.5,1.5"])
+    assert exc.value.code == 2

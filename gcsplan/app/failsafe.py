@@ -92,6 +92,14 @@ def score_return(fl: FailsafeFlight, fraction: float, *, frame: LocalFrame, home
     yaw = math.atan2(float(fl.vn_m_s[i0]), float(fl.ve_m_s[i0]))
     st = MissionState(along_m=fl.trigger_along_m, x_m=x0, y_m=y0, yaw_rad=yaw, roll_deg=float(fl.roll_deg[i0]))
     k = rtl_target(x0, y0, home_xy_m, rally_xy_m, params)
+    # the vehicle's own choice: the target nearest the centre of the last quarter of its return (AP_Rally measures
+    # distances on its flat map, so a near tie may go the other way)
+    tail = xy[i0:][-max(1, (xy.shape[0] - i0) // 4):]
+    cx, cy = float(tail[:, 0].mean()), float(tail[:, 1].mean())
+    choices = [home_xy_m, *rally_xy_m]
+    flown_k = int(np.argmin([math.hypot(px - cx, py - cy) for px, py in choices])) - 1
+    note = "" if flown_k == k else f" (the model's rule: {'home' if k < 0 else f'rally {k + 1}'})"
+    k = flown_k
     target_xy = home_xy_m if k < 0 else rally_xy_m[k]
     modelled = simulate_return(st, target_xy, model, params)
     duration = modelled.shape[0] * model.step_s
@@ -102,7 +110,7 @@ def score_return(fl: FailsafeFlight, fraction: float, *, frame: LocalFrame, home
     dev = distance_to_polyline(flown[:, 0], flown[:, 1], modelled)
     return FailsafeReturn(
         fraction=fraction, kind=fl.kind, trigger_along_m=fl.trigger_along_m,
-        rtl_delay_s=float(fl.t_s[i0] - fl.t_s[fl.trigger_index]), target="home" if k < 0 else f"rally {k + 1}",
+        rtl_delay_s=float(fl.t_s[i0] - fl.t_s[fl.trigger_index]), target=("home" if k < 0 else f"rally {k + 1}") + note,
         flown_min_clearance_m=c, flown_zone=zone, flown_at_xy_m=at, kept_margin=c >= margin_m,
         model_min_clearance_m=mc, model_max_deviation_m=float(dev.max()) if dev.size else math.nan,
         model_rms_deviation_m=float(np.sqrt(np.mean(dev ** 2))) if dev.size else math.nan,

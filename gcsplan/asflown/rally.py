@@ -349,7 +349,7 @@ def summarise(plan: ReturnPlan) -> list[tuple[str, str]]:
     n = len(plan.stock)
     worst_stock = min((s.min_clearance_m for s in plan.stock), default=math.inf)
     worst = min((s.min_clearance_m for s in plan.planned), default=math.inf)
-    rows = [("failsafe returns", f"RTL every {plan.spacing_m:.0f} m: stock (home) {plan.stock_clear}/{n} keep the "
+    rows = [("RTL returns", f"every {plan.spacing_m:.0f} m: stock (home) {plan.stock_clear}/{n} keep the "
                                  f"{plan.margin_m:g} m margin (worst {worst_stock:.1f} m)")]
     if plan.rally_xy_m:
         rows.append(("rally points", f"{len(plan.rally_xy_m)}: {plan.planned_clear}/{n} returns keep the margin "
@@ -358,7 +358,7 @@ def summarise(plan: ReturnPlan) -> list[tuple[str, str]]:
         rows.append(("unsafe return", f"{s.from_m:.0f}-{s.to_m:.0f} m along the mission: {s.zone} "
                                       f"{s.min_clearance_m:.1f} m: {s.why}"))
     if plan.rally_xy_m or plan.stretches:
-        rows.append(("return parameters", ", ".join(f"{k} {v:g}" for k, v in plan.needed_params.items())))
+        rows.append(("RTL params", ", ".join(f"{k} {v:g}" for k, v in plan.needed_params.items())))
     return rows
 
 

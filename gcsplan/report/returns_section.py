@@ -33,8 +33,9 @@ def returns_lines(plan: ReturnPlan, frame: LocalFrame, *, figure: Path | None, o
     worst_stock = min((s.min_clearance_m for s in plan.stock), default=math.inf)
     worst = min((s.min_clearance_m for s in plan.planned), default=math.inf)
     out = [RETURNS_TITLE, "",
-           f"ArduPlane RTL from every {plan.spacing_m:.0f} m of the mission as flown (the turn from the mission heading "
-           "onto the straight line to the nearest rally point or home, the line, the loiter there; the calibrated "
+           f"ArduPlane RTL from every {plan.spacing_m:.0f} m of the mission as flown (the turn from the mission "
+           "heading onto the straight line to the nearest rally point or home, the line, the loiter there; the "
+           "calibrated "
            "flight model, docs/returns.md).", "",
            f"- stock (no rally point, to home): **{plan.stock_clear} of {n}** returns keep the {plan.margin_m:g} m "
            f"margin (worst {worst_stock:.1f} m)"]
@@ -73,20 +74,29 @@ def append_returns_section(outdir: Path, plan: ReturnPlan, *, frame: LocalFrame,
     written: list[Path] = []
     fig_path: Path | None = None
     if figure:
-        from gcsplan.report.figures.returns import write_returns_figure
-
         step = max(1, round(FIGURE_SPACING_M / plan.spacing_m))
         states = [s.state for s in plan.planned[::step]]
         tracks = evaluate_returns(states, home_xy_m=plan.home_xy_m, rally_xy_m=plan.rally_xy_m, model=model,
                                   params=plan.params, zones=zones, polygons=polygons, keep_tracks=True)
-        fig_path = write_returns_figure(
-            outdir, mission_xy_m=mission_xy_m, returns=[(t.track_xy_m, t.min_clearance_m >= plan.margin_m)
-                                                        for t in tracks],
-            flown=flown_tracks, zones=zones, polygons=polygons, margin_m=plan.margin_m, home_xy_m=plan.home_xy_m,
-            rally_xy_m=plan.rally_xy_m, loiter_radius_m=plan.params.radius_m * model.eas2tas_sq,
-            min_turn_radius_m=min_turn_radius_m,
-            title=f"failsafe returns: stock {plan.stock_clear}/{len(plan.stock)} keep the margin, with "
-                  f"{len(plan.rally_xy_m)} rally point(s) {plan.planned_clear}/{len(plan.planned)}")
+        from gcsplan.report.forked import child_succeeded, figure_processes, fork_child
+
+        def draw() -> None:
+            from gcsplan.report.figures.returns import write_returns_figure
+
+            write_returns_figure(
+                outdir, mission_xy_m=mission_xy_m, returns=[(t.track_xy_m, t.min_clearance_m >= plan.margin_m)
+                                                            for t in tracks],
+                flown=flown_tracks, zones=zones, polygons=polygons, margin_m=plan.margin_m,
+                home_xy_m=plan.home_xy_m, rally_xy_m=plan.rally_xy_m,
+                loiter_radius_m=plan.params.radius_m * model.eas2tas_sq, min_turn_radius_m=min_turn_radius_m,
+                title=f"failsafe returns: stock {plan.stock_clear}/{len(plan.stock)} keep the margin, with "
+                      f"{len(plan.rally_xy_m)} rally point(s) {plan.planned_clear}/{len(plan.planned)}")
+
+        # drawn in a forked child where figures are (matplotlib stays out of the planning process)
+        child = fork_child(draw, name="gcsplan-returns-figure") if figure_processes() > 1 else None
+        if child is None or not child_succeeded(child, 120.0):
+            draw()
+        fig_path = Path(outdir) / "figures" / "returns.png"
         written.append(fig_path)
     lines = returns_lines(plan, frame, figure=fig_path, outdir=outdir, flown=flown)
     report = Path(outdir) / "report.md"
