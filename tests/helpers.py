@@ -38,3 +38,14 @@ def process_gone(pid: int, within_s: float = 5.0) -> bool:
             return True
         time.sleep(0.1)
     return False
+
+
+def with_rally(path: Path, folder: Path, rally: str = "auto") -> Path:
+    """A copy of the mission file ``path`` in ``folder`` with ``export.rally: rally`` (the failsafe returns
+    modelled and, with ``auto``, rally points placed; the default ``off`` does neither)."""
+    doc = yaml.safe_load(path.read_text(encoding="utf-8"))
+    doc.setdefault("export", {})["rally"] = rally
+    folder.mkdir(parents=True, exist_ok=True)
+    out = folder / path.name
+    out.write_text(yaml.safe_dump(doc, sort_keys=False), encoding="utf-8")
+    return out

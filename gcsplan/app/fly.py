@@ -28,7 +28,6 @@ and the predicted flight is the tracking model in that wind.
 
 from __future__ import annotations
 
-import json
 import math
 import sys
 from collections.abc import Callable
@@ -38,6 +37,8 @@ from typing import Any
 
 import numpy as np
 
+from gcsplan.app.failsafe import fly_and_write  # issue 19: --failsafe-at, each return its own flight
+from gcsplan.app.fly_inputs import fence_zones, sidecar_margin
 from gcsplan.app.pipeline import plan_and_export
 from gcsplan.app.solve import heading_to_yaw_rad, local_frame
 from gcsplan.errors import GcsplanError
@@ -46,7 +47,7 @@ from gcsplan.flight.camera_lines import CameraLinesScore, score_flight_lines
 from gcsplan.flight.model import PX4_NOISE_CORRELATION_S, PX4_NOISE_SD_M, PX4_REFERENCE_GROUND_SPEED_M_S
 from gcsplan.flight.noise import TrackNoise
 from gcsplan.geo import LocalFrame
-from gcsplan.mavlink.definitions import MAV_CMD_NAV_WAYPOINT
+from gcsplan.mavlink.definitions import MAV_CMD_NAV_TAKEOFF, MAV_CMD_NAV_WAYPOINT
 from gcsplan.mavlink.items import MissionPackage
 from gcsplan.mission import GeoPose, Mission, load_mission
 from gcsplan.settings import Autopilot
@@ -60,8 +61,6 @@ from gcsplan.zones import CircleZone, PolygonZone
 
 __all__ = ["FlyOptions", "FlyOutcome", "climbout_mission", "fly_source"]
 
-#: MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION, MAV_CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION
-_FENCE_CIRCLE, _FENCE_VERTEX = 5004, 5002
 FLIGHT_FILE = "sitl_flight.json"
 
 
@@ -79,6 +78,7 @@ class FlyOptions:
     progress: bool = True
     wind: Wind | None = None
     signing_key: str | None = None  # a MAVLink 2 key file: the upload is signed (gcsplan.upload.signed)
+    failsafe_at: tuple[float, ...] = ()  # issue 19: failsafe returns at these fractions (gcsplan.app.failsafe)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -115,6 +115,7 @@ class FlyOutcome:
     #: the camera lines scored (a mission with DO_SET_CAM_TRIGG_DIST lines; issue 22), else None
     camera: CameraLinesScore | None = None
     landing: sitl_landing.LandingScore | None = None  # a mission ending with NAV_LAND: its touchdown
+    failsafe_rows: tuple[tuple[str, str], ...] = ()  # the failsafe returns flown (gcsplan.app.failsafe)
 
     def rows(self) -> list[tuple[str, str]]:
         """Summary rows: the run, then quantity: predicted | flown."""
@@ -133,7 +134,8 @@ class FlyOutcome:
         if math.isfinite(self.score.rms_from_predicted_m):
             out.append(("flown vs predicted", f"RMS {self.score.rms_from_predicted_m:.2f} m, "
                                               f"max {self.score.max_from_predicted_m:.2f} m"))
-        out += [*(self.camera.rows() if self.camera else ()), *(self.landing.rows() if self.landing else ())]
+        out += [*(self.camera.rows() if self.camera else ()), *(self.landing.rows() if self.landing else ()),
+                *self.failsafe_rows]
         out.append(("wrote", ", ".join(str(p) for p in self.written)))
         return out
 
@@ -290,23 +292,6 @@ def _polygons(result: Any) -> tuple[PolygonZone, ...]:
     return tuple(polygons_of(result))
 
 
-def _fence_zones(pkg: MissionPackage, frame: LocalFrame) -> tuple[tuple[CircleZone, ...], tuple[PolygonZone, ...]]:
-    circles: list[CircleZone] = []
-    polys: list[PolygonZone] = []
-    verts: list[tuple[float, float]] = []
-    for it in pkg.fence:
-        e, n = (float(v) for v in frame.to_local(lat_deg=it.lat_deg, lon_deg=it.lon_deg))
-        if it.command == _FENCE_CIRCLE:
-            circles.append(CircleZone(name=f"fence{it.seq}", x_m=e, y_m=n, radius_m=float(it.param1)))
-        elif it.command == _FENCE_VERTEX:
-            verts.append((e, n))
-            if len(verts) == int(it.param1):
-                area = sum(a[0] * b[1] - b[0] * a[1] for a, b in zip(verts, verts[1:] + verts[:1], strict=True))
-                polys.append(PolygonZone(name=f"fence{it.seq}", vertices_m=tuple(verts if area > 0 else verts[::-1])))
-                verts = []
-    return tuple(circles), tuple(polys)
-
-
 def _scene_from_file(path: Path, outdir: Path | None, say: Callable[[str], None], wind: Wind | None
                      ) -> tuple[FlightScene, Path]:
     from gcsplan.export.readers import load_package_file
@@ -325,12 +310,12 @@ def _scene_from_file(path: Path, outdir: Path | None, say: Callable[[str], None]
     yaw = math.atan2(xy[0, 1], xy[0, 0]) if np.hypot(*xy[0]) > 1.0 else 0.0
     heading = (90.0 - math.degrees(yaw)) % 360.0
     notes = [f"flown from {path}"]
-    margin, radius = _sidecar(path, notes)
+    margin, radius = sidecar_margin(path, notes)
     if not has_takeoff(pkg):
         alt = wps[0].z
         pkg = with_takeoff(pkg, home_lat_deg=pkg.home_lat_deg, home_lon_deg=pkg.home_lon_deg, altitude_m=alt)
         notes.append(f"the file has no NAV_TAKEOFF: one to {alt:g} m was inserted at home")
-    zones, polys = _fence_zones(pkg, frame)
+    zones, polys = fence_zones(pkg, frame)
     radius = radius or next((abs(it.param3) for it in reversed(pkg.items) if it.command == 17 and it.param3), 150.0)
     climb = np.array([[0.0, 0.0]]) if np.hypot(*xy[0]) > 1.0 else np.zeros((0, 2))
     last = math.atan2(xy[-1, 1] - xy[-2, 1], xy[-1, 0] - xy[-2, 0]) if len(xy) > 1 else yaw
@@ -374,8 +359,8 @@ def _px4_scene_from_file(path: Path, outdir: Path | None, say: Callable[[str], N
         pkg = replace(pkg, items=(takeoff, *rest))
         notes.append(f"the file has no NAV_TAKEOFF: one to {first.z:g} m towards the first waypoint was inserted")
     xy = np.array([frame.to_local(lat_deg=w.lat_deg, lon_deg=w.lon_deg) for w in wps], dtype=float)
-    margin, radius = _sidecar(path, notes)
-    zones, polys = _fence_zones(pkg, frame)
+    margin, radius = sidecar_margin(path, notes)
+    zones, polys = fence_zones(pkg, frame)
     radius = radius or next((abs(it.param3) for it in reversed(pkg.items) if it.command == 17 and it.param3), 100.0)
     yaw = math.atan2(xy[0, 1], xy[0, 0]) if np.hypot(*xy[0]) > 1.0 else 0.0
     last = math.atan2(xy[-1, 1] - xy[-2, 1], xy[-1, 0] - xy[-2, 0]) if len(xy) > 1 else yaw
@@ -389,55 +374,6 @@ def _px4_scene_from_file(path: Path, outdir: Path | None, say: Callable[[str], N
                         heading_deg=(90.0 - math.degrees(yaw)) % 360.0, notes=tuple(notes))
     say(f"{path}: {len(pkg.items)} mission items, {len(pkg.fence)} fence items, margin {margin:g} m")
     return scene, out
-
-
-def _sidecar(path: Path, notes: list[str]) -> tuple[float, float | None]:
-    """(margin, R_min) from a ``trajectory.json`` next to the file (gcsplan's output folder), else (0, None).
-
-    Raises
-    ------
-    GcsplanError
-        When that file is there but unreadable, not JSON, or without a finite ``mission.safety_margin_m``
-        >= 0 and ``mission.min_turn_radius_m`` > 0: scoring the flight against a margin of 0 instead would
-        hide the mistake.
-    """
-    side = path.parent / "trajectory.json"
-    if not side.exists():
-        notes.append("no trajectory.json beside the file: the margin is taken as 0 (clearance to the fence)")
-        return 0.0, None
-    expected = ("expected gcsplan's trajectory.json with mission.safety_margin_m (>= 0) and "
-                "mission.min_turn_radius_m (> 0); remove it to score against the fence alone (margin 0)")
-    try:
-        doc = json.loads(side.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError) as exc:
-        raise GcsplanError(f"{side}: cannot be read ({' '.join(str(exc).split())}); {expected}") from exc
-    except (ValueError, RecursionError) as exc:  # RecursionError: nested too deep for the parser
-        raise GcsplanError(f"{side}: not valid JSON ({' '.join(str(exc).split())}); {expected}") from exc
-    mission = doc.get("mission") if isinstance(doc, dict) else None
-    if not isinstance(mission, dict):
-        raise GcsplanError(f"{side}: mission must be an object, got {_shown(mission)}; {expected}")
-    values: list[float] = []
-    for key, low_ok in (("safety_margin_m", True), ("min_turn_radius_m", False)):
-        v = mission.get(key)
-        try:
-            f = float(v) if isinstance(v, int | float) and not isinstance(v, bool) else math.nan
-        except OverflowError:  # an integer beyond any float
-            f = math.inf
-        if not math.isfinite(f) or not (f >= 0 if low_ok else f > 0):
-            raise GcsplanError(f"{side}: mission.{key} must be a number {'>= 0' if low_ok else '> 0'}, got "
-                               f"{_shown(v)}; {expected}")
-        values.append(f)
-    margin, radius = values
-    notes.append(f"margin {margin:g} m and R_min {radius:g} m from {side}")
-    return margin, radius
-
-
-def _shown(value: Any) -> str:
-    """A value for a one-line error (``missing`` for None, long texts cut)."""
-    if value is None:
-        return "missing"
-    text = " ".join(repr(value).split())
-    return text if len(text) <= 60 else text[:57] + "..."
 
 
 def _track_local(scene: FlightScene, run: FlightRun) -> FloatArray:
@@ -485,8 +421,6 @@ def fly_source(path: str | Path, *, outdir: str | Path | None = None, options: F
     run = fly(scene.package, binary=binary, instance=instance, speedup=options.speedup,
               home_heading_deg=scene.heading_deg, extra_defaults=extra, progress=say, signing_key=options.signing_key)
     xy = _track_local(scene, run)
-    from gcsplan.mavlink.definitions import MAV_CMD_NAV_TAKEOFF
-
     takeoff_seq = next(it.seq for it in scene.package.items if it.command == MAV_CMD_NAV_TAKEOFF)
     # the mission part: from the first planned waypoint reached (the climb-out joined) to the closing loiter
     mask = (run.track.seq > takeoff_seq + 1) & (run.track.seq < sitl_landing.mission_end_seq(scene.package))
@@ -494,7 +428,9 @@ def fly_source(path: str | Path, *, outdir: str | Path | None = None, options: F
     camera = score_flight_lines(scene.package.items, scene.frame, xy, run.track.seq, run.track.camera_feedback)
     written = _write_outputs(out, scene, run, score, xy, camera)
     landing = sitl_landing.landed_outputs(out, scene, xy, run.track)
-    return FlyOutcome(scene=scene, run=run, score=score, written=tuple(written), camera=camera, landing=landing)
+    rows = fly_and_write(scene, options.failsafe_at, binary, instance, options.speedup, extra, out, say, written)
+    return FlyOutcome(scene=scene, run=run, score=score, written=tuple(written), camera=camera, landing=landing,
+                      failsafe_rows=rows)
 
 
 def _fly_px4(src: Path, out: Path | None, options: FlyOptions, say: Callable[[str], None]) -> FlyOutcome:

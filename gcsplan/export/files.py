@@ -13,7 +13,7 @@ Building and writing are separate steps:
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -23,6 +23,7 @@ from gcsplan.errors import GcsplanError
 from gcsplan.export.atomic import write_atomic
 from gcsplan.export.geojson import dumps_geojson, geojson_document
 from gcsplan.export.qgc_plan import dumps_plan
+from gcsplan.export.rally import ReturnPlan, export_returns, summarise, with_rally
 from gcsplan.export.wpl import dumps_wpl
 from gcsplan.mavlink.items import MissionPackage
 from gcsplan.metrics import ExportStats, Replans
@@ -74,6 +75,8 @@ class ExportBuild:
     #: the re-planned result the mission follows when the as-flown re-plan flew a survey's lines in another order
     #: (:func:`gcsplan.asflown.replan.export_with_replans`; ``result`` then holds it too); None otherwise
     reordered: PlanResult | None = None
+    #: the failsafe returns and the rally points placed (gcsplan.export.rally; None: not analysed)
+    returns: ReturnPlan | None = None
 
     @property
     def package(self) -> MissionPackage:
@@ -125,6 +128,8 @@ class ExportOutcome:
     #: the re-planned result the files follow when the as-flown re-plan flew a survey's lines in another order
     #: (:func:`gcsplan.asflown.replan.export_with_replans`); None otherwise
     reordered: PlanResult | None = None
+    #: the failsafe returns and the rally points placed (gcsplan.export.rally; None: not an ArduPilot build)
+    returns: ReturnPlan | None = None
 
     @property
     def package(self) -> MissionPackage:
@@ -244,10 +249,14 @@ def build_exports(result: PlanResult, autopilot: Autopilot | str = Autopilot.ARD
                 counts[profile] = None
     m = result.mission
     scale = m.aircraft.min_turn_radius_m
+    returns = export_returns(result, built, opts)  # issue 19: rally points where a failsafe return misses the margin
+    if returns is not None:
+        built = replace(built, package=with_rally(built.package, returns, result.frame, m.altitude_m))
     stats = export_stats(built, counts)
     return ExportBuild(
         built=built, result=result, vehicle=built_record(built, result).as_json(), warnings=built.warnings,
-        rows=tuple(export_rows(built, counts, m.safety_margin_m, scale, stats)), stats=stats, items_by_profile=counts,
+        rows=(*export_rows(built, counts, m.safety_margin_m, scale, stats), *(summarise(returns) if returns else ())),
+        stats=stats, items_by_profile=counts, returns=returns,
     )
 
 
@@ -267,6 +276,7 @@ def write_exports(build: ExportBuild, outdir: Path) -> ExportOutcome:
     return ExportOutcome(
         built=build.built, paths=tuple(paths), warnings=build.warnings, rows=build.rows, stats=build.stats,
         items_by_profile=build.items_by_profile, replans=build.replans, reordered=build.reordered,
+        returns=build.returns,
     )
 
 
