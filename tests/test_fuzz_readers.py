@@ -325,7 +325,7 @@ def _sidecar_cases() -> Iterator[bytes]:
 def _check_sidecar(folder: Path, data: bytes) -> None:
     """A corrupt ``trajectory.json`` beside a flown file is read (margin and R_min valid) or a one-line
     GcsplanError naming it, never another exception and never a silent margin of 0 (issue 17, item 8)."""
-    from gcsplan.app.fly import _sidecar
+    from gcsplan.app.fly_inputs import sidecar_margin as _sidecar
 
     side = folder / "trajectory.json"
     side.write_bytes(data)
@@ -345,7 +345,7 @@ def _check_sidecar(folder: Path, data: bytes) -> None:
 def test_the_trajectory_json_beside_a_flown_plan_is_read_or_refused_naming_it(tmp_path: Path) -> None:
     notes: list[str] = []
     (tmp_path / "trajectory.json").write_bytes(_SIDECAR)
-    from gcsplan.app.fly import _sidecar
+    from gcsplan.app.fly_inputs import sidecar_margin as _sidecar
 
     assert _sidecar(tmp_path / "mission.plan", notes) == (30.0, 150.0)
     for data in _sidecar_cases():
