@@ -199,6 +199,13 @@ def test_trajectory_json_and_report_carry_the_landing(exported: dict[str, Path])
     assert ld["ok"] and ld["approach_min_clearance_m"] > 50 and ld["go_around_min_clearance_m"] > 50
     assert ld["max_sink_rate_m_s"] == pytest.approx(4.0, abs=1e-6)
     assert [p["at"] for p in ld["altitude_profile"]][-3:] == ["glide start", "touchdown", "go-around climb end"]
+    geo = json.loads((exported["ardupilot"] / "trajectory.geojson").read_text())
+    kinds = {f["properties"]["kind"]: f for f in geo["features"]}
+    assert "final_loiter" not in kinds  # the mission lands: no closing loiter is drawn
+    approach = kinds["approach"]["geometry"]["coordinates"]
+    assert approach[-1] == pytest.approx([ld["touchdown"]["lon_deg"], ld["touchdown"]["lat_deg"]], abs=1e-6)
+    assert kinds["approach"]["properties"]["length_m"] == pytest.approx(ld["approach_length_m"], abs=0.01)
+    assert {"go_around_left", "go_around_right"} <= set(kinds)
 
 
 def test_a_short_route_descends_in_a_spiral_at_the_fix(tmp_path: Path) -> None:

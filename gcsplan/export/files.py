@@ -94,8 +94,12 @@ class ExportBuild:
             polygons=polygons_of(result),
             margin_m=m.safety_margin_m, min_turn_radius_m=m.aircraft.min_turn_radius_m,
             start_heading_deg=m.start.heading_deg, goal_heading_deg=m.goal.heading_deg,
-            loiter_xy_radius_m=(built.loiter.x_m, built.loiter.y_m, built.loiter.encoded.radius_m),
+            loiter_xy_radius_m=(None if built.landing is not None else
+                                (built.loiter.x_m, built.loiter.y_m, built.loiter.encoded.radius_m)),
             track_xy_m=built.report.flight.track_xy_m,
+            landing_paths=(() if built.landing is None else (
+                ("approach", built.landing.paths.approach),
+                *((f"go_around_{side}", path) for side, path in built.landing.paths.go_around))),
         )
 
     def text(self, name: str) -> str:

@@ -7,7 +7,9 @@ Features, each with a ``kind`` property:
 * ``start`` / ``goal`` - Points with their heading;
 * ``home`` / ``takeoff`` / ``waypoint`` / ``loiter`` - the mission items with seq, command and
   parameters (NaN as null);
-* ``final_loiter`` - the loiter circle as encoded (LineString);
+* ``final_loiter`` - the loiter circle as encoded (LineString; a mission without a landing);
+* ``approach``, ``go_around_left`` / ``go_around_right`` - a landing's final approach (FAF to touchdown) and its
+  go-around either way (LineStrings; a mission with ``landing:``, docs/landing.md);
 * ``no_fly_zone`` and ``margin`` - each zone and its margin ring as Polygons (circles with 128
   vertices computed in the local plane, counter-clockwise); a polygonal zone is its own vertices
   (``shape: "polygon"``) and its margin outline the rounded offset polygon (round corners sampled
@@ -80,8 +82,9 @@ def geojson_document(
     loiter_xy_radius_m: tuple[float, float, float] | None = None,
     track_xy_m: FloatArray | None = None,
     polygons: Sequence[PolygonZone] = (),
+    landing_paths: Sequence[tuple[str, Trajectory]] = (),
 ) -> dict[str, Any]:
-    """The GeoJSON FeatureCollection as a dict."""
+    """The GeoJSON FeatureCollection as a dict (``landing_paths``: a landing's approach and go-arounds, by kind)."""
     feats: list[dict[str, Any]] = []
     step = max(min_turn_radius_m / 30.0, trajectory.length_m * 1e-5)
     smp = trajectory.sample(step)
@@ -97,6 +100,10 @@ def geojson_document(
             tr = np.vstack([tr, track_xy_m[-1]])
         feats.append(_feature({"type": "LineString", "coordinates": _line(frame, tr[:, 0], tr[:, 1])},
                               kind="simulated_flight"))
+    for kind, path in landing_paths:  # sampled like the path
+        lp = path.sample(max(min_turn_radius_m / 30.0, path.length_m * 1e-5))
+        feats.append(_feature({"type": "LineString", "coordinates": _line(frame, lp[:, 1], lp[:, 2])},
+                              kind=kind, length_m=round(path.length_m, 3)))
     s0, s1 = trajectory.start, trajectory.end
     feats.append(_feature({"type": "Point", "coordinates": _line(frame, np.array([s0.x_m]), np.array([s0.y_m]))[0]},
                           kind="start", heading_deg=round(start_heading_deg, 6)))
