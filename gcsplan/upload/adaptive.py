@@ -311,6 +311,10 @@ def upload_package_adaptive(
     finish, ``vehicle_state`` says whether the vehicle still (or again) holds its previous mission.
     """
     _check_package(pkg)
+    if pkg.rally:  # refused before anything is sent: the upload must not report success without them
+        raise UploadError(f"mission package {pkg.name!r} cannot be uploaded with the adaptive transfer: it carries "
+                          f"{len(pkg.rally)} rally point(s), which this transfer does not send yet; use --transfer "
+                          "mavsdk, or plan with export.rally: off", STATE_UNCHANGED)
     link = _open(url, key, timeout_s)
     try:
         profile, storage, note = _choose_profile(pkg, link.autopilot, url)
