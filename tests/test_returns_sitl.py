@@ -41,3 +41,21 @@ def test_failsafe_returns_reach_a_rally_point_clear_of_the_zones(tmp_path: Path)
     assert rtl.rtl_delay_s < 1.0  # commanded: at once
     assert 3.0 < gcs.rtl_delay_s < 7.0  # FS_LONG_TIMEOUT 5 s after the last heartbeat
     assert wall < 120.0
+
+
+@pytest.mark.timeout(600)
+def test_fly_failsafe_at_writes_the_returns_into_the_flight_record_and_report(tmp_path: Path) -> None:
+    """``gcsplan fly --failsafe-at``: the mission flown, then a return at the fraction, in the files fly writes."""
+    import json
+
+    from gcsplan.cli import main
+
+    out = tmp_path / "out"
+    assert main(["-q", "fly", str(with_rally(SHORT, tmp_path / "in")), "--failsafe-at", "0.6", "--speedup", "20",
+                 "--instance", "17", "-o", str(out)]) == 0
+    assert not port_listening(port_of(17))
+    returns = json.loads((out / "sitl_flight.json").read_text(encoding="utf-8"))["failsafe_returns"]
+    assert [(r["fraction"], r["kind"]) for r in returns] == [(0.6, "rtl"), (0.6, "gcs")]
+    assert all(r["kept_margin"] and r["target"].startswith("rally") for r in returns)
+    report = (out / "report.md").read_text(encoding="utf-8")
+    assert "## Failsafe returns" in report and (out / "figures" / "returns.png").exists()

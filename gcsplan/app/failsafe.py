@@ -178,12 +178,10 @@ def failsafe_rows(returns: Sequence[FailsafeReturn], margin_m: float) -> list[tu
     return rows
 
 
-def scene_failsafes(scene: Any, fractions: Sequence[float], *, binary: Path, instances: Sequence[int],
-                    speedup: float = 10.0, extra_defaults: tuple[str, ...] = (), kinds: Sequence[str] | None = None,
-                    say: Callable[[str], None] | None = None) -> list[FailsafeReturn]:
-    """:func:`fly_failsafes` for a ``gcsplan fly`` scene (:class:`gcsplan.app.fly.FlightScene`)."""
+def _scene_returns(scene: Any) -> tuple[tuple[float, float], list[tuple[float, float]], TrackingModel, FloatArray]:
+    """What the returns of a ``gcsplan fly`` scene start from: home and the rally points in the scene's plane, the
+    ArduPlane model, and the predicted track up to the goal."""
     from gcsplan.flight.model import default_tracking_model
-    from gcsplan.mavlink.definitions import MAV_CMD_NAV_TAKEOFF
     from gcsplan.settings import Autopilot
 
     pkg: MissionPackage = scene.package
@@ -197,8 +195,19 @@ def scene_failsafes(scene: Any, fractions: Sequence[float], *, binary: Path, ins
                                    cruise_speed_m_s=pkg.cruise_speed_m_s or 22.0)
     pred = scene.predicted_xy_m
     end = scene.predicted_goal_index if scene.predicted_goal_index >= 0 else pred.shape[0]
+    return (float(hx), float(hy)), rally, model, pred[:end]
+
+
+def scene_failsafes(scene: Any, fractions: Sequence[float], *, binary: Path, instances: Sequence[int],
+                    speedup: float = 10.0, extra_defaults: tuple[str, ...] = (), kinds: Sequence[str] | None = None,
+                    say: Callable[[str], None] | None = None) -> list[FailsafeReturn]:
+    """:func:`fly_failsafes` for a ``gcsplan fly`` scene (:class:`gcsplan.app.fly.FlightScene`)."""
+    from gcsplan.mavlink.definitions import MAV_CMD_NAV_TAKEOFF
+
+    pkg: MissionPackage = scene.package
+    home, rally, model, track = _scene_returns(scene)
     takeoff_seq = next(it.seq for it in pkg.items if it.command == MAV_CMD_NAV_TAKEOFF)
-    return fly_failsafes(pkg, fractions, track_xy_m=pred[:end], frame=frame, home_xy_m=(float(hx), float(hy)),
+    return fly_failsafes(pkg, fractions, track_xy_m=track, frame=scene.frame, home_xy_m=home,
                          rally_xy_m=rally, model=model, params=ReturnParams(loiter_radius_m=model.wp_loiter_radius_m),
                          zones=scene.zones, polygons=scene.polygons, margin_m=scene.margin_m, binary=binary,
                          instances=instances, speedup=speedup, home_heading_deg=scene.heading_deg,
@@ -215,7 +224,6 @@ def fly_and_write(scene: Any, fractions: Sequence[float], binary: Path, instance
 
     from gcsplan.asflown.rally import returns_with
     from gcsplan.export.atomic import dumps_json, write_atomic
-    from gcsplan.flight.model import default_tracking_model
     from gcsplan.report.returns_section import append_returns_section
     from gcsplan.settings import Autopilot
 
@@ -228,24 +236,14 @@ def fly_and_write(scene: Any, fractions: Sequence[float], binary: Path, instance
     doc = json.loads(path.read_text(encoding="utf-8")) if path.exists() else {}
     doc["failsafe_returns"] = [r.document() for r in returns]
     write_atomic(path, dumps_json(doc))
-    pkg = scene.package
-    frame = scene.frame
-    hx, hy = frame.to_local(lat_deg=pkg.home_lat_deg, lon_deg=pkg.home_lon_deg)
-    rally: list[tuple[float, float]] = []
-    for it in pkg.rally:
-        rx, ry = frame.to_local(lat_deg=it.lat_deg, lon_deg=it.lon_deg)
-        rally.append((float(rx), float(ry)))
-    model = default_tracking_model(Autopilot.ARDUPILOT, min_turn_radius_m=scene.min_turn_radius_m,
-                                   cruise_speed_m_s=pkg.cruise_speed_m_s or 22.0)
-    pred = scene.predicted_xy_m
-    end = scene.predicted_goal_index if scene.predicted_goal_index >= 0 else pred.shape[0]
-    plan = returns_with(pred[:end], rally, model=model, zones=scene.zones, polygons=scene.polygons,
-                        margin_m=scene.margin_m, home_xy_m=(float(hx), float(hy)),
+    home, rally, model, track = _scene_returns(scene)
+    plan = returns_with(track, rally, model=model, zones=scene.zones, polygons=scene.polygons,
+                        margin_m=scene.margin_m, home_xy_m=home,
                         params=ReturnParams(loiter_radius_m=model.wp_loiter_radius_m))
     table = [(f"{r.fraction:g}", "RTL commanded" if r.kind == "rtl" else "GCS link lost", f"{r.trigger_along_m:.0f}",
               r.target, f"{r.flown_min_clearance_m:.1f}", r.flown_zone or "-", "kept" if r.kept_margin else "MISSED",
               f"{r.model_min_clearance_m:.1f}", f"{r.model_max_deviation_m:.1f}") for r in returns]
-    written += [p for p in append_returns_section(out, plan, frame=frame, model=model, mission_xy_m=pred[:end],
+    written += [p for p in append_returns_section(out, plan, frame=scene.frame, model=model, mission_xy_m=track,
                                                   zones=scene.zones, polygons=scene.polygons,
                                                   min_turn_radius_m=scene.min_turn_radius_m, flown=table,
                                                   flown_tracks=[r.flown_xy_m for r in returns]) if p not in written]
