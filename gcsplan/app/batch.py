@@ -258,15 +258,22 @@ def run_batch(jobs: Sequence[BatchJob], n_jobs: int | None = None,
     context = multiprocessing.get_context("fork" if "fork" in methods else None)  # fork: kernels already loaded
     with ProcessPoolExecutor(max_workers=n, initializer=_warm_worker, mp_context=context) as pool:
         futures = [pool.submit(run_job, dataclasses.replace(job, figures_in_background=False)) for job in jobs]
-        out: list[JobResult] = []
-        for job, fut in zip(jobs, futures, strict=True):
-            try:
-                out.append(fut.result())
-            except Exception as exc:  # the worker died (killed, out of memory): this job failed, not the batch
-                out.append(JobResult(mission=job.mission, name=Path(job.mission).stem, ok=False, status="error",
-                                     message=f"the worker process failed: {type(exc).__name__}: {exc}"))
-            if on_result is not None:
-                on_result(out[-1])
+        return _collect(jobs, futures, "the worker process", on_result)
+
+
+def _collect(jobs: Sequence[BatchJob], futures: Sequence[Any], worker: str,
+             on_result: Callable[[JobResult], None] | None) -> list[JobResult]:
+    """The futures' results in the jobs' order; a future that raised (its worker died: killed, out of memory) is
+    that job failed, not the batch."""
+    out: list[JobResult] = []
+    for job, fut in zip(jobs, futures, strict=True):
+        try:
+            out.append(fut.result())
+        except Exception as exc:
+            out.append(JobResult(mission=job.mission, name=Path(job.mission).stem, ok=False, status="error",
+                                 message=f"{worker} failed: {type(exc).__name__}: {exc}"))
+        if on_result is not None:
+            on_result(out[-1])
     return out
 
 
@@ -341,16 +348,7 @@ def run_batch_dask(jobs: Sequence[BatchJob], address: str,
         cwd = os.getcwd()
         futures = client.map(_run_job_in, [cwd] * len(jobs),
                              [dataclasses.replace(job, figures_in_background=False) for job in jobs], pure=False)
-        out: list[JobResult] = []
-        for job, fut in zip(jobs, futures, strict=True):
-            try:
-                out.append(fut.result())
-            except Exception as exc:  # the worker died (killed, out of memory): this job failed, not the batch
-                out.append(JobResult(mission=job.mission, name=Path(job.mission).stem, ok=False, status="error",
-                                     message=f"the dask worker failed: {type(exc).__name__}: {exc}"))
-            if on_result is not None:
-                on_result(out[-1])
-        return out
+        return _collect(jobs, futures, "the dask worker", on_result)
     finally:
         client.close()
 
