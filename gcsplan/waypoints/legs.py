@@ -95,42 +95,16 @@ def point_arc_distance(seg: Segment, px: FloatArray, py: FloatArray) -> tuple[Fl
         t = np.clip((px - x) * ux + (py - y) * uy, 0.0, length)
         d = np.hypot(px - (x + t * ux), py - (y + t * uy))
         return d, np.zeros_like(d)
-    k = seg.curvature_1pm
-    r = 1.0 / abs(k)
-    side = 1.0 if k > 0 else -1.0
-    cx, cy = arc_center(seg)
-    a0 = math.atan2(y - cy, x - cx)
-    ang = np.arctan2(py - cy, px - cx)
-    travel = np.mod(side * (ang - a0), 2 * math.pi)
-    sweep = abs(k) * length
-    on_arc = travel <= sweep
-    dc = np.hypot(px - cx, py - cy)
-    # ends
-    a1 = a0 + side * sweep
-    ex0, ey0 = cx + r * math.cos(a0), cy + r * math.sin(a0)
-    ex1, ey1 = cx + r * math.cos(a1), cy + r * math.sin(a1)
-    d0 = np.hypot(px - ex0, py - ey0)
-    d1 = np.hypot(px - ex1, py - ey1)
-    d_end = np.minimum(d0, d1)
-    d_arc = np.abs(dc - r)
-    use_arc = on_arc & (d_arc <= d_end)
-    dist = np.where(use_arc, d_arc, d_end)
-    # closest point and outward radial there
-    qx = np.where(use_arc, cx + r * np.cos(ang), np.where(d0 <= d1, ex0, ex1))
-    qy = np.where(use_arc, cy + r * np.sin(ang), np.where(d0 <= d1, ey0, ey1))
-    rx, ry = (qx - cx) / r, (qy - cy) / r
-    with np.errstate(invalid="ignore", divide="ignore"):
-        c = np.where(dist > 0, ((px - qx) * rx + (py - qy) * ry) / np.where(dist > 0, dist, 1.0), 0.0)
-    # c is the cosine between the outward radial and the direction to the point: flip it so that
-    # a positive value means "the point lies inwards"
-    return dist, -c
+    dist, c = arc_point_distances([seg], np.atleast_1d(px), np.atleast_1d(py))
+    shape = np.shape(px)
+    return dist[0].reshape(shape), c[0].reshape(shape)
 
 
 def arc_point_distances(segs: Sequence[Segment], px: FloatArray, py: FloatArray) -> tuple[FloatArray, FloatArray]:
     """:func:`point_arc_distance` of every arc of ``segs`` (none straight) to the points at once: (S, P) arrays.
 
-    Each arc's scalars are computed as there; the arrays are the same element-wise numpy operations on more
-    rows, so every value is the same float.
+    One arc is a row; :func:`point_arc_distance` of an arc is this with one row, so the values are the same
+    floats whichever is called.
     """
     n = len(segs)
     col = np.zeros((n, 11))  # cx, cy, r, side, a0, sweep, ex0, ey0, ex1, ey1 per arc
