@@ -7,8 +7,6 @@ Skipped where dask.distributed is not installed (the ``dask`` extra; the ``test`
 
 from __future__ import annotations
 
-import hashlib
-import json
 import re
 import subprocess
 import sys
@@ -35,25 +33,12 @@ def cluster() -> Iterator[Any]:
         yield lc
 
 
-def _without_times(value: Any) -> Any:
-    if isinstance(value, dict):
-        return {k: _without_times(v) for k, v in value.items() if not k.endswith("_time_s")}
-    if isinstance(value, list):
-        return [_without_times(v) for v in value]
-    return value
-
-
 def _fingerprints(out: Path) -> dict[str, str]:
-    """Every output file's SHA-256 (``trajectory.json`` without its measured times), by relative path."""
-    fp = {}
-    for p in sorted(out.rglob("*")):
-        if not p.is_file():
-            continue
-        data = p.read_bytes()
-        if p.name == "trajectory.json":
-            data = json.dumps(_without_times(json.loads(data)), sort_keys=True).encode()
-        fp[str(p.relative_to(out))] = hashlib.sha256(data).hexdigest()
-    return fp
+    """Every output file's SHA-256 (``trajectory.json`` without its measured times): ``tools/bench_batch.py``'s."""
+    sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tools"))
+    from bench_batch import fingerprints
+
+    return fingerprints(out)
 
 
 def _summary(text: str, out: Path) -> list[str]:
