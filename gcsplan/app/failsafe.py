@@ -11,6 +11,12 @@ the model's return (its turn, the line, the loiter entry and one turn): the mini
 where, whether it kept the margin; and against the model (:func:`gcsplan.asflown.returns.simulate_return`
 started from the SITL's own state at the RTL: position, course, bank): the largest distance of the flown
 return from the modelled one and the modelled minimum clearance.
+
+A mission with a landing is flown with ``RTL_AUTOLAND 1`` (:data:`gcsplan.sitl.landing.LANDING_PARAMS`): the
+return is recorded on through the landing sequence to the touchdown and scored whole; the model's part after
+the vehicle jumped to the landing sequence is :mod:`gcsplan.asflown.autoland`'s onward leg flown from the SITL's
+state at the jump, its clearance the least over the onward legs from round the loiter that planning assumed; the
+touchdown's distance from the landing point is reported.
 """
 
 from __future__ import annotations
@@ -25,7 +31,22 @@ from typing import Any
 
 import numpy as np
 
-from gcsplan.asflown.returns import MissionState, ReturnParams, return_clearance, rtl_target, simulate_return
+from gcsplan.asflown.autoland import (
+    MIRROR_TURN_RADII,
+    RTL_THEN_LAND,
+    LandingSequence,
+    about_turns,
+    fly_onward,
+    landing_sequence_of,
+)
+from gcsplan.asflown.returns import (
+    MissionState,
+    ReturnParams,
+    onward_legs,
+    return_clearance,
+    rtl_target,
+    simulate_return,
+)
 from gcsplan.flight.model import TrackingModel
 from gcsplan.geo import LocalFrame
 from gcsplan.mavlink.items import MissionPackage
@@ -36,7 +57,8 @@ from gcsplan.zones import CircleZone, PolygonZone
 
 _SCORING = threading.Lock()
 
-__all__ = ["FailsafeReturn", "failsafe_rows", "fly_failsafes", "scene_failsafes", "score_return"]
+__all__ = ["FailsafeReturn", "failsafe_rows", "fly_failsafes", "scene_failsafes", "scene_return_params",
+           "score_return"]
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -59,6 +81,10 @@ class FailsafeReturn:
     rally_stored: int
     flown_xy_m: FloatArray = field(repr=False, compare=False)
     model_xy_m: FloatArray = field(repr=False, compare=False)
+    #: a mission with a landing: seconds from the RTL to the jump to the landing sequence, and the touchdown's
+    #: distance from the landing point (m); NaN without a landing or when it did not happen
+    jump_delay_s: float = math.nan
+    touchdown_error_m: float = math.nan
 
     def document(self) -> dict[str, Any]:
         """The JSON record (``sitl_flight.json`` ``failsafe_returns``)."""
@@ -72,6 +98,7 @@ class FailsafeReturn:
                 "model_min_clearance_m": num(self.model_min_clearance_m),
                 "model_max_deviation_m": num(self.model_max_deviation_m),
                 "model_rms_deviation_m": num(self.model_rms_deviation_m), "rally_stored": self.rally_stored,
+                "jump_delay_s": num(self.jump_delay_s), "touchdown_error_m": num(self.touchdown_error_m),
                 "flown_xy_m": np.round(self.flown_xy_m, 2).tolist()}
 
 
@@ -82,8 +109,10 @@ def _local(frame: LocalFrame, fl: FailsafeFlight) -> FloatArray:
 
 def score_return(fl: FailsafeFlight, fraction: float, *, frame: LocalFrame, home_xy_m: tuple[float, float],
                  rally_xy_m: Sequence[tuple[float, float]], model: TrackingModel, params: ReturnParams,
-                 zones: Sequence[CircleZone], polygons: Sequence[PolygonZone], margin_m: float) -> FailsafeReturn:
-    """The flown return against the zones and against the model started from the SITL state at the RTL."""
+                 zones: Sequence[CircleZone], polygons: Sequence[PolygonZone], margin_m: float,
+                 landing: LandingSequence | None = None, land_start_seq: int = -1) -> FailsafeReturn:
+    """The flown return against the zones and against the model started from the SITL state at the RTL (and, with a
+    landing, from the SITL state at the jump to the landing sequence: module doc)."""
     xy = _local(frame, fl)
     i0 = fl.rtl_index
     if i0 < 0:
@@ -92,9 +121,13 @@ def score_return(fl: FailsafeFlight, fraction: float, *, frame: LocalFrame, home
     yaw = math.atan2(float(fl.vn_m_s[i0]), float(fl.ve_m_s[i0]))
     st = MissionState(along_m=fl.trigger_along_m, x_m=x0, y_m=y0, yaw_rad=yaw, roll_deg=float(fl.roll_deg[i0]))
     k = rtl_target(x0, y0, home_xy_m, rally_xy_m, params)
-    # the vehicle's own choice: the target nearest the centre of the last quarter of its return (AP_Rally measures
-    # distances on its flat map, so a near tie may go the other way)
-    tail = xy[i0:][-max(1, (xy.shape[0] - i0) // 4):]
+    # the vehicle's own choice: the target nearest the centre of the last quarter of its return before any jump to
+    # the landing sequence (AP_Rally measures distances on its flat map, so a near tie may go the other way)
+    lands = landing is not None and params.autoland == RTL_THEN_LAND
+    later = np.nonzero(fl.seq[i0:] >= land_start_seq)[0] if lands and land_start_seq >= 0 else np.zeros(0, np.int64)
+    jump = i0 + int(later[0]) if later.size else -1
+    rtl_end = jump if jump > i0 else xy.shape[0]
+    tail = xy[i0:rtl_end][-max(1, (rtl_end - i0) // 4):]
     cx, cy = float(tail[:, 0].mean()), float(tail[:, 1].mean())
     choices = [home_xy_m, *rally_xy_m]
     flown_k = int(np.argmin([math.hypot(px - cx, py - cy) for px, py in choices])) - 1
@@ -102,19 +135,39 @@ def score_return(fl: FailsafeFlight, fraction: float, *, frame: LocalFrame, home
     k = flown_k
     target_xy = home_xy_m if k < 0 else rally_xy_m[k]
     modelled = simulate_return(st, target_xy, model, params)
-    duration = modelled.shape[0] * model.step_s
-    t = fl.t_s - fl.t_s[i0]
-    flown = xy[i0:][t[i0:] <= duration]
-    c, zone, at = return_clearance(flown, zones, polygons)
     mc, _, _ = return_clearance(modelled, zones, polygons)
-    dev = distance_to_polyline(flown[:, 0], flown[:, 1], modelled)
+    t = fl.t_s - fl.t_s[i0]
+    jump_delay, touchdown = math.nan, math.nan
+    if not lands:
+        flown = xy[i0:][t[i0:] <= modelled.shape[0] * model.step_s]
+        dev = distance_to_polyline(flown[:, 0], flown[:, 1], modelled)
+    else:
+        assert landing is not None
+        flown = xy[i0:]
+        leg = onward_legs([target_xy], landing, model=model, params=params, zones=zones, polygons=polygons)[0]
+        mc = min(mc, leg.min_clearance_m if leg is not None else math.inf)
+        dev = distance_to_polyline(xy[i0:rtl_end, 0], xy[i0:rtl_end, 1], modelled)
+        touchdown = math.dist((float(xy[-1, 0]), float(xy[-1, 1])), landing.points_xy_m[-1])
+        if jump > i0:
+            jump_delay = float(fl.t_s[jump] - fl.t_s[i0])
+            jyaw = math.atan2(float(fl.vn_m_s[jump]), float(fl.ve_m_s[jump]))
+            start = (float(xy[jump, 0]), float(xy[jump, 1]), jyaw)
+            onward = fly_onward(start, landing, model=model, start_roll_deg=float(fl.roll_deg[jump]))
+            # an about-turn's direction is L1's either way (autoland doc): the nearer of the two is the model's
+            variants = [onward, *about_turns(onward, start, landing, MIRROR_TURN_RADII * model.turn_radius_m)]
+            near = np.min([distance_to_polyline(xy[jump:, 0], xy[jump:, 1], v) for v in variants if v.shape[0] > 1],
+                          axis=0)
+            dev = np.concatenate([dev, near])
+            modelled = np.vstack([modelled[:max(1, round(jump_delay / model.step_s))], onward])
+    c, zone, at = return_clearance(flown, zones, polygons)
     return FailsafeReturn(
         fraction=fraction, kind=fl.kind, trigger_along_m=fl.trigger_along_m,
         rtl_delay_s=float(fl.t_s[i0] - fl.t_s[fl.trigger_index]), target=("home" if k < 0 else f"rally {k + 1}") + note,
         flown_min_clearance_m=c, flown_zone=zone, flown_at_xy_m=at, kept_margin=c >= margin_m,
         model_min_clearance_m=mc, model_max_deviation_m=float(dev.max()) if dev.size else math.nan,
         model_rms_deviation_m=float(np.sqrt(np.mean(dev ** 2))) if dev.size else math.nan,
-        wall_time_s=fl.wall_time_s, rally_stored=len(fl.stored_rally), flown_xy_m=flown, model_xy_m=modelled)
+        wall_time_s=fl.wall_time_s, rally_stored=len(fl.stored_rally), flown_xy_m=flown, model_xy_m=modelled,
+        jump_delay_s=jump_delay, touchdown_error_m=touchdown)
 
 
 def fly_failsafes(pkg: MissionPackage, fractions: Sequence[float], *, track_xy_m: FloatArray, frame: LocalFrame,
@@ -122,12 +175,16 @@ def fly_failsafes(pkg: MissionPackage, fractions: Sequence[float], *, track_xy_m
                   params: ReturnParams, zones: Sequence[CircleZone], polygons: Sequence[PolygonZone], margin_m: float,
                   binary: Path, instances: Sequence[int], speedup: float = 10.0, home_heading_deg: float = 0.0,
                   mission_start_seq: int = 2, kinds: Sequence[str] | None = None,
-                  extra_defaults: tuple[str, ...] = (), say: Callable[[str], None] | None = None
-                  ) -> list[FailsafeReturn]:
+                  extra_defaults: tuple[str, ...] = (), say: Callable[[str], None] | None = None,
+                  landing: LandingSequence | None = None) -> list[FailsafeReturn]:
     """One SITL flight per (fraction, kind) (module doc), scored; in the order of the fractions, rtl before gcs.
 
     ``track_xy_m`` is the predicted mission (climb-out end to goal): its length is what the fractions are of.
+    With ``landing`` (and ``params.autoland`` 1) each return is flown on to the touchdown.
     """
+    from gcsplan.mavlink.landing import MAV_CMD_DO_LAND_START
+
+    land_start = next((it.seq for it in pkg.items if it.command == MAV_CMD_DO_LAND_START), -1)
     jobs = [(f, "rtl") for f in fractions]
     if kinds is None:
         jobs += [(fractions[0], "gcs")] if fractions else []
@@ -144,6 +201,10 @@ def fly_failsafes(pkg: MissionPackage, fractions: Sequence[float], *, track_xy_m
         tx, ty = home_xy_m if k < 0 else rally_xy_m[k]
         r = params.radius_m * model.eas2tas_sq
         d = math.hypot(tx - px, ty - py) + 1.2 * math.pi * model.turn_radius_m + 4.0 * r
+        if landing is not None and params.autoland == RTL_THEN_LAND:  # on to the touchdown (it ends on the disarm)
+            first = landing.points_xy_m[0]
+            d += math.hypot(first[0] - tx, first[1] - ty) + landing.length_m + 4.0 * math.pi * model.turn_radius_m
+            return (1.5 * d + 2.0 * math.pi * r) / model.speed_m_s + 90.0
         return (1.25 * d + 2.0 * math.pi * r) / model.speed_m_s + 30.0
 
     def one(job: tuple[int, tuple[float, str]]) -> FailsafeReturn:
@@ -153,7 +214,8 @@ def fly_failsafes(pkg: MissionPackage, fractions: Sequence[float], *, track_xy_m
                           mission_start_seq=mission_start_seq, extra_defaults=extra_defaults, progress=say)
         with _SCORING:  # the model's kernels are not entered from two threads at once
             return score_return(fl, f, frame=frame, home_xy_m=home_xy_m, rally_xy_m=rally_xy_m, model=model,
-                                params=params, zones=zones, polygons=polygons, margin_m=margin_m)
+                                params=params, zones=zones, polygons=polygons, margin_m=margin_m, landing=landing,
+                                land_start_seq=land_start)
 
     with ThreadPoolExecutor(max_workers=max(1, len(instances))) as pool:
         # each worker takes the jobs of one instance in turn, so two flights never share an instance
@@ -174,8 +236,19 @@ def failsafe_rows(returns: Sequence[FailsafeReturn], margin_m: float) -> list[tu
                      f"flown min clearance {r.flown_min_clearance_m:.1f} m ({r.flown_zone or '-'}), "
                      f"{'kept' if r.kept_margin else 'MISSED'} the {margin_m:g} m margin; model "
                      f"{r.model_min_clearance_m:.1f} m, flown vs model max {r.model_max_deviation_m:.1f} m "
-                     f"(RMS {r.model_rms_deviation_m:.1f} m)"))
+                     f"(RMS {r.model_rms_deviation_m:.1f} m)"
+                     + ("" if math.isnan(r.touchdown_error_m) else
+                        f"; on through the landing sequence ({r.jump_delay_s:.1f} s after the RTL), touchdown "
+                        f"{r.touchdown_error_m:.1f} m from the landing point")))
     return rows
+
+
+def scene_return_params(scene: Any, model: TrackingModel) -> tuple[ReturnParams, LandingSequence | None]:
+    """The returns' parameters of a scene and its landing sequence: a mission with a landing returns with
+    ``RTL_AUTOLAND 1`` (the flight sets it: :data:`gcsplan.sitl.landing.LANDING_PARAMS`)."""
+    landing = landing_sequence_of(scene.package, scene.frame)
+    return (ReturnParams(loiter_radius_m=model.wp_loiter_radius_m,
+                         autoland=RTL_THEN_LAND if landing is not None else 0), landing)
 
 
 def _scene_returns(scene: Any) -> tuple[tuple[float, float], list[tuple[float, float]], TrackingModel, FloatArray]:
@@ -202,16 +275,25 @@ def scene_failsafes(scene: Any, fractions: Sequence[float], *, binary: Path, ins
                     speedup: float = 10.0, extra_defaults: tuple[str, ...] = (), kinds: Sequence[str] | None = None,
                     say: Callable[[str], None] | None = None) -> list[FailsafeReturn]:
     """:func:`fly_failsafes` for a ``gcsplan fly`` scene (:class:`gcsplan.app.fly.FlightScene`)."""
+    import tempfile
+
     from gcsplan.mavlink.definitions import MAV_CMD_NAV_TAKEOFF
+    from gcsplan.sitl.landing import LANDING_PARAMS
 
     pkg: MissionPackage = scene.package
     home, rally, model, track = _scene_returns(scene)
+    params, landing = scene_return_params(scene, model)
     takeoff_seq = next(it.seq for it in pkg.items if it.command == MAV_CMD_NAV_TAKEOFF)
-    return fly_failsafes(pkg, fractions, track_xy_m=track, frame=scene.frame, home_xy_m=home,
-                         rally_xy_m=rally, model=model, params=ReturnParams(loiter_radius_m=model.wp_loiter_radius_m),
-                         zones=scene.zones, polygons=scene.polygons, margin_m=scene.margin_m, binary=binary,
-                         instances=instances, speedup=speedup, home_heading_deg=scene.heading_deg,
-                         mission_start_seq=takeoff_seq + 1, kinds=kinds, extra_defaults=extra_defaults, say=say)
+    with tempfile.TemporaryDirectory(prefix="gcsplan-failsafe-") as tmp:
+        if landing is not None:  # ArduPlane does not arm with a DO_LAND_START and RTL_AUTOLAND 0
+            parm = Path(tmp) / "sitl_landing.parm"
+            parm.write_text("".join(f"{k} {v:g}\n" for k, v in LANDING_PARAMS.items()), encoding="utf-8")
+            extra_defaults = (*extra_defaults, str(parm))
+        return fly_failsafes(pkg, fractions, track_xy_m=track, frame=scene.frame, home_xy_m=home,
+                             rally_xy_m=rally, model=model, params=params, zones=scene.zones, polygons=scene.polygons,
+                             margin_m=scene.margin_m, binary=binary, instances=instances, speedup=speedup,
+                             home_heading_deg=scene.heading_deg, mission_start_seq=takeoff_seq + 1, kinds=kinds,
+                             extra_defaults=extra_defaults, say=say, landing=landing)
 
 
 def fly_and_write(scene: Any, fractions: Sequence[float], binary: Path, instance: int, speedup: float,
@@ -237,9 +319,9 @@ def fly_and_write(scene: Any, fractions: Sequence[float], binary: Path, instance
     doc["failsafe_returns"] = [r.document() for r in returns]
     write_atomic(path, dumps_json(doc))
     home, rally, model, track = _scene_returns(scene)
+    params, landing = scene_return_params(scene, model)
     plan = returns_with(track, rally, model=model, zones=scene.zones, polygons=scene.polygons,
-                        margin_m=scene.margin_m, home_xy_m=home,
-                        params=ReturnParams(loiter_radius_m=model.wp_loiter_radius_m))
+                        margin_m=scene.margin_m, home_xy_m=home, params=params, landing=landing)
     table = [(f"{r.fraction:g}", "RTL commanded" if r.kind == "rtl" else "GCS link lost", f"{r.trigger_along_m:.0f}",
               r.target, f"{r.flown_min_clearance_m:.1f}", r.flown_zone or "-", "kept" if r.kept_margin else "MISSED",
               f"{r.model_min_clearance_m:.1f}", f"{r.model_max_deviation_m:.1f}") for r in returns]

@@ -17,6 +17,10 @@ candidates, each clear of every zone by the margin plus the loiter radius flown 
    returns; rounds stop when every return is safe, nothing improves or ``max_points`` are placed;
 4. the result is checked again at every state; states still unsafe are named as stretches (from–to
    along the mission, the zone, why).
+
+With a landing (``landing`` given, ``ReturnParams.autoland`` 1) a return goes on from its target's loiter through
+the landing sequence (:mod:`gcsplan.asflown.autoland`): a candidate whose onward leg misses the margin is never
+safe, and home's onward leg counts in the stock returns.
 """
 
 from __future__ import annotations
@@ -27,12 +31,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from gcsplan.asflown.autoland import LandingSequence
 from gcsplan.asflown.returns import (
     MissionState,
     ReturnParams,
     ReturnSample,
     evaluate_returns,
     fast_return_clearance,
+    onward_legs,
 )
 from gcsplan.flight.model import TrackingModel
 from gcsplan.units import FloatArray
@@ -101,7 +107,7 @@ class ReturnPlan:
     def needed_params(self) -> dict[str, float]:
         """The vehicle parameters these returns assume (ArduPlane names)."""
         out = {"RTL_RADIUS": self.params.rtl_radius_m, "WP_LOITER_RAD": self.params.loiter_radius_m,
-               "RALLY_INCL_HOME": float(self.params.rally_incl_home), "RTL_AUTOLAND": 0.0}
+               "RALLY_INCL_HOME": float(self.params.rally_incl_home), "RTL_AUTOLAND": float(self.params.autoland)}
         if self.rally_xy_m:
             far = max((math.dist((s.state.x_m, s.state.y_m), self.rally_xy_m[s.target])
                        for s in self.planned if s.target >= 0), default=0.0)
@@ -144,9 +150,11 @@ class _Pairs:
     """Lazily simulated returns: safe[(state, candidate)], the straight-line pre-filter row by row."""
 
     def __init__(self, states: Sequence[MissionState], cand: FloatArray, model: TrackingModel, params: ReturnParams,
-                 zones: Sequence[CircleZone], polygons: Sequence[PolygonZone], margin_m: float, r_min_m: float
-                 ) -> None:
+                 zones: Sequence[CircleZone], polygons: Sequence[PolygonZone], margin_m: float, r_min_m: float,
+                 landing: LandingSequence | None = None) -> None:
         self.states, self.cand, self.model, self.params = states, cand, model, params
+        self.landing = landing
+        self.onward: dict[int, bool] = {}
         self.zones, self.polygons, self.margin_m = zones, polygons, margin_m
         self.memo: dict[tuple[int, int], bool] = {}
         self.rows: dict[int, np.ndarray] = {}
@@ -167,8 +175,18 @@ class _Pairs:
             self.rows[i] = ok
         return self.rows[i]
 
+    def onward_ok(self, j: int) -> bool:
+        """The onward leg from candidate ``j`` through the landing sequence keeps the margin (True: no landing)."""
+        if j not in self.onward:
+            leg = onward_legs([(float(self.cand[j, 0]), float(self.cand[j, 1]))], self.landing, model=self.model,
+                              params=self.params, zones=self.zones, polygons=self.polygons)[0]
+            self.onward[j] = leg is None or leg.min_clearance_m >= self.margin_m
+        return self.onward[j]
+
     def safe(self, i: int, j: int) -> bool:
         key = (i, j)
+        if key not in self.memo and not self.onward_ok(j):
+            self.memo[key] = False
         if key not in self.memo:
             row = self.line_ok(i)
             if self.dist[i, j] <= self.reach:
@@ -252,6 +270,9 @@ def _why(sample: ReturnSample, target_xy: tuple[float, float], zones: Sequence[C
     st = sample.state
     line = bool(_line_clear(st.x_m, st.y_m, np.array([target_xy]), zones, polygons, margin_m)[0])
     where = "home" if sample.target < 0 else f"rally point {sample.target + 1}"
+    if sample.onward_clearance_m <= sample.min_clearance_m:
+        return (f"the landing sequence flown on from the loiter at {where} (RTL_AUTOLAND 1) passes the zone"
+                + ("" if any_candidate else "; no rally point clear of the zones has a clear return and landing"))
     if not any_candidate:
         return (f"no rally point clear of the zones by the margin and the loiter radius has a clear return from here "
                 f"(returns to {where})")
@@ -283,7 +304,8 @@ def _stretches(samples: Sequence[ReturnSample], plan_xy: Sequence[tuple[float, f
 def plan_returns(track_xy_m: FloatArray, *, model: TrackingModel, zones: Sequence[CircleZone],
                  polygons: Sequence[PolygonZone], margin_m: float, home_xy_m: tuple[float, float],
                  params: ReturnParams | None = None, spacing_m: float | None = None, max_points: int = 10,
-                 place: bool = True, min_turn_radius_m: float | None = None) -> ReturnPlan:
+                 place: bool = True, min_turn_radius_m: float | None = None,
+                 landing: LandingSequence | None = None) -> ReturnPlan:
     """Stock returns, rally points (when a stock return misses the margin and ``place``), the returns with them.
 
     ``spacing_m`` (default :func:`return_spacing_m`) between the states; the placement scores every third state
@@ -299,7 +321,7 @@ def plan_returns(track_xy_m: FloatArray, *, model: TrackingModel, zones: Sequenc
 
     states = mission_states(track_xy_m, model, spacing_m=spacing_m)
     stock = evaluate_returns(states, home_xy_m=home_xy_m, rally_xy_m=(), model=model, params=params, zones=zones,
-                             polygons=polygons)
+                             polygons=polygons, landing=landing)
     bad = [s for s in stock if s.min_clearance_m < margin_m]
     if not bad or not place or not (zones or polygons):
         st = tuple(stock)
@@ -319,14 +341,14 @@ def plan_returns(track_xy_m: FloatArray, *, model: TrackingModel, zones: Sequenc
     cand = grid[(clr >= need) & near]
     chosen: list[int] = []
     planned = stock
-    pairs = _Pairs(states, cand, model, params, zones, polygons, margin_m, r_min)
+    pairs = _Pairs(states, cand, model, params, zones, polygons, margin_m, r_min, landing)
     home_all = np.array([s.min_clearance_m >= margin_m for s in stock])
     home_d_all = np.array([math.hypot(s.x_m - home_xy_m[0], s.y_m - home_xy_m[1]) for s in states])
     for _round in range(4):
         chosen = _place(idx, home_all[idx], pairs, params, home_d_all[idx], max_points, chosen)
         rally = [(float(cand[j, 0]), float(cand[j, 1])) for j in chosen]
         planned = evaluate_returns(states, home_xy_m=home_xy_m, rally_xy_m=rally, model=model, params=params,
-                                   zones=zones, polygons=polygons)
+                                   zones=zones, polygons=polygons, landing=landing)
         missed = [k for k, s in enumerate(planned) if s.min_clearance_m < margin_m and k not in idx]
         if not missed or len(chosen) >= max_points:
             break
@@ -364,8 +386,8 @@ def summarise(plan: ReturnPlan) -> list[tuple[str, str]]:
 
 def returns_with(track_xy_m: FloatArray, rally_xy_m: Sequence[tuple[float, float]], *, model: TrackingModel,
                  zones: Sequence[CircleZone], polygons: Sequence[PolygonZone], margin_m: float,
-                 home_xy_m: tuple[float, float], params: ReturnParams | None = None, spacing_m: float | None = None
-                 ) -> ReturnPlan:
+                 home_xy_m: tuple[float, float], params: ReturnParams | None = None, spacing_m: float | None = None,
+                 landing: LandingSequence | None = None) -> ReturnPlan:
     """The returns with given rally points (a flown mission's own), stock beside them; no placement."""
     from gcsplan.asflown.returns import mission_states
 
@@ -373,9 +395,10 @@ def returns_with(track_xy_m: FloatArray, rally_xy_m: Sequence[tuple[float, float
     spacing_m = spacing_m if spacing_m is not None else return_spacing_m(track_xy_m, _r_min(model, None))
     states = mission_states(track_xy_m, model, spacing_m=spacing_m)
     stock = evaluate_returns(states, home_xy_m=home_xy_m, rally_xy_m=(), model=model, params=params, zones=zones,
-                             polygons=polygons)
+                             polygons=polygons, landing=landing)
     planned = stock if not rally_xy_m else evaluate_returns(states, home_xy_m=home_xy_m, rally_xy_m=rally_xy_m,
-                                                            model=model, params=params, zones=zones, polygons=polygons)
+                                                            model=model, params=params, zones=zones, polygons=polygons,
+                                                            landing=landing)
     rally = tuple((float(x), float(y)) for x, y in rally_xy_m)
     return ReturnPlan(rally_xy_m=rally, params=params, margin_m=margin_m, spacing_m=spacing_m, stock=tuple(stock),
                       planned=tuple(planned), home_xy_m=home_xy_m,

@@ -15,6 +15,8 @@ from the start), from the state (position, course, bank) of the as-flown mission
 :func:`evaluate_returns` flies the return from each and measures its clearance to every zone.
 
 The altitude (``RTL_ALTITUDE``) does not enter: the horizontal track of the return is what crosses zones.
+With a landing (``RTL_AUTOLAND 1``, ``ReturnParams.autoland``) the return goes on from the loiter through the
+landing sequence to the touchdown: :mod:`gcsplan.asflown.autoland` flies that onward leg once per target.
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from gcsplan.asflown.autoland import RTL_THEN_LAND, LandingSequence, OnwardLeg, onward_leg
 from gcsplan.flight.model import FlownLoiter, TrackingModel, simulate
 from gcsplan.units import FloatArray
 from gcsplan.waypoints.legs import point_clearances_m
@@ -37,6 +40,7 @@ __all__ = [
     "evaluate_returns",
     "fast_return_clearance",
     "mission_states",
+    "onward_legs",
     "return_clearance",
     "rtl_target",
     "simulate_return",
@@ -57,6 +61,8 @@ class ReturnParams:
     rally_incl_home: bool = False
     #: RTL_ALTITUDE m (reported; the horizontal return does not depend on it)
     rtl_altitude_m: float = 100.0
+    #: RTL_AUTOLAND: 0 loiter at the target; 1 (a mission with a landing) then the landing sequence
+    autoland: int = 0
 
     @property
     def radius_m(self) -> float:
@@ -90,6 +96,8 @@ class ReturnSample:
     zone: str
     at_xy_m: tuple[float, float]
     track_xy_m: FloatArray = field(repr=False, compare=False, default_factory=lambda: np.zeros((0, 2)))
+    #: the least clearance of the onward leg through the landing sequence (inf: none flown, RTL_AUTOLAND 0)
+    onward_clearance_m: float = math.inf
 
 
 def rtl_target(x_m: float, y_m: float, home_xy_m: tuple[float, float], rally_xy_m: Sequence[tuple[float, float]],
@@ -211,11 +219,27 @@ def fast_return_clearance(state: MissionState, target_xy_m: tuple[float, float],
     return min(best, line, circle, key=lambda c: c[0])
 
 
+def onward_legs(targets: Sequence[tuple[float, float]], landing: LandingSequence | None, *, model: TrackingModel,
+                params: ReturnParams, zones: Sequence[CircleZone], polygons: Sequence[PolygonZone],
+                keep_tracks: bool = False) -> list[OnwardLeg | None]:
+    """The onward leg of each target (None each without a landing or with ``RTL_AUTOLAND`` other than 1)."""
+    if landing is None or params.autoland != RTL_THEN_LAND:
+        return [None] * len(targets)
+    return [onward_leg(t, landing, model=model, loiter_radius_m=params.radius_m, ccw=params.ccw, zones=zones,
+                       polygons=polygons, keep_tracks=keep_tracks) for t in targets]
+
+
 def evaluate_returns(states: Sequence[MissionState], *, home_xy_m: tuple[float, float],
                      rally_xy_m: Sequence[tuple[float, float]], model: TrackingModel, params: ReturnParams,
-                     zones: Sequence[CircleZone], polygons: Sequence[PolygonZone], keep_tracks: bool = False
-                     ) -> list[ReturnSample]:
-    """Fly the RTL from every state to its target (:func:`rtl_target`) and measure each track."""
+                     zones: Sequence[CircleZone], polygons: Sequence[PolygonZone], keep_tracks: bool = False,
+                     landing: LandingSequence | None = None) -> list[ReturnSample]:
+    """Fly the RTL from every state to its target (:func:`rtl_target`) and measure each track.
+
+    With ``landing`` and ``params.autoland`` 1 a return also flies on through the landing sequence
+    (:func:`onward_legs`), and its clearance is the lesser of the two.
+    """
+    legs = onward_legs([home_xy_m, *rally_xy_m], landing, model=model, params=params, zones=zones,
+                       polygons=polygons)
     out: list[ReturnSample] = []
     for st in states:
         k = rtl_target(st.x_m, st.y_m, home_xy_m, rally_xy_m, params)
@@ -223,6 +247,10 @@ def evaluate_returns(states: Sequence[MissionState], *, home_xy_m: tuple[float, 
         track = simulate_return(st, target, model, params) if keep_tracks else np.zeros((0, 2))
         c, name, at = (return_clearance(track, zones, polygons) if keep_tracks
                        else fast_return_clearance(st, target, model, params, zones, polygons))
+        leg = legs[k + 1]
+        onward = leg.min_clearance_m if leg is not None else math.inf
+        if leg is not None and onward < c:
+            c, name, at = onward, leg.zone, leg.at_xy_m
         out.append(ReturnSample(state=st, target=k, min_clearance_m=c, zone=name, at_xy_m=at,
-                                track_xy_m=track))
+                                track_xy_m=track, onward_clearance_m=onward))
     return out

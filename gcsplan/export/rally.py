@@ -13,6 +13,7 @@ from __future__ import annotations
 
 from dataclasses import replace
 
+from gcsplan.asflown.autoland import RTL_THEN_LAND, landing_sequence_of
 from gcsplan.asflown.build import BuiltMission, polygons_of, zones_of
 from gcsplan.asflown.rally import ReturnPlan, plan_returns, summarise
 from gcsplan.asflown.returns import ReturnParams
@@ -45,11 +46,14 @@ def export_returns(result: PlanResult, built: BuiltMission, opts: ExportOptions)
     hx, hy = frame.to_local(lat_deg=pkg.home_lat_deg, lon_deg=pkg.home_lon_deg)
     flight = built.report.flight
     end = flight.goal_index if flight.reached_goal else flight.track_xy_m.shape[0]
-    params = ReturnParams(loiter_radius_m=built.model.wp_loiter_radius_m)
+    landing = landing_sequence_of(pkg, frame)  # a mission with a landing returns with RTL_AUTOLAND 1
+    params = ReturnParams(loiter_radius_m=built.model.wp_loiter_radius_m,
+                          autoland=RTL_THEN_LAND if landing is not None else 0)
     return plan_returns(flight.track_xy_m[:end], model=built.model, zones=zones_of(result),
                         polygons=polygons_of(result),
                         margin_m=result.mission.safety_margin_m, home_xy_m=(float(hx), float(hy)), params=params,
-                        place=opts.rally == "auto", min_turn_radius_m=result.mission.aircraft.min_turn_radius_m)
+                        place=opts.rally == "auto", min_turn_radius_m=result.mission.aircraft.min_turn_radius_m,
+                        landing=landing)
 
 
 def with_rally(pkg: MissionPackage, plan: ReturnPlan | None, frame: LocalFrame, altitude_m: float) -> MissionPackage:

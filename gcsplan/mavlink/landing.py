@@ -267,8 +267,9 @@ def landing_notes(plan: LandingPlan, profile: AutopilotProfile) -> list[str]:
            f"{plan.abort_alt_m - plan.touchdown_alt_m:.0f} m); the descent starts {p.descent_start_m:.0f} m along "
            f"the path"]
     if profile.name == Autopilot.ARDUPILOT:
-        out.append("landing: ArduPlane refuses to arm with a DO_LAND_START while RTL_AUTOLAND is 0: set RTL_AUTOLAND "
-                   "(2: RTL flies the landing sequence; gcsplan fly sets it)")
+        out.append("landing: ArduPlane refuses to arm with a DO_LAND_START while RTL_AUTOLAND is 0: set RTL_AUTOLAND 1 "
+                   "(RTL to the nearest rally point or home, then the landing sequence: the returns gcsplan models; "
+                   "gcsplan fly sets it)")
     return out
 
 

@@ -13,8 +13,10 @@ distance flown since the mission part began (the first planned waypoint active a
   already trips the failsafe on the ground (RTL, which ArduPlane refuses to arm in; measured).
 
 The track is recorded until the return has run ``return_time_s`` of simulated time after the vehicle reported
-RTL. One flight per trigger: a return from one point and a fresh flight to the next is the only state that
-is the mission's own at each point (a resumed mission would start the next leg from the rally point).
+RTL, or until it disarmed after the RTL (a mission with a landing: ``RTL_AUTOLAND 1`` flies on through the landing
+sequence to the touchdown, and ArduPlane disarms once landed). One flight per trigger: a return from one point and
+a fresh flight to the next is the only state that is the mission's own at each point (a resumed mission would
+start the next leg from the rally point).
 """
 
 from __future__ import annotations
@@ -158,6 +160,9 @@ def _record(mav: Any, params: dict[str, float], *, kind: str, trigger_along_m: f
             if trigger_i >= 0 and rtl_i < 0 and mode == RTL_MODE:
                 rtl_i, t_rtl = len(cols["t"]), t_now
                 say(f"RTL at {t_now:.1f} s ({t_now - cols['t'][trigger_i]:.1f} s after the trigger)")
+            if rtl_i >= 0 and not m.base_mode & mavutil.mavlink.MAV_MODE_FLAG_SAFETY_ARMED:
+                say(f"disarmed at {t_now:.1f} s ({t_now - t_rtl:.1f} s after the RTL): landed")
+                break
         elif typ == "GLOBAL_POSITION_INT":
             t_now = m.time_boot_ms * 1e-3
             lat, lon = m.lat * 1e-7, m.lon * 1e-7

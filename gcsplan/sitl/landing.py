@@ -36,8 +36,9 @@ STOPPED_M_S = 1.0
 #: ground speed for the time budget (the SITL plane at AIRSPEED_CRUISE 22)
 _BUDGET_SPEED_M_S = 20.0
 #: ArduPlane refuses to arm with a DO_LAND_START while RTL_AUTOLAND is 0 ("PreArm: DO_LAND_START set and RTL_AUTOLAND
-#: disabled", measured): the flight sets 2 (RTL goes straight to the landing sequence)
-LANDING_PARAMS: dict[str, float] = {"RTL_AUTOLAND": 2.0}
+#: disabled", measured): the flight sets 1 (RTL to the nearest rally point or home, then the landing sequence:
+#: the returns :mod:`gcsplan.asflown.autoland` models)
+LANDING_PARAMS: dict[str, float] = {"RTL_AUTOLAND": 1.0}
 #: recorded after NAV_LAND became active, beyond the glide at the budget speed: flare and roll-out (simulated s)
 ROLLOUT_S = 25.0
 

@@ -13,6 +13,7 @@ from collections.abc import Callable
 from typing import Any
 
 from gcsplan.testvehicle.model import MISSION_TYPE_NAMES, SimVehicleError, log_item
+from gcsplan.upload.native import NATIVE_LOCK
 from gcsplan.upload.transfer import route_mavsdk_log
 
 __all__ = ["run_mission_raw_server"]
@@ -38,7 +39,8 @@ def run_mission_raw_server(url: str, stop_event: threading.Event, ready: Callabl
 
     route_mavsdk_log()
     config = Configuration.create_with_component_type(ComponentType.AUTOPILOT)
-    instance = Mavsdk(config)
+    with NATIVE_LOCK:
+        instance = Mavsdk(config)
     try:
         try:
             instance.add_any_connection_with_handle(url)
@@ -62,4 +64,5 @@ def run_mission_raw_server(url: str, stop_event: threading.Event, ready: Callabl
             pass
         server.unsubscribe_incoming_mission(handle)
     finally:
-        instance.destroy()
+        with NATIVE_LOCK:
+            instance.destroy()

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 from gcsplan.errors import UploadError
 from gcsplan.mavlink.items import MissionPackage
 from gcsplan.upload.identity import MissionIdentity, OpaqueIdWatch
+from gcsplan.upload.native import create_mavsdk, destroy_mavsdk
 from gcsplan.upload.readback import ReadbackComparison, compare_readback
 from gcsplan.upload.session import (
     DEFAULT_MESSAGE_TIMEOUT_S,
@@ -102,10 +103,10 @@ async def check_package(
     _check_arguments(timeout_s, message_timeout_s, retries)
     route_mavsdk_log()
 
-    from mavsdk.asyncio import ComponentType, Configuration, Mavsdk
+    from mavsdk.asyncio import ComponentType, Configuration
     from mavsdk.asyncio.plugins.mission_raw import MissionRawAsync
 
-    instance = Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
+    instance = create_mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
     try:
         set_message_timeout(instance, message_timeout_s)
         system = await _find_autopilot(instance, url, timeout_s)
@@ -136,7 +137,7 @@ async def check_package(
         exc.vehicle_state = STATE_READ_ONLY
         raise
     finally:
-        instance.destroy()
+        destroy_mavsdk(instance)
 
 
 def check_package_sync(

@@ -32,6 +32,7 @@ from gcsplan.errors import ProfileMismatchError, ReadbackMismatchError, UploadEr
 from gcsplan.mavlink.items import MISSION_TYPE_FENCE, MISSION_TYPE_MISSION, PROFILES, MissionPackage, RawItem
 from gcsplan.settings import Autopilot
 from gcsplan.upload.identity import OpaqueIdWatch
+from gcsplan.upload.native import create_mavsdk, destroy_mavsdk
 from gcsplan.upload.readback import ReadbackComparison, compare_readback
 from gcsplan.upload.report import STATE_MISMATCH, STATE_UNCHANGED, UploadReport
 from gcsplan.upload.transfer import (
@@ -353,11 +354,11 @@ async def upload_package(
     _check_package(pkg)
     route_mavsdk_log()
 
-    from mavsdk.asyncio import ComponentType, Configuration, Mavsdk
+    from mavsdk.asyncio import ComponentType, Configuration
     from mavsdk.asyncio.plugins.mission_raw import MissionRawAsync
 
     config = Configuration.create_with_component_type(ComponentType.GROUND_STATION)
-    instance = Mavsdk(config)
+    instance = create_mavsdk(config)
     warnings: list[str] = list(pkg.warnings)
     try:
         if not set_message_timeout(instance, message_timeout_s):
@@ -431,7 +432,7 @@ async def upload_package(
             identity=identity,
         )
     finally:
-        instance.destroy()
+        destroy_mavsdk(instance)
 
 
 def upload_package_sync(

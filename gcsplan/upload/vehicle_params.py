@@ -19,6 +19,7 @@ from typing import Any
 from gcsplan.asflown.vehicle_record import CRUISE_PARAMETER, parameter_fields, within_tolerance
 from gcsplan.errors import UploadError
 from gcsplan.settings import Autopilot
+from gcsplan.upload.native import create_mavsdk, destroy_mavsdk
 from gcsplan.upload.report import STATE_UNCHANGED
 
 #: MAV_PARAM_TYPE_UINT8 .. MAV_PARAM_TYPE_INT32: integers that PX4 sends bytewise inside PARAM_VALUE's float
@@ -96,17 +97,17 @@ async def read_parameters(system: Any, names: Sequence[str]) -> dict[str, float]
 
 
 async def _read_from(url: str, names: Sequence[str], timeout_s: float) -> tuple[str, dict[str, float]]:
-    from mavsdk.asyncio import ComponentType, Configuration, Mavsdk
+    from mavsdk.asyncio import ComponentType, Configuration
 
     from gcsplan.upload.session import _autopilot_name, _find_autopilot
 
-    instance = Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
+    instance = create_mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
     try:
         system = await _find_autopilot(instance, url, timeout_s)
         autopilot = _autopilot_name(await system.autopilot_type())
         return autopilot, await read_parameters(system, names)
     finally:
-        instance.destroy()
+        destroy_mavsdk(instance)
 
 
 def read_vehicle_parameters(url: str, profile: str, *, timeout_s: float = 30.0) -> tuple[str, dict[str, float]]:
