@@ -29,7 +29,6 @@ from gcsplan.planner.problem import PlanningProblem, PlanStatus
 from gcsplan.planner.state_space import Pose2
 from gcsplan.result import PlanResult
 from gcsplan.units import format_length_m
-from gcsplan.waypoints.legs import segment_distance
 
 T = TypeVar("T")
 
@@ -205,21 +204,34 @@ def export_with_replans(result: PlanResult, export_fn: Callable[[PlanResult], T]
 def climbout_problem(mission: Mission, problem: PlanningProblem) -> PlanningProblem:
     """With ``export.takeoff``, the problem from the end of the climb-out (straight along the start heading).
 
-    The climb-out is ``altitude / tan(takeoff_climb_angle_deg)`` long; the original problem is returned when
-    take-off is off or the climb-out itself does not keep the margin.
+    The climb-out is ``altitude / tan(takeoff_climb_angle_deg)`` long (a runway start, ``start.runway``: the
+    take-off roll and the climb, :mod:`gcsplan.mission.runway`, whose loader sets that angle); the original
+    problem is returned when take-off is off. The roll and the climb-out are checked by the verifier
+    (:func:`gcsplan.verify.climbout.verify_climbout`: every circle and polygon, clearance > the margin); one that
+    does not keep the margin is a :class:`~gcsplan.errors.MissionFileError` naming the piece and the zone.
     """
+    from gcsplan.verify.climbout import verify_climbout
+
     opts = export_options_of(mission)
     if not opts.takeoff:
         return problem
     climb = mission.altitude_m / math.tan(math.radians(opts.takeoff_climb_angle_deg))
+    runway = mission.runway
+    roll = min(runway.takeoff_roll_m, climb) if runway is not None else 0.0
     s = problem.start
-    ex, ey = s.x_m + climb * math.cos(s.yaw_rad), s.y_m + climb * math.sin(s.yaw_rad)
-    if problem.zones:
-        zx = np.array([z.x_m for z in problem.zones])
-        zy = np.array([z.y_m for z in problem.zones])
-        zr = np.array([z.radius_m for z in problem.zones])
-        if float((segment_distance(s.x_m, s.y_m, ex, ey, zx, zy) - zr).min()) <= problem.margin_m:
-            return problem
+    check = verify_climbout(s, roll_m=roll, climb_m=climb - roll, zones=problem.zones, polygons=problem.polygons,
+                            margin_m=problem.margin_m, min_turn_radius_m=mission.aircraft.min_turn_radius_m)
+    if not check.ok:
+        if runway is not None:
+            field_name, fix = "start.runway:", ("move the runway or change start.heading_deg / "
+                                                "start.runway.climb_angle_deg")
+        else:
+            field_name, fix = "export.takeoff:", ("move the start or change start.heading_deg / "
+                                                  "export.takeoff_climb_angle_deg")
+        raise MissionFileError(f"{mission.source}: {field_name} {'; '.join(check.problems)} (straight along the "
+                               f"start heading), expected a clearance > safety_margin_m "
+                               f"({format_length_m(problem.margin_m, mission.aircraft.min_turn_radius_m)}); {fix}")
+    ex, ey = s.x_m + climb * math.cos(s.yaw_rad), s.y_m + climb * math.sin(s.yaw_rad)  # as build.py's climb-out end
     return replace(problem, start=Pose2(ex, ey, s.yaw_rad))
 
 

@@ -29,7 +29,6 @@ from gcsplan.mavlink.route_items import carried_raw_item, route_encoding
 from gcsplan.mission import Mission
 from gcsplan.mission.export_options import ExportOptions
 from gcsplan.result import PlanResult
-from gcsplan.settings import Autopilot
 from gcsplan.units import deg_e7_to_deg, deg_to_deg_e7
 from gcsplan.waypoints.resample import MissionWaypoint
 
@@ -103,9 +102,11 @@ class MissionEncoder:
                 lon_deg=m.start.lon_deg, z=round(options.home_altitude_amsl_m, 3))
         if self.takeoff_end_xy_m is not None:
             lat, lon = geodetic(result, *self.takeoff_end_xy_m)
-            add(frame=frame, command=MAV_CMD_NAV_TAKEOFF, param1=float(options.takeoff_pitch_deg),
-                param4=0.0 if profile.name == Autopilot.ARDUPILOT else math.nan, lat_deg=lat, lon_deg=lon,
-                z=alt if route is None else route.altitude_m(0.0))
+            runway_heading = None if m.runway is None else m.runway.heading_deg
+            t1, t2, t3, t4 = profile.takeoff_params(pitch_deg=options.takeoff_pitch_deg,
+                                                    runway_heading_deg=runway_heading)
+            add(frame=frame, command=MAV_CMD_NAV_TAKEOFF, param1=t1, param2=t2, param3=t3, param4=t4, lat_deg=lat,
+                lon_deg=lon, z=alt if route is None else route.altitude_m(0.0))
         for j, w in enumerate(waypoints):
             antic = GOAL_ACCEPTANCE_M if w.role == "goal" else w.anticipation_m
             p1, p2, p3, p4 = profile.waypoint_params(anticipation_m=antic, pass_radius_m=w.pass_radius_m,

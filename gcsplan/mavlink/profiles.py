@@ -28,7 +28,14 @@ final loiter           LOITER_UNLIM, p3 = signed   LOITER_UNLIM, p3 = signed   L
                        above, at most 65 530 m
                        (16-bit storage)
 takeoff (optional)     NAV_TAKEOFF p1 = pitch      NAV_TAKEOFF p1 = pitch      NAV_TAKEOFF p1 = pitch
+                       p4 = 0 (ArduPlane holds     p4 = NaN (runway take-off,  p4 = NaN; a runway start:
+                       the heading it rolls on)    RWTO_TKOFF 1, holds the     the runway heading (the
+                                                   line from launch to the     spec's yaw, deg)
+                                                   item)
 =====================  ==========================  ==========================  =========================
+
+The take-off item is at the end of the climb-out (the plan's start) on the start heading's line; a runway start
+(``start.runway``, :mod:`gcsplan.mission.runway`) puts it where the roll and the climb end.
 
 Radii are never sent as values the vehicle would silently change: the loiter radius is rounded
 *up* to the next value the profile stores exactly (so it stays >= the minimum turn radius and the
@@ -128,6 +135,23 @@ class AutopilotProfile:
         if distance_m >= ARDUPILOT_BYTE_MAX_M + 1:
             return 0
         return max(1, min(ARDUPILOT_BYTE_MAX_M, math.floor(distance_m)))
+
+    def takeoff_params(self, *, pitch_deg: float, runway_heading_deg: float | None = None
+                       ) -> tuple[float, float, float, float]:
+        """(p1, p2, p3, p4) of NAV_TAKEOFF: p1 the least pitch; p4 the yaw (``runway_heading_deg`` of a runway
+        start for the generic profile, which the MAVLink spec defines as the yaw to hold; ArduPlane stores 0 and
+        holds the heading it rolls on; PX4's runway take-off holds the line from the launch point to the item).
+
+        >>> get_profile("generic").takeoff_params(pitch_deg=15.0, runway_heading_deg=90.0)
+        (15.0, 0.0, 0.0, 90.0)
+        >>> get_profile("ardupilot").takeoff_params(pitch_deg=12.0, runway_heading_deg=90.0)
+        (12.0, 0.0, 0.0, 0.0)
+        """
+        if self.name == Autopilot.ARDUPILOT:
+            return float(pitch_deg), 0.0, 0.0, 0.0
+        if self.name == Autopilot.GENERIC and runway_heading_deg is not None:
+            return float(pitch_deg), 0.0, 0.0, float(runway_heading_deg)
+        return float(pitch_deg), 0.0, 0.0, math.nan
 
     # ---------------------------------------------------------------- loiter radius
 

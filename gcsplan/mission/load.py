@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 import os
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -35,6 +35,7 @@ from gcsplan.mission.route import (
     read_mission_zone_files,
     zone_altitude_band_m,
 )
+from gcsplan.mission.runway import RunwayStart, check_runway_clear, parse_runway, split_start
 from gcsplan.mission.survey import Survey, SurveyRoute, lines_from_polygon
 from gcsplan.mission.wind import parse_wind_block
 from gcsplan.settings import PlannerConfig, PlannerMode
@@ -139,6 +140,10 @@ class Mission:
     #: the runway the mission ends on (``landing:``; :mod:`gcsplan.mission.landing`); ``goal`` is then its
     #: final-approach fix. None: the mission ends in a loiter at ``goal``
     landing: Landing | None = None
+    #: the runway the mission takes off from (``start.runway``; :mod:`gcsplan.mission.runway`): ``start`` is where
+    #: the take-off roll begins; ``export`` then has ``takeoff`` on and the climb-out of the roll and the climb.
+    #: None: no runway (``export.takeoff`` alone climbs straight from ``start``)
+    runway: RunwayStart | None = None
 
     @property
     def planning_radius_m(self) -> float:
@@ -237,7 +242,8 @@ def parse_mission(data: object, source: str) -> Mission:
     if raw_ref is True:  # YAML reads a bare `true` as a boolean
         raw_ref = "true"
     ref = rd.string(raw_ref, "heading_reference", HEADING_REFERENCES)
-    start = rd.geo_pose(top["start"], "start")
+    raw_start, raw_runway = split_start(top["start"])
+    start = rd.geo_pose(raw_start, "start")
     if "goal" in top and top.get("landing") is not None:
         raise rd.fail("landing", "and goal are both given; expected one of them (a landing's final-approach fix "
                                  "is the planner's goal)")
@@ -280,6 +286,27 @@ def parse_mission(data: object, source: str) -> Mission:
     if raw_export is None:
         raw_export = {}
     export = parse_export_options(raw_export, source)
+    runway = None
+    if isinstance(top["start"], Mapping) and "runway" in top["start"]:
+        if ref != "true":
+            raise rd.fail("start.runway", f"needs heading_reference: true (the runway heading is a true heading), "
+                                          f"got heading_reference {ref!r}")
+        for key in ("takeoff_climb_angle_deg", "takeoff_pitch_deg"):
+            if isinstance(raw_export, Mapping) and key in raw_export:
+                other = "climb_angle_deg" if key == "takeoff_climb_angle_deg" else "pitch_deg"
+                raise rd.fail(f"export.{key}", f"and start.runway are both given, got {_show(raw_export[key])}; "
+                                               f"expected start.runway.{other} (a runway start's climb-out is the "
+                                               f"roll and the climb)")
+        if isinstance(raw_export, Mapping) and raw_export.get("takeoff") is False:
+            raise rd.fail("export.takeoff", "is false with a start.runway, got false; expected true or no "
+                                            "export.takeoff (a runway start takes off with NAV_TAKEOFF)")
+        runway = parse_runway(rd, raw_runway, lat_deg=start.lat_deg, lon_deg=start.lon_deg,
+                              heading_deg=start.heading_deg, altitude_m=altitude_m,
+                              cruise_speed_m_s=aircraft.cruise_speed_m_s,
+                              max_climb_rate_m_s=aircraft.max_climb_rate_m_s or DEFAULT_MAX_CLIMB_RATE_M_S,
+                              default_pitch_deg=export.takeoff_pitch_deg)
+        export = replace(export, takeoff=True, takeoff_pitch_deg=runway.pitch_deg,
+                         takeoff_climb_angle_deg=runway.export_climb_angle_deg)
     via = parse_via(rd, top.get("via"))
     home_known = isinstance(raw_export, Mapping) and "home_altitude_amsl_m" in raw_export
     own = [start.alt_m, *(v.alt_m for v in via), goal.alt_m]
@@ -292,6 +319,8 @@ def parse_mission(data: object, source: str) -> Mission:
     if landing is not None:
         check_landing_clear(rd, landing, zones, polygons, margin_m=margin,
                             min_turn_radius_m=aircraft.min_turn_radius_m, earth_radius_m=earth)
+    if runway is not None:
+        check_runway_clear(rd, runway, zones, polygons, margin_m=margin, earth_radius_m=earth)
 
     return Mission(
         name=name,
@@ -315,6 +344,7 @@ def parse_mission(data: object, source: str) -> Mission:
         wind=wind,
         survey=_survey(rd, top.get("survey"), altitude_m, len(via)),
         landing=landing,
+        runway=runway,
     )
 
 
