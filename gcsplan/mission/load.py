@@ -35,7 +35,7 @@ from gcsplan.mission.route import (
     read_mission_zone_files,
     zone_altitude_band_m,
 )
-from gcsplan.mission.runway import RunwayStart, check_runway_clear, parse_runway, split_start
+from gcsplan.mission.runway import RunwayStart, check_runway_clear, parse_runway
 from gcsplan.mission.survey import Survey, SurveyRoute, lines_from_polygon
 from gcsplan.mission.wind import parse_wind_block
 from gcsplan.settings import PlannerConfig, PlannerMode
@@ -205,8 +205,9 @@ class _Reader:
             raise self.fail(path, f"must be one of {', '.join(choices)}, got {_show(value)}")
         return value
 
-    def geo_pose(self, value: object, path: str) -> GeoPose:
-        m = self.mapping(value, path, {"lat_deg", "lon_deg", "heading_deg", "alt_m"},
+    def geo_pose(self, value: object, path: str, extra_keys: frozenset[str] = frozenset()) -> GeoPose:
+        """A pose mapping; ``extra_keys`` are allowed and left to the caller (``start.runway``)."""
+        m = self.mapping(value, path, {"lat_deg", "lon_deg", "heading_deg", "alt_m", *extra_keys},
                          {"lat_deg", "lon_deg", "heading_deg"})
         return GeoPose(
             lat_deg=self.number(m["lat_deg"], f"{path}.lat_deg", ge=-90.0, le=90.0),
@@ -242,8 +243,7 @@ def parse_mission(data: object, source: str) -> Mission:
     if raw_ref is True:  # YAML reads a bare `true` as a boolean
         raw_ref = "true"
     ref = rd.string(raw_ref, "heading_reference", HEADING_REFERENCES)
-    raw_start, raw_runway = split_start(top["start"])
-    start = rd.geo_pose(raw_start, "start")
+    start = rd.geo_pose(top["start"], "start", frozenset({"runway"}))
     if "goal" in top and top.get("landing") is not None:
         raise rd.fail("landing", "and goal are both given; expected one of them (a landing's final-approach fix "
                                  "is the planner's goal)")
@@ -287,7 +287,7 @@ def parse_mission(data: object, source: str) -> Mission:
         raw_export = {}
     export = parse_export_options(raw_export, source)
     runway = None
-    if isinstance(top["start"], Mapping) and "runway" in top["start"]:
+    if "runway" in top["start"]:
         if ref != "true":
             raise rd.fail("start.runway", f"needs heading_reference: true (the runway heading is a true heading), "
                                           f"got heading_reference {ref!r}")
@@ -300,7 +300,7 @@ def parse_mission(data: object, source: str) -> Mission:
         if isinstance(raw_export, Mapping) and raw_export.get("takeoff") is False:
             raise rd.fail("export.takeoff", "is false with a start.runway, got false; expected true or no "
                                             "export.takeoff (a runway start takes off with NAV_TAKEOFF)")
-        runway = parse_runway(rd, raw_runway, lat_deg=start.lat_deg, lon_deg=start.lon_deg,
+        runway = parse_runway(rd, top["start"]["runway"], lat_deg=start.lat_deg, lon_deg=start.lon_deg,
                               heading_deg=start.heading_deg, altitude_m=altitude_m,
                               cruise_speed_m_s=aircraft.cruise_speed_m_s,
                               max_climb_rate_m_s=aircraft.max_climb_rate_m_s or DEFAULT_MAX_CLIMB_RATE_M_S,

@@ -30,9 +30,9 @@ plan, the export, the simulated flight and ``gcsplan fly`` all start the path at
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 from gcsplan.errors import show_value as _show
 from gcsplan.mission.landing import _inside, _plane, _seg_point, _seg_seg
@@ -81,14 +81,6 @@ class RunwayStart:
 def default_takeoff_roll_m(cruise_speed_m_s: float) -> float:
     """:data:`SITL_TAKEOFF_ROLL_M` scaled by ``(cruise / 22 m/s)^2`` (module docstring)."""
     return SITL_TAKEOFF_ROLL_M * (cruise_speed_m_s / SITL_CRUISE_SPEED_M_S) ** 2
-
-
-def split_start(raw: object) -> tuple[object, object]:
-    """(the start pose without ``runway``, the ``runway`` block or None)."""
-    if isinstance(raw, Mapping) and "runway" in raw:
-        rest: dict[Any, Any] = {k: v for k, v in raw.items() if k != "runway"}
-        return rest, raw["runway"]
-    return raw, None
 
 
 def parse_runway(rd: _Reader, raw: object, *, lat_deg: float, lon_deg: float, heading_deg: float, altitude_m: float,
