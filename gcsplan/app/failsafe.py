@@ -33,9 +33,11 @@ import numpy as np
 
 from gcsplan.asflown.autoland import (
     MIRROR_TURN_RADII,
+    RTL_RETURN_PATH,
     RTL_THEN_LAND,
     LandingSequence,
     about_turns,
+    autoland_of,
     fly_onward,
     landing_sequence_of,
 )
@@ -110,7 +112,9 @@ def _local(frame: LocalFrame, fl: FailsafeFlight) -> FloatArray:
 def score_return(fl: FailsafeFlight, fraction: float, *, frame: LocalFrame, home_xy_m: tuple[float, float],
                  rally_xy_m: Sequence[tuple[float, float]], model: TrackingModel, params: ReturnParams,
                  zones: Sequence[CircleZone], polygons: Sequence[PolygonZone], margin_m: float,
-                 landing: LandingSequence | None = None, land_start_seq: int = -1) -> FailsafeReturn:
+                 landing: LandingSequence | None = None, land_start_seq: int = -1,
+                 mission_xy_m: FloatArray | None = None,
+                 path_points: Sequence[tuple[float, float]] = ()) -> FailsafeReturn:
     """The flown return against the zones and against the model started from the SITL state at the RTL (and, with a
     landing, from the SITL state at the jump to the landing sequence: module doc)."""
     xy = _local(frame, fl)
@@ -138,7 +142,20 @@ def score_return(fl: FailsafeFlight, fraction: float, *, frame: LocalFrame, home
     mc, _, _ = return_clearance(modelled, zones, polygons)
     t = fl.t_s - fl.t_s[i0]
     jump_delay, touchdown = math.nan, math.nan
-    if not lands:
+    if landing is not None and params.autoland == RTL_RETURN_PATH and mission_xy_m is not None:
+        from gcsplan.asflown.return_path import path_returns
+
+        flown = xy[i0:]
+        sample = path_returns([st], mission_xy_m=mission_xy_m, points=path_points, model=model, zones=zones,
+                              polygons=polygons, keep_tracks=True)[0]
+        modelled = np.vstack([sample.track_xy_m, np.asarray(landing.points_xy_m)])
+        mc = sample.min_clearance_m
+        dev = distance_to_polyline(flown[:, 0], flown[:, 1], modelled)
+        touchdown = math.dist((float(xy[-1, 0]), float(xy[-1, 1])), landing.points_xy_m[-1])
+        jump_delay = 0.0
+        note = f" (the mission from item {sample.target + 1} of the return path)"
+        k = -1
+    elif not lands:
         flown = xy[i0:][t[i0:] <= modelled.shape[0] * model.step_s]
         dev = distance_to_polyline(flown[:, 0], flown[:, 1], modelled)
     else:
@@ -162,7 +179,8 @@ def score_return(fl: FailsafeFlight, fraction: float, *, frame: LocalFrame, home
     c, zone, at = return_clearance(flown, zones, polygons)
     return FailsafeReturn(
         fraction=fraction, kind=fl.kind, trigger_along_m=fl.trigger_along_m,
-        rtl_delay_s=float(fl.t_s[i0] - fl.t_s[fl.trigger_index]), target=("home" if k < 0 else f"rally {k + 1}") + note,
+        rtl_delay_s=float(fl.t_s[i0] - fl.t_s[fl.trigger_index]),
+        target=("return path" if params.autoland == RTL_RETURN_PATH else "home" if k < 0 else f"rally {k + 1}") + note,
         flown_min_clearance_m=c, flown_zone=zone, flown_at_xy_m=at, kept_margin=c >= margin_m,
         model_min_clearance_m=mc, model_max_deviation_m=float(dev.max()) if dev.size else math.nan,
         model_rms_deviation_m=float(np.sqrt(np.mean(dev ** 2))) if dev.size else math.nan,
@@ -182,9 +200,11 @@ def fly_failsafes(pkg: MissionPackage, fractions: Sequence[float], *, track_xy_m
     ``track_xy_m`` is the predicted mission (climb-out end to goal): its length is what the fractions are of.
     With ``landing`` (and ``params.autoland`` 1) each return is flown on to the touchdown.
     """
+    from gcsplan.asflown.return_path import path_points_of
     from gcsplan.mavlink.landing import MAV_CMD_DO_LAND_START
 
     land_start = next((it.seq for it in pkg.items if it.command == MAV_CMD_DO_LAND_START), -1)
+    path_points = path_points_of(pkg, frame) if params.autoland == RTL_RETURN_PATH else ()
     jobs = [(f, "rtl") for f in fractions]
     if kinds is None:
         jobs += [(fractions[0], "gcs")] if fractions else []
@@ -201,6 +221,9 @@ def fly_failsafes(pkg: MissionPackage, fractions: Sequence[float], *, track_xy_m
         tx, ty = home_xy_m if k < 0 else rally_xy_m[k]
         r = params.radius_m * model.eas2tas_sq
         d = math.hypot(tx - px, ty - py) + 1.2 * math.pi * model.turn_radius_m + 4.0 * r
+        if landing is not None and params.autoland == RTL_RETURN_PATH:  # the rest of the mission and the landing
+            d = (1.0 - f) * length_m + landing.length_m + 4.0 * math.pi * model.turn_radius_m
+            return 1.5 * d / model.speed_m_s + 90.0
         if landing is not None and params.autoland == RTL_THEN_LAND:  # on to the touchdown (it ends on the disarm)
             first = landing.points_xy_m[0]
             d += math.hypot(first[0] - tx, first[1] - ty) + landing.length_m + 4.0 * math.pi * model.turn_radius_m
@@ -215,7 +238,7 @@ def fly_failsafes(pkg: MissionPackage, fractions: Sequence[float], *, track_xy_m
         with _SCORING:  # the model's kernels are not entered from two threads at once
             return score_return(fl, f, frame=frame, home_xy_m=home_xy_m, rally_xy_m=rally_xy_m, model=model,
                                 params=params, zones=zones, polygons=polygons, margin_m=margin_m, landing=landing,
-                                land_start_seq=land_start)
+                                land_start_seq=land_start, mission_xy_m=track_xy_m, path_points=path_points)
 
     with ThreadPoolExecutor(max_workers=max(1, len(instances))) as pool:
         # each worker takes the jobs of one instance in turn, so two flights never share an instance
@@ -248,7 +271,7 @@ def scene_return_params(scene: Any, model: TrackingModel) -> tuple[ReturnParams,
     ``RTL_AUTOLAND 1`` (the flight sets it: :data:`gcsplan.sitl.landing.LANDING_PARAMS`)."""
     landing = landing_sequence_of(scene.package, scene.frame)
     return (ReturnParams(loiter_radius_m=model.wp_loiter_radius_m,
-                         autoland=RTL_THEN_LAND if landing is not None else 0), landing)
+                         autoland=autoland_of(scene.package) if landing is not None else 0), landing)
 
 
 def _scene_returns(scene: Any) -> tuple[tuple[float, float], list[tuple[float, float]], TrackingModel, FloatArray]:
@@ -287,7 +310,8 @@ def scene_failsafes(scene: Any, fractions: Sequence[float], *, binary: Path, ins
     with tempfile.TemporaryDirectory(prefix="gcsplan-failsafe-") as tmp:
         if landing is not None:  # ArduPlane does not arm with a DO_LAND_START and RTL_AUTOLAND 0
             parm = Path(tmp) / "sitl_landing.parm"
-            parm.write_text("".join(f"{k} {v:g}\n" for k, v in LANDING_PARAMS.items()), encoding="utf-8")
+            values = {**LANDING_PARAMS, "RTL_AUTOLAND": float(params.autoland)}
+            parm.write_text("".join(f"{k} {v:g}\n" for k, v in values.items()), encoding="utf-8")
             extra_defaults = (*extra_defaults, str(parm))
         return fly_failsafes(pkg, fractions, track_xy_m=track, frame=scene.frame, home_xy_m=home,
                              rally_xy_m=rally, model=model, params=params, zones=scene.zones, polygons=scene.polygons,

@@ -43,11 +43,28 @@ from gcsplan.units import FloatArray
 from gcsplan.waypoints.legs import point_clearances_m
 from gcsplan.zones import CircleZone, PolygonZone
 
-__all__ = ["ABOUT_TURN_DEG", "CIRCLE_POINTS", "MIRROR_TURN_RADII", "RTL_THEN_LAND", "LandingSequence", "OnwardLeg",
-           "about_turns", "fly_onward", "landing_sequence_of", "onward_leg"]
+__all__ = [
+    "ABOUT_TURN_DEG",
+    "CIRCLE_POINTS",
+    "MAV_CMD_DO_RETURN_PATH_START",
+    "MIRROR_TURN_RADII",
+    "RTL_RETURN_PATH",
+    "RTL_THEN_LAND",
+    "LandingSequence",
+    "OnwardLeg",
+    "about_turns",
+    "autoland_of",
+    "fly_onward",
+    "landing_sequence_of",
+    "onward_leg",
+]
 
 #: the ``RTL_AUTOLAND`` value gcsplan states for a mission with a landing (RTL, loiter, then the landing sequence)
 RTL_THEN_LAND = 1
+#: ``RTL_AUTOLAND`` for a return along the mission (:mod:`gcsplan.asflown.return_path`)
+RTL_RETURN_PATH = 4
+#: MAVLink's MAV_CMD_DO_RETURN_PATH_START (ArduPilot 4.5 and later)
+MAV_CMD_DO_RETURN_PATH_START = 188
 #: the onward leg is flown from this many points round the loiter circle
 CIRCLE_POINTS = 12
 #: a turn at a waypoint of the sequence sharper than this (deg) is also flown the other way (mirrored)
@@ -84,6 +101,15 @@ class OnwardLeg:
     zone: str
     at_xy_m: tuple[float, float]
     tracks_xy_m: tuple[FloatArray, ...] = field(repr=False, compare=False, default=())
+
+
+def autoland_of(pkg: MissionPackage) -> int:
+    """The ``RTL_AUTOLAND`` a package needs: 4 with DO_RETURN_PATH_START, 1 with DO_LAND_START, else 0 (ArduPlane
+    refuses to arm with either item while it is 0)."""
+    commands = {it.command for it in pkg.items}
+    if MAV_CMD_DO_RETURN_PATH_START in commands:
+        return RTL_RETURN_PATH
+    return RTL_THEN_LAND if _MAV_CMD_DO_LAND_START in commands else 0
 
 
 def landing_sequence_of(pkg: MissionPackage, frame: LocalFrame) -> LandingSequence | None:

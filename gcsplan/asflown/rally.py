@@ -27,11 +27,11 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from gcsplan.asflown.autoland import LandingSequence
+from gcsplan.asflown.autoland import RTL_RETURN_PATH, LandingSequence
 from gcsplan.asflown.returns import (
     MissionState,
     ReturnParams,
@@ -45,7 +45,8 @@ from gcsplan.units import FloatArray
 from gcsplan.waypoints.legs import point_clearances_m
 from gcsplan.zones import CircleZone, PolygonZone
 
-__all__ = ["CANDIDATE_SLACK_M", "LOCAL_REACH_M", "MAX_STATES", "ReturnPlan", "UnsafeStretch", "plan_returns",
+__all__ = ["CANDIDATE_SLACK_M", "LOCAL_REACH_M", "MAX_STATES", "ReturnPlan", "UnsafeStretch", "path_plan",
+           "plan_returns",
            "return_spacing_m", "returns_with", "summarise"]
 
 #: extra clearance of a candidate rally point beyond margin + loiter radius (the loiter entry overshoots), at
@@ -283,7 +284,8 @@ def _why(sample: ReturnSample, target_xy: tuple[float, float], zones: Sequence[C
 
 def _stretches(samples: Sequence[ReturnSample], plan_xy: Sequence[tuple[float, float]], home_xy: tuple[float, float],
                zones: Sequence[CircleZone], polygons: Sequence[PolygonZone], margin_m: float, spacing_m: float,
-               any_safe: Sequence[bool]) -> list[UnsafeStretch]:
+               any_safe: Sequence[bool], why: str | None = None) -> list[UnsafeStretch]:
+    """The runs of consecutive returns that miss the margin, each named by its worst (``why``: the reason of all)."""
     out: list[UnsafeStretch] = []
     run: list[int] = []
     for k, s in enumerate([*samples, None]):
@@ -293,10 +295,11 @@ def _stretches(samples: Sequence[ReturnSample], plan_xy: Sequence[tuple[float, f
         if run:
             worst = min(run, key=lambda i: samples[i].min_clearance_m)
             w = samples[worst]
-            tgt = home_xy if w.target < 0 else plan_xy[w.target]
+            tgt = home_xy if w.target < 0 or why is not None else plan_xy[w.target]
             out.append(UnsafeStretch(from_m=samples[run[0]].state.along_m, to_m=samples[run[-1]].state.along_m,
                                      zone=w.zone, min_clearance_m=w.min_clearance_m,
-                                     why=_why(w, tgt, zones, polygons, margin_m, any(any_safe[i] for i in run))))
+                                     why=why if why is not None else
+                                     _why(w, tgt, zones, polygons, margin_m, any(any_safe[i] for i in run))))
             run = []
     return out
 
@@ -373,13 +376,16 @@ def summarise(plan: ReturnPlan) -> list[tuple[str, str]]:
     worst = min((s.min_clearance_m for s in plan.planned), default=math.inf)
     rows = [("RTL returns", f"every {plan.spacing_m:.0f} m: stock (home) {plan.stock_clear}/{n} keep the "
                                  f"{plan.margin_m:g} m margin (worst {worst_stock:.1f} m)")]
+    if plan.params.autoland == RTL_RETURN_PATH:
+        rows.append(("return path", f"DO_RETURN_PATH_START: RTL rejoins the mission at its nearest leg and lands; "
+                                    f"{plan.planned_clear}/{n} returns keep the margin (worst {worst:.1f} m)"))
     if plan.rally_xy_m:
         rows.append(("rally points", f"{len(plan.rally_xy_m)}: {plan.planned_clear}/{n} returns keep the margin "
                                      f"(worst {worst:.1f} m)"))
     for s in plan.stretches:
         rows.append(("unsafe return", f"{s.from_m:.0f}-{s.to_m:.0f} m along the mission: {s.zone} "
                                       f"{s.min_clearance_m:.1f} m: {s.why}"))
-    if plan.rally_xy_m or plan.stretches:
+    if plan.rally_xy_m or plan.stretches or plan.params.autoland == RTL_RETURN_PATH:
         rows.append(("RTL params", ", ".join(f"{k} {v:g}" for k, v in plan.needed_params.items())))
     return rows
 
@@ -404,3 +410,19 @@ def returns_with(track_xy_m: FloatArray, rally_xy_m: Sequence[tuple[float, float
                       planned=tuple(planned), home_xy_m=home_xy_m,
                       stretches=tuple(_stretches(planned, rally, home_xy_m, zones, polygons, margin_m, spacing_m,
                                                  [True] * len(planned))))
+
+
+def path_plan(plan: ReturnPlan, track_xy_m: FloatArray, points: Sequence[tuple[float, float]], *,
+              model: TrackingModel, zones: Sequence[CircleZone], polygons: Sequence[PolygonZone]) -> ReturnPlan:
+    """``plan`` (its stock returns, states and margin) with every return along the mission instead of to a rally point
+    (:mod:`gcsplan.asflown.return_path`: ``RTL_AUTOLAND 4``, no rally point)."""
+    from gcsplan.asflown.return_path import path_returns
+
+    states = [s.state for s in plan.stock]
+    planned = path_returns(states, mission_xy_m=track_xy_m, points=points, model=model, zones=zones,
+                           polygons=polygons)
+    why = "rejoining the mission at its nearest leg (RTL_AUTOLAND 4) passes the zone"
+    return ReturnPlan(rally_xy_m=(), params=replace(plan.params, autoland=RTL_RETURN_PATH), margin_m=plan.margin_m,
+                      spacing_m=plan.spacing_m, stock=plan.stock, planned=tuple(planned), home_xy_m=plan.home_xy_m,
+                      stretches=tuple(_stretches(planned, (), plan.home_xy_m, zones, polygons, plan.margin_m,
+                                                 plan.spacing_m, [True] * len(planned), why=why)))

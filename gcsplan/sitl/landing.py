@@ -22,6 +22,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from gcsplan.asflown.autoland import autoland_of
 from gcsplan.mavlink.items import MissionPackage
 from gcsplan.mavlink.landing import MAV_CMD_DO_LAND_START, MAV_CMD_NAV_LAND
 from gcsplan.sitl.process import SitlError
@@ -91,9 +92,10 @@ def fly_landing_package(pkg: MissionPackage, *, binary: Path, instance: int, spe
     say(f"starting ArduPlane SITL instance {instance} (speed-up {speedup:g}) to fly to touchdown (NAV_LAND item {seq})")
     with tempfile.TemporaryDirectory(prefix="gcsplan-land-") as tmp:
         parm = Path(tmp) / "sitl_landing.parm"
-        parm.write_text("".join(f"{k} {v:g}\n" for k, v in LANDING_PARAMS.items()), encoding="utf-8")
+        values = {**LANDING_PARAMS, "RTL_AUTOLAND": float(autoland_of(pkg))}  # 4 with DO_RETURN_PATH_START
+        parm.write_text("".join(f"{k} {v:g}\n" for k, v in values.items()), encoding="utf-8")
         extra_defaults = (*extra_defaults, str(parm))
-        say("landing: SITL " + ", ".join(f"{k} {v:g}" for k, v in LANDING_PARAMS.items()))
+        say("landing: SITL " + ", ".join(f"{k} {v:g}" for k, v in values.items()))
         track, report, stored, fence, params, texts, setup, note = _fly(
             pkg, binary=binary, instance=instance, speedup=speedup, home=home, run_dir=run_dir,
             extra_defaults=extra_defaults, signing_key=signing_key, say=say, camera=False, loiter_seq=seq,
