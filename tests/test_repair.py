@@ -132,6 +132,33 @@ def test_a_qgc_plan_is_repaired_with_its_fence_and_rally_points(repaired: tuple[
     assert carried == [178, 206, 183]
 
 
+def test_placed_rally_points_are_kept_and_the_inputs_otherwise(repaired: tuple[Path, str], tmp_path: Path) -> None:
+    """A repaired plan with rally points of its own (``export.rally: auto``) keeps them; without, it gets the
+    input's; the summary row says whose."""
+    from gcsplan.app.repair import carry_plan_extras, repaired_rows
+    from gcsplan.mission.qgc_repair import RepairOptions, mission_from_plan
+
+    out, text = repaired
+    assert "and 2 rally point(s) (the input's)" in text
+    src = json.loads(PLAN.read_text())
+    written = json.loads((out / "mission.plan").read_text())
+    route = mission_from_plan(PLAN, RepairOptions(min_turn_radius_m=100.0, safety_margin_m=30.0))
+    placed = {"version": 2, "points": [[47.3921, 8.6532, 80.0], [47.3968, 8.6611, 80.0], [47.3990, 8.6480, 80.0]]}
+    assert placed["points"] != src["rallyPoints"]["points"]
+    path = tmp_path / "mission.plan"
+    path.write_text(json.dumps({**written, "rallyPoints": placed}))
+    doc = carry_plan_extras(path, route, route.mission)
+    assert doc["rallyPoints"] == placed == json.loads(path.read_text())["rallyPoints"]
+    assert doc["geoFence"]["circles"][:1] == src["geoFence"]["circles"]  # the input's fence is still carried
+    (_, row), = repaired_rows(path, doc, route)
+    assert row.endswith("and 3 rally point(s) (placed by gcsplan; the input's 2 not carried)")
+    path.write_text(json.dumps({**written, "rallyPoints": {"version": 2, "points": []}}))
+    doc = carry_plan_extras(path, route, route.mission)
+    assert doc["rallyPoints"] == src["rallyPoints"] == json.loads(path.read_text())["rallyPoints"]
+    (_, row), = repaired_rows(path, doc, route)
+    assert row.endswith("and 2 rally point(s) (the input's)")
+
+
 def test_mavsdk_imports_the_repaired_plan(repaired: tuple[Path, str]) -> None:
     out, _ = repaired
     doc = json.loads((out / "mission.plan").read_text())

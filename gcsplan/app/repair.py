@@ -7,10 +7,11 @@
   ``--zones`` files.
 - :func:`original_route_findings`: what was wrong with the plan's own route, leg by leg and turn by
   turn (legs that cross a zone or its margin, turns tighter than the aircraft can fly), for the report.
-- :func:`carry_plan_extras`: the repaired ``mission.plan`` gets the input's ``geoFence`` and
-  ``rallyPoints`` back (QGC opens it with the same fence and rally points; not those of an old version,
-  which QGC ignores), followed by exclusion fences for the zones of ``--zones``, and the top-level and
-  ``mission`` keys of the input that gcsplan does not know.
+- :func:`carry_plan_extras`: the repaired ``mission.plan`` gets the input's ``geoFence`` back, followed by
+  exclusion fences for the zones of ``--zones``, and the input's ``rallyPoints`` unless the export placed rally
+  points of its own (``export.rally: auto``: those fit the repaired route, and are kept); not a section of an old
+  version, which QGC ignores; and the top-level and ``mission`` keys of the input that gcsplan does not know.
+  :func:`repaired_rows` says whose rally points the plan carries.
 """
 
 from __future__ import annotations
@@ -209,10 +210,11 @@ def carry_plan_extras(plan_path: Path, route: PlanRoute, mission: Mission) -> di
 
     The written plan's own fence is the mission's zones in order: the input's exclusion fences first
     (already in the input's geoFence, which is copied as it is, inclusion fences and all), then those of
-    ``--zones``, which are appended. A geoFence or rallyPoints section of another version than 2 (which
-    QGroundControl ignores) is not copied: the written plan keeps its own. Top-level and ``mission`` keys of
-    the input that gcsplan does not know (a fork's additions) are copied as they are. Returns the new
-    document.
+    ``--zones``, which are appended. Rally points the written plan has (placed by the export for the repaired
+    route, ``export.rally: auto``) are kept; without them, the input's are copied. A geoFence or rallyPoints
+    section of another version than 2 (which QGroundControl ignores) is not copied: the written plan keeps its
+    own. Top-level and ``mission`` keys of the input that gcsplan does not know (a fork's additions) are copied
+    as they are. Returns the new document.
     """
     from gcsplan.export.atomic import write_atomic
 
@@ -229,7 +231,8 @@ def carry_plan_extras(plan_path: Path, route: PlanRoute, mission: Mission) -> di
         fence["circles"] += written.document["geoFence"]["circles"][n_circles:]
         fence["polygons"] += written.document["geoFence"]["polygons"][n_polygons:]
         doc["geoFence"] = fence
-    if src.rally is not None and src.rally.version == _RALLY_VERSION:
+    placed = written.rally is not None and bool(written.rally.points)
+    if src.rally is not None and src.rally.version == _RALLY_VERSION and not placed:
         doc["rallyPoints"] = src.document["rallyPoints"]
     doc.update({k: v for k, v in src.document.items() if k not in _KNOWN_KEYS and k not in doc})
     src_mission = src.document.get("mission")
@@ -273,13 +276,26 @@ def input_rows(inp: MissionInput, legs: Sequence[RouteLeg] | None, fmt: Callable
     return rows
 
 
+def _rally_text(doc: dict[str, Any], route: PlanRoute | None) -> str:
+    """``2 rally point(s) (the input's)``, or ``3 rally point(s) (placed by gcsplan; the input's 2 not carried)``."""
+    rally = (doc.get("rallyPoints") or {}).get("points") or []
+    text = f"{len(rally)} rally point(s)"
+    if route is None or not rally:
+        return text
+    src = route.plan.document.get("rallyPoints")
+    if isinstance(src, dict) and src == doc.get("rallyPoints"):
+        return text + " (the input's)"
+    n_input = len(route.plan.rally.points) if route.plan.rally is not None else 0
+    return text + " (placed by gcsplan" + (f"; the input's {n_input} not carried)" if n_input else ")")
+
+
 def repaired_rows(plan_path: Path, doc: dict[str, Any], route: PlanRoute | None = None) -> list[tuple[str, str]]:
     """The summary row of a repaired plan: where it is and what of the input it carries (a QGC WPL input has no
-    fence of its own: ``route`` says which)."""
+    fence of its own: ``route`` says which; and whose rally points: the input's, or those the export placed)."""
     fence = doc.get("geoFence") or {}
-    rally = (doc.get("rallyPoints") or {}).get("points") or []
+    rally = _rally_text(doc, route)
     counts = f"{len(fence.get('circles') or [])} circle(s), {len(fence.get('polygons') or [])} polygon(s)"
     if route is not None and route.plan.geofence is None and not route.plan.document:
         return [("repaired", f"{plan_path} with a geoFence of its zones ({counts}; the QGC WPL input has none) "
-                             f"and {len(rally)} rally point(s)")]
-    return [("repaired", f"{plan_path} with the input's geoFence ({counts}) and {len(rally)} rally point(s)")]
+                             f"and {rally}")]
+    return [("repaired", f"{plan_path} with the input's geoFence ({counts}) and {rally}")]

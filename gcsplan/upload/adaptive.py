@@ -1,17 +1,19 @@
 """Uploads that survive real links: slow radios, long round trips, loss (issue 20, part 2).
 
 :func:`upload_package_adaptive` does what :func:`~gcsplan.upload.session.upload_package` does (find the
-autopilot, check the profile and the vehicle's parameters, upload mission and fence, read both back and
-compare them) with gcsplan's own mission protocol client (:class:`~gcsplan.upload.mission_protocol.MissionClient`:
+autopilot, check the profile and the vehicle's parameters, upload mission, fence and rally points, read them
+back and compare them) with gcsplan's own mission protocol client
+(:class:`~gcsplan.upload.mission_protocol.MissionClient`:
 retransmission timer from the measured round trip, duplicate and out-of-order requests handled) on a
 pymavlink connection, instead of mavsdk's transfer, which gives up on links with round trips above
 about one second. Signing is pymavlink's own (every message sent is signed; messages from the vehicle
 must be signed with the key too).
 
-Nothing is lost: the vehicle's mission and fence are read first. If the new ones cannot be sent to the
-end, gcsplan reads what the vehicle holds and, where it is no longer the previous mission (ArduPilot
-truncates its mission to the new count as soon as a transfer starts and replaces items as they arrive),
-uploads the previous mission again and reads it back. The error then says which of these is true.
+Nothing is lost: the vehicle's mission, fence and (for a package with rally points) rally points are read
+first. If the new ones cannot be sent to the end, gcsplan reads what the vehicle holds and, where a plan is no
+longer the previous one (ArduPilot truncates its mission to the new count as soon as a transfer starts and
+replaces items as they arrive; rally points too), uploads the previous plan again and reads it back. The error
+then says, plan by plan, which of these is true.
 """
 
 from __future__ import annotations
@@ -22,12 +24,18 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 from gcsplan.errors import LinkLostError, UploadError, VehicleNotFoundError, VehicleRejectedError
-from gcsplan.mavlink.items import MISSION_TYPE_FENCE, MISSION_TYPE_MISSION, MissionPackage, RawItem
+from gcsplan.mavlink.items import (
+    MISSION_TYPE_FENCE,
+    MISSION_TYPE_MISSION,
+    MISSION_TYPE_RALLY,
+    MissionPackage,
+    RawItem,
+)
 from gcsplan.settings import Autopilot
 from gcsplan.upload.identity import MissionIdentity, readback_hash
 from gcsplan.upload.mission_protocol import MissionClient, RoundTrip, TransferFailedError, TransferRejectedError
 from gcsplan.upload.readback import ReadbackComparison, compare_readback
-from gcsplan.upload.report import STATE_MISMATCH, STATE_UNCHANGED, STATE_UPLOADED_UNVERIFIED, UploadReport
+from gcsplan.upload.report import STATE_UNCHANGED, STATE_UPLOADED_UNVERIFIED, UploadReport, mismatch_state
 from gcsplan.upload.session import (
     DEFAULT_MESSAGE_TIMEOUT_S,
     DEFAULT_RETRIES,
@@ -53,6 +61,19 @@ _GCS_SYSTEM, _GCS_COMPONENT = 255, 190
 _MAV_TYPE_GCS, _MAV_AUTOPILOT_INVALID = 6, 8
 _AUTOPILOTS = {3: Autopilot.ARDUPILOT, 12: Autopilot.PX4}
 _VEHICLE_TYPES = {1: "FIXED_WING", 2: "QUADROTOR", 10: "GROUND_ROVER", 13: "HEXAROTOR", 19: "VTOL_TAILSITTER_DUOROTOR"}
+#: the ``kind`` of :func:`~gcsplan.upload.readback.compare_readback` and the name in messages, by mission_type
+_KINDS = {MISSION_TYPE_MISSION: "mission", MISSION_TYPE_FENCE: "fence", MISSION_TYPE_RALLY: "rally"}
+_NAMES = {MISSION_TYPE_MISSION: "mission", MISSION_TYPE_FENCE: "fence", MISSION_TYPE_RALLY: "rally points"}
+
+
+def _plan_text(mission_type: int, n_items: int) -> str:
+    """``mission (12 items)``, ``fence (2 items)``, ``rally points (3 items)``."""
+    return f"{_NAMES[mission_type]} ({n_items} item{'s' if n_items != 1 else ''})"
+
+
+def _join(parts: Sequence[str]) -> str:
+    """``a``, ``a and b``, ``a, b and c``."""
+    return parts[0] if len(parts) == 1 else ", ".join(parts[:-1]) + " and " + parts[-1]
 
 
 def uses_adaptive_transfer(url: str, transfer: str) -> bool:
@@ -113,7 +134,8 @@ class _Vehicle:
 
 
 def _identity(mission: Sequence[RawItem], fence: Sequence[RawItem] | None, storage: str) -> MissionIdentity:
-    """What identifies the read-back plans (this pymavlink decodes no opaque ids: hashes only; None: not read)."""
+    """What identifies the read-back mission and fence (this pymavlink decodes no opaque ids: hashes only; None: not
+    read)."""
     return MissionIdentity(mission_opaque_id=None, fence_opaque_id=None, rally_opaque_id=None,
                            mission_hash=readback_hash(mission, storage, kind="mission"),
                            fence_hash=None if fence is None else readback_hash(fence, storage, kind="fence"))
@@ -201,7 +223,7 @@ def _vehicle_notes(vehicle: _Vehicle, client: MissionClient, pkg: MissionPackage
 def _send(client: MissionClient, vehicle: _Vehicle, items: Sequence[RawItem], mission_type: int, retries: int,
           progress: Callable[[int, int], None] | None, warnings: list[str]) -> int:
     """Upload ``items``, starting again after a failed transfer while the vehicle is there; attempts taken."""
-    kind = "fence" if mission_type == MISSION_TYPE_FENCE else "mission"
+    kind = _KINDS[mission_type]
     for attempt in range(1, retries + 2):
         try:
             if not client.upload(items, mission_type, progress):
@@ -224,7 +246,7 @@ READ_BACK_TRIES = 2
 def _read_back(client: MissionClient, sent: Sequence[RawItem], mission_type: int, storage: str
                ) -> tuple[RawItem, ...]:
     """The vehicle's plan of ``mission_type``, read again (after a pause) while it differs from ``sent``."""
-    kind = "fence" if mission_type == MISSION_TYPE_FENCE else "mission"
+    kind = _KINDS[mission_type]
     for attempt in range(1, READ_BACK_TRIES + 1):
         try:
             got = client.download(mission_type)
@@ -249,31 +271,54 @@ def _fence_again(client: MissionClient, vehicle: _Vehicle, fence: Sequence[RawIt
     return compare_readback(fence, got[MISSION_TYPE_FENCE], storage, kind="fence")
 
 
-def _recover(client: MissionClient, vehicle: _Vehicle, storage: str, previous: dict[int, tuple[RawItem, ...]]
-             ) -> str:
-    """After a failed upload: make the vehicle hold its previous plans again; the vehicle state it ends in."""
+def _restore(client: MissionClient, vehicle: _Vehicle, storage: str, mission_type: int,
+             items: Sequence[RawItem]) -> bool:
+    """Make the vehicle hold ``items`` as its plan of ``mission_type``: False when it already did, True when sent.
+
+    A plan that reads back differently after it was sent is sent once more (ArduPlane's fence that is shorter
+    than the one it replaced: :func:`_fence_again`); raises :class:`TransferFailedError` when it still differs.
+    """
+    kind = _KINDS[mission_type]
+    if compare_readback(items, client.download(mission_type), storage, kind=kind).ok:
+        return False
+    for _ in range(2):
+        _send(client, vehicle, items, mission_type, 1, None, [])
+        if compare_readback(items, _read_back(client, items, mission_type, storage), storage, kind=kind).ok:
+            return True
+    raise TransferFailedError(f"the restored {_NAMES[mission_type]} read back differently", done=0, total=len(items))
+
+
+def _recover(client: MissionClient, vehicle: _Vehicle, storage: str, previous: dict[int, tuple[RawItem, ...]],
+             *, failed: int = MISSION_TYPE_MISSION, sent: Sequence[int] = ()) -> str:
+    """After the upload of the plan ``failed`` did not finish (``sent``: the plans uploaded before it): make the
+    vehicle hold its ``previous`` plans again; the vehicle state it ends in, plan by plan."""
+    texts = {t: _plan_text(t, len(items)) for t, items in previous.items()}
     if not vehicle.alive():
-        return ("undefined: the link to the vehicle was lost during the upload; it may hold part of the new mission "
-                "(ArduPilot replaces items as they arrive) — read it back or upload again before flight")
-    try:
-        restored = []
-        for mission_type, items in previous.items():
-            kind = "fence" if mission_type == MISSION_TYPE_FENCE else "mission"
-            if compare_readback(items, client.download(mission_type), storage, kind=kind).ok:
-                continue
-            _send(client, vehicle, items, mission_type, 1, None, [])
-            if not compare_readback(items, _read_back(client, items, mission_type, storage), storage, kind=kind).ok:
-                raise TransferFailedError(f"the restored {kind} reads back differently", done=0, total=len(items))
-            restored.append(f"{kind} ({len(items)} items)")
-    except (TransferFailedError, TransferRejectedError) as exc:
-        return (f"undefined: restoring the vehicle's previous mission failed too ({exc}); it may hold part of the "
-                "new mission — upload again before flight")
-    n_mission = len(previous[MISSION_TYPE_MISSION])
+        if failed == MISSION_TYPE_MISSION:
+            return ("undefined: the link to the vehicle was lost during the upload; it may hold part of the new "
+                    "mission (ArduPilot replaces items as they arrive) — read it back or upload again before flight")
+        done = _join([_NAMES[t] for t in sent])
+        return (f"undefined: the link to the vehicle was lost during the {_NAMES[failed]} upload; it holds the new "
+                f"{done} (accepted, not read back) and may hold part of the new {_NAMES[failed]} (ArduPilot "
+                "replaces items as they arrive) — read them back or upload again before flight")
+    restored: list[str] = []
+    unchanged: list[str] = []
+    for mission_type, items in previous.items():
+        try:
+            (restored if _restore(client, vehicle, storage, mission_type, items) else unchanged).append(
+                texts[mission_type])
+        except (TransferFailedError, TransferRejectedError) as exc:
+            done = "".join(f"; its previous {_join(parts)} {verb}" for parts, verb in
+                           ((restored, "restored"), (unchanged, "unchanged")) if parts)
+            return (f"undefined: restoring the vehicle's previous {_NAMES[mission_type]} failed too ({exc}){done}; "
+                    f"it may hold part of the new {_NAMES[mission_type]} — upload again before flight")
+    them = "it" if len(previous) == 1 else "them"
     if not restored:
-        return (f"unchanged: the vehicle still holds its previous mission ({n_mission} items), checked by "
-                "reading it back")
-    return (f"restored: the vehicle holds its previous {' and '.join(restored)} again, uploaded by gcsplan after the "
-            "failure and checked by reading it back")
+        return f"unchanged: the vehicle still holds its previous {_join(unchanged)}, checked by reading {them} back"
+    rest = f"; unchanged: its {_join(unchanged)}" if unchanged else ""
+    return (f"restored: the vehicle holds its previous {_join(restored)} again, uploaded by gcsplan after the failure "
+            f"{'' if failed == MISSION_TYPE_MISSION else f'of the {_NAMES[failed]} upload '}and checked by reading "
+            f"{'it' if len(restored) == 1 else 'them'} back{rest}")
 
 
 def _failure(exc: TransferFailedError | TransferRejectedError, what: str, url: str, state: str, autopilot: str,
@@ -281,7 +326,8 @@ def _failure(exc: TransferFailedError | TransferRejectedError, what: str, url: s
     if isinstance(exc, TransferRejectedError):
         at = f" at item {exc.seq}" if exc.seq is not None else ""
         hint = ""
-        if exc.result == "NO_SPACE" and autopilot == Autopilot.ARDUPILOT and n_previous == 0:
+        if (exc.result == "NO_SPACE" and autopilot == Autopilot.ARDUPILOT and n_previous == 0
+                and what == "mission upload"):
             hint = (" (it holds no items, not even home: ArduPlane answers NO_SPACE until its mission storage is "
                     "ready, a few seconds after boot; try again)")
         return VehicleRejectedError(f"the vehicle on {url} rejected the {what}{at}: MAV_MISSION_{exc.result} "
@@ -301,20 +347,19 @@ def upload_package_adaptive(
     progress: Callable[[int, int], None] | None = None,
     vehicle: VehicleRecord | None = None,
 ) -> UploadReport:
-    """Upload a mission (and its fence) over a slow or lossy link, read both back and verify them.
+    """Upload a mission (and its fence and rally points) over a slow or lossy link, read them back and verify them.
 
     The arguments are :func:`~gcsplan.upload.session.upload_package`'s; ``message_timeout_s`` is the
     retransmission time-out until the first round trip is measured, ``retries`` how often a transfer that
     did not finish is started again. With ``key`` every message is signed and only signed ones are taken.
 
     Raises the errors of :func:`~gcsplan.upload.session.upload_package`; after a transfer that did not
-    finish, ``vehicle_state`` says whether the vehicle still (or again) holds its previous mission.
+    finish, ``vehicle_state`` says, plan by plan, whether the vehicle still (or again) holds its previous mission,
+    fence and rally points. The rally points (``pkg.rally``, mission_type RALLY) go up after the fence with the
+    same retransmissions and restarts, are read back and compared (``UploadReport.rally_readback``); a package
+    without them leaves the vehicle's rally points alone.
     """
     _check_package(pkg)
-    if pkg.rally:  # refused before anything is sent: the upload must not report success without them
-        raise UploadError(f"mission package {pkg.name!r} cannot be uploaded with the adaptive transfer: it carries "
-                          f"{len(pkg.rally)} rally point(s), which this transfer does not send yet; use --transfer "
-                          "mavsdk, or plan with export.rally: off", STATE_UNCHANGED)
     link = _open(url, key, timeout_s)
     try:
         profile, storage, note = _choose_profile(pkg, link.autopilot, url)
@@ -324,23 +369,29 @@ def upload_package_adaptive(
         plans = {MISSION_TYPE_MISSION: tuple(pkg.items)}
         if fence_items:
             plans[MISSION_TYPE_FENCE] = tuple(fence_items)
-        try:
-            previous = {mission_type: client.download(mission_type) for mission_type in plans}
-        except (TransferFailedError, TransferRejectedError) as exc:
-            raise UploadError(f"{url}: could not read the vehicle's mission before uploading ({exc}); nothing was "
-                              f"sent{link.signing_hint()}", STATE_UNCHANGED) from exc
+        if pkg.rally:  # issue 19: after the fence, as mavsdk's transfer sends them; none: the vehicle's are left
+            plans[MISSION_TYPE_RALLY] = tuple(pkg.rally)
+        previous: dict[int, tuple[RawItem, ...]] = {}
+        for mission_type in plans:
+            try:
+                previous[mission_type] = client.download(mission_type)
+            except (TransferFailedError, TransferRejectedError) as exc:
+                raise UploadError(f"{url}: could not read the vehicle's {_NAMES[mission_type]} before uploading "
+                                  f"({exc}); nothing was sent{link.signing_hint()}", STATE_UNCHANGED) from exc
 
         t0 = time.monotonic()
         attempts = 0
+        sent: list[int] = []
         for mission_type, items in plans.items():
-            what = "fence upload" if mission_type == MISSION_TYPE_FENCE else "mission upload"
+            what = f"{_NAMES[mission_type]} upload"
             try:
                 n = _send(client, link, items, mission_type, retries, progress if not attempts else None, warnings)
             except (TransferFailedError, TransferRejectedError) as exc:
-                state = _recover(client, link, storage, previous)
+                state = _recover(client, link, storage, previous, failed=mission_type, sent=sent)
                 err = _failure(exc, what, url, state, link.autopilot, len(previous[MISSION_TYPE_MISSION]))
                 err.args = (str(err) + link.signing_hint(),)
                 raise err from exc
+            sent.append(mission_type)
             attempts = attempts or n
         upload_time_s = time.monotonic() - t0
 
@@ -352,13 +403,15 @@ def upload_package_adaptive(
                          if fence_items else None)
             if fence_cmp is not None and not fence_cmp.ok and link.autopilot == Autopilot.ARDUPILOT:
                 fence_cmp = _fence_again(client, link, fence_items, storage, got, fence_cmp, warnings)
+            rally_cmp = (compare_readback(pkg.rally, got[MISSION_TYPE_RALLY], storage, kind="rally")
+                         if pkg.rally else None)
         except (TransferFailedError, TransferRejectedError) as exc:
             raise LinkLostError(f"read-back on {url} failed: {exc}", STATE_UPLOADED_UNVERIFIED) from exc
         readback_time_s = time.monotonic() - t1
         try:
-            _verify((mission_cmp, fence_cmp), url)
+            _verify((mission_cmp, fence_cmp, rally_cmp), url)
         except UploadError as exc:
-            exc.vehicle_state = STATE_MISMATCH
+            exc.vehicle_state = mismatch_state(mission_cmp, fence_cmp, rally_cmp)
             raise
         identity = _identity(got[MISSION_TYPE_MISSION], got.get(MISSION_TYPE_FENCE), storage)
         signed = "signed, " if key is not None else ""
@@ -367,7 +420,7 @@ def upload_package_adaptive(
             profile=profile, note=note, n_mission_items=len(pkg.items), n_fence_items=len(fence_items),
             fence_note=_fence_note(pkg, fence), mission_attempts=attempts, message_timeout_s=client.round_trip.rto_s,
             upload_time_s=upload_time_s, readback_time_s=readback_time_s, mission_readback=mission_cmp,
-            fence_readback=fence_cmp, warnings=tuple(warnings), identity=identity,
+            fence_readback=fence_cmp, rally_readback=rally_cmp, warnings=tuple(warnings), identity=identity,
             link_note=(f"adaptive transfer ({signed}gcsplan's mission protocol client): "
                        f"{client.round_trip.describe()}; {client.stats.describe()}"),
         )

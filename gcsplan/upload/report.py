@@ -18,6 +18,7 @@ __all__ = [
     "STATE_UNDEFINED",
     "STATE_UPLOADED_UNVERIFIED",
     "UploadReport",
+    "mismatch_state",
 ]
 
 STATE_UNCHANGED = "unchanged: no mission was sent; the vehicle's mission is unchanged"
@@ -31,6 +32,32 @@ STATE_UPLOADED_UNVERIFIED = (
     "unverified: the upload was accepted but could not be read back — "
     "treat the vehicle's mission as unknown and upload again"
 )
+
+
+_PLAN_NAMES = {"mission": "mission", "fence": "fence", "rally": "rally points"}
+
+
+def mismatch_state(mission: ReadbackComparison, fence: ReadbackComparison | None,
+                   rally: ReadbackComparison | None) -> str:
+    """The ``vehicle_state`` after a read-back that differs: :data:`STATE_MISMATCH` when the mission differs,
+    else which of fence and rally points differ and that the rest matches.
+
+    >>> from gcsplan.upload.readback import compare_readback
+    >>> mission, fence = compare_readback([], [], "generic"), compare_readback([], [], "generic", kind="fence")
+    >>> short = ReadbackComparison(kind="rally", storage="generic", n_sent=2, n_received=0, n_exact=0,
+    ...                            n_within_tolerance=0, n_skipped=0)
+    >>> mismatch_state(mission, fence, short).split(" — ")[0]
+    'differs: the vehicle holds the planned mission and fence but its rally points differ from the plan'
+    """
+    if not mission.ok:
+        return STATE_MISMATCH
+    compared = [c for c in (fence, rally) if c is not None]
+    good = ["mission"] + [_PLAN_NAMES[c.kind] for c in compared if c.ok]
+    bad = [_PLAN_NAMES[c.kind] for c in compared if not c.ok]
+    if not bad:
+        return STATE_MISMATCH
+    return (f"differs: the vehicle holds the planned {' and '.join(good)} but its {' and '.join(bad)} "
+            f"differ{'s' if bad == ['fence'] else ''} from the plan — do not fly it; upload again")
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -85,7 +112,7 @@ class UploadReport:
             lines.append("vehicle ids: " + self.identity.describe())
         if self.link_note:
             lines.append("link: " + self.link_note)
-        for comparison in (self.mission_readback, self.fence_readback):
+        for comparison in (self.mission_readback, self.fence_readback, self.rally_readback):
             if comparison is not None:
                 lines.extend(f"  note: {note}" for note in comparison.notes)
         lines.extend(f"  warning: {w}" for w in self.warnings)
