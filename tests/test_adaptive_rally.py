@@ -50,6 +50,18 @@ def _same_points(sent: tuple[RawItem, ...], stored: tuple[RawItem, ...]) -> bool
     return [(r.x, r.y, r.z, r.command) for r in sent] == [(r.x, r.y, r.z, r.command) for r in stored]
 
 
+def _download(url: str) -> tuple[tuple[RawItem, ...], ...]:
+    """Mission, fence and rally points the vehicle on ``url`` holds (gcsplan's mission protocol client)."""
+    from gcsplan.upload.adaptive import _open
+
+    link = _open(url, None, 10.0)
+    try:
+        client = link.client(1.0)
+        return tuple(client.download(t) for t in (0, 1, MISSION_TYPE_RALLY))
+    finally:
+        link.close()
+
+
 # --- the built-in simulated vehicles -------------------------------------------------------------------------
 
 @pytest.mark.parametrize("autopilot", ["ardupilot", "px4"])
@@ -68,13 +80,7 @@ def test_a_package_without_rally_points_leaves_the_vehicles(tmp_path: Path) -> N
     with vehicle_process("ardupilot", tmp_path) as vehicle:
         upload_package_adaptive(_with_rally(make_package("ardupilot", 5), 2), vehicle.url)
         report = upload_package_adaptive(make_package("ardupilot", 6), vehicle.url)
-        from gcsplan.upload.adaptive import _open
-
-        link = _open(vehicle.url, None, 10.0)
-        try:
-            stored = link.client(1.0).download(MISSION_TYPE_RALLY)
-        finally:
-            link.close()
+        stored = _download(vehicle.url)[2]
     assert report.rally_readback is None and "rally" not in "\n".join(report.summary_lines())
     assert len(stored) == 2  # the earlier rally points are still there
 
@@ -86,15 +92,17 @@ def test_no_room_for_the_rally_points_restores_mission_and_fence(tmp_path: Path)
     too_many = _with_rally(make_package("px4", 7, n_fence=2), PX4_RALLY_CAPACITY + 1)
     with vehicle_process("px4", tmp_path) as vehicle:
         upload_package_adaptive(before, vehicle.url)
-        with pytest.raises(VehicleRejectedError, match="rejected the rally points upload: MAV_MISSION_NO_SPACE") as info:
+        with pytest.raises(VehicleRejectedError, match="rally points upload: MAV_MISSION_NO_SPACE") as info:
             upload_package_adaptive(too_many, vehicle.url)
-        after = upload_package_adaptive(before, vehicle.url)  # reads back what the vehicle holds
+        mission, fence, rally = _download(vehicle.url)
     n_mission = len(before.items)
     assert info.value.vehicle_state == (
         f"restored: the vehicle holds its previous mission ({n_mission} items) and fence (1 item) again, uploaded by "
         "gcsplan after the failure of the rally points upload and checked by reading them back; unchanged: its rally "
         "points (2 items)")
-    assert after.readback_ok
+    assert compare_readback(before.items, mission, "px4").ok  # what the vehicle holds, read again
+    assert compare_readback(before.fence, fence, "px4", kind="fence").ok
+    assert compare_readback(before.rally, rally, "px4", kind="rally").ok
 
 
 # --- ArduPlane SITL at real-time speed ---------------------------------------------------------------------
