@@ -329,6 +329,7 @@ def fly_and_write(scene: Any, fractions: Sequence[float], binary: Path, instance
     import json
 
     from gcsplan.asflown.rally import returns_with
+    from gcsplan.asflown.return_path import path_points_of
     from gcsplan.export.atomic import dumps_json, write_atomic
     from gcsplan.report.returns_section import append_returns_section
     from gcsplan.settings import Autopilot
@@ -344,13 +345,23 @@ def fly_and_write(scene: Any, fractions: Sequence[float], binary: Path, instance
     write_atomic(path, dumps_json(doc))
     home, rally, model, track = _scene_returns(scene)
     params, landing = scene_return_params(scene, model)
-    plan = returns_with(track, rally, model=model, zones=scene.zones, polygons=scene.polygons,
-                        margin_m=scene.margin_m, home_xy_m=home, params=params, landing=landing)
+    if params.autoland == RTL_RETURN_PATH:  # the returns of the plan: along the mission
+        from gcsplan.asflown.rally import path_plan
+
+        stock = returns_with(track, (), model=model, zones=scene.zones, polygons=scene.polygons,
+                             margin_m=scene.margin_m, home_xy_m=home, params=params, landing=landing)
+        plan = path_plan(stock, track, path_points_of(scene.package, scene.frame), model=model, zones=scene.zones,
+                         polygons=scene.polygons)
+    else:
+        plan = returns_with(track, rally, model=model, zones=scene.zones, polygons=scene.polygons,
+                            margin_m=scene.margin_m, home_xy_m=home, params=params, landing=landing)
     table = [(f"{r.fraction:g}", "RTL commanded" if r.kind == "rtl" else "GCS link lost", f"{r.trigger_along_m:.0f}",
               r.target, f"{r.flown_min_clearance_m:.1f}", r.flown_zone or "-", "kept" if r.kept_margin else "MISSED",
               f"{r.model_min_clearance_m:.1f}", f"{r.model_max_deviation_m:.1f}") for r in returns]
     written += [p for p in append_returns_section(out, plan, frame=scene.frame, model=model, mission_xy_m=track,
                                                   zones=scene.zones, polygons=scene.polygons,
                                                   min_turn_radius_m=scene.min_turn_radius_m, flown=table,
-                                                  flown_tracks=[r.flown_xy_m for r in returns]) if p not in written]
+                                                  flown_tracks=[r.flown_xy_m for r in returns], landing=landing,
+                                                  path_points=path_points_of(scene.package, scene.frame))
+                 if p not in written]
     return tuple(failsafe_rows(returns, scene.margin_m))

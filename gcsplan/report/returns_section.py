@@ -11,8 +11,10 @@ import math
 from collections.abc import Sequence
 from pathlib import Path
 
+from gcsplan.asflown.autoland import RTL_RETURN_PATH, RTL_THEN_LAND, LandingSequence
 from gcsplan.asflown.rally import ReturnPlan
-from gcsplan.asflown.returns import evaluate_returns
+from gcsplan.asflown.return_path import path_returns
+from gcsplan.asflown.returns import evaluate_returns, onward_legs
 from gcsplan.export.atomic import write_atomic
 from gcsplan.flight.model import TrackingModel
 from gcsplan.geo import LocalFrame
@@ -39,6 +41,13 @@ def returns_lines(plan: ReturnPlan, frame: LocalFrame, *, figure: Path | None, o
            "flight model, docs/returns.md).", "",
            f"- stock (no rally point, to home): **{plan.stock_clear} of {n}** returns keep the {plan.margin_m:g} m "
            f"margin (worst {worst_stock:.1f} m)"]
+    if plan.params.autoland == RTL_THEN_LAND:
+        out.append("- with the landing (`RTL_AUTOLAND 1`): each return goes on from the loiter through the landing "
+                   "sequence to the touchdown, flown from 12 points round the loiter with every about-turn both ways")
+    if plan.params.autoland == RTL_RETURN_PATH:
+        out.append(f"- no rally point keeps them all, so the mission is the return path (DO_RETURN_PATH_START, "
+                   f"`RTL_AUTOLAND 4`: RTL rejoins the nearest leg and flies on to the landing): "
+                   f"**{plan.planned_clear} of {n}** keep it (worst {worst:.1f} m)")
     if plan.rally_xy_m:
         out.append(f"- with {len(plan.rally_xy_m)} rally point(s): **{plan.planned_clear} of {n}** keep it "
                    f"(worst {worst:.1f} m)")
@@ -52,7 +61,7 @@ def returns_lines(plan: ReturnPlan, frame: LocalFrame, *, figure: Path | None, o
         for k, (x, y) in enumerate(plan.rally_xy_m):
             lat, lon = frame.to_geodetic(x, y)
             out.append(f"| R{k + 1} | {float(lat):.7f} | {float(lon):.7f} |")
-    if plan.rally_xy_m or plan.stretches:
+    if plan.rally_xy_m or plan.stretches or plan.params.autoland:
         out += ["", "Vehicle parameters these returns assume: "
                 + ", ".join(f"`{k} {v:g}`" for k, v in plan.needed_params.items())
                 + " (RALLY_LIMIT_KM must be at least the farthest rally distance, or 0)."]
@@ -69,28 +78,45 @@ def returns_lines(plan: ReturnPlan, frame: LocalFrame, *, figure: Path | None, o
 def append_returns_section(outdir: Path, plan: ReturnPlan, *, frame: LocalFrame, model: TrackingModel,
                            mission_xy_m: FloatArray, zones: Sequence[CircleZone], polygons: Sequence[PolygonZone],
                            min_turn_radius_m: float, flown: Sequence[Sequence[str]] = (),
-                           flown_tracks: Sequence[FloatArray] = (), figure: bool = True) -> list[Path]:
-    """Write the section into ``outdir/report.md`` (replacing an earlier one) and, with ``figure``, ``returns.png``."""
+                           flown_tracks: Sequence[FloatArray] = (), figure: bool = True,
+                           landing: LandingSequence | None = None, path_points: Sequence[tuple[float, float]] = ()
+                           ) -> list[Path]:
+    """Write the section into ``outdir/report.md`` (replacing an earlier one) and, with ``figure``, ``returns.png``.
+
+    With ``landing`` the figure draws the onward legs through the landing sequence too, and with ``path_points`` (a
+    return along the mission) the rejoins instead of the lines to the rally points.
+    """
     written: list[Path] = []
     fig_path: Path | None = None
     if figure:
         step = max(1, round(FIGURE_SPACING_M / plan.spacing_m))
         states = [s.state for s in plan.planned[::step]]
-        tracks = evaluate_returns(states, home_xy_m=plan.home_xy_m, rally_xy_m=plan.rally_xy_m, model=model,
-                                  params=plan.params, zones=zones, polygons=polygons, keep_tracks=True)
+        if plan.params.autoland == RTL_RETURN_PATH and path_points:
+            tracks = path_returns(states, mission_xy_m=mission_xy_m, points=path_points, model=model, zones=zones,
+                                  polygons=polygons)
+        else:
+            tracks = evaluate_returns(states, home_xy_m=plan.home_xy_m, rally_xy_m=plan.rally_xy_m, model=model,
+                                      params=plan.params, zones=zones, polygons=polygons, keep_tracks=True,
+                                      landing=landing)
+        drawn = [(t.track_xy_m, t.min_clearance_m >= plan.margin_m) for t in tracks]
+        for leg in onward_legs([plan.home_xy_m, *plan.rally_xy_m], landing, model=model, params=plan.params,
+                               zones=zones, polygons=polygons, keep_tracks=True):
+            if leg is not None:
+                drawn += [(t, leg.min_clearance_m >= plan.margin_m) for t in leg.tracks_xy_m[::3]]
         from gcsplan.report.forked import child_succeeded, figure_processes, fork_child
 
         def draw() -> None:
             from gcsplan.report.figures.returns import write_returns_figure
 
             write_returns_figure(
-                outdir, mission_xy_m=mission_xy_m, returns=[(t.track_xy_m, t.min_clearance_m >= plan.margin_m)
-                                                            for t in tracks],
+                outdir, mission_xy_m=mission_xy_m, returns=drawn,
                 flown=flown_tracks, zones=zones, polygons=polygons, margin_m=plan.margin_m,
                 home_xy_m=plan.home_xy_m, rally_xy_m=plan.rally_xy_m,
                 loiter_radius_m=plan.params.radius_m * model.eas2tas_sq, min_turn_radius_m=min_turn_radius_m,
-                title=f"failsafe returns: stock {plan.stock_clear}/{len(plan.stock)} keep the margin, with "
-                      f"{len(plan.rally_xy_m)} rally point(s) {plan.planned_clear}/{len(plan.planned)}")
+                title=f"failsafe returns: stock {plan.stock_clear}/{len(plan.stock)} keep the margin, "
+                      + ("along the mission (RTL_AUTOLAND 4)" if plan.params.autoland == RTL_RETURN_PATH else
+                         f"with {len(plan.rally_xy_m)} rally point(s)")
+                      + f" {plan.planned_clear}/{len(plan.planned)}")
 
         # drawn in a forked child where figures are (matplotlib stays out of the planning process)
         child = fork_child(draw, name="gcsplan-returns-figure") if figure_processes() > 1 else None
@@ -118,7 +144,9 @@ def plan_returns_section(outdir: Path, export: object, result: object, *, figure
 
     Returns the paths written that the plan does not list already (none: report.md and figures/ are listed).
     """
+    from gcsplan.asflown.autoland import landing_sequence_of
     from gcsplan.asflown.build import polygons_of, zones_of
+    from gcsplan.asflown.return_path import path_points_of
     from gcsplan.export.files import ExportOutcome
     from gcsplan.result import PlanResult
 
@@ -128,5 +156,7 @@ def plan_returns_section(outdir: Path, export: object, result: object, *, figure
     end = fl.goal_index if fl.reached_goal else fl.track_xy_m.shape[0]
     append_returns_section(outdir, export.returns, frame=result.frame, model=export.built.model,
                            mission_xy_m=fl.track_xy_m[:end], zones=zones_of(result), polygons=polygons_of(result),
-                           min_turn_radius_m=result.mission.aircraft.min_turn_radius_m, figure=figure)
+                           min_turn_radius_m=result.mission.aircraft.min_turn_radius_m, figure=figure,
+                           landing=landing_sequence_of(export.package, result.frame),
+                           path_points=path_points_of(export.package, result.frame))
     return []  # report.md and figures/ are already among the plan's written paths
