@@ -413,7 +413,7 @@ def build_mission(result: PlanResult, autopilot: Autopilot | str = Autopilot.ARD
         encoder=encoder, waypoints=tuple(wps), model=model, zones=zones, polygons=polys, sim_start=sim_start,
         clearance_m=clearance, max_rounds=opts.max_repairs,
         goal_tol_m=opts.goal_tolerance_m if opts.goal_tolerance_m is not None else 0.1 * r_min,
-        goal_required=opts.goal_tolerance_m is not None,
+        goal_required=opts.goal_tolerance_m is not None, landing=landing_plan(result, opts),
     )
     out = construct(ci, cands)
     if out.loiter != loiter or out.loiter_entry_xy_m is not None:
@@ -430,7 +430,7 @@ def build_mission(result: PlanResult, autopilot: Autopilot | str = Autopilot.ARD
     via = via_misses(result, out.report.flight, ci.goal_tol_m)
     warnings += via_warnings(via, r_min)
     noisy = _noisy_minimum(out.report.flight, model, zones, polys)
-    package, landing = out.package, landing_plan(result, opts)
+    package, landing = out.package, ci.landing
     if landing is not None:  # the closing loiter becomes the landing sequence (gcsplan.mavlink.landing)
         package = landing_package(landing, result, profile, package, out.waypoints, out.loiter)
         warnings += landing_notes(landing, profile)

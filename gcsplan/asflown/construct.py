@@ -20,15 +20,29 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from gcsplan import polygon_geometry as _poly
-from gcsplan.asflown.check import FlightReport, LegReport, check_flight, check_legs, circle_clearance_m
+from gcsplan.asflown.check import (
+    ALIGNED_CROSS_TRACK_PER_RADIUS,
+    ALIGNED_HEADING_DEG,
+    FlightReport,
+    LandingItems,
+    LegReport,
+    check_flight,
+    check_landing_flight,
+    check_legs,
+    circle_clearance_m,
+)
 from gcsplan.asflown.precompensate import PathSamples, PrecompResult, PrecompSettings, Squeeze, precompensate
 from gcsplan.errors import ExportError, VerificationError
-from gcsplan.flight.model import TrackingModel
+from gcsplan.flight.model import FlownLoiter, FlownWaypoint, TrackingModel
 from gcsplan.flight.stored import read_stored
-from gcsplan.mavlink.encode import MissionEncoder, geodetic
+from gcsplan.mavlink.definitions import MAV_CMD_NAV_LOITER_TO_ALT, MAV_CMD_NAV_WAYPOINT
+from gcsplan.mavlink.encode import MissionEncoder, geodetic, local
 from gcsplan.mavlink.items import MissionPackage
+from gcsplan.mavlink.landing import MAV_CMD_DO_LAND_START, MAV_CMD_NAV_LAND, LandingPlan, landing_package
 from gcsplan.mavlink.profiles import FinalLoiter
+from gcsplan.mission.landing import RATE_FRACTION
 from gcsplan.planner.state_space import Pose2
+from gcsplan.settings import Autopilot
 from gcsplan.units import FloatArray, format_length_m
 from gcsplan.waypoints.legs import segment_distance
 from gcsplan.waypoints.resample import MissionWaypoint
@@ -97,12 +111,26 @@ def judge(legs: LegReport, flight: FlightReport, *, margin_m: float, clearance_m
 
     problems: list[str] = []
     notes: list[str] = []
+    ld = flight.landing
     if not flight.min_clearance_m >= clearance_m:
         x, y = flight.min_clearance_xy_m
+        where = ""
+        if ld is not None and ld.min_clearance_m <= flight.min_clearance_m:
+            where = " on the landing approach" if ld.spiral_turns == 0 else " on the landing spiral or approach"
         problems.append(
-            f"simulated flight: passes {fmt(flight.min_clearance_m)} from zone '{flight.min_clearance_zone}' at "
-            f"local ({x:.1f}, {y:.1f}) m, less than the margin {fmt(margin_m)} + buffer {fmt(clearance_m - margin_m)}"
+            f"simulated flight: passes {fmt(flight.min_clearance_m)} from zone '{flight.min_clearance_zone}'{where} "
+            f"at local ({x:.1f}, {y:.1f}) m, less than the margin {fmt(margin_m)} + buffer "
+            f"{fmt(clearance_m - margin_m)}"
         )
+    if ld is not None:
+        notes.append(ld.summary(scale_m))
+        glide = ld.at("glide start")
+        if ld.touched_down and not ld.aligned and glide is not None:
+            notes.append(
+                f"simulated landing: not aligned on the runway by the glide start ({fmt(abs(glide.cross_track_m))} "
+                f"across the centre line, {abs(glide.heading_error_deg):.1f} deg off its heading; expected within "
+                f"{fmt(ALIGNED_CROSS_TRACK_PER_RADIUS * scale_m)} and {ALIGNED_HEADING_DEG:g} deg): lengthen "
+                f"landing.approach_length_m or let the route arrive at the final-approach fix on the runway heading")
     if not flight.reached_goal:
         problems.append(f"simulated flight: did not reach the last waypoint within {flight.duration_s:.0f} s")
     else:
@@ -180,6 +208,8 @@ class ConstructInputs:
     max_rounds: int
     goal_tol_m: float
     goal_required: bool
+    #: the mission's landing (``landing:``): the verdict flies its landing sequence to the touchdown
+    landing: LandingPlan | None = None
 
 
 def _arrays(zones: Sequence[CircleZone]) -> FloatArray:
@@ -236,9 +266,16 @@ def _verdict(ci: ConstructInputs, enc: MissionEncoder, wps: Sequence[MissionWayp
     legs = check_legs(flown, frame=result.frame, zones=ci.zones, flat_map=enc.profile.flat_map, loiter=fl_loiter,
                       prefix_xy_m=prefix, polygons=ci.polygons)
     g = result.problem.goal
-    flight = check_flight(flown, start_xy_yaw=ci.sim_start, model=ci.model, loiter=fl_loiter, zones=ci.zones,
-                          trajectory=result.trajectory, goal_xy_yaw=(g.x_m, g.y_m, g.yaw_rad), polygons=ci.polygons,
-                          goal_waypoint=goal_wp)
+    if ci.landing is not None:  # what the vehicle stores: the route, then the landing sequence (no closing loiter)
+        route, items = read_landing(enc, landing_package(ci.landing, result, enc.profile, pkg, tuple(wps), enc.loiter),
+                                    ci.landing)
+        flight = check_landing_flight(route, start_xy_yaw=ci.sim_start, model=ci.model, items=items, zones=ci.zones,
+                                      trajectory=result.trajectory, goal_xy_yaw=(g.x_m, g.y_m, g.yaw_rad),
+                                      min_turn_radius_m=m.aircraft.min_turn_radius_m, polygons=ci.polygons)
+    else:
+        flight = check_flight(flown, start_xy_yaw=ci.sim_start, model=ci.model, loiter=fl_loiter, zones=ci.zones,
+                              trajectory=result.trajectory, goal_xy_yaw=(g.x_m, g.y_m, g.yaw_rad),
+                              polygons=ci.polygons, goal_waypoint=goal_wp)
     rep = judge(legs, flight, margin_m=m.safety_margin_m, clearance_m=ci.clearance_m,
                 scale_m=m.aircraft.min_turn_radius_m, goal_tol_m=ci.goal_tol_m,
                 heading_tol_deg=enc.options.goal_heading_tolerance_deg, goal_required=ci.goal_required)
@@ -319,3 +356,59 @@ def _gap_text(sq: Squeeze, names: Sequence[str], clearance_m: float, r_min: floa
     return (f"the gap between {names[sq.zone_a]} and {names[sq.zone_b]} at "
             f"{format_length_m(sq.s_m, r_min)} along the path is {format_length_m(sq.deficit_m, r_min)} narrower "
             f"than the {format_length_m(2 * clearance_m, r_min)} the aircraft needs")
+
+
+def read_landing(encoder: MissionEncoder, package: MissionPackage, plan: LandingPlan
+                 ) -> tuple[tuple[FlownWaypoint, ...], LandingItems]:
+    """A landing package (:func:`gcsplan.mavlink.landing.landing_package`) as the vehicle stores it: the route's
+    waypoints before DO_LAND_START and the landing sequence after it (:class:`~gcsplan.asflown.check.LandingItems`).
+
+    The spiral's descent is the altitude from the last route waypoint down to NAV_LOITER_TO_ALT's, at the planned
+    gradient (:data:`~gcsplan.mission.landing.RATE_FRACTION` of the sink limit at the cruise speed).
+
+    Raises
+    ------
+    ExportError
+        When the package does not hold DO_LAND_START, the FAF item, a NAV_WAYPOINT and NAV_LAND in that order.
+    """
+    result, profile = encoder.result, encoder.profile
+    items = package.items[1:] if profile.has_home_item else package.items
+    route: list[FlownWaypoint] = []
+    after: list[tuple[int, float, float, float, float]] = []  # command, x, y, z, param2
+    last_z = math.nan
+    landing = False
+    for it in items:
+        if it.command == MAV_CMD_DO_LAND_START:
+            landing = True
+            continue
+        if not landing:
+            if it.command == MAV_CMD_NAV_WAYPOINT:
+                x, y = local(result, it)
+                acc = 0.0 if profile.name == Autopilot.PX4 else float(it.param2)
+                route.append(FlownWaypoint(x_m=x, y_m=y, acceptance_m=acc))
+                last_z = float(it.z)
+            continue
+        x, y = local(result, it)
+        after.append((it.command, x, y, float(it.z), float(it.param2)))
+    cmds = [a[0] for a in after]
+    if len(after) != 3 or cmds[1:] != [MAV_CMD_NAV_WAYPOINT, MAV_CMD_NAV_LAND] or cmds[0] not in (
+            MAV_CMD_NAV_WAYPOINT, MAV_CMD_NAV_LOITER_TO_ALT):
+        raise ExportError(f"{package.name}: the landing sequence after DO_LAND_START is {cmds}, expected the "
+                          f"final-approach fix ({MAV_CMD_NAV_WAYPOINT} or {MAV_CMD_NAV_LOITER_TO_ALT}), "
+                          f"{MAV_CMD_NAV_WAYPOINT} and {MAV_CMD_NAV_LAND}")
+    (c0, fx, fy, fz, fp2), (_, sx, sy, _, sp2), (_, tx, ty, _, _) = after
+    px4 = profile.name == Autopilot.PX4
+    spiral: FlownLoiter | None = None
+    descent = 0.0
+    if c0 == MAV_CMD_NAV_LOITER_TO_ALT:
+        spiral = FlownLoiter(x_m=fx, y_m=fy, radius_m=abs(fp2), planned_radius_m=encoder.loiter.planned_radius_m,
+                             ccw=fp2 < 0)
+        ld = plan.landing
+        grad = RATE_FRACTION * ld.max_sink_rate_m_s / result.mission.aircraft.cruise_speed_m_s
+        top = last_z if math.isfinite(last_z) else result.mission.altitude_m
+        descent = max(0.0, top - fz) / grad
+    faf = (plan.faf.x_m, plan.faf.y_m) if spiral is not None else (fx, fy)
+    return tuple(route), LandingItems(
+        faf_xy_m=faf, faf_acceptance_m=0.0 if px4 or spiral is not None else fp2, spiral=spiral,
+        spiral_descent_m=descent, settle_xy_m=(sx, sy), settle_acceptance_m=0.0 if px4 else sp2,
+        touchdown_xy_m=(tx, ty), runway_yaw_rad=plan.runway_yaw_rad)
