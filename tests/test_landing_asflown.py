@@ -195,3 +195,23 @@ def test_a_late_alignment_is_measured() -> None:
     assert (abs(glide.cross_track_m) > ALIGNED_CROSS_TRACK_PER_RADIUS * 150.0
             or abs(glide.heading_error_deg) > ALIGNED_HEADING_DEG), glide
     assert glide.cross_track_m < -10.0  # still left of the centre line, coming in from the left
+
+
+def test_the_report_shows_the_approach_as_flown() -> None:
+    """The report's landing table: the alignment rows of the ``as_flown`` part of the ``landing`` block."""
+    from gcsplan.app.pipeline import plan_in_memory
+    from gcsplan.mission import load_mission
+    from gcsplan.report.landing_section import landing_section
+
+    mem = plan_in_memory(load_mission(REPO / "missions" / "uav-landing.yaml"))
+    assert mem.export is not None
+    doc = mem.document()
+    assert "as_flown" not in doc["landing"]
+    plain = "\n".join(landing_section(doc))
+    assert "as flown" not in plain
+    ld = mem.export.built.report.flight.landing
+    assert ld is not None
+    doc["landing"]["as_flown"] = json.loads(json.dumps(ld.as_json()))
+    text = "\n".join(landing_section(doc))
+    assert "| as flown at the glide start |" in text and "aligned by the glide start" in text
+    assert "(approach-mast)" in text

@@ -1,6 +1,8 @@
 """The report's landing section: the runway, the approach, the go-around and the altitude profile (docs/landing.md).
 
-It reads the ``landing`` block of ``trajectory.json`` (:meth:`gcsplan.mavlink.landing.LandingPlan.as_json`).
+It reads the ``landing`` block of ``trajectory.json`` (:meth:`gcsplan.mavlink.landing.LandingPlan.as_json`) and,
+when the block holds it, its ``as_flown`` part (:meth:`gcsplan.asflown.check.LandingFlightReport.as_json`: the
+alignment at the FAF or spiral exit, the glide start and the touchdown).
 """
 
 from __future__ import annotations
@@ -29,6 +31,17 @@ def landing_section(doc: Mapping[str, Any]) -> list[str]:
                           f"{ld['go_around_min_clearance_m']:.1f} m, re-entry {ld['reentry_min_clearance_m']:.1f} m"),
         ("verified", "yes" if ld["ok"] else "NO: " + "; ".join(ld["problems"])),
     ]
+    flown = ld.get("as_flown")  # the approach as the simulated vehicle flies it (LandingFlightReport.as_json)
+    if flown:
+        rows += [(f"as flown at the {a['at']}", f"{a['cross_track_m']:+.2f} m across the centre line (+ right), "
+                                               f"heading {a['heading_error_deg']:+.1f} deg off")
+                 for a in flown["alignment"]]
+        state = "aligned" if flown["aligned"] else "NOT aligned"
+        rows.append(("as flown", f"{state} by the glide start"
+                     + (f", spiral {flown['spiral_turns']:.2f} turns" if flown["spiral_turns"] > 0 else "")
+                     + (f", min clearance from DO_LAND_START {flown['min_clearance_m']:.1f} m "
+                        f"({flown['min_clearance_zone']})" if flown["min_clearance_zone"] else "")
+                     + ("" if flown["touched_down"] else ", did not reach the touchdown")))
     lines = ["", "## Landing", "", "| quantity | value |", "|---|---|"]
     lines += [f"| {q} | {v} |" for q, v in rows]
     lines += ["", "| at | along path (m) | altitude (m) |", "|---|---|---|"]
