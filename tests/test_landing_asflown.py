@@ -78,8 +78,11 @@ def compare(name: str) -> dict[str, float]:
     hf = math.degrees(math.atan2(*(flown[k_f + 1] - flown[k_f - 1])[::-1]))
     hm = math.degrees(math.atan2(*(model_xy[faf_k + 5] - model_xy[faf_k - 5])[::-1]))
     whole = _distance_to_polyline(flown, model_xy)
+    it = fx["items"]
+    runway = math.degrees(math.atan2(it["touchdown"][1] - it["settle"][1], it["touchdown"][0] - it["settle"][0]))
     return {"max_m": float(d.max()), "rms_m": float(np.sqrt((d * d).mean())), "faf_heading_flown_deg": hf,
-            "faf_heading_model_deg": hm, "whole_max_m": float(whole.max()),
+            "faf_heading_model_deg": hm, "faf_off_runway_flown_deg": (hf - runway + 180.0) % 360.0 - 180.0,
+            "faf_off_runway_model_deg": (hm - runway + 180.0) % 360.0 - 180.0, "whole_max_m": float(whole.max()),
             "whole_rms_m": float(np.sqrt((whole * whole).mean()))}
 
 
