@@ -218,3 +218,21 @@ def test_the_report_shows_the_approach_as_flown() -> None:
     text = "\n".join(landing_section(doc))
     assert "| as flown at the glide start |" in text and "aligned by the glide start" in text
     assert "(approach-mast)" in text
+
+
+def test_the_spiral_turns_the_way_that_keeps_the_margin_as_flown(tmp_path: Path) -> None:
+    """One zone 52 m outside the planned circle north of the FAF: the spiral turns clockwise, on the south side."""
+    from gcsplan.app.pipeline import plan_in_memory
+    from gcsplan.mission import load_mission
+
+    text = (DATA / "landing_spiral.yaml").read_text()
+    path = tmp_path / "north.yaml"
+    path.write_text(text.replace("{name: north-shed, lat_deg: 47.4030, lon_deg: 8.5600, radius_m: 60}",
+                                 "{name: zn, lat_deg: 47.4013354, lon_deg: 8.5589285, radius_m: 30}"))
+    mem = plan_in_memory(load_mission(path))
+    assert mem.export is not None, mem.result.failure_reason
+    built = mem.export.built
+    lta = next(it for it in built.package.items if it.command == LOITER_TO_ALT)
+    assert lta.param2 == 150.0  # clockwise
+    ld = built.report.flight.landing
+    assert ld is not None and ld.min_clearance_zone == "zn" and ld.min_clearance_m > 300.0
