@@ -584,7 +584,9 @@ def check_landing_flight(
         dg = np.hypot(track[k_start:k_end, 0] - gx, track[k_start:k_end, 1] - gy)
         kg = k_start + int(np.argmin(dg))
         goal_miss = float(dg[kg - k_start])
-        goal_herr = abs(math.degrees(_wrap(float(flight.yaw_rad[kg]) - gyaw)))
+        k0, k1 = max(0, kg - 1), min(track.shape[0] - 1, kg + 1)  # as _flight_report measures it
+        hdg = math.atan2(track[k1, 1] - track[k0, 1], track[k1, 0] - track[k0, 0])
+        goal_herr = abs(math.degrees((hdg - gyaw + math.pi) % (2 * math.pi) - math.pi))
     align = []
     if faf_k >= 0:
         align.append(_alignment("FAF" if items.spiral is None else "spiral exit", faf_k, flight, items))
