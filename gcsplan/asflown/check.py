@@ -432,7 +432,8 @@ class LandingFlightReport:
         """The approach as flown for ``trajectory.json``'s ``landing`` block and the report."""
         return {
             "touched_down": self.touched_down, "aligned": self.aligned,
-            "min_clearance_m": self.min_clearance_m, "min_clearance_zone": self.min_clearance_zone,
+            "min_clearance_m": self.min_clearance_m if math.isfinite(self.min_clearance_m) else None,
+            "min_clearance_zone": self.min_clearance_zone,
             "spiral_turns": self.spiral_turns,
             "alignment": [{"at": a.at, "cross_track_m": a.cross_track_m, "heading_error_deg": a.heading_error_deg}
                           for a in self.alignment],
