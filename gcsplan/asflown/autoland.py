@@ -46,6 +46,7 @@ from gcsplan.zones import CircleZone, PolygonZone
 __all__ = [
     "ABOUT_TURN_DEG",
     "CIRCLE_POINTS",
+    "CLEARANCE_STRIDE",
     "MAV_CMD_DO_RETURN_PATH_START",
     "MIRROR_TURN_RADII",
     "RTL_RETURN_PATH",
@@ -67,6 +68,8 @@ RTL_RETURN_PATH = 4
 MAV_CMD_DO_RETURN_PATH_START = 188
 #: the onward leg is flown from this many points round the loiter circle
 CIRCLE_POINTS = 12
+#: its clearance is measured at every this many steps of the flight model (0.08 s: under 2 m apart at 22 m/s)
+CLEARANCE_STRIDE = 4
 #: a turn at a waypoint of the sequence sharper than this (deg) is also flown the other way (mirrored)
 ABOUT_TURN_DEG = 120.0
 #: the mirrored part of the track: this many turn radii of flight after the waypoint
@@ -199,8 +202,12 @@ def fly_onward(start_xy_yaw: tuple[float, float, float], sequence: LandingSequen
 
 def onward_leg(target_xy_m: tuple[float, float], sequence: LandingSequence, *, model: TrackingModel,
                loiter_radius_m: float, ccw: bool, zones: Sequence[CircleZone], polygons: Sequence[PolygonZone],
-               keep_tracks: bool = False, circle_points: int = CIRCLE_POINTS) -> OnwardLeg:
-    """Fly the landing sequence from ``circle_points`` points round the loiter at the target (module doc)."""
+               keep_tracks: bool = False, circle_points: int = CIRCLE_POINTS,
+               stop_below_m: float = -math.inf) -> OnwardLeg:
+    """Fly the landing sequence from ``circle_points`` points round the loiter at the target (module doc).
+
+    ``stop_below_m``: stop at the first leg whose clearance is below it (a verdict, not the least clearance).
+    """
     r = loiter_radius_m * model.eas2tas_sq
     rt = model.turn_radius_m
     first = ((sequence.spiral.x_m, sequence.spiral.y_m) if sequence.spiral is not None
@@ -213,7 +220,7 @@ def onward_leg(target_xy_m: tuple[float, float], sequence: LandingSequence, *, m
         th = 2.0 * math.pi * n / circle_points
         sx, sy = target_xy_m[0] + r * math.cos(th), target_xy_m[1] + r * math.sin(th)
         start = (sx, sy, th + sign * 0.5 * math.pi)
-        xy = fly_onward(start, sequence, model=model, path_length_m=length)
+        xy = fly_onward(start, sequence, model=model, path_length_m=length)[::CLEARANCE_STRIDE]
         sp = sequence.spiral
         if sp is None:
             parts = [xy, *about_turns(xy, start, sequence, MIRROR_TURN_RADII * rt)]
@@ -228,5 +235,7 @@ def onward_leg(target_xy_m: tuple[float, float], sequence: LandingSequence, *, m
                 best = c
         if keep_tracks:
             tracks.append(parts[0])
+        if best[0] < stop_below_m:
+            break
     return OnwardLeg(target_xy_m=target_xy_m, min_clearance_m=best[0], zone=best[1], at_xy_m=best[2],
                      tracks_xy_m=tuple(tracks))

@@ -31,14 +31,13 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from gcsplan.asflown.autoland import RTL_RETURN_PATH, LandingSequence
+from gcsplan.asflown.autoland import RTL_RETURN_PATH, RTL_THEN_LAND, LandingSequence, onward_leg
 from gcsplan.asflown.returns import (
     MissionState,
     ReturnParams,
     ReturnSample,
     evaluate_returns,
     fast_return_clearance,
-    onward_legs,
 )
 from gcsplan.flight.model import TrackingModel
 from gcsplan.units import FloatArray
@@ -177,11 +176,27 @@ class _Pairs:
         return self.rows[i]
 
     def onward_ok(self, j: int) -> bool:
-        """The onward leg from candidate ``j`` through the landing sequence keeps the margin (True: no landing)."""
+        """The onward leg from candidate ``j`` through the landing sequence keeps the margin (True: no landing).
+
+        A candidate whose straight line to the sequence's first point passes deeper into a zone than the onward
+        legs can stray from it (the loiter radius and two turn radii) is refused without flying them.
+        """
         if j not in self.onward:
-            leg = onward_legs([(float(self.cand[j, 0]), float(self.cand[j, 1]))], self.landing, model=self.model,
-                              params=self.params, zones=self.zones, polygons=self.polygons)[0]
-            self.onward[j] = leg is None or leg.min_clearance_m >= self.margin_m
+            if self.landing is None or self.params.autoland != RTL_THEN_LAND:
+                self.onward[j] = True
+                return True
+            target = (float(self.cand[j, 0]), float(self.cand[j, 1]))
+            first = self.landing.points_xy_m[0] if self.landing.spiral is None else (self.landing.spiral.x_m,
+                                                                                     self.landing.spiral.y_m)
+            stray = self.params.radius_m * self.model.eas2tas_sq + 2.0 * self.model.turn_radius_m
+            if not _line_clear(first[0], first[1], self.cand[j:j + 1], self.zones, self.polygons,
+                               self.margin_m - stray, 10.0)[0]:
+                self.onward[j] = False
+                return False
+            leg = onward_leg(target, self.landing, model=self.model, loiter_radius_m=self.params.radius_m,
+                             ccw=self.params.ccw, zones=self.zones, polygons=self.polygons,
+                             stop_below_m=self.margin_m)
+            self.onward[j] = leg.min_clearance_m >= self.margin_m
         return self.onward[j]
 
     def safe(self, i: int, j: int) -> bool:

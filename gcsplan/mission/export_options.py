@@ -56,8 +56,9 @@ from gcsplan.errors import MissionFileError
 from gcsplan.errors import show_value as _show
 
 LOITER_DIRECTIONS = ("auto", "cw", "ccw")
-#: export.rally: ``off`` (default) neither models the failsafe returns nor places rally points (the mission as it
-#: was); ``check`` models and reports them; ``auto`` also places rally points where a return would miss the margin
+#: export.rally: ``off`` (default; ``auto`` for a mission with ``landing:``) neither models the failsafe returns nor
+#: places rally points (the mission as it was); ``check`` models and reports them; ``auto`` also places rally
+#: points where a return would miss the margin
 RALLY_CHOICES = ("off", "check", "auto")
 
 
@@ -132,9 +133,10 @@ class ExportOptions:
     vehicle : VehicleOptions
         The simulated autopilot.
     rally : str
-        ``off`` (default): the failsafe returns are not modelled (they cost seconds a plan) and no rally point is
-        placed; ``check``: the returns are modelled and reported, and unsafe stretches named; ``auto``: rally
-        points too, where a return would miss the margin (ArduPilot profile; docs/returns.md).
+        ``off`` (default, but ``auto`` for a mission with ``landing:``): the failsafe returns are not modelled
+        (they cost seconds a plan) and no rally point is placed; ``check``: the returns are modelled and reported,
+        and unsafe stretches named; ``auto``: rally points too, where a return would miss the margin (or, for a
+        landing, the mission as its return path; ArduPilot profile; docs/returns.md).
     """
 
     cross_track_tolerance_m: float | None = None

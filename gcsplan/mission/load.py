@@ -286,6 +286,9 @@ def parse_mission(data: object, source: str) -> Mission:
     if raw_export is None:
         raw_export = {}
     export = parse_export_options(raw_export, source)
+    if top.get("landing") is not None and not (isinstance(raw_export, Mapping) and "rally" in raw_export):
+        # the whole flight: a mission that lands has its failsafe returns made safe unless it says otherwise
+        export = replace(export, rally="auto")
     runway = None
     if "runway" in top["start"]:
         if ref != "true":
