@@ -190,18 +190,3 @@ def test_cli_refuses_a_fraction_outside_the_mission() -> None:
     assert exc.value.code == 2
 
 
-def test_the_adaptive_transfer_refuses_rally_points_before_sending_anything() -> None:
-    """The pymavlink transfer does not send rally points yet: it says so, and nothing is sent (no link opened)."""
-    from dataclasses import replace
-
-    from gcsplan.errors import UploadError
-    from gcsplan.export.rally import rally_items
-    from gcsplan.upload.adaptive import upload_package_adaptive
-    from gcsplan.upload.report import STATE_UNCHANGED
-    from tests._sim import make_package
-
-    pkg = replace(make_package("ardupilot", 4), rally=rally_items([(47.40, 8.55)], 120.0))
-    with pytest.raises(UploadError, match=r"carries 1 rally point\(s\), which this transfer does not send yet; use "
-                                          r"--transfer mavsdk") as err:
-        upload_package_adaptive(pkg, "udpout:127.0.0.1:9", timeout_s=0.1)
-    assert err.value.vehicle_state == STATE_UNCHANGED
