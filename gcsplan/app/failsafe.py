@@ -82,8 +82,15 @@ def _local(frame: LocalFrame, fl: FailsafeFlight) -> FloatArray:
 
 def score_return(fl: FailsafeFlight, fraction: float, *, frame: LocalFrame, home_xy_m: tuple[float, float],
                  rally_xy_m: Sequence[tuple[float, float]], model: TrackingModel, params: ReturnParams,
-                 zones: Sequence[CircleZone], polygons: Sequence[PolygonZone], margin_m: float) -> FailsafeReturn:
-    """The flown return against the zones and against the model started from the SITL state at the RTL."""
+                 zones: Sequence[CircleZone], polygons: Sequence[PolygonZone], margin_m: float,
+                 target_of: Callable[[float, float], int] | None = None,
+                 simulate: Callable[[MissionState, int], FloatArray] | None = None,
+                 compare_until_s: float = math.inf) -> FailsafeReturn:
+    """The flown return against the zones and against the model started from the SITL state at the RTL.
+
+    ``target_of(x, y)`` (the rule's target index) and ``simulate(state, target)`` (the modelled return) default
+    to ArduPlane's RTL; ``compare_until_s`` after the RTL ends the comparison with the model (PX4: its geofence
+    took over), not the clearance of what was flown."""
     xy = _local(frame, fl)
     i0 = fl.rtl_index
     if i0 < 0:
@@ -91,7 +98,7 @@ def score_return(fl: FailsafeFlight, fraction: float, *, frame: LocalFrame, home
     x0, y0 = float(xy[i0, 0]), float(xy[i0, 1])
     yaw = math.atan2(float(fl.vn_m_s[i0]), float(fl.ve_m_s[i0]))
     st = MissionState(along_m=fl.trigger_along_m, x_m=x0, y_m=y0, yaw_rad=yaw, roll_deg=float(fl.roll_deg[i0]))
-    k = rtl_target(x0, y0, home_xy_m, rally_xy_m, params)
+    k = rtl_target(x0, y0, home_xy_m, rally_xy_m, params) if target_of is None else target_of(x0, y0)
     # the vehicle's own choice: the target nearest the centre of the last quarter of its return (AP_Rally measures
     # distances on its flat map, so a near tie may go the other way)
     tail = xy[i0:][-max(1, (xy.shape[0] - i0) // 4):]
@@ -101,13 +108,14 @@ def score_return(fl: FailsafeFlight, fraction: float, *, frame: LocalFrame, home
     note = "" if flown_k == k else f" (the model's rule: {'home' if k < 0 else f'rally {k + 1}'})"
     k = flown_k
     target_xy = home_xy_m if k < 0 else rally_xy_m[k]
-    modelled = simulate_return(st, target_xy, model, params)
+    modelled = simulate_return(st, target_xy, model, params) if simulate is None else simulate(st, k)
     duration = modelled.shape[0] * model.step_s
     t = fl.t_s - fl.t_s[i0]
     flown = xy[i0:][t[i0:] <= duration]
     c, zone, at = return_clearance(flown, zones, polygons)
     mc, _, _ = return_clearance(modelled, zones, polygons)
-    dev = distance_to_polyline(flown[:, 0], flown[:, 1], modelled)
+    compared = flown[t[i0:][:flown.shape[0]] <= compare_until_s]
+    dev = distance_to_polyline(compared[:, 0], compared[:, 1], modelled)
     return FailsafeReturn(
         fraction=fraction, kind=fl.kind, trigger_along_m=fl.trigger_along_m,
         rtl_delay_s=float(fl.t_s[i0] - fl.t_s[fl.trigger_index]), target=("home" if k < 0 else f"rally {k + 1}") + note,
@@ -180,7 +188,7 @@ def failsafe_rows(returns: Sequence[FailsafeReturn], margin_m: float) -> list[tu
 
 def _scene_returns(scene: Any) -> tuple[tuple[float, float], list[tuple[float, float]], TrackingModel, FloatArray]:
     """What the returns of a ``gcsplan fly`` scene start from: home and the rally points in the scene's plane, the
-    ArduPlane model, and the predicted track up to the goal."""
+    ArduPlane (or PX4) model, and the predicted track up to the goal."""
     from gcsplan.flight.model import default_tracking_model
     from gcsplan.settings import Autopilot
 
@@ -191,8 +199,10 @@ def _scene_returns(scene: Any) -> tuple[tuple[float, float], list[tuple[float, f
     for it in pkg.rally:
         rx, ry = frame.to_local(lat_deg=it.lat_deg, lon_deg=it.lon_deg)
         rally.append((float(rx), float(ry)))
-    model = default_tracking_model(Autopilot.ARDUPILOT, min_turn_radius_m=scene.min_turn_radius_m,
-                                   cruise_speed_m_s=pkg.cruise_speed_m_s or 22.0)
+    px4 = pkg.profile == Autopilot.PX4
+    model = default_tracking_model(Autopilot.PX4 if px4 else Autopilot.ARDUPILOT,
+                                   min_turn_radius_m=scene.min_turn_radius_m,
+                                   cruise_speed_m_s=pkg.cruise_speed_m_s or (14.0 if px4 else 22.0))
     pred = scene.predicted_xy_m
     end = scene.predicted_goal_index if scene.predicted_goal_index >= 0 else pred.shape[0]
     return (float(hx), float(hy)), rally, model, pred[:end]
@@ -219,7 +229,7 @@ def fly_and_write(scene: Any, fractions: Sequence[float], binary: Path, instance
                   ) -> tuple[tuple[str, str], ...]:
     """``gcsplan fly --failsafe-at``: the returns flown (:func:`scene_failsafes` on ``instance``), their rows, and
     ``failsafe_returns`` in ``sitl_flight.json`` and the ``## Failsafe returns`` section (with its figure) of
-    ``report.md``; nothing without ``fractions`` or for a PX4 scene."""
+    ``report.md``; nothing without ``fractions``. A PX4 scene flies PX4 SITL (:mod:`gcsplan.app.failsafe_px4`)."""
     import json
 
     from gcsplan.asflown.rally import returns_with
@@ -227,19 +237,26 @@ def fly_and_write(scene: Any, fractions: Sequence[float], binary: Path, instance
     from gcsplan.report.returns_section import append_returns_section
     from gcsplan.settings import Autopilot
 
-    if not fractions or scene.package.profile != Autopilot.ARDUPILOT:
+    px4 = scene.package.profile == Autopilot.PX4
+    if not fractions or scene.package.profile not in (Autopilot.ARDUPILOT, Autopilot.PX4):
         return ()
     say(f"failsafe returns at {', '.join(f'{f:g}' for f in fractions)} of the mission: one SITL flight each")
-    returns = scene_failsafes(scene, fractions, binary=binary, instances=[instance], speedup=speedup,
-                              extra_defaults=extra_defaults, say=say)
+    if px4:  # PX4 SITL (gcsplan.sitl.px4_failsafe), one flight after the other on ``instance``
+        returns = px4_scene_failsafes(scene, fractions, binary=binary, instance=instance, speedup=speedup, say=say)
+    else:
+        returns = scene_failsafes(scene, fractions, binary=binary, instances=[instance], speedup=speedup,
+                                  extra_defaults=extra_defaults, say=say)
     path = out / "sitl_flight.json"
     doc = json.loads(path.read_text(encoding="utf-8")) if path.exists() else {}
     doc["failsafe_returns"] = [r.document() for r in returns]
     write_atomic(path, dumps_json(doc))
     home, rally, model, track = _scene_returns(scene)
-    plan = returns_with(track, rally, model=model, zones=scene.zones, polygons=scene.polygons,
-                        margin_m=scene.margin_m, home_xy_m=home,
-                        params=ReturnParams(loiter_radius_m=model.wp_loiter_radius_m))
+    if px4:
+        plan = px4_scene_plan(scene, home, rally, model, track)
+    else:
+        plan = returns_with(track, rally, model=model, zones=scene.zones, polygons=scene.polygons,
+                            margin_m=scene.margin_m, home_xy_m=home,
+                            params=ReturnParams(loiter_radius_m=model.wp_loiter_radius_m))
     table = [(f"{r.fraction:g}", "RTL commanded" if r.kind == "rtl" else "GCS link lost", f"{r.trigger_along_m:.0f}",
               r.target, f"{r.flown_min_clearance_m:.1f}", r.flown_zone or "-", "kept" if r.kept_margin else "MISSED",
               f"{r.model_min_clearance_m:.1f}", f"{r.model_max_deviation_m:.1f}") for r in returns]
@@ -248,3 +265,102 @@ def fly_and_write(scene: Any, fractions: Sequence[float], binary: Path, instance
                                                   min_turn_radius_m=scene.min_turn_radius_m, flown=table,
                                                   flown_tracks=[r.flown_xy_m for r in returns]) if p not in written]
     return tuple(failsafe_rows(returns, scene.margin_m))
+
+
+# --- PX4 (issue 19, part 4 for PX4): gcsplan.sitl.px4_failsafe flies, gcsplan.asflown.px4_returns models ---------
+
+def _px4_rally_altitude_m(scene: Any) -> float:
+    pkg: MissionPackage = scene.package
+    return float(pkg.rally[0].z) if pkg.rally else 0.0
+
+
+def _px4_mission_altitude_m(scene: Any) -> float:
+    from gcsplan.mavlink.definitions import MAV_CMD_NAV_WAYPOINT
+
+    pkg: MissionPackage = scene.package
+    return next((float(it.z) for it in pkg.items if it.command == MAV_CMD_NAV_WAYPOINT), 100.0)
+
+
+def px4_scene_plan(scene: Any, home: tuple[float, float], rally: Sequence[tuple[float, float]],
+                   model: TrackingModel, track: FloatArray) -> Any:
+    """The modelled PX4 returns of a scene with its own rally points (:func:`gcsplan.asflown.rally.returns_with`)."""
+    from gcsplan.asflown.px4_returns import px4_return_params, px4_rule
+    from gcsplan.asflown.rally import returns_with
+    from gcsplan.export.rally import mission_landing_xy
+
+    params = px4_return_params(mission_altitude_m=_px4_mission_altitude_m(scene),
+                               rally_altitude_m=_px4_rally_altitude_m(scene), model=model)
+    return returns_with(track, rally, model=model, zones=scene.zones, polygons=scene.polygons, margin_m=scene.margin_m,
+                        home_xy_m=home, params=params, rule=px4_rule(mission_landing_xy(scene.package, scene.frame)))
+
+
+def _geofence_s(fl: FailsafeFlight) -> float:
+    """Seconds after the RTL at which PX4's geofence took over (its STATUSTEXT), inf when it did not."""
+    t_rtl = float(fl.t_s[fl.rtl_index])
+    for text in fl.statustext:
+        head, _, body = text.partition(" s: ")
+        if "geofence" in body.lower():
+            try:
+                t = float(head)
+            except ValueError:
+                continue
+            if t >= t_rtl:
+                return t - t_rtl
+    return math.inf
+
+
+def score_px4_return(fl: FailsafeFlight, alt_m: FloatArray, fraction: float, *, scene: Any,
+                     home_xy_m: tuple[float, float], rally_xy_m: Sequence[tuple[float, float]],
+                     model: TrackingModel) -> FailsafeReturn:
+    """:func:`score_return` with PX4's Return: the parameters the vehicle reported and its altitude at the RTL."""
+    from dataclasses import replace
+
+    from gcsplan.asflown.px4_returns import px4_return_params, px4_rtl_target, simulate_px4_return
+    from gcsplan.export.rally import mission_landing_xy
+
+    i0 = fl.rtl_index
+    if i0 < 0:
+        raise ValueError(f"failsafe {fl.kind} at {fl.trigger_along_m:.0f} m: PX4 never reported AUTO.RTL")
+    ralt = _px4_rally_altitude_m(scene)
+    params = px4_return_params(fl.params, mission_altitude_m=float(alt_m[i0]), rally_altitude_m=ralt, model=model)
+    params = replace(params, flown_altitude_m=float(alt_m[i0]))
+    land = mission_landing_xy(scene.package, scene.frame)
+
+    def target_of(x: float, y: float) -> int:
+        return px4_rtl_target(x, y, home_xy_m, rally_xy_m, params, land)
+
+    def simulate(st: MissionState, k: int) -> FloatArray:
+        tgt = rally_xy_m[k] if k >= 0 else (land if k == -2 and land is not None else home_xy_m)
+        return simulate_px4_return(st, tgt, model, params, destination_alt_m=ralt if k >= 0 else 0.0)
+
+    gf = _geofence_s(fl)
+    out = score_return(fl, fraction, frame=scene.frame, home_xy_m=home_xy_m, rally_xy_m=rally_xy_m, model=model,
+                       params=params, zones=scene.zones, polygons=scene.polygons, margin_m=scene.margin_m,
+                       target_of=target_of, simulate=simulate, compare_until_s=gf)
+    if math.isfinite(gf):
+        out = replace(out, target=f"{out.target} (geofence Hold {gf:.0f} s after the RTL; model compared before)")
+    return out
+
+
+def px4_scene_failsafes(scene: Any, fractions: Sequence[float], *, binary: Path, instance: int,
+                        speedup: float = 10.0, kinds: Sequence[str] | None = None,
+                        say: Callable[[str], None] | None = None) -> list[FailsafeReturn]:
+    """:func:`scene_failsafes` for a PX4 scene: one PX4 SITL flight per (fraction, kind), one after the other
+    (two mavsdk uploads in one process at once crash its binding), scored by :func:`score_px4_return`."""
+    from gcsplan.sitl.px4_failsafe import fly_px4_failsafe
+
+    home, rally, model, track = _scene_returns(scene)
+    jobs = [(f, "rtl") for f in fractions] + ([(fractions[0], "gcs")] if fractions and kinds is None else [])
+    if kinds is not None:
+        jobs = [(f, kd) for f in fractions for kd in kinds]
+    along = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(track, axis=0).T))])
+    out = []
+    for f, kd in jobs:
+        i = min(int(np.searchsorted(along, f * along[-1])), along.shape[0] - 1)
+        far = max(math.dist(track[i], p) for p in [home, *rally])
+        return_time_s = (1.25 * far + 2.0 * math.pi * 2.0 * model.wp_loiter_radius_m) / model.speed_m_s + 90.0
+        fl, alt = fly_px4_failsafe(scene.package, binary=binary, instance=instance, trigger_along_m=f * along[-1],
+                                   kind=kd, speedup=min(speedup, 10.0), return_time_s=return_time_s,
+                                   mission_start_seq=1, progress=say)
+        out.append(score_px4_return(fl, alt, f, scene=scene, home_xy_m=home, rally_xy_m=rally, model=model))
+    return out

@@ -462,7 +462,10 @@ def _fly_px4(src: Path, out: Path | None, options: FlyOptions, say: Callable[[st
     camera = score_flight_lines(scene.package.items, scene.frame, xy, run.track.seq, run.track.camera_feedback)
     written = _write_outputs(folder, scene, run, score, xy, camera)
     landing = sitl_landing.landed_outputs(folder, scene, xy, run.track)
-    return FlyOutcome(scene=scene, run=run, score=score, written=tuple(written), camera=camera, landing=landing)
+    rows = fly_and_write(scene, options.failsafe_at, binary, instance, min(options.speedup, 10.0), (), folder, say,
+                         written)  # issue 19: PX4 failsafe returns (gcsplan.app.failsafe)
+    return FlyOutcome(scene=scene, run=run, score=score, written=tuple(written), camera=camera, landing=landing,
+                      failsafe_rows=rows)
 
 
 def _score(scene: FlightScene, run: FlightRun, xy: FloatArray, mask: Any) -> FlightScore:

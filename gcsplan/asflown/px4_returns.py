@@ -38,6 +38,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from gcsplan.asflown.rally import ReturnRule
 from gcsplan.asflown.returns import MissionState, ReturnParams, ReturnSample, return_clearance
 from gcsplan.flight.model import FlownLoiter, TrackingModel, simulate
 from gcsplan.units import FloatArray
@@ -46,8 +47,9 @@ from gcsplan.zones import CircleZone, PolygonZone
 if TYPE_CHECKING:
     from gcsplan.asflown.rally import ReturnPlan
 
-__all__ = ["MISSION_LAND", "PX4_CLIMB_RATE_M_S", "PX4_RTL_TYPES", "Px4ReturnParams", "evaluate_px4_returns",
-           "px4_needed_params", "px4_return_clearance", "px4_return_params", "px4_rtl_target", "simulate_px4_return"]
+__all__ = ["MISSION_LAND", "PX4_CLIMB_RATE_M_S", "PX4_RTL_TYPES", "PX4_RULE", "Px4ReturnParams",
+           "evaluate_px4_returns", "px4_needed_params", "px4_return_clearance", "px4_return_params", "px4_rtl_target",
+           "px4_rule", "simulate_px4_return"]
 
 #: target index of the mission landing (:func:`px4_rtl_target`; -1 is home, k >= 0 rally point k)
 MISSION_LAND = -2
@@ -251,3 +253,19 @@ def px4_needed_params(plan: ReturnPlan) -> dict[str, float]:
         out["rally_points"] = float(len(plan.rally_xy_m))
     out["NAV_DLL_ACT"] = 2.0  # link loss: Return (PX4's default 0 does nothing)
     return out
+
+
+def px4_rule(land_xy_m: tuple[float, float] | None = None) -> ReturnRule:
+    """PX4's Return for :mod:`gcsplan.asflown.rally` (``land_xy_m``: the mission's NAV_LAND, when it has a
+    DO_LAND_START: with RTL_TYPE 1 or 3 a destination too; its return is flown directly to that point)."""
+    if land_xy_m is None:
+        return PX4_RULE
+
+    def evaluate(states: Sequence[MissionState], **kw: object) -> list[ReturnSample]:
+        return evaluate_px4_returns(states, land_xy_m=land_xy_m, **kw)  # type: ignore[arg-type]
+
+    return ReturnRule(evaluate=evaluate, clearance=px4_return_clearance)
+
+
+#: PX4's Return for a mission without a landing
+PX4_RULE = ReturnRule(evaluate=evaluate_px4_returns, clearance=px4_return_clearance)

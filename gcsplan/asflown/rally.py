@@ -22,7 +22,7 @@ candidates, each clear of every zone by the margin plus the loiter radius flown 
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -39,8 +39,24 @@ from gcsplan.units import FloatArray
 from gcsplan.waypoints.legs import point_clearances_m
 from gcsplan.zones import CircleZone, PolygonZone
 
-__all__ = ["CANDIDATE_SLACK_M", "LOCAL_REACH_M", "MAX_STATES", "ReturnPlan", "UnsafeStretch", "plan_returns",
-           "return_spacing_m", "returns_with", "summarise"]
+__all__ = ["ARDUPLANE_RULE", "CANDIDATE_SLACK_M", "LOCAL_REACH_M", "MAX_STATES", "ReturnPlan", "ReturnRule",
+           "UnsafeStretch", "plan_returns", "return_spacing_m", "returns_with", "summarise"]
+
+
+# --- hook (issue 19, PX4): the return model the placement flies; default ArduPlane's RTL ------------------------
+@dataclass(frozen=True, slots=True, kw_only=True)
+class ReturnRule:
+    """The vehicle's return: ``evaluate`` has the signature of :func:`gcsplan.asflown.returns.evaluate_returns`,
+    ``clearance`` that of :func:`gcsplan.asflown.returns.fast_return_clearance` (a return to a candidate rally
+    point). PX4's: :data:`gcsplan.asflown.px4_returns.PX4_RULE`."""
+
+    evaluate: Callable[..., list[ReturnSample]] = evaluate_returns
+    clearance: Callable[..., tuple[float, str, tuple[float, float]]] = fast_return_clearance
+
+
+#: ArduPlane's RTL (:mod:`gcsplan.asflown.returns`)
+ARDUPLANE_RULE = ReturnRule()
+# --- end of hook ------------------------------------------------------------------------------------------------
 
 #: extra clearance of a candidate rally point beyond margin + loiter radius (the loiter entry overshoots), at
 #: R_min 150 m (every length of the placement scales with R_min / 150 m)
@@ -99,7 +115,10 @@ class ReturnPlan:
 
     @property
     def needed_params(self) -> dict[str, float]:
-        """The vehicle parameters these returns assume (ArduPlane names)."""
+        """The vehicle parameters these returns assume (ArduPlane names; PX4's from its parameters' hook)."""
+        hook = getattr(self.params, "needed_params_of", None)  # hook (issue 19, PX4): Px4ReturnParams
+        if hook is not None:
+            return dict(hook(self))
         out = {"RTL_RADIUS": self.params.rtl_radius_m, "WP_LOITER_RAD": self.params.loiter_radius_m,
                "RALLY_INCL_HOME": float(self.params.rally_incl_home), "RTL_AUTOLAND": 0.0}
         if self.rally_xy_m:
@@ -144,9 +163,9 @@ class _Pairs:
     """Lazily simulated returns: safe[(state, candidate)], the straight-line pre-filter row by row."""
 
     def __init__(self, states: Sequence[MissionState], cand: FloatArray, model: TrackingModel, params: ReturnParams,
-                 zones: Sequence[CircleZone], polygons: Sequence[PolygonZone], margin_m: float, r_min_m: float
-                 ) -> None:
-        self.states, self.cand, self.model, self.params = states, cand, model, params
+                 zones: Sequence[CircleZone], polygons: Sequence[PolygonZone], margin_m: float, r_min_m: float,
+                 rule: ReturnRule = ARDUPLANE_RULE) -> None:
+        self.states, self.cand, self.model, self.params, self.rule = states, cand, model, params, rule
         self.zones, self.polygons, self.margin_m = zones, polygons, margin_m
         self.memo: dict[tuple[int, int], bool] = {}
         self.rows: dict[int, np.ndarray] = {}
@@ -178,8 +197,8 @@ class _Pairs:
                 ok = bool(_line_clear(st.x_m, st.y_m, self.cand[j:j + 1], self.zones, self.polygons,
                                       self.margin_m, 25.0 * self.scale)[0])
             if ok:
-                c = fast_return_clearance(self.states[i], (float(self.cand[j, 0]), float(self.cand[j, 1])),
-                                          self.model, self.params, self.zones, self.polygons)
+                c = self.rule.clearance(self.states[i], (float(self.cand[j, 0]), float(self.cand[j, 1])),
+                                        self.model, self.params, self.zones, self.polygons)
                 ok = c[0] >= self.margin_m
             self.memo[key] = ok
         return self.memo[key]
@@ -283,8 +302,11 @@ def _stretches(samples: Sequence[ReturnSample], plan_xy: Sequence[tuple[float, f
 def plan_returns(track_xy_m: FloatArray, *, model: TrackingModel, zones: Sequence[CircleZone],
                  polygons: Sequence[PolygonZone], margin_m: float, home_xy_m: tuple[float, float],
                  params: ReturnParams | None = None, spacing_m: float | None = None, max_points: int = 10,
-                 place: bool = True, min_turn_radius_m: float | None = None) -> ReturnPlan:
+                 place: bool = True, min_turn_radius_m: float | None = None,
+                 rule: ReturnRule = ARDUPLANE_RULE) -> ReturnPlan:
     """Stock returns, rally points (when a stock return misses the margin and ``place``), the returns with them.
+
+    ``rule`` (hook): the vehicle's return model (default ArduPlane's RTL).
 
     ``spacing_m`` (default :func:`return_spacing_m`) between the states; the placement scores every third state
     first; candidates on a grid of 2 R_min (R_min: the model's turn radius).
@@ -298,8 +320,8 @@ def plan_returns(track_xy_m: FloatArray, *, model: TrackingModel, zones: Sequenc
     placement_spacing_m, grid_m, reach = 3.0 * spacing_m, 2.0 * r_min, LOCAL_REACH_M * scale
 
     states = mission_states(track_xy_m, model, spacing_m=spacing_m)
-    stock = evaluate_returns(states, home_xy_m=home_xy_m, rally_xy_m=(), model=model, params=params, zones=zones,
-                             polygons=polygons)
+    stock = rule.evaluate(states, home_xy_m=home_xy_m, rally_xy_m=(), model=model, params=params, zones=zones,
+                          polygons=polygons)
     bad = [s for s in stock if s.min_clearance_m < margin_m]
     if not bad or not place or not (zones or polygons):
         st = tuple(stock)
@@ -319,14 +341,14 @@ def plan_returns(track_xy_m: FloatArray, *, model: TrackingModel, zones: Sequenc
     cand = grid[(clr >= need) & near]
     chosen: list[int] = []
     planned = stock
-    pairs = _Pairs(states, cand, model, params, zones, polygons, margin_m, r_min)
+    pairs = _Pairs(states, cand, model, params, zones, polygons, margin_m, r_min, rule)
     home_all = np.array([s.min_clearance_m >= margin_m for s in stock])
     home_d_all = np.array([math.hypot(s.x_m - home_xy_m[0], s.y_m - home_xy_m[1]) for s in states])
     for _round in range(4):
         chosen = _place(idx, home_all[idx], pairs, params, home_d_all[idx], max_points, chosen)
         rally = [(float(cand[j, 0]), float(cand[j, 1])) for j in chosen]
-        planned = evaluate_returns(states, home_xy_m=home_xy_m, rally_xy_m=rally, model=model, params=params,
-                                   zones=zones, polygons=polygons)
+        planned = rule.evaluate(states, home_xy_m=home_xy_m, rally_xy_m=rally, model=model, params=params,
+                                zones=zones, polygons=polygons)
         missed = [k for k, s in enumerate(planned) if s.min_clearance_m < margin_m and k not in idx]
         if not missed or len(chosen) >= max_points:
             break
@@ -364,18 +386,19 @@ def summarise(plan: ReturnPlan) -> list[tuple[str, str]]:
 
 def returns_with(track_xy_m: FloatArray, rally_xy_m: Sequence[tuple[float, float]], *, model: TrackingModel,
                  zones: Sequence[CircleZone], polygons: Sequence[PolygonZone], margin_m: float,
-                 home_xy_m: tuple[float, float], params: ReturnParams | None = None, spacing_m: float | None = None
-                 ) -> ReturnPlan:
-    """The returns with given rally points (a flown mission's own), stock beside them; no placement."""
+                 home_xy_m: tuple[float, float], params: ReturnParams | None = None, spacing_m: float | None = None,
+                 rule: ReturnRule = ARDUPLANE_RULE) -> ReturnPlan:
+    """The returns with given rally points (a flown mission's own), stock beside them; no placement (``rule``:
+    the hook of :func:`plan_returns`)."""
     from gcsplan.asflown.returns import mission_states
 
     params = params if params is not None else ReturnParams()
     spacing_m = spacing_m if spacing_m is not None else return_spacing_m(track_xy_m, _r_min(model, None))
     states = mission_states(track_xy_m, model, spacing_m=spacing_m)
-    stock = evaluate_returns(states, home_xy_m=home_xy_m, rally_xy_m=(), model=model, params=params, zones=zones,
-                             polygons=polygons)
-    planned = stock if not rally_xy_m else evaluate_returns(states, home_xy_m=home_xy_m, rally_xy_m=rally_xy_m,
-                                                            model=model, params=params, zones=zones, polygons=polygons)
+    stock = rule.evaluate(states, home_xy_m=home_xy_m, rally_xy_m=(), model=model, params=params, zones=zones,
+                          polygons=polygons)
+    planned = stock if not rally_xy_m else rule.evaluate(states, home_xy_m=home_xy_m, rally_xy_m=rally_xy_m,
+                                                         model=model, params=params, zones=zones, polygons=polygons)
     rally = tuple((float(x), float(y)) for x, y in rally_xy_m)
     return ReturnPlan(rally_xy_m=rally, params=params, margin_m=margin_m, spacing_m=spacing_m, stock=tuple(stock),
                       planned=tuple(planned), home_xy_m=home_xy_m,

@@ -1,10 +1,12 @@
 """Rally points of an exported mission (issue 19, part 3): planned from the as-flown track, added to the package.
 
 :func:`export_returns` runs :func:`gcsplan.asflown.rally.plan_returns` on the export's simulated flight (ArduPilot
-profile; ``export.rally: check`` models and reports the returns without rally points, ``off``, the default,
-skips them);
+profile: ArduPlane's RTL; px4 profile: PX4's Return, :mod:`gcsplan.asflown.px4_returns`; ``export.rally: check``
+models and reports the returns without rally points, ``off``, the default, skips them);
 :func:`with_rally` puts the points into the package as mission_type RALLY items (MAV_CMD_NAV_RALLY_POINT,
-relative altitude = the mission's altitude, whole metres as ArduPilot stores them), which the ``.plan``
+relative altitude = the mission's altitude for ArduPilot, 0 for PX4 — PX4 takes a safe point's altitude as the
+ground there and returns ``RTL_RETURN_ALT`` above it, so a point at the mission's altitude would make it climb
+100 m circling the failsafe point first — whole metres as ArduPilot stores them), which the ``.plan``
 writer turns into ``rallyPoints`` and the upload sends and reads back. A mission whose stock returns all keep
 the margin gets none: its files are what they were.
 """
@@ -14,7 +16,8 @@ from __future__ import annotations
 from dataclasses import replace
 
 from gcsplan.asflown.build import BuiltMission, polygons_of, zones_of
-from gcsplan.asflown.rally import ReturnPlan, plan_returns, summarise
+from gcsplan.asflown.px4_returns import Px4ReturnParams, px4_return_params, px4_rule
+from gcsplan.asflown.rally import ARDUPLANE_RULE, ReturnPlan, plan_returns, summarise
 from gcsplan.asflown.returns import ReturnParams
 from gcsplan.geo import LocalFrame
 from gcsplan.mavlink.definitions import MAV_FRAME_GLOBAL_RELATIVE_ALT
@@ -24,7 +27,8 @@ from gcsplan.result import PlanResult
 from gcsplan.settings import Autopilot
 from gcsplan.units import deg_to_deg_e7
 
-__all__ = ["MAV_CMD_NAV_RALLY_POINT", "ReturnPlan", "export_returns", "rally_items", "summarise", "with_rally"]
+__all__ = ["MAV_CMD_NAV_RALLY_POINT", "ReturnPlan", "export_returns", "mission_landing_xy", "rally_items", "summarise",
+           "with_rally"]
 
 MAV_CMD_NAV_RALLY_POINT = 5100
 
@@ -37,25 +41,47 @@ def rally_items(points: list[tuple[float, float]], altitude_m: float) -> tuple[R
 
 
 def export_returns(result: PlanResult, built: BuiltMission, opts: ExportOptions) -> ReturnPlan | None:
-    """The failsafe returns of the built mission and its rally points (None: not an ArduPilot build)."""
-    if built.profile.name != Autopilot.ARDUPILOT or result.trajectory is None or opts.rally == "off":
+    """The failsafe returns of the built mission and its rally points (None: not an ArduPilot or PX4 build)."""
+    if (built.profile.name not in (Autopilot.ARDUPILOT, Autopilot.PX4) or result.trajectory is None
+            or opts.rally == "off"):
         return None
     pkg = built.package
     frame = result.frame
     hx, hy = frame.to_local(lat_deg=pkg.home_lat_deg, lon_deg=pkg.home_lon_deg)
     flight = built.report.flight
     end = flight.goal_index if flight.reached_goal else flight.track_xy_m.shape[0]
-    params = ReturnParams(loiter_radius_m=built.model.wp_loiter_radius_m)
+    params: ReturnParams = ReturnParams(loiter_radius_m=built.model.wp_loiter_radius_m)
+    rule = ARDUPLANE_RULE
+    if built.profile.name == Autopilot.PX4:
+        params = px4_return_params(mission_altitude_m=result.mission.altitude_m, rally_altitude_m=0.0,
+                                   model=built.model)
+        rule = px4_rule(mission_landing_xy(pkg, frame))
     return plan_returns(flight.track_xy_m[:end], model=built.model, zones=zones_of(result),
                         polygons=polygons_of(result),
                         margin_m=result.mission.safety_margin_m, home_xy_m=(float(hx), float(hy)), params=params,
-                        place=opts.rally == "auto", min_turn_radius_m=result.mission.aircraft.min_turn_radius_m)
+                        place=opts.rally == "auto", min_turn_radius_m=result.mission.aircraft.min_turn_radius_m,
+                        rule=rule)
+
+
+def mission_landing_xy(pkg: MissionPackage, frame: LocalFrame) -> tuple[float, float] | None:
+    """The local position of a mission's NAV_LAND when it has a DO_LAND_START (PX4's "mission landing"), else None."""
+    from gcsplan.mavlink.landing import MAV_CMD_DO_LAND_START, MAV_CMD_NAV_LAND
+
+    if not any(it.command == MAV_CMD_DO_LAND_START for it in pkg.items):
+        return None
+    land = [it for it in pkg.items if it.command == MAV_CMD_NAV_LAND]
+    if not land:
+        return None
+    x, y = frame.to_local(lat_deg=land[-1].lat_deg, lon_deg=land[-1].lon_deg)
+    return float(x), float(y)
 
 
 def with_rally(pkg: MissionPackage, plan: ReturnPlan | None, frame: LocalFrame, altitude_m: float) -> MissionPackage:
-    """``pkg`` with the plan's rally points (unchanged when there are none)."""
+    """``pkg`` with the plan's rally points (unchanged when there are none); for PX4 at the ground (module doc)."""
     if plan is None or not plan.rally_xy_m:
         return pkg
+    if pkg.profile == Autopilot.PX4 and isinstance(plan.params, Px4ReturnParams):
+        altitude_m = plan.params.rally_altitude_m
     pts = []
     for x, y in plan.rally_xy_m:
         lat, lon = frame.to_geodetic(x, y)

@@ -9,7 +9,8 @@ since item ``mission_start_seq`` became active reaches ``trigger_along_m`` the f
 - ``rtl``: the ground station commands Return (MAV_CMD_NAV_RETURN_TO_LAUNCH, repeated until the vehicle reports
   AUTO.RTL);
 - ``gcs``: the ground station stops its HEARTBEAT; with ``NAV_DLL_ACT 2`` (Return; :data:`PX4_GCS_LOSS_PARAMS`)
-  PX4's commander switches to Return after ``COM_DL_LOSS_T`` (10 s simulated). Set once armed in MISSION mode:
+  PX4's commander switches to Return after ``COM_DL_LOSS_T`` (set to 10 s simulated; the SIH airplane reports
+  100). Set once armed in MISSION mode:
   PX4's link-loss time runs in simulated time, so a wall-time gap of the upload would trip it on the ground.
 
 Heartbeats go every 0.05 s wall (0.5 s simulated at speed-up 10). The track (10 Hz requested; relative altitude
@@ -29,8 +30,8 @@ from typing import Any
 import numpy as np
 from pymavlink import mavutil
 
-from gcsplan.mavlink.landing import MAV_CMD_NAV_LAND
 from gcsplan.mavlink.items import MISSION_TYPE_RALLY, MissionPackage
+from gcsplan.mavlink.landing import MAV_CMD_NAV_LAND
 from gcsplan.sitl.failsafe import FailsafeFlight
 from gcsplan.sitl.flight import download_items, send_heartbeat
 from gcsplan.sitl.process import SitlError
@@ -47,7 +48,7 @@ PX4_RTL_PARAM_NAMES = ("RTL_TYPE", "RTL_RETURN_ALT", "RTL_DESCEND_ALT", "RTL_LOI
                        "RTL_MIN_DIST", "RTL_CONE_ANG", "NAV_LOITER_RAD", "NAV_ACC_RAD", "NAV_FW_ALT_RAD",
                        "NAV_DLL_ACT", "COM_DL_LOSS_T", "MIS_TKO_LAND_REQ", "FW_T_CLMB_MAX", "FW_AIRSPD_TRIM")
 #: the vehicle's own failsafe on a lost ground-station link: Return (NAV_DLL_ACT 2) after COM_DL_LOSS_T
-PX4_GCS_LOSS_PARAMS: dict[str, float] = {"NAV_DLL_ACT": 2.0}
+PX4_GCS_LOSS_PARAMS: dict[str, float] = {"NAV_DLL_ACT": 2.0, "COM_DL_LOSS_T": 10.0}
 _EARTH_M_PER_DEG = 111_195.0
 _MODE_MASK = 0xFFFF0000
 
@@ -59,8 +60,8 @@ def fly_px4_failsafe(pkg: MissionPackage, *, binary: Path, instance: int, trigge
     """Fly ``pkg`` (profile px4, NAV_TAKEOFF first) in MISSION mode and trigger ``kind`` at ``trigger_along_m``.
 
     ``params`` (PX4 names) are set before the upload (after ``MIS_TKO_LAND_REQ 0`` for a mission without a
-    landing). Returns the flight and its relative altitude (m, one per track sample). Raises :class:`SitlError` when the trigger is never reached, the vehicle never reports AUTO.RTL, or
-    on the usual SITL failures.
+    landing). Returns the flight and its relative altitude (m, one per track sample). Raises :class:`SitlError`
+    when the trigger is never reached, the vehicle never reports AUTO.RTL, or on the usual SITL failures.
     """
     from gcsplan.sitl.px4_run import PX4_FLIGHT_PARAMS, _upload_and_read_back
 
