@@ -5,7 +5,8 @@ may fly at once: every module that starts a SITL uses instance numbers no other 
 ``5760 + 10 N`` for ArduPlane, ``14540 + N`` / ``18570 + N`` for PX4). Taken: ArduPlane 0 and 3
 (test_sitl_upload), 1, 4, 5 and 7 (test_sitl_fly), 8 (test_check), 9 (test_vehicle_params), 10 (test_signing),
 11 (test_adaptive_upload), 13 (test_camera_lines), 15 (test_landing_sitl), 17 and 18 (test_returns_sitl); PX4 1
-and 9 (test_px4_fly), 4 (test_check), 7 (test_px4_upload), 8 (test_landing_sitl). The benchmarks in ``tools/``
+and 9 (test_px4_fly), 3 (test_px4_returns), 4 (test_check), 7 (test_px4_upload), 8 (test_landing_sitl); PX4 2 and 3
+are also the PX4 failsafe measurements' (docs/returns.md, not with the suite). The benchmarks in ``tools/``
 use ArduPlane 5, 6, 12, 13, 14, 17 and 18 (not with the suite).
 """
 

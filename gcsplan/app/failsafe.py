@@ -309,14 +309,19 @@ def _geofence_s(fl: FailsafeFlight) -> float:
     return math.inf
 
 
-def score_px4_return(fl: FailsafeFlight, alt_m: FloatArray, fraction: float, *, scene: Any,
-                     home_xy_m: tuple[float, float], rally_xy_m: Sequence[tuple[float, float]],
-                     model: TrackingModel) -> FailsafeReturn:
-    """:func:`score_return` with PX4's Return: the parameters the vehicle reported and its altitude at the RTL."""
+def score_px4_return(got: Any, fraction: float, *, scene: Any, home_xy_m: tuple[float, float],
+                     rally_xy_m: Sequence[tuple[float, float]], model: TrackingModel) -> FailsafeReturn:
+    """:func:`score_return` of a :class:`gcsplan.sitl.px4_failsafe.Px4FailsafeFlight` with PX4's Return: the
+    parameters the vehicle reported and its altitude at the RTL; the model is compared until PX4's geofence
+    (Hold) took over."""
     from dataclasses import replace
 
     from gcsplan.asflown.px4_returns import px4_return_params, px4_rtl_target, simulate_px4_return
     from gcsplan.export.rally import mission_landing_xy
+    from gcsplan.sitl.px4_failsafe import PX4_HOLD_MODE
+
+    fl: FailsafeFlight = got.flight
+    alt_m: FloatArray = got.alt_m
 
     i0 = fl.rtl_index
     if i0 < 0:
@@ -333,7 +338,7 @@ def score_px4_return(fl: FailsafeFlight, alt_m: FloatArray, fraction: float, *, 
         tgt = rally_xy_m[k] if k >= 0 else (land if k == -2 and land is not None else home_xy_m)
         return simulate_px4_return(st, tgt, model, params, destination_alt_m=ralt if k >= 0 else 0.0)
 
-    gf = _geofence_s(fl)
+    gf = min(_geofence_s(fl), got.first_after_rtl(PX4_HOLD_MODE))
     out = score_return(fl, fraction, frame=scene.frame, home_xy_m=home_xy_m, rally_xy_m=rally_xy_m, model=model,
                        params=params, zones=scene.zones, polygons=scene.polygons, margin_m=scene.margin_m,
                        target_of=target_of, simulate=simulate, compare_until_s=gf)
@@ -347,6 +352,8 @@ def px4_scene_failsafes(scene: Any, fractions: Sequence[float], *, binary: Path,
                         say: Callable[[str], None] | None = None) -> list[FailsafeReturn]:
     """:func:`scene_failsafes` for a PX4 scene: one PX4 SITL flight per (fraction, kind), one after the other
     (two mavsdk uploads in one process at once crash its binding), scored by :func:`score_px4_return`."""
+    from gcsplan.errors import UploadError, VehicleRejectedError
+    from gcsplan.sitl.process import SitlError
     from gcsplan.sitl.px4_failsafe import fly_px4_failsafe
 
     home, rally, model, track = _scene_returns(scene)
@@ -359,8 +366,16 @@ def px4_scene_failsafes(scene: Any, fractions: Sequence[float], *, binary: Path,
         i = min(int(np.searchsorted(along, f * along[-1])), along.shape[0] - 1)
         far = max(math.dist(track[i], p) for p in [home, *rally])
         return_time_s = (1.25 * far + 2.0 * math.pi * 2.0 * model.wp_loiter_radius_m) / model.speed_m_s + 90.0
-        fl, alt = fly_px4_failsafe(scene.package, binary=binary, instance=instance, trigger_along_m=f * along[-1],
-                                   kind=kd, speedup=min(speedup, 10.0), return_time_s=return_time_s,
-                                   mission_start_seq=1, progress=say)
-        out.append(score_px4_return(fl, alt, f, scene=scene, home_xy_m=home, rally_xy_m=rally, model=model))
+        for attempt in (1, 2):  # a transfer that broke off on a loaded machine (PX4 times out in simulated time)
+            try:
+                got = fly_px4_failsafe(scene.package, binary=binary, instance=instance, trigger_along_m=f * along[-1],
+                                       kind=kd, speedup=min(speedup, 10.0), return_time_s=return_time_s,
+                                       mission_start_seq=1, progress=say)
+                break
+            except (UploadError, SitlError) as exc:
+                if attempt == 2 or isinstance(exc, VehicleRejectedError):
+                    raise
+                (say or (lambda _t: None))(f"failsafe {kd} at {f:g}: the flight broke off ({str(exc)[:160]}); "
+                                           "flying it again")
+        out.append(score_px4_return(got, f, scene=scene, home_xy_m=home, rally_xy_m=rally, model=model))
     return out

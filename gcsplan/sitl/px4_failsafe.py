@@ -24,6 +24,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -39,28 +40,56 @@ from gcsplan.sitl.px4 import px4_running
 from gcsplan.sitl.px4_flight import arm_in_mission, connect_px4, read_px4_params, set_px4_params
 from gcsplan.units import FloatArray
 
-__all__ = ["PX4_GCS_LOSS_PARAMS", "PX4_RTL_MODE", "PX4_RTL_PARAM_NAMES", "fly_px4_failsafe"]
+__all__ = ["PX4_GCS_LOSS_PARAMS", "PX4_HOLD_MODE", "PX4_RTL_MODE", "PX4_RTL_PARAM_NAMES", "Px4FailsafeFlight",
+           "fly_px4_failsafe"]
 
 #: PX4's custom mode of AUTO.RTL (main mode AUTO 4, sub mode RTL 5)
 PX4_RTL_MODE = (4 << 16) | (5 << 24)
+#: PX4's custom mode of AUTO.LOITER (Hold: the geofence's GF_ACTION 2, and the failsafe's delay COM_FAIL_ACT_T)
+PX4_HOLD_MODE = (4 << 16) | (3 << 24)
 #: the parameters a PX4 failsafe flight reads (what the return depends on)
 PX4_RTL_PARAM_NAMES = ("RTL_TYPE", "RTL_RETURN_ALT", "RTL_DESCEND_ALT", "RTL_LOITER_RAD", "RTL_LAND_DELAY",
                        "RTL_MIN_DIST", "RTL_CONE_ANG", "NAV_LOITER_RAD", "NAV_ACC_RAD", "NAV_FW_ALT_RAD",
-                       "NAV_DLL_ACT", "COM_DL_LOSS_T", "MIS_TKO_LAND_REQ", "FW_T_CLMB_MAX", "FW_AIRSPD_TRIM")
+                       "NAV_DLL_ACT", "COM_DL_LOSS_T", "COM_FAIL_ACT_T", "MIS_TKO_LAND_REQ", "FW_T_CLMB_MAX",
+                       "FW_AIRSPD_TRIM", "GF_ACTION")
 #: the vehicle's own failsafe on a lost ground-station link: Return (NAV_DLL_ACT 2) after COM_DL_LOSS_T
 PX4_GCS_LOSS_PARAMS: dict[str, float] = {"NAV_DLL_ACT": 2.0, "COM_DL_LOSS_T": 10.0}
 _EARTH_M_PER_DEG = 111_195.0
 _MODE_MASK = 0xFFFF0000
 
 
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Px4FailsafeFlight:
+    """A PX4 failsafe flight: what an ArduPlane one records, and per sample the relative altitude and PX4's mode."""
+
+    flight: FailsafeFlight
+    alt_m: FloatArray = field(repr=False)
+    mode: np.ndarray[Any, np.dtype[np.int64]] = field(repr=False)
+
+    def first_after_rtl(self, mode: int) -> float:
+        """Simulated seconds from the RTL to the first sample in ``mode`` after it (inf: none)."""
+        fl = self.flight
+        if fl.rtl_index < 0:
+            return math.inf
+        hit = np.nonzero(self.mode[fl.rtl_index:] == mode)[0]
+        return float(fl.t_s[fl.rtl_index + int(hit[0])] - fl.t_s[fl.rtl_index]) if hit.size else math.inf
+
+    def modes_before_rtl(self) -> tuple[int, ...]:
+        """The modes between the trigger and the RTL, in order (PX4 holds COM_FAIL_ACT_T before a failsafe)."""
+        fl = self.flight
+        if fl.trigger_index < 0 or fl.rtl_index < 0:
+            return ()
+        return tuple(dict.fromkeys(int(m) for m in self.mode[fl.trigger_index:fl.rtl_index]))
+
+
 def fly_px4_failsafe(pkg: MissionPackage, *, binary: Path, instance: int, trigger_along_m: float,
                      kind: str = "rtl", speedup: float = 10.0, return_time_s: float = 150.0,
                      mission_start_seq: int = 1, params: dict[str, float] | None = None,
-                     progress: Callable[[str], None] | None = None) -> tuple[FailsafeFlight, FloatArray]:
+                     progress: Callable[[str], None] | None = None) -> Px4FailsafeFlight:
     """Fly ``pkg`` (profile px4, NAV_TAKEOFF first) in MISSION mode and trigger ``kind`` at ``trigger_along_m``.
 
     ``params`` (PX4 names) are set before the upload (after ``MIS_TKO_LAND_REQ 0`` for a mission without a
-    landing). Returns the flight and its relative altitude (m, one per track sample). Raises :class:`SitlError`
+    landing). Returns the flight with its relative altitude and mode per sample. Raises :class:`SitlError`
     when the trigger is never reached, the vehicle never reports AUTO.RTL, or on the usual SITL failures.
     """
     from gcsplan.sitl.px4_run import PX4_FLIGHT_PARAMS, _upload_and_read_back
@@ -96,9 +125,10 @@ def fly_px4_failsafe(pkg: MissionPackage, *, binary: Path, instance: int, trigge
         finally:
             mav.close()
     note = report.rally_readback.summary() if report.rally_readback is not None else ""
-    alt = flight.pop("alt_m")
-    return FailsafeFlight(kind=kind, trigger_along_m=trigger_along_m, stored_rally=tuple(rally), params=got,
-                          upload_note=note, **flight), alt
+    alt, modes = flight.pop("alt_m"), flight.pop("mode")
+    return Px4FailsafeFlight(flight=FailsafeFlight(kind=kind, trigger_along_m=trigger_along_m,
+                                                   stored_rally=tuple(rally), params=got, upload_note=note, **flight),
+                             alt_m=alt, mode=modes)
 
 
 def _record(mav: Any, *, kind: str, trigger_along_m: float, start_seq: int, return_time_s: float,
@@ -106,7 +136,7 @@ def _record(mav: Any, *, kind: str, trigger_along_m: float, start_seq: int, retu
     for msg_id in (33, 30, 42):
         mav.mav.command_long_send(mav.target_system, mav.target_component,
                                   mavutil.mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, 0, msg_id, 100_000, 0, 0, 0, 0, 0)
-    cols: dict[str, list[float]] = {k: [] for k in ("t", "lat", "lon", "alt", "roll", "ve", "vn", "seq")}
+    cols: dict[str, list[float]] = {k: [] for k in ("t", "lat", "lon", "alt", "roll", "ve", "vn", "seq", "mode")}
     texts: list[str] = []
     roll, t_now, mode = 0.0, 0.0, -1
     current, reached = -1, -1
@@ -155,7 +185,8 @@ def _record(mav: Any, *, kind: str, trigger_along_m: float, start_seq: int, retu
                                         (lon - last[1]) * _EARTH_M_PER_DEG * math.cos(math.radians(lat)))
                 last = (lat, lon)
             for key, value in (("t", t_now), ("lat", lat), ("lon", lon), ("alt", m.relative_alt * 1e-3),
-                               ("roll", roll), ("ve", m.vy * 1e-2), ("vn", m.vx * 1e-2), ("seq", seq)):
+                               ("roll", roll), ("ve", m.vy * 1e-2), ("vn", m.vx * 1e-2), ("seq", seq),
+                               ("mode", mode)):
                 cols[key].append(value)
             if trigger_i < 0 and along >= trigger_along_m:
                 trigger_i = len(cols["t"]) - 1
@@ -166,4 +197,4 @@ def _record(mav: Any, *, kind: str, trigger_along_m: float, start_seq: int, retu
             "roll_deg": np.array(cols["roll"]), "ve_m_s": np.array(cols["ve"]), "vn_m_s": np.array(cols["vn"]),
             "seq": np.array(cols["seq"], dtype=np.int64), "trigger_index": trigger_i, "rtl_index": rtl_i,
             "statustext": tuple(texts), "wall_time_s": time.monotonic() - w0,
-            "alt_m": np.array(cols["alt"])}
+            "alt_m": np.array(cols["alt"]), "mode": np.array(cols["mode"], dtype=np.int64)}
