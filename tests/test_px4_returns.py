@@ -25,7 +25,7 @@ from gcsplan.asflown.px4_returns import (
     simulate_px4_return,
 )
 from gcsplan.asflown.returns import MissionState
-from gcsplan.flight.model import default_tracking_model
+from gcsplan.flight.model import TrackingModel, default_tracking_model
 from tests._px4 import NEEDS_PX4
 
 SHORT = Path(__file__).parent / "fixtures" / "px4_short.yaml"
@@ -34,7 +34,7 @@ MODEL_TOLERANCE_M = 15.0
 HOME = (0.0, 0.0)
 
 
-def _model():  # type: ignore[no-untyped-def]
+def _model() -> TrackingModel:
     return default_tracking_model("px4", min_turn_radius_m=100.0, cruise_speed_m_s=14.0)
 
 
