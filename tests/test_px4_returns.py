@@ -142,3 +142,18 @@ def test_a_px4_return_with_rally_points_keeps_the_margin_and_the_model(tmp_path:
     assert ret.kept_margin and ret.flown_min_clearance_m >= scene.margin_m
     assert ret.model_max_deviation_m < MODEL_TOLERANCE_M
     assert ret.model_min_clearance_m >= scene.margin_m
+
+
+def test_a_return_to_the_mission_landing_flies_to_its_start_then_its_legs() -> None:
+    model = _model()
+    p = px4_return_params()
+    st = MissionState(along_m=0.0, x_m=0.0, y_m=0.0, yaw_rad=0.0, roll_deg=0.0)
+    path = ((1500.0, 300.0), (1300.0, 300.0), (900.0, 300.0))  # land start (FAF), glide start, NAV_LAND
+    assert px4_rtl_target(0.0, 0.0, (-50.0, 0.0), [], p, land_xy_m=path[-1]) == MISSION_LAND  # RTL_TYPE 1
+    track = simulate_px4_return(st, path[-1], model, p, landing_path_xy_m=path)
+    d_start = np.hypot(track[:, 0] - path[0][0], track[:, 1] - path[0][1])
+    k = int(np.argmin(d_start))
+    assert d_start[k] < 40.0  # it reached the landing's start (PX4 switches ~31 m early)
+    assert np.hypot(track[-1, 0] - path[-1][0], track[-1, 1] - path[-1][1]) < 40.0  # and flew the legs to NAV_LAND
+    on_leg = track[k + int(5.0 / model.step_s):]
+    assert np.abs(on_leg[:, 1] - 300.0).max() < 25.0  # along the approach line, not a loiter

@@ -80,17 +80,23 @@ def _local(frame: LocalFrame, fl: FailsafeFlight) -> FloatArray:
     return np.column_stack([e, n])
 
 
+def _target_name(k: int) -> str:
+    return "home" if k == -1 else ("mission landing" if k < -1 else f"rally {k + 1}")
+
+
 def score_return(fl: FailsafeFlight, fraction: float, *, frame: LocalFrame, home_xy_m: tuple[float, float],
                  rally_xy_m: Sequence[tuple[float, float]], model: TrackingModel, params: ReturnParams,
                  zones: Sequence[CircleZone], polygons: Sequence[PolygonZone], margin_m: float,
                  target_of: Callable[[float, float], int] | None = None,
                  simulate: Callable[[MissionState, int], FloatArray] | None = None,
-                 compare_until_s: float = math.inf) -> FailsafeReturn:
+                 compare_until_s: float = math.inf,
+                 more_targets: Sequence[tuple[int, tuple[float, float]]] = ()) -> FailsafeReturn:
     """The flown return against the zones and against the model started from the SITL state at the RTL.
 
     ``target_of(x, y)`` (the rule's target index) and ``simulate(state, target)`` (the modelled return) default
     to ArduPlane's RTL; ``compare_until_s`` after the RTL ends the comparison with the model (PX4: its geofence
-    took over), not the clearance of what was flown."""
+    took over), not the clearance of what was flown; ``more_targets`` (index, where) are destinations beside home and
+    the rally points the vehicle may have chosen (PX4: the mission landing)."""
     xy = _local(frame, fl)
     i0 = fl.rtl_index
     if i0 < 0:
@@ -103,11 +109,11 @@ def score_return(fl: FailsafeFlight, fraction: float, *, frame: LocalFrame, home
     # distances on its flat map, so a near tie may go the other way)
     tail = xy[i0:][-max(1, (xy.shape[0] - i0) // 4):]
     cx, cy = float(tail[:, 0].mean()), float(tail[:, 1].mean())
-    choices = [home_xy_m, *rally_xy_m]
-    flown_k = int(np.argmin([math.hypot(px - cx, py - cy) for px, py in choices])) - 1
-    note = "" if flown_k == k else f" (the model's rule: {'home' if k < 0 else f'rally {k + 1}'})"
+    choices = [(-1, home_xy_m), *enumerate(rally_xy_m), *more_targets]
+    flown_k = choices[int(np.argmin([math.hypot(p[0] - cx, p[1] - cy) for _, p in choices]))][0]
+    note = "" if flown_k == k else f" (the model's rule: {_target_name(k)})"
     k = flown_k
-    target_xy = home_xy_m if k < 0 else rally_xy_m[k]
+    target_xy = dict(choices)[k]
     modelled = simulate_return(st, target_xy, model, params) if simulate is None else simulate(st, k)
     duration = modelled.shape[0] * model.step_s
     t = fl.t_s - fl.t_s[i0]
@@ -118,7 +124,7 @@ def score_return(fl: FailsafeFlight, fraction: float, *, frame: LocalFrame, home
     dev = distance_to_polyline(compared[:, 0], compared[:, 1], modelled)
     return FailsafeReturn(
         fraction=fraction, kind=fl.kind, trigger_along_m=fl.trigger_along_m,
-        rtl_delay_s=float(fl.t_s[i0] - fl.t_s[fl.trigger_index]), target=("home" if k < 0 else f"rally {k + 1}") + note,
+        rtl_delay_s=float(fl.t_s[i0] - fl.t_s[fl.trigger_index]), target=_target_name(k) + note,
         flown_min_clearance_m=c, flown_zone=zone, flown_at_xy_m=at, kept_margin=c >= margin_m,
         model_min_clearance_m=mc, model_max_deviation_m=float(dev.max()) if dev.size else math.nan,
         model_rms_deviation_m=float(np.sqrt(np.mean(dev ** 2))) if dev.size else math.nan,
@@ -286,12 +292,12 @@ def px4_scene_plan(scene: Any, home: tuple[float, float], rally: Sequence[tuple[
     """The modelled PX4 returns of a scene with its own rally points (:func:`gcsplan.asflown.rally.returns_with`)."""
     from gcsplan.asflown.px4_returns import px4_return_params, px4_rule
     from gcsplan.asflown.rally import returns_with
-    from gcsplan.export.rally import mission_landing_xy
+    from gcsplan.export.rally import mission_landing_path
 
     params = px4_return_params(mission_altitude_m=_px4_mission_altitude_m(scene),
                                rally_altitude_m=_px4_rally_altitude_m(scene), model=model)
     return returns_with(track, rally, model=model, zones=scene.zones, polygons=scene.polygons, margin_m=scene.margin_m,
-                        home_xy_m=home, params=params, rule=px4_rule(mission_landing_xy(scene.package, scene.frame)))
+                        home_xy_m=home, params=params, rule=px4_rule(mission_landing_path(scene.package, scene.frame)))
 
 
 def _geofence_s(fl: FailsafeFlight) -> float:
@@ -316,8 +322,8 @@ def score_px4_return(got: Any, fraction: float, *, scene: Any, home_xy_m: tuple[
     (Hold) took over."""
     from dataclasses import replace
 
-    from gcsplan.asflown.px4_returns import px4_return_params, px4_rtl_target, simulate_px4_return
-    from gcsplan.export.rally import mission_landing_xy
+    from gcsplan.asflown.px4_returns import MISSION_LAND, px4_return_params, px4_rtl_target, simulate_px4_return
+    from gcsplan.export.rally import mission_landing_path
     from gcsplan.sitl.px4_failsafe import PX4_HOLD_MODE
 
     fl: FailsafeFlight = got.flight
@@ -329,19 +335,23 @@ def score_px4_return(got: Any, fraction: float, *, scene: Any, home_xy_m: tuple[
     ralt = _px4_rally_altitude_m(scene)
     params = px4_return_params(fl.params, mission_altitude_m=float(alt_m[i0]), rally_altitude_m=ralt, model=model)
     params = replace(params, flown_altitude_m=float(alt_m[i0]))
-    land = mission_landing_xy(scene.package, scene.frame)
+    path = mission_landing_path(scene.package, scene.frame)
+    land = path[-1] if path else None
 
     def target_of(x: float, y: float) -> int:
         return px4_rtl_target(x, y, home_xy_m, rally_xy_m, params, land)
 
     def simulate(st: MissionState, k: int) -> FloatArray:
-        tgt = rally_xy_m[k] if k >= 0 else (land if k == -2 and land is not None else home_xy_m)
+        if k == MISSION_LAND and land is not None:
+            return simulate_px4_return(st, land, model, params, landing_path_xy_m=path)
+        tgt = rally_xy_m[k] if k >= 0 else home_xy_m
         return simulate_px4_return(st, tgt, model, params, destination_alt_m=ralt if k >= 0 else 0.0)
 
     gf = min(_geofence_s(fl), got.first_after_rtl(PX4_HOLD_MODE))
     out = score_return(fl, fraction, frame=scene.frame, home_xy_m=home_xy_m, rally_xy_m=rally_xy_m, model=model,
                        params=params, zones=scene.zones, polygons=scene.polygons, margin_m=scene.margin_m,
-                       target_of=target_of, simulate=simulate, compare_until_s=gf)
+                       target_of=target_of, simulate=simulate, compare_until_s=gf,
+                       more_targets=((MISSION_LAND, land),) if land is not None else ())
     if math.isfinite(gf):
         out = replace(out, target=f"{out.target} (geofence Hold {gf:.0f} s after the RTL; model compared before)")
     return out

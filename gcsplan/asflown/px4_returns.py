@@ -31,6 +31,7 @@ breach was predicted), which is scored as flown.
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
@@ -40,7 +41,7 @@ import numpy as np
 
 from gcsplan.asflown.rally import ReturnRule
 from gcsplan.asflown.returns import MissionState, ReturnParams, ReturnSample, return_clearance
-from gcsplan.flight.model import FlownLoiter, TrackingModel, simulate
+from gcsplan.flight.model import FlownLoiter, FlownWaypoint, TrackingModel, simulate
 from gcsplan.units import FloatArray
 from gcsplan.zones import CircleZone, PolygonZone
 
@@ -172,10 +173,14 @@ def px4_rtl_target(x_m: float, y_m: float, home_xy_m: tuple[float, float],
 
 
 def simulate_px4_return(state: MissionState, target_xy_m: tuple[float, float], model: TrackingModel,
-                        params: Px4ReturnParams, *, destination_alt_m: float = 0.0, loiter_turns: float = 1.0
-                        ) -> FloatArray:
+                        params: Px4ReturnParams, *, destination_alt_m: float = 0.0, loiter_turns: float = 1.0,
+                        landing_path_xy_m: Sequence[tuple[float, float]] = ()) -> FloatArray:
     """The Return track (N, 2) from ``state``: the climb loiter (if any), the flight onto the destination's loiter
-    and ``loiter_turns`` round it (module doc); ``destination_alt_m`` above home (home 0, rally points as stored)."""
+    and ``loiter_turns`` round it (module doc); ``destination_alt_m`` above home (home 0, rally points as stored).
+
+    With ``landing_path_xy_m`` (the mission landing: the positions from DO_LAND_START to NAV_LAND) the vehicle flies
+    directly to the first and then the landing's legs (RtlDirectMissionLand; measured: "RTL Mission land", straight
+    at the item after DO_LAND_START), instead of a loiter at ``target_xy_m``."""
     climb_s = params.climb_s(destination_alt_m)
     parts: list[FloatArray] = []
     x, y, yaw, roll = state.x_m, state.y_m, state.yaw_rad, state.roll_deg
@@ -188,6 +193,14 @@ def simulate_px4_return(state: MissionState, target_xy_m: tuple[float, float], m
         parts.append(climb.track_xy_m)
         x, y = float(climb.track_xy_m[-1, 0]), float(climb.track_xy_m[-1, 1])
         yaw, roll = float(climb.yaw_rad[-1]), float(climb.roll_deg[-1])
+    if landing_path_xy_m:
+        wps = [FlownWaypoint(x_m=float(px), y_m=float(py)) for px, py in landing_path_xy_m]
+        pts = [(x, y), *landing_path_xy_m]
+        length = sum(math.dist(a, b) for a, b in itertools.pairwise(pts))
+        land = simulate(wps, start_xy_yaw=(x, y, yaw), model=model, loiter=None, path_length_m=length,
+                        crosstrack_first_leg=False, start_roll_deg=roll)
+        parts.append(land.track_xy_m)
+        return np.vstack(parts) if len(parts) > 1 else parts[0]
     r = params.radius_m
     loiter = FlownLoiter(x_m=target_xy_m[0], y_m=target_xy_m[1], radius_m=r, planned_radius_m=r, ccw=params.ccw)
     dist = math.hypot(target_xy_m[0] - x, target_xy_m[1] - y)
@@ -227,15 +240,18 @@ def _px4(params: ReturnParams) -> Px4ReturnParams:
 def evaluate_px4_returns(states: Sequence[MissionState], *, home_xy_m: tuple[float, float],
                          rally_xy_m: Sequence[tuple[float, float]], model: TrackingModel, params: ReturnParams,
                          zones: Sequence[CircleZone], polygons: Sequence[PolygonZone], keep_tracks: bool = False,
-                         land_xy_m: tuple[float, float] | None = None) -> list[ReturnSample]:
+                         landing_path_xy_m: Sequence[tuple[float, float]] = ()) -> list[ReturnSample]:
     """Fly PX4's Return from every state to its destination (:func:`px4_rtl_target`) and measure each track
-    (the signature of :func:`gcsplan.asflown.returns.evaluate_returns`; ``land_xy_m`` the mission landing)."""
+    (the signature of :func:`gcsplan.asflown.returns.evaluate_returns`; ``landing_path_xy_m``: the mission
+    landing's positions from DO_LAND_START to NAV_LAND, :func:`simulate_px4_return`)."""
     p = _px4(params)
+    land_xy_m = landing_path_xy_m[-1] if landing_path_xy_m else None
     out: list[ReturnSample] = []
     for st in states:
         k = px4_rtl_target(st.x_m, st.y_m, home_xy_m, rally_xy_m, p, land_xy_m)
         target, alt = _destination(k, home_xy_m, rally_xy_m, land_xy_m, p)
-        track = simulate_px4_return(st, target, model, p, destination_alt_m=alt)
+        track = simulate_px4_return(st, target, model, p, destination_alt_m=alt,
+                                    landing_path_xy_m=landing_path_xy_m if k == MISSION_LAND else ())
         c, name, at = return_clearance(track, zones, polygons)
         out.append(ReturnSample(state=st, target=k, min_clearance_m=c, zone=name, at_xy_m=at,
                                 track_xy_m=track if keep_tracks else np.zeros((0, 2))))
@@ -255,14 +271,15 @@ def px4_needed_params(plan: ReturnPlan) -> dict[str, float]:
     return out
 
 
-def px4_rule(land_xy_m: tuple[float, float] | None = None) -> ReturnRule:
-    """PX4's Return for :mod:`gcsplan.asflown.rally` (``land_xy_m``: the mission's NAV_LAND, when it has a
-    DO_LAND_START: with RTL_TYPE 1 or 3 a destination too; its return is flown directly to that point)."""
-    if land_xy_m is None:
+def px4_rule(landing_path_xy_m: Sequence[tuple[float, float]] = ()) -> ReturnRule:
+    """PX4's Return for :mod:`gcsplan.asflown.rally` (``landing_path_xy_m``: the mission landing's positions from
+    DO_LAND_START to NAV_LAND, when it has one: with RTL_TYPE 1 or 3 a destination too)."""
+    if not landing_path_xy_m:
         return PX4_RULE
+    path = tuple(landing_path_xy_m)
 
     def evaluate(states: Sequence[MissionState], **kw: object) -> list[ReturnSample]:
-        return evaluate_px4_returns(states, land_xy_m=land_xy_m, **kw)  # type: ignore[arg-type]
+        return evaluate_px4_returns(states, landing_path_xy_m=path, **kw)  # type: ignore[arg-type]
 
     return ReturnRule(evaluate=evaluate, clearance=px4_return_clearance)
 

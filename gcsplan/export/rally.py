@@ -27,8 +27,8 @@ from gcsplan.result import PlanResult
 from gcsplan.settings import Autopilot
 from gcsplan.units import deg_to_deg_e7
 
-__all__ = ["MAV_CMD_NAV_RALLY_POINT", "ReturnPlan", "export_returns", "mission_landing_xy", "rally_items", "summarise",
-           "with_rally"]
+__all__ = ["MAV_CMD_NAV_RALLY_POINT", "ReturnPlan", "export_returns", "mission_landing_path", "rally_items",
+           "summarise", "with_rally"]
 
 MAV_CMD_NAV_RALLY_POINT = 5100
 
@@ -55,7 +55,7 @@ def export_returns(result: PlanResult, built: BuiltMission, opts: ExportOptions)
     if built.profile.name == Autopilot.PX4:
         params = px4_return_params(mission_altitude_m=result.mission.altitude_m, rally_altitude_m=0.0,
                                    model=built.model)
-        rule = px4_rule(mission_landing_xy(pkg, frame))
+        rule = px4_rule(mission_landing_path(pkg, frame))
     return plan_returns(flight.track_xy_m[:end], model=built.model, zones=zones_of(result),
                         polygons=polygons_of(result),
                         margin_m=result.mission.safety_margin_m, home_xy_m=(float(hx), float(hy)), params=params,
@@ -63,17 +63,26 @@ def export_returns(result: PlanResult, built: BuiltMission, opts: ExportOptions)
                         rule=rule)
 
 
-def mission_landing_xy(pkg: MissionPackage, frame: LocalFrame) -> tuple[float, float] | None:
-    """The local position of a mission's NAV_LAND when it has a DO_LAND_START (PX4's "mission landing"), else None."""
+def mission_landing_path(pkg: MissionPackage, frame: LocalFrame) -> tuple[tuple[float, float], ...]:
+    """The local positions of a mission's landing from DO_LAND_START to NAV_LAND (PX4's "mission landing"); empty
+    without a DO_LAND_START or a NAV_LAND after it."""
     from gcsplan.mavlink.landing import MAV_CMD_DO_LAND_START, MAV_CMD_NAV_LAND
 
-    if not any(it.command == MAV_CMD_DO_LAND_START for it in pkg.items):
-        return None
-    land = [it for it in pkg.items if it.command == MAV_CMD_NAV_LAND]
-    if not land:
-        return None
-    x, y = frame.to_local(lat_deg=land[-1].lat_deg, lon_deg=land[-1].lon_deg)
-    return float(x), float(y)
+    start = next((k for k, it in enumerate(pkg.items) if it.command == MAV_CMD_DO_LAND_START), None)
+    if start is None:
+        return ()
+    out: list[tuple[float, float]] = []
+    for it in pkg.items[start + 1:]:
+        if it.command in _POSITION_COMMANDS:
+            x, y = frame.to_local(lat_deg=it.lat_deg, lon_deg=it.lon_deg)
+            out.append((float(x), float(y)))
+        if it.command == MAV_CMD_NAV_LAND:
+            return tuple(out)
+    return ()
+
+
+#: NAV_WAYPOINT, LOITER_UNLIM, LOITER_TURNS, LOITER_TIME, NAV_LAND, LOITER_TO_ALT: items with a position
+_POSITION_COMMANDS = frozenset((16, 17, 18, 19, 21, 31))
 
 
 def with_rally(pkg: MissionPackage, plan: ReturnPlan | None, frame: LocalFrame, altitude_m: float) -> MissionPackage:
