@@ -109,14 +109,27 @@ def _local(frame: LocalFrame, fl: FailsafeFlight) -> FloatArray:
     return np.column_stack([e, n])
 
 
+def _target_name(k: int) -> str:
+    return "home" if k == -1 else ("mission landing" if k < -1 else f"rally {k + 1}")
+
+
 def score_return(fl: FailsafeFlight, fraction: float, *, frame: LocalFrame, home_xy_m: tuple[float, float],
                  rally_xy_m: Sequence[tuple[float, float]], model: TrackingModel, params: ReturnParams,
                  zones: Sequence[CircleZone], polygons: Sequence[PolygonZone], margin_m: float,
                  landing: LandingSequence | None = None, land_start_seq: int = -1,
                  mission_xy_m: FloatArray | None = None,
-                 path_points: Sequence[tuple[float, float]] = ()) -> FailsafeReturn:
+                 path_points: Sequence[tuple[float, float]] = (),
+                 target_of: Callable[[float, float], int] | None = None,
+                 simulate: Callable[[MissionState, int], FloatArray] | None = None,
+                 compare_until_s: float = math.inf,
+                 more_targets: Sequence[tuple[int, tuple[float, float]]] = ()) -> FailsafeReturn:
     """The flown return against the zones and against the model started from the SITL state at the RTL (and, with a
-    landing, from the SITL state at the jump to the landing sequence: module doc)."""
+    landing, from the SITL state at the jump to the landing sequence: module doc).
+
+    ``target_of(x, y)`` (the rule's target index) and ``simulate(state, target)`` (the modelled return) default
+    to ArduPlane's RTL; ``compare_until_s`` after the RTL ends the comparison with the model (PX4: its geofence
+    took over), not the clearance of what was flown; ``more_targets`` (index, where) are destinations beside home and
+    the rally points the vehicle may have chosen (PX4: the mission landing)."""
     xy = _local(frame, fl)
     i0 = fl.rtl_index
     if i0 < 0:
@@ -124,7 +137,7 @@ def score_return(fl: FailsafeFlight, fraction: float, *, frame: LocalFrame, home
     x0, y0 = float(xy[i0, 0]), float(xy[i0, 1])
     yaw = math.atan2(float(fl.vn_m_s[i0]), float(fl.ve_m_s[i0]))
     st = MissionState(along_m=fl.trigger_along_m, x_m=x0, y_m=y0, yaw_rad=yaw, roll_deg=float(fl.roll_deg[i0]))
-    k = rtl_target(x0, y0, home_xy_m, rally_xy_m, params)
+    k = rtl_target(x0, y0, home_xy_m, rally_xy_m, params) if target_of is None else target_of(x0, y0)
     # the vehicle's own choice: the target nearest the centre of the last quarter of its return before any jump to
     # the landing sequence (AP_Rally measures distances on its flat map, so a near tie may go the other way)
     lands = landing is not None and params.autoland == RTL_THEN_LAND
@@ -133,12 +146,12 @@ def score_return(fl: FailsafeFlight, fraction: float, *, frame: LocalFrame, home
     rtl_end = jump if jump > i0 else xy.shape[0]
     tail = xy[i0:rtl_end][-max(1, (rtl_end - i0) // 4):]
     cx, cy = float(tail[:, 0].mean()), float(tail[:, 1].mean())
-    choices = [home_xy_m, *rally_xy_m]
-    flown_k = int(np.argmin([math.hypot(px - cx, py - cy) for px, py in choices])) - 1
-    note = "" if flown_k == k else f" (the model's rule: {'home' if k < 0 else f'rally {k + 1}'})"
+    choices = [(-1, home_xy_m), *enumerate(rally_xy_m), *more_targets]
+    flown_k = choices[int(np.argmin([math.hypot(p[0] - cx, p[1] - cy) for _, p in choices]))][0]
+    note = "" if flown_k == k else f" (the model's rule: {_target_name(k)})"
     k = flown_k
-    target_xy = home_xy_m if k < 0 else rally_xy_m[k]
-    modelled = simulate_return(st, target_xy, model, params)
+    target_xy = dict(choices)[k]
+    modelled = simulate_return(st, target_xy, model, params) if simulate is None else simulate(st, k)
     mc, _, _ = return_clearance(modelled, zones, polygons)
     t = fl.t_s - fl.t_s[i0]
     jump_delay, touchdown = math.nan, math.nan
@@ -157,7 +170,8 @@ def score_return(fl: FailsafeFlight, fraction: float, *, frame: LocalFrame, home
         k = -1
     elif not lands:
         flown = xy[i0:][t[i0:] <= modelled.shape[0] * model.step_s]
-        dev = distance_to_polyline(flown[:, 0], flown[:, 1], modelled)
+        compared = flown[t[i0:][:flown.shape[0]] <= compare_until_s]
+        dev = distance_to_polyline(compared[:, 0], compared[:, 1], modelled)
     else:
         assert landing is not None
         flown = xy[i0:]
@@ -180,7 +194,7 @@ def score_return(fl: FailsafeFlight, fraction: float, *, frame: LocalFrame, home
     return FailsafeReturn(
         fraction=fraction, kind=fl.kind, trigger_along_m=fl.trigger_along_m,
         rtl_delay_s=float(fl.t_s[i0] - fl.t_s[fl.trigger_index]),
-        target=("return path" if params.autoland == RTL_RETURN_PATH else "home" if k < 0 else f"rally {k + 1}") + note,
+        target=("return path" if params.autoland == RTL_RETURN_PATH else _target_name(k)) + note,
         flown_min_clearance_m=c, flown_zone=zone, flown_at_xy_m=at, kept_margin=c >= margin_m,
         model_min_clearance_m=mc, model_max_deviation_m=float(dev.max()) if dev.size else math.nan,
         model_rms_deviation_m=float(np.sqrt(np.mean(dev ** 2))) if dev.size else math.nan,
@@ -276,7 +290,7 @@ def scene_return_params(scene: Any, model: TrackingModel) -> tuple[ReturnParams,
 
 def _scene_returns(scene: Any) -> tuple[tuple[float, float], list[tuple[float, float]], TrackingModel, FloatArray]:
     """What the returns of a ``gcsplan fly`` scene start from: home and the rally points in the scene's plane, the
-    ArduPlane model, and the predicted track up to the goal."""
+    ArduPlane (or PX4) model, and the predicted track up to the goal."""
     from gcsplan.flight.model import default_tracking_model
     from gcsplan.settings import Autopilot
 
@@ -287,8 +301,10 @@ def _scene_returns(scene: Any) -> tuple[tuple[float, float], list[tuple[float, f
     for it in pkg.rally:
         rx, ry = frame.to_local(lat_deg=it.lat_deg, lon_deg=it.lon_deg)
         rally.append((float(rx), float(ry)))
-    model = default_tracking_model(Autopilot.ARDUPILOT, min_turn_radius_m=scene.min_turn_radius_m,
-                                   cruise_speed_m_s=pkg.cruise_speed_m_s or 22.0)
+    px4 = pkg.profile == Autopilot.PX4
+    model = default_tracking_model(Autopilot.PX4 if px4 else Autopilot.ARDUPILOT,
+                                   min_turn_radius_m=scene.min_turn_radius_m,
+                                   cruise_speed_m_s=pkg.cruise_speed_m_s or (14.0 if px4 else 22.0))
     pred = scene.predicted_xy_m
     end = scene.predicted_goal_index if scene.predicted_goal_index >= 0 else pred.shape[0]
     return (float(hx), float(hy)), rally, model, pred[:end]
@@ -325,7 +341,7 @@ def fly_and_write(scene: Any, fractions: Sequence[float], binary: Path, instance
                   ) -> tuple[tuple[str, str], ...]:
     """``gcsplan fly --failsafe-at``: the returns flown (:func:`scene_failsafes` on ``instance``), their rows, and
     ``failsafe_returns`` in ``sitl_flight.json`` and the ``## Failsafe returns`` section (with its figure) of
-    ``report.md``; nothing without ``fractions`` or for a PX4 scene."""
+    ``report.md``; nothing without ``fractions``. A PX4 scene flies PX4 SITL (:mod:`gcsplan.app.failsafe_px4`)."""
     import json
 
     from gcsplan.asflown.rally import returns_with
@@ -334,18 +350,25 @@ def fly_and_write(scene: Any, fractions: Sequence[float], binary: Path, instance
     from gcsplan.report.returns_section import append_returns_section
     from gcsplan.settings import Autopilot
 
-    if not fractions or scene.package.profile != Autopilot.ARDUPILOT:
+    px4 = scene.package.profile == Autopilot.PX4
+    if not fractions or scene.package.profile not in (Autopilot.ARDUPILOT, Autopilot.PX4):
         return ()
     say(f"failsafe returns at {', '.join(f'{f:g}' for f in fractions)} of the mission: one SITL flight each")
-    returns = scene_failsafes(scene, fractions, binary=binary, instances=[instance], speedup=speedup,
-                              extra_defaults=extra_defaults, say=say)
+    if px4:  # PX4 SITL (gcsplan.sitl.px4_failsafe), one flight after the other on ``instance``
+        returns = px4_scene_failsafes(scene, fractions, binary=binary, instance=instance, speedup=speedup, say=say)
+    else:
+        returns = scene_failsafes(scene, fractions, binary=binary, instances=[instance], speedup=speedup,
+                                  extra_defaults=extra_defaults, say=say)
     path = out / "sitl_flight.json"
     doc = json.loads(path.read_text(encoding="utf-8")) if path.exists() else {}
     doc["failsafe_returns"] = [r.document() for r in returns]
     write_atomic(path, dumps_json(doc))
     home, rally, model, track = _scene_returns(scene)
     params, landing = scene_return_params(scene, model)
-    if params.autoland == RTL_RETURN_PATH:  # the returns of the plan: along the mission
+    if px4:
+        plan = px4_scene_plan(scene, home, rally, model, track)
+        landing = None  # PX4's mission landing is a destination of its own (gcsplan.asflown.px4_returns)
+    elif params.autoland == RTL_RETURN_PATH:  # the returns of the plan: along the mission
         from gcsplan.asflown.rally import path_plan
 
         stock = returns_with(track, (), model=model, zones=scene.zones, polygons=scene.polygons,
@@ -365,3 +388,121 @@ def fly_and_write(scene: Any, fractions: Sequence[float], binary: Path, instance
                                                   path_points=path_points_of(scene.package, scene.frame))
                  if p not in written]
     return tuple(failsafe_rows(returns, scene.margin_m))
+
+
+# --- PX4 (issue 19, part 4 for PX4): gcsplan.sitl.px4_failsafe flies, gcsplan.asflown.px4_returns models ---------
+
+def _px4_rally_altitude_m(scene: Any) -> float:
+    pkg: MissionPackage = scene.package
+    return float(pkg.rally[0].z) if pkg.rally else 0.0
+
+
+def _px4_mission_altitude_m(scene: Any) -> float:
+    from gcsplan.mavlink.definitions import MAV_CMD_NAV_WAYPOINT
+
+    pkg: MissionPackage = scene.package
+    return next((float(it.z) for it in pkg.items if it.command == MAV_CMD_NAV_WAYPOINT), 100.0)
+
+
+def px4_scene_plan(scene: Any, home: tuple[float, float], rally: Sequence[tuple[float, float]],
+                   model: TrackingModel, track: FloatArray) -> Any:
+    """The modelled PX4 returns of a scene with its own rally points (:func:`gcsplan.asflown.rally.returns_with`)."""
+    from gcsplan.asflown.px4_returns import px4_return_params, px4_rule
+    from gcsplan.asflown.rally import returns_with
+    from gcsplan.export.rally import mission_landing_path
+
+    params = px4_return_params(mission_altitude_m=_px4_mission_altitude_m(scene),
+                               rally_altitude_m=_px4_rally_altitude_m(scene), model=model)
+    return returns_with(track, rally, model=model, zones=scene.zones, polygons=scene.polygons, margin_m=scene.margin_m,
+                        home_xy_m=home, params=params, rule=px4_rule(mission_landing_path(scene.package, scene.frame)))
+
+
+def _geofence_s(fl: FailsafeFlight) -> float:
+    """Seconds after the RTL at which PX4's geofence took over (its STATUSTEXT), inf when it did not."""
+    t_rtl = float(fl.t_s[fl.rtl_index])
+    for text in fl.statustext:
+        head, _, body = text.partition(" s: ")
+        if "geofence" in body.lower():
+            try:
+                t = float(head)
+            except ValueError:
+                continue
+            if t >= t_rtl:
+                return t - t_rtl
+    return math.inf
+
+
+def score_px4_return(got: Any, fraction: float, *, scene: Any, home_xy_m: tuple[float, float],
+                     rally_xy_m: Sequence[tuple[float, float]], model: TrackingModel) -> FailsafeReturn:
+    """:func:`score_return` of a :class:`gcsplan.sitl.px4_failsafe.Px4FailsafeFlight` with PX4's Return: the
+    parameters the vehicle reported and its altitude at the RTL; the model is compared until PX4's geofence
+    (Hold) took over."""
+    from dataclasses import replace
+
+    from gcsplan.asflown.px4_returns import MISSION_LAND, px4_return_params, px4_rtl_target, simulate_px4_return
+    from gcsplan.export.rally import mission_landing_path
+    from gcsplan.sitl.px4_failsafe import PX4_HOLD_MODE
+
+    fl: FailsafeFlight = got.flight
+    alt_m: FloatArray = got.alt_m
+
+    i0 = fl.rtl_index
+    if i0 < 0:
+        raise ValueError(f"failsafe {fl.kind} at {fl.trigger_along_m:.0f} m: PX4 never reported AUTO.RTL")
+    ralt = _px4_rally_altitude_m(scene)
+    params = px4_return_params(fl.params, mission_altitude_m=float(alt_m[i0]), rally_altitude_m=ralt, model=model)
+    params = replace(params, flown_altitude_m=float(alt_m[i0]))
+    path = mission_landing_path(scene.package, scene.frame)
+    land = path[-1] if path else None
+
+    def target_of(x: float, y: float) -> int:
+        return px4_rtl_target(x, y, home_xy_m, rally_xy_m, params, land)
+
+    def simulate(st: MissionState, k: int) -> FloatArray:
+        if k == MISSION_LAND and land is not None:
+            return simulate_px4_return(st, land, model, params, landing_path_xy_m=path)
+        tgt = rally_xy_m[k] if k >= 0 else home_xy_m
+        return simulate_px4_return(st, tgt, model, params, destination_alt_m=ralt if k >= 0 else 0.0)
+
+    gf = min(_geofence_s(fl), got.first_after_rtl(PX4_HOLD_MODE))
+    out = score_return(fl, fraction, frame=scene.frame, home_xy_m=home_xy_m, rally_xy_m=rally_xy_m, model=model,
+                       params=params, zones=scene.zones, polygons=scene.polygons, margin_m=scene.margin_m,
+                       target_of=target_of, simulate=simulate, compare_until_s=gf,
+                       more_targets=((MISSION_LAND, land),) if land is not None else ())
+    if math.isfinite(gf):
+        out = replace(out, target=f"{out.target} (geofence Hold {gf:.0f} s after the RTL; model compared before)")
+    return out
+
+
+def px4_scene_failsafes(scene: Any, fractions: Sequence[float], *, binary: Path, instance: int,
+                        speedup: float = 10.0, kinds: Sequence[str] | None = None,
+                        say: Callable[[str], None] | None = None) -> list[FailsafeReturn]:
+    """:func:`scene_failsafes` for a PX4 scene: one PX4 SITL flight per (fraction, kind), one after the other
+    (two mavsdk uploads in one process at once crash its binding), scored by :func:`score_px4_return`."""
+    from gcsplan.errors import UploadError, VehicleRejectedError
+    from gcsplan.sitl.process import SitlError
+    from gcsplan.sitl.px4_failsafe import fly_px4_failsafe
+
+    home, rally, model, track = _scene_returns(scene)
+    jobs = [(f, "rtl") for f in fractions] + ([(fractions[0], "gcs")] if fractions and kinds is None else [])
+    if kinds is not None:
+        jobs = [(f, kd) for f in fractions for kd in kinds]
+    along = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(track, axis=0).T))])
+    out = []
+    for f, kd in jobs:
+        i = min(int(np.searchsorted(along, f * along[-1])), along.shape[0] - 1)
+        far = max(math.dist(track[i], p) for p in [home, *rally])
+        return_time_s = (1.25 * far + 2.0 * math.pi * 2.0 * model.wp_loiter_radius_m) / model.speed_m_s + 90.0
+        for attempt in (1, 2):  # a transfer that broke off on a loaded machine (PX4 times out in simulated time)
+            try:
+                got = fly_px4_failsafe(scene.package, binary=binary, instance=instance, trigger_along_m=f * along[-1],
+                                       kind=kd, speedup=min(speedup, 10.0), return_time_s=return_time_s,
+                                       mission_start_seq=1, progress=say)
+                break
+            except (UploadError, SitlError) as exc:
+                if attempt == 2 or isinstance(exc, VehicleRejectedError):
+                    raise
+                (say or (lambda _t: None))(f"failsafe {kd} at {f:g}: the flight broke off ({str(exc)[:160]}); "
+                                           "flying it again")
+        out.append(score_px4_return(got, f, scene=scene, home_xy_m=home, rally_xy_m=rally, model=model))
+    return out
