@@ -140,7 +140,11 @@ def _record(mav: Any, params: dict[str, float], *, kind: str, trigger_along_m: f
         if trigger_i >= 0 and kind == "rtl" and rtl_i < 0 and now - last_cmd > 0.5:
             mav.mav.set_mode_send(mav.target_system, mavutil.mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, RTL_MODE)
             last_cmd = now
-        if now - w0 > wall_budget_s or (cols["t"] and cols["t"][-1] - cols["t"][0] > sim_budget_s):
+        over = now - w0 > wall_budget_s or (cols["t"] and cols["t"][-1] - cols["t"][0] > sim_budget_s)
+        if over and rtl_i >= 0:  # the return is on record: score what was flown (a landing that did not disarm)
+            say(f"failsafe flight budget spent {t_now - t_rtl:.0f} s after the RTL (mode {mode}): recording ends")
+            break
+        if over:
             raise SitlError(f"failsafe flight timeout: {now - w0:.0f} s wall, simulated {t_now:.0f} s, flown "
                             f"{along:.0f} of {trigger_along_m:.0f} m to the trigger, mode {mode}")
         m = mav.recv_match(blocking=True, timeout=1.0)
