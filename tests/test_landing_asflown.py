@@ -236,3 +236,16 @@ def test_the_spiral_turns_the_way_that_keeps_the_margin_as_flown(tmp_path: Path)
     assert lta.param2 == 150.0  # clockwise
     ld = built.report.flight.landing
     assert ld is not None and ld.min_clearance_zone == "zn" and ld.min_clearance_m > 300.0
+
+
+def test_trajectory_json_carries_the_landing_as_flown(tmp_path: Path) -> None:
+    """``gcsplan plan`` writes the simulated approach into ``trajectory.json``'s ``landing.as_flown``."""
+    from gcsplan.cli import main
+
+    assert main(["-q", "plan", str(Path(__file__).resolve().parents[1] / "missions" / "uav-landing.yaml"),
+                 "-o", str(tmp_path)]) == 0
+    flown = json.loads((tmp_path / "trajectory.json").read_text(encoding="utf-8"))["landing"]["as_flown"]
+    assert flown["touched_down"] and flown["aligned"]
+    by = {a["at"]: a for a in flown["alignment"]}
+    assert abs(by["touchdown"]["cross_track_m"]) < 2.0 and abs(by["touchdown"]["heading_error_deg"]) < 2.0
+    assert flown["min_clearance_m"] >= 50.0

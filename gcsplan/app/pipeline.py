@@ -217,7 +217,11 @@ class MemoryPlan:
         each call: the planned samples every ``output_step_m`` make it the dearest part of a live update)."""
         from gcsplan.export.trajectory_json import trajectory_document
 
-        return trajectory_document(self.result, self.export.vehicle if self.export is not None else None)
+        doc = trajectory_document(self.result, self.export.vehicle if self.export is not None else None)
+        flown = self.export.built.report.flight.landing if self.export is not None else None
+        if flown is not None and isinstance(doc.get("landing"), dict):  # the approach as the simulated vehicle flies it
+            doc["landing"]["as_flown"] = flown.as_json()
+        return doc
 
 
 def plan_in_memory(mission: Mission, autopilot: Autopilot | str = Autopilot.ARDUPILOT, *,
