@@ -176,9 +176,8 @@ def _upload_rows(report: UploadReport, known_warnings: Sequence[str] = ()) -> li
                            else f"(per-message timeout {r.message_timeout_s:g} s)")),
         ("read-back", r.mission_readback.summary()),
     ]
-    if r.fence_readback is not None:
-        rows.append(("", r.fence_readback.summary()))
-    for comparison in (r.mission_readback, r.fence_readback):
+    rows += [("", c.summary()) for c in (r.fence_readback, r.rally_readback) if c is not None]
+    for comparison in (r.mission_readback, r.fence_readback, r.rally_readback):
         if comparison is not None:
             rows.extend(("", f"note: {n}") for n in comparison.notes)
     if r.identity is not None:

@@ -248,6 +248,7 @@ def test_an_exported_plan_with_rally_points_goes_up_adaptively(vehicle_a: dict[s
     text = capsys.readouterr().out
     print(f"exported plan: {len(pkg.items)} + {len(pkg.fence)} + {len(points)} rally items in {elapsed_s:.1f} s")
     assert rc == 0, text  # 0 only when the read-back matched, the rally points' too
+    assert f"rally: match — {len(points)} items" in text  # the summary's read-back rows name the rally points
     _mission, _fence, rally = _stored()
     assert _same_points(pkg.rally, rally)
     assert [(r.x, r.y) for r in rally] == [(round(p[0] * 1e7), round(p[1] * 1e7)) for p in points]
