@@ -56,5 +56,5 @@ def test_a_return_along_the_mission_rejoins_it_and_lands(tmp_path: Path) -> None
     assert not port_listening(port_of(INSTANCE))
     assert r.target.startswith("return path"), r
     assert r.kept_margin and r.touchdown_error_m < 30.0
-    assert abs(r.flown_min_clearance_m - r.model_min_clearance_m) < 5.0
+    assert r.model_min_clearance_m <= r.flown_min_clearance_m + 5.0  # a bound (the rejoin flown both ways)
     assert r.model_max_deviation_m < 30.0, r

@@ -160,7 +160,8 @@ def score_return(fl: FailsafeFlight, fraction: float, *, frame: LocalFrame, home
 
         flown = xy[i0:]
         sample = path_returns([st], mission_xy_m=mission_xy_m, points=path_points, model=model, zones=zones,
-                              polygons=polygons, keep_tracks=True)[0]
+                              polygons=polygons, keep_tracks=True, home_xy_m=home_xy_m,
+                              loiter_radius_m=params.radius_m)[0]
         modelled = np.vstack([sample.track_xy_m, np.asarray(landing.points_xy_m)])
         mc = sample.min_clearance_m
         dev = distance_to_polyline(flown[:, 0], flown[:, 1], modelled)

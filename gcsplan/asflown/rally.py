@@ -463,7 +463,7 @@ def path_plan(plan: ReturnPlan, track_xy_m: FloatArray, points: Sequence[tuple[f
 
     states = [s.state for s in plan.stock]
     planned = path_returns(states, mission_xy_m=track_xy_m, points=points, model=model, zones=zones,
-                           polygons=polygons)
+                           polygons=polygons, home_xy_m=plan.home_xy_m, loiter_radius_m=plan.params.radius_m)
     why = "rejoining the mission at its nearest leg (RTL_AUTOLAND 4) passes the zone"
     return ReturnPlan(rally_xy_m=(), params=replace(plan.params, autoland=RTL_RETURN_PATH), margin_m=plan.margin_m,
                       spacing_m=plan.spacing_m, stock=plan.stock, planned=tuple(planned), home_xy_m=plan.home_xy_m,

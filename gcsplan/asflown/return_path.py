@@ -24,9 +24,15 @@ from dataclasses import replace
 
 import numpy as np
 
-from gcsplan.asflown.autoland import MAV_CMD_DO_RETURN_PATH_START, RTL_RETURN_PATH
+from gcsplan.asflown.autoland import (
+    MAV_CMD_DO_RETURN_PATH_START,
+    MIRROR_TURN_RADII,
+    RTL_RETURN_PATH,
+    LandingSequence,
+    about_turns,
+)
 from gcsplan.asflown.returns import MissionState, ReturnSample
-from gcsplan.flight.model import FlownWaypoint, TrackingModel, simulate
+from gcsplan.flight.model import FlownLoiter, FlownWaypoint, TrackingModel, simulate
 from gcsplan.geo import LocalFrame
 from gcsplan.mavlink.definitions import MAV_CMD_NAV_TAKEOFF, MAV_CMD_NAV_WAYPOINT
 from gcsplan.mavlink.items import MissionPackage
@@ -34,11 +40,14 @@ from gcsplan.units import FloatArray
 from gcsplan.waypoints.legs import point_clearances_m
 from gcsplan.zones import CircleZone, PolygonZone
 
-__all__ = ["MAV_CMD_DO_RETURN_PATH_START", "REJOIN_TURN_RADII", "RTL_RETURN_PATH", "path_points_of", "path_returns",
-           "rejoin_index", "with_return_path"]
+__all__ = ["MAV_CMD_DO_RETURN_PATH_START", "REJOIN_TURN_RADII", "RTL_CAPTURE_S", "RTL_RETURN_PATH", "path_points_of",
+           "path_returns", "rejoin_index", "with_return_path"]
 
 #: the rejoin is simulated for this many turn radii of flight, then the mission's own track is the return
 REJOIN_TURN_RADII = 12.0
+#: RTL may fly its own turn towards home this long before the jump to the mission (measured in SITL: a 49 deg turn
+#: towards home before the rejoin in 1 of 60 returns of ``tools/bench_landing.py``), so it is flown both ways
+RTL_CAPTURE_S = 2.0
 _MAV_CMD_NAV_LAND = 21
 _MAV_FRAME_MISSION = 2
 
@@ -79,13 +88,37 @@ def rejoin_index(x_m: float, y_m: float, points: Sequence[tuple[float, float]]) 
     return int(np.argmin(dist)) + 1
 
 
+def _captured(st: MissionState, home_xy_m: tuple[float, float], model: TrackingModel, loiter_radius_m: float
+              ) -> MissionState:
+    """The state after :data:`RTL_CAPTURE_S` of RTL's own loiter capture towards home (before the jump)."""
+    loiter = FlownLoiter(x_m=home_xy_m[0], y_m=home_xy_m[1], radius_m=loiter_radius_m,
+                         planned_radius_m=loiter_radius_m, ccw=False)
+    fl = simulate((), start_xy_yaw=(st.x_m, st.y_m, st.yaw_rad), model=model, loiter=loiter,
+                  path_length_m=RTL_CAPTURE_S * model.speed_m_s, crosstrack_first_leg=False,
+                  start_roll_deg=st.roll_deg, duration_s=RTL_CAPTURE_S)
+    x, y = fl.track_xy_m[-1]
+    return MissionState(along_m=st.along_m, x_m=float(x), y_m=float(y), yaw_rad=float(fl.yaw_rad[-1]),
+                        roll_deg=float(fl.roll_deg[-1]))
+
+
 def path_returns(states: Sequence[MissionState], *, mission_xy_m: FloatArray, points: Sequence[tuple[float, float]],
                  model: TrackingModel, zones: Sequence[CircleZone], polygons: Sequence[PolygonZone],
-                 keep_tracks: bool = False) -> list[ReturnSample]:
+                 keep_tracks: bool = False, home_xy_m: tuple[float, float] | None = None,
+                 loiter_radius_m: float = 80.0) -> list[ReturnSample]:
     """The return from each state along the mission (module doc); ``target`` is the index of the rejoined point.
 
     ``track_xy_m`` of a sample is the simulated rejoin, and with ``keep_tracks`` the mission's own track after it.
+    With ``home_xy_m`` each return is also flown with :data:`RTL_CAPTURE_S` of RTL's turn towards home first,
+    and its clearance is the lesser of the two.
     """
+    if home_xy_m is not None:
+        now = path_returns(states, mission_xy_m=mission_xy_m, points=points, model=model, zones=zones,
+                           polygons=polygons, keep_tracks=keep_tracks)
+        late = path_returns([_captured(s, home_xy_m, model, loiter_radius_m) for s in states],
+                            mission_xy_m=mission_xy_m, points=points, model=model, zones=zones, polygons=polygons)
+        return [a if a.min_clearance_m <= b.min_clearance_m else replace(a, min_clearance_m=b.min_clearance_m,
+                                                                         zone=b.zone, at_xy_m=b.at_xy_m)
+                for a, b in zip(now, late, strict=True)]
     xy = np.asarray(mission_xy_m, dtype=np.float64)
     names = [z.name for z in zones] + [p.name for p in polygons]
     if zones or polygons:
@@ -109,14 +142,19 @@ def path_returns(states: Sequence[MissionState], *, mission_xy_m: FloatArray, po
                                     track_xy_m=head))
             continue
         if keep_tracks:
-            e = head[-1]
+            e = fl.track_xy_m[-1]
             i0 = min(int(np.searchsorted(along, st.along_m)), xy.shape[0] - 1)
             i = i0 + int(np.argmin(np.hypot(xy[i0:, 0] - e[0], xy[i0:, 1] - e[1])))
             head = np.vstack([head, xy[i:]])
-        hc = point_clearances_m(head[:, 0], head[:, 1], zones, polygons)
+        # an about-turn onto the rejoined leg (a waypoint behind) goes either way: fly it mirrored too
+        seq = LandingSequence(spiral=None, points_xy_m=tuple(points[k:k + 3]), entry_alt_m=0.0)
+        mirrored = about_turns(fl.track_xy_m, (st.x_m, st.y_m, st.yaw_rad), seq,
+                               MIRROR_TURN_RADII * model.turn_radius_m)
+        pts_c = np.vstack([head, *mirrored]) if mirrored else head
+        hc = point_clearances_m(pts_c[:, 0], pts_c[:, 1], zones, polygons)
         hk = int(np.argmin(hc.min(axis=1)))
         hj = int(np.argmin(hc[hk]))
-        best = (float(hc[hk, hj]), names[hj], (float(head[hk, 0]), float(head[hk, 1])))
+        best = (float(hc[hk, hj]), names[hj], (float(pts_c[hk, 0]), float(pts_c[hk, 1])))
         # the mission's own track from where the rejoin ended
         end = fl.track_xy_m[-1]
         i0 = min(int(np.searchsorted(along, st.along_m)), xy.shape[0] - 1)
