@@ -41,7 +41,7 @@ def test_rally_returns_of_a_landing_mission_land_clear_of_the_zones(tmp_path: Pa
         assert r.target.startswith("rally"), r
         assert r.kept_margin and r.flown_min_clearance_m >= scene.margin_m
         assert math.isfinite(r.jump_delay_s) and r.jump_delay_s < 60.0  # RTL_AUTOLAND 1: on to the landing
-        assert r.touchdown_error_m < 30.0
+        assert r.rest_distance_m < 30.0  # where it came to rest after the landing
         assert r.model_min_clearance_m <= r.flown_min_clearance_m + 5.0  # the model is a bound, not a guess
         assert r.model_max_deviation_m < 60.0, r
 
@@ -55,6 +55,6 @@ def test_a_return_along_the_mission_rejoins_it_and_lands(tmp_path: Path) -> None
                            kinds=("rtl",))
     assert not port_listening(port_of(INSTANCE))
     assert r.target.startswith("return path"), r
-    assert r.kept_margin and r.touchdown_error_m < 30.0
+    assert r.kept_margin and r.rest_distance_m < 30.0
     assert r.model_min_clearance_m <= r.flown_min_clearance_m + 5.0  # a bound (the rejoin flown both ways)
     assert r.model_max_deviation_m < 30.0, r

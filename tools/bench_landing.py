@@ -14,8 +14,9 @@ Each scene is planned with ``export.rally: auto`` and flown with ``--failsafe-at
 :data:`FAILSAFE_AT`: RTL commanded at 5 points of the mission, and the ground-station link lost at the first):
 ``RTL_AUTOLAND 1``, so every return flies to its rally point (or home), loiters and goes on through the landing
 sequence to the touchdown (:mod:`gcsplan.asflown.autoland`). Per scene: the returns that kept the margin, the
-worst flown clearance of a return, the largest distance of a flown return from the model, and the touchdowns
-after the returns.
+worst flown clearance of a return, the largest distance of a flown return from the model, and where the aircraft
+came to rest after the returns' landings (from the landing point; ArduPlane touches down about 40 m short and rolls
+out).
 
 Run: ``python3 tools/bench_landing.py [--count 10] [--first-seed 1] [--instances 5 6] [--speedup 20]
 [--failsafe-at 0.15,0.35,0.5,0.65,0.85 | --failsafe-at none]`` (about 3 min a scene on two cores with returns).
@@ -132,7 +133,7 @@ def _returns_cells(r: dict[str, Any]) -> str:
     kept = sum(bool(x["kept_margin"]) for x in rets)
     worst = min(x["flown_min_clearance_m"] for x in rets if x["flown_min_clearance_m"] is not None)
     dev = max((x["model_max_deviation_m"] or math.nan) for x in rets)
-    tds = [x["touchdown_error_m"] for x in rets if x.get("touchdown_error_m") is not None]
+    tds = [x["rest_distance_m"] for x in rets if x.get("rest_distance_m") is not None]
     td = f"{statistics.median(tds):.1f} ({min(tds):.1f}-{max(tds):.1f})" if tds else "-"
     return f"| {kept}/{len(rets)} | {worst:.1f} | {dev:.1f} | {td} |"
 
@@ -152,7 +153,7 @@ def main() -> int:
     rows = on_instances(lambda s, q: fly_one(s, work, q, args.speedup, args.failsafe_at), seeds, args.instances)
     print("| scene | zones | length m | touchdown m | along m | across m | heading deg | approach min clr m | "
           "mission flown min clr m | margin | returns kept | worst return clr m | return vs model max m | "
-          "touchdown after return m |")
+          "rest after return m |")
     print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
         if "error" in r:
@@ -176,11 +177,11 @@ def main() -> int:
               f"kept the margin in {sum(r['kept'] for r in flown)} of {len(flown)}")
         rets = [x for r in flown for x in r["returns"]]
         if rets:
-            tds = [x["touchdown_error_m"] for x in rets if x.get("touchdown_error_m") is not None]
+            tds = [x["rest_distance_m"] for x in rets if x.get("rest_distance_m") is not None]
             print(f"failsafe returns: {sum(bool(x['kept_margin']) for x in rets)} of {len(rets)} kept the margin "
                   f"(worst flown {min(x['flown_min_clearance_m'] for x in rets):.1f} m); rally points "
                   f"{sum(r['rally'] for r in flown)} in {sum(r['rally'] > 0 for r in flown)} scenes; landed after "
-                  f"{len(tds)} returns, touchdown median {statistics.median(tds) if tds else math.nan:.1f} m")
+                  f"{len(tds)} returns, came to rest median {statistics.median(tds) if tds else math.nan:.1f} m")
     print(f"wall time {time.monotonic() - t0:.0f} s")
     return 0 if flown and len(flown) == len(rows) else 1
 

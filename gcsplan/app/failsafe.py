@@ -16,7 +16,7 @@ A mission with a landing is flown with ``RTL_AUTOLAND 1`` (:data:`gcsplan.sitl.l
 return is recorded on through the landing sequence to the touchdown and scored whole; the model's part after
 the vehicle jumped to the landing sequence is :mod:`gcsplan.asflown.autoland`'s onward leg flown from the SITL's
 state at the jump, its clearance the least over the onward legs from round the loiter that planning assumed; the
-touchdown's distance from the landing point is reported.
+distance from the landing point of where the aircraft came to rest is reported.
 """
 
 from __future__ import annotations
@@ -83,10 +83,10 @@ class FailsafeReturn:
     rally_stored: int
     flown_xy_m: FloatArray = field(repr=False, compare=False)
     model_xy_m: FloatArray = field(repr=False, compare=False)
-    #: a mission with a landing: seconds from the RTL to the jump to the landing sequence, and the touchdown's
-    #: distance from the landing point (m); NaN without a landing or when it did not happen
+    #: a mission with a landing: seconds from the RTL to the jump to the landing sequence, and where the aircraft
+    #: came to rest after the landing, its distance from the landing point (m); NaN without a landing
     jump_delay_s: float = math.nan
-    touchdown_error_m: float = math.nan
+    rest_distance_m: float = math.nan
 
     def document(self) -> dict[str, Any]:
         """The JSON record (``sitl_flight.json`` ``failsafe_returns``)."""
@@ -100,7 +100,7 @@ class FailsafeReturn:
                 "model_min_clearance_m": num(self.model_min_clearance_m),
                 "model_max_deviation_m": num(self.model_max_deviation_m),
                 "model_rms_deviation_m": num(self.model_rms_deviation_m), "rally_stored": self.rally_stored,
-                "jump_delay_s": num(self.jump_delay_s), "touchdown_error_m": num(self.touchdown_error_m),
+                "jump_delay_s": num(self.jump_delay_s), "rest_distance_m": num(self.rest_distance_m),
                 "flown_xy_m": np.round(self.flown_xy_m, 2).tolist()}
 
 
@@ -154,7 +154,7 @@ def score_return(fl: FailsafeFlight, fraction: float, *, frame: LocalFrame, home
     modelled = simulate_return(st, target_xy, model, params) if simulate is None else simulate(st, k)
     mc, _, _ = return_clearance(modelled, zones, polygons)
     t = fl.t_s - fl.t_s[i0]
-    jump_delay, touchdown = math.nan, math.nan
+    jump_delay, rest = math.nan, math.nan
     if landing is not None and params.autoland == RTL_RETURN_PATH and mission_xy_m is not None:
         from gcsplan.asflown.return_path import path_returns
 
@@ -165,7 +165,7 @@ def score_return(fl: FailsafeFlight, fraction: float, *, frame: LocalFrame, home
         modelled = np.vstack([sample.track_xy_m, np.asarray(landing.points_xy_m)])
         mc = sample.min_clearance_m
         dev = distance_to_polyline(flown[:, 0], flown[:, 1], modelled)
-        touchdown = math.dist((float(xy[-1, 0]), float(xy[-1, 1])), landing.points_xy_m[-1])
+        rest = math.dist((float(xy[-1, 0]), float(xy[-1, 1])), landing.points_xy_m[-1])
         jump_delay = 0.0
         note = f" (the mission from item {sample.target + 1} of the return path)"
         k = -1
@@ -179,7 +179,7 @@ def score_return(fl: FailsafeFlight, fraction: float, *, frame: LocalFrame, home
         leg = onward_legs([target_xy], landing, model=model, params=params, zones=zones, polygons=polygons)[0]
         mc = min(mc, leg.min_clearance_m if leg is not None else math.inf)
         dev = distance_to_polyline(xy[i0:rtl_end, 0], xy[i0:rtl_end, 1], modelled)
-        touchdown = math.dist((float(xy[-1, 0]), float(xy[-1, 1])), landing.points_xy_m[-1])
+        rest = math.dist((float(xy[-1, 0]), float(xy[-1, 1])), landing.points_xy_m[-1])
         if jump > i0:
             jump_delay = float(fl.t_s[jump] - fl.t_s[i0])
             jyaw = math.atan2(float(fl.vn_m_s[jump]), float(fl.ve_m_s[jump]))
@@ -200,7 +200,7 @@ def score_return(fl: FailsafeFlight, fraction: float, *, frame: LocalFrame, home
         model_min_clearance_m=mc, model_max_deviation_m=float(dev.max()) if dev.size else math.nan,
         model_rms_deviation_m=float(np.sqrt(np.mean(dev ** 2))) if dev.size else math.nan,
         wall_time_s=fl.wall_time_s, rally_stored=len(fl.stored_rally), flown_xy_m=flown, model_xy_m=modelled,
-        jump_delay_s=jump_delay, touchdown_error_m=touchdown)
+        jump_delay_s=jump_delay, rest_distance_m=rest)
 
 
 def fly_failsafes(pkg: MissionPackage, fractions: Sequence[float], *, track_xy_m: FloatArray, frame: LocalFrame,
@@ -275,9 +275,9 @@ def failsafe_rows(returns: Sequence[FailsafeReturn], margin_m: float) -> list[tu
                      f"{'kept' if r.kept_margin else 'MISSED'} the {margin_m:g} m margin; model "
                      f"{r.model_min_clearance_m:.1f} m, flown vs model max {r.model_max_deviation_m:.1f} m "
                      f"(RMS {r.model_rms_deviation_m:.1f} m)"
-                     + ("" if math.isnan(r.touchdown_error_m) else
-                        f"; on through the landing sequence ({r.jump_delay_s:.1f} s after the RTL), touchdown "
-                        f"{r.touchdown_error_m:.1f} m from the landing point")))
+                     + ("" if math.isnan(r.rest_distance_m) else
+                        f"; on through the landing sequence ({r.jump_delay_s:.1f} s after the RTL), came to rest "
+                        f"{r.rest_distance_m:.1f} m from the landing point")))
     return rows
 
 
