@@ -140,8 +140,12 @@ def test_a_landing_mission_whose_rally_points_fall_short_returns_along_the_missi
     loader.load(str(tmp_path / "out" / "mission.waypoints"))
     commands = [loader.wp(i).command for i in range(loader.count())]
     assert commands[k + 1] == MAV_CMD_DO_RETURN_PATH_START
-    points = path_points_of(pkg, result.frame)
-    assert len(points) == sum(it.command in (16, 21) for it in pkg.items[k + 2:])
+    path = path_points_of(pkg, result.frame)
+    assert len(path.points_xy_m) == sum(it.command in (16, 21) for it in pkg.items[k + 2:])
+    # RTL rejoins a leg of the route, not of the landing sequence (distance_to_mission_leg stops at DO_LAND_START)
+    land_start = next(i for i, it in enumerate(pkg.items) if it.command == 189)
+    assert path.rejoin_count == sum(it.command == 16 for it in pkg.items[k + 2:land_start])
+    assert path.rejoin_count == len(path.points_xy_m) - 3
     # adding it again is not a no-op elsewhere: the route's items only move by one
     twice = with_return_path(replace(pkg, items=pkg.items[:k + 1] + pkg.items[k + 2:]))
     assert [(it.command, it.x, it.y) for it in twice.items] == [(it.command, it.x, it.y) for it in pkg.items]

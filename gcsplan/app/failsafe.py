@@ -41,6 +41,7 @@ from gcsplan.asflown.autoland import (
     fly_onward,
     landing_sequence_of,
 )
+from gcsplan.asflown.return_path import ReturnPath
 from gcsplan.asflown.returns import (
     MissionState,
     ReturnParams,
@@ -118,7 +119,7 @@ def score_return(fl: FailsafeFlight, fraction: float, *, frame: LocalFrame, home
                  zones: Sequence[CircleZone], polygons: Sequence[PolygonZone], margin_m: float,
                  landing: LandingSequence | None = None, land_start_seq: int = -1,
                  mission_xy_m: FloatArray | None = None,
-                 path_points: Sequence[tuple[float, float]] = (),
+                 path_points: ReturnPath | None = None,
                  target_of: Callable[[float, float], int] | None = None,
                  simulate: Callable[[MissionState, int], FloatArray] | None = None,
                  compare_until_s: float = math.inf,
@@ -155,11 +156,12 @@ def score_return(fl: FailsafeFlight, fraction: float, *, frame: LocalFrame, home
     mc, _, _ = return_clearance(modelled, zones, polygons)
     t = fl.t_s - fl.t_s[i0]
     jump_delay, rest = math.nan, math.nan
-    if landing is not None and params.autoland == RTL_RETURN_PATH and mission_xy_m is not None:
+    if (landing is not None and params.autoland == RTL_RETURN_PATH and mission_xy_m is not None
+            and path_points is not None):
         from gcsplan.asflown.return_path import path_returns
 
         flown = xy[i0:]
-        sample = path_returns([st], mission_xy_m=mission_xy_m, points=path_points, model=model, zones=zones,
+        sample = path_returns([st], mission_xy_m=mission_xy_m, path=path_points, model=model, zones=zones,
                               polygons=polygons, keep_tracks=True, home_xy_m=home_xy_m,
                               loiter_radius_m=params.radius_m)[0]
         modelled = np.vstack([sample.track_xy_m, np.asarray(landing.points_xy_m)])
@@ -219,7 +221,7 @@ def fly_failsafes(pkg: MissionPackage, fractions: Sequence[float], *, track_xy_m
     from gcsplan.mavlink.landing import MAV_CMD_DO_LAND_START
 
     land_start = next((it.seq for it in pkg.items if it.command == MAV_CMD_DO_LAND_START), -1)
-    path_points = path_points_of(pkg, frame) if params.autoland == RTL_RETURN_PATH else ()
+    path_points = path_points_of(pkg, frame) if params.autoland == RTL_RETURN_PATH else None
     jobs = [(f, "rtl") for f in fractions]
     if kinds is None:
         jobs += [(fractions[0], "gcs")] if fractions else []

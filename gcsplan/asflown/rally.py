@@ -28,10 +28,14 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from gcsplan.asflown.autoland import RTL_RETURN_PATH, RTL_THEN_LAND, LandingSequence, onward_leg
+
+if TYPE_CHECKING:
+    from gcsplan.asflown.return_path import ReturnPath
 from gcsplan.asflown.returns import (
     MissionState,
     ReturnParams,
@@ -455,14 +459,14 @@ def returns_with(track_xy_m: FloatArray, rally_xy_m: Sequence[tuple[float, float
                                                  [True] * len(planned))))
 
 
-def path_plan(plan: ReturnPlan, track_xy_m: FloatArray, points: Sequence[tuple[float, float]], *,
+def path_plan(plan: ReturnPlan, track_xy_m: FloatArray, path: ReturnPath, *,
               model: TrackingModel, zones: Sequence[CircleZone], polygons: Sequence[PolygonZone]) -> ReturnPlan:
     """``plan`` (its stock returns, states and margin) with every return along the mission instead of to a rally point
     (:mod:`gcsplan.asflown.return_path`: ``RTL_AUTOLAND 4``, no rally point)."""
     from gcsplan.asflown.return_path import path_returns
 
     states = [s.state for s in plan.stock]
-    planned = path_returns(states, mission_xy_m=track_xy_m, points=points, model=model, zones=zones,
+    planned = path_returns(states, mission_xy_m=track_xy_m, path=path, model=model, zones=zones,
                            polygons=polygons, home_xy_m=plan.home_xy_m, loiter_radius_m=plan.params.radius_m)
     why = "rejoining the mission at its nearest leg (RTL_AUTOLAND 4) passes the zone"
     return ReturnPlan(rally_xy_m=(), params=replace(plan.params, autoland=RTL_RETURN_PATH), margin_m=plan.margin_m,

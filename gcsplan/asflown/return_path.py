@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -40,8 +40,8 @@ from gcsplan.units import FloatArray
 from gcsplan.waypoints.legs import point_clearances_m
 from gcsplan.zones import CircleZone, PolygonZone
 
-__all__ = ["MAV_CMD_DO_RETURN_PATH_START", "REJOIN_TURN_RADII", "RTL_CAPTURE_S", "RTL_RETURN_PATH", "path_points_of",
-           "path_returns", "rejoin_index", "with_return_path"]
+__all__ = ["MAV_CMD_DO_RETURN_PATH_START", "REJOIN_TURN_RADII", "RTL_CAPTURE_S", "RTL_RETURN_PATH", "ReturnPath",
+           "path_points_of", "path_returns", "rejoin_index", "with_return_path"]
 
 #: the rejoin is simulated for this many turn radii of flight, then the mission's own track is the return
 REJOIN_TURN_RADII = 12.0
@@ -49,6 +49,7 @@ REJOIN_TURN_RADII = 12.0
 #: towards home before the rejoin in 1 of 60 returns of ``tools/bench_landing.py``), so it is flown both ways
 RTL_CAPTURE_S = 2.0
 _MAV_CMD_NAV_LAND = 21
+_MAV_CMD_DO_LAND_START = 189
 _MAV_FRAME_MISSION = 2
 
 
@@ -62,19 +63,32 @@ def with_return_path(pkg: MissionPackage) -> MissionPackage:
     return replace(pkg, items=tuple(replace(it, seq=n) for n, it in enumerate(items)))
 
 
-def path_points_of(pkg: MissionPackage, frame: LocalFrame) -> tuple[tuple[float, float], ...]:
-    """The navigation points the return path runs through (local metres): the waypoints after the take-off (after
-    DO_RETURN_PATH_START when there is one) to NAV_LAND."""
+@dataclass(frozen=True, slots=True, kw_only=True)
+class ReturnPath:
+    """The navigation points a return along the mission flies through (local metres): the route's waypoints after
+    DO_RETURN_PATH_START, then the landing sequence's to NAV_LAND; RTL rejoins one of the first ``rejoin_count``
+    (``distance_to_mission_leg`` stops at DO_LAND_START)."""
+
+    points_xy_m: tuple[tuple[float, float], ...]
+    rejoin_count: int
+
+
+def path_points_of(pkg: MissionPackage, frame: LocalFrame) -> ReturnPath:
+    """The return path of a package: the waypoints after the take-off (after DO_RETURN_PATH_START when there is
+    one) to NAV_LAND, the legs before DO_LAND_START the ones RTL may rejoin."""
     items = list(pkg.items)
     k = next((i for i, it in enumerate(items) if it.command == MAV_CMD_DO_RETURN_PATH_START), None)
     if k is None:
         k = next((i for i, it in enumerate(items) if it.command == MAV_CMD_NAV_TAKEOFF), 0)
     out: list[tuple[float, float]] = []
+    rejoin = -1
     for it in items[k + 1:]:
+        if it.command == _MAV_CMD_DO_LAND_START and rejoin < 0:
+            rejoin = len(out)
         if it.command in (MAV_CMD_NAV_WAYPOINT, _MAV_CMD_NAV_LAND):
             x, y = frame.to_local(lat_deg=it.lat_deg, lon_deg=it.lon_deg)
             out.append((float(x), float(y)))
-    return tuple(out)
+    return ReturnPath(points_xy_m=tuple(out), rejoin_count=len(out) if rejoin < 0 else rejoin)
 
 
 def rejoin_index(x_m: float, y_m: float, points: Sequence[tuple[float, float]]) -> int:
@@ -101,7 +115,7 @@ def _captured(st: MissionState, home_xy_m: tuple[float, float], model: TrackingM
                         roll_deg=float(fl.roll_deg[-1]))
 
 
-def path_returns(states: Sequence[MissionState], *, mission_xy_m: FloatArray, points: Sequence[tuple[float, float]],
+def path_returns(states: Sequence[MissionState], *, mission_xy_m: FloatArray, path: ReturnPath,
                  model: TrackingModel, zones: Sequence[CircleZone], polygons: Sequence[PolygonZone],
                  keep_tracks: bool = False, home_xy_m: tuple[float, float] | None = None,
                  loiter_radius_m: float = 80.0) -> list[ReturnSample]:
@@ -112,10 +126,10 @@ def path_returns(states: Sequence[MissionState], *, mission_xy_m: FloatArray, po
     and its clearance is the lesser of the two.
     """
     if home_xy_m is not None:
-        now = path_returns(states, mission_xy_m=mission_xy_m, points=points, model=model, zones=zones,
+        now = path_returns(states, mission_xy_m=mission_xy_m, path=path, model=model, zones=zones,
                            polygons=polygons, keep_tracks=keep_tracks)
         late = path_returns([_captured(s, home_xy_m, model, loiter_radius_m) for s in states],
-                            mission_xy_m=mission_xy_m, points=points, model=model, zones=zones, polygons=polygons)
+                            mission_xy_m=mission_xy_m, path=path, model=model, zones=zones, polygons=polygons)
         return [a if a.min_clearance_m <= b.min_clearance_m else replace(a, min_clearance_m=b.min_clearance_m,
                                                                          zone=b.zone, at_xy_m=b.at_xy_m)
                 for a, b in zip(now, late, strict=True)]
@@ -130,8 +144,10 @@ def path_returns(states: Sequence[MissionState], *, mission_xy_m: FloatArray, po
     along = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(xy, axis=0).T))])
     reach = REJOIN_TURN_RADII * model.turn_radius_m
     out: list[ReturnSample] = []
+    points = path.points_xy_m
+    route = points[:max(2, path.rejoin_count)]
     for st in states:
-        k = rejoin_index(st.x_m, st.y_m, points)
+        k = rejoin_index(st.x_m, st.y_m, route)
         wps = [FlownWaypoint(x_m=px, y_m=py) for px, py in points[k:]]
         fl = simulate(wps, start_xy_yaw=(st.x_m, st.y_m, st.yaw_rad), model=model, loiter=None,
                       path_length_m=reach, crosstrack_first_leg=False, start_roll_deg=st.roll_deg,

@@ -13,7 +13,7 @@ from pathlib import Path
 
 from gcsplan.asflown.autoland import RTL_RETURN_PATH, RTL_THEN_LAND, LandingSequence
 from gcsplan.asflown.rally import ReturnPlan
-from gcsplan.asflown.return_path import path_returns
+from gcsplan.asflown.return_path import ReturnPath, path_returns
 from gcsplan.asflown.returns import evaluate_returns, onward_legs
 from gcsplan.export.atomic import write_atomic
 from gcsplan.flight.model import TrackingModel
@@ -79,7 +79,7 @@ def append_returns_section(outdir: Path, plan: ReturnPlan, *, frame: LocalFrame,
                            mission_xy_m: FloatArray, zones: Sequence[CircleZone], polygons: Sequence[PolygonZone],
                            min_turn_radius_m: float, flown: Sequence[Sequence[str]] = (),
                            flown_tracks: Sequence[FloatArray] = (), figure: bool = True,
-                           landing: LandingSequence | None = None, path_points: Sequence[tuple[float, float]] = ()
+                           landing: LandingSequence | None = None, path_points: ReturnPath | None = None
                            ) -> list[Path]:
     """Write the section into ``outdir/report.md`` (replacing an earlier one) and, with ``figure``, ``returns.png``.
 
@@ -91,8 +91,8 @@ def append_returns_section(outdir: Path, plan: ReturnPlan, *, frame: LocalFrame,
     if figure:
         step = max(1, round(FIGURE_SPACING_M / plan.spacing_m))
         states = [s.state for s in plan.planned[::step]]
-        if plan.params.autoland == RTL_RETURN_PATH and path_points:
-            tracks = path_returns(states, mission_xy_m=mission_xy_m, points=path_points, model=model, zones=zones,
+        if plan.params.autoland == RTL_RETURN_PATH and path_points is not None:
+            tracks = path_returns(states, mission_xy_m=mission_xy_m, path=path_points, model=model, zones=zones,
                                   polygons=polygons)
         else:
             tracks = evaluate_returns(states, home_xy_m=plan.home_xy_m, rally_xy_m=plan.rally_xy_m, model=model,
