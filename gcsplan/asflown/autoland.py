@@ -40,7 +40,7 @@ from gcsplan.geo import LocalFrame
 from gcsplan.mavlink.definitions import MAV_CMD_NAV_LOITER_TO_ALT, MAV_CMD_NAV_WAYPOINT
 from gcsplan.mavlink.items import MissionPackage
 from gcsplan.units import FloatArray
-from gcsplan.waypoints.legs import point_clearances_m
+from gcsplan.waypoints.legs import track_clearance
 from gcsplan.zones import CircleZone, PolygonZone
 
 __all__ = [
@@ -140,17 +140,6 @@ def landing_sequence_of(pkg: MissionPackage, frame: LocalFrame) -> LandingSequen
     return LandingSequence(spiral=spiral, points_xy_m=tuple(pts), entry_alt_m=entry_alt)
 
 
-def _clearance(xy: FloatArray, zones: Sequence[CircleZone], polygons: Sequence[PolygonZone]
-               ) -> tuple[float, str, tuple[float, float]]:
-    if not (zones or polygons) or xy.shape[0] == 0:
-        return math.inf, "", (math.nan, math.nan)
-    clr = point_clearances_m(xy[:, 0], xy[:, 1], zones, polygons)
-    k = int(np.argmin(clr.min(axis=1)))
-    j = int(np.argmin(clr[k]))
-    names = [z.name for z in zones] + [p.name for p in polygons]
-    return float(clr[k, j]), names[j], (float(xy[k, 0]), float(xy[k, 1]))
-
-
 def _mirror(track: FloatArray, at: tuple[float, float], u: FloatArray, reach_m: float) -> FloatArray:
     """The ``reach_m`` of ``track`` after its point nearest ``at``, reflected about the line along ``u`` through it."""
     i0 = int(np.argmin(np.hypot(track[:, 0] - at[0], track[:, 1] - at[1])))
@@ -230,7 +219,7 @@ def onward_leg(target_xy_m: tuple[float, float], sequence: LandingSequence, *, m
             rr = np.repeat(np.linspace(rs - 0.2 * rt, rs + 0.35 * rt, 3), 73)
             parts = [xy, np.column_stack([sp.x_m + rr * np.cos(ang), sp.y_m + rr * np.sin(ang)])]
         for part in parts:
-            c = _clearance(part, zones, polygons)
+            c = track_clearance(part, zones, polygons)
             if c[0] < best[0]:
                 best = c
         if keep_tracks:

@@ -37,7 +37,7 @@ from gcsplan.geo import LocalFrame
 from gcsplan.mavlink.definitions import MAV_CMD_NAV_TAKEOFF, MAV_CMD_NAV_WAYPOINT
 from gcsplan.mavlink.items import MissionPackage
 from gcsplan.units import FloatArray
-from gcsplan.waypoints.legs import point_clearances_m
+from gcsplan.waypoints.legs import point_clearances_m, track_clearance
 from gcsplan.zones import CircleZone, PolygonZone
 
 __all__ = ["MAV_CMD_DO_RETURN_PATH_START", "REJOIN_TURN_RADII", "RTL_CAPTURE_S", "RTL_RETURN_PATH", "ReturnPath",
@@ -167,10 +167,7 @@ def path_returns(states: Sequence[MissionState], *, mission_xy_m: FloatArray, pa
         mirrored = about_turns(fl.track_xy_m, (st.x_m, st.y_m, st.yaw_rad), seq,
                                MIRROR_TURN_RADII * model.turn_radius_m)
         pts_c = np.vstack([head, *mirrored]) if mirrored else head
-        hc = point_clearances_m(pts_c[:, 0], pts_c[:, 1], zones, polygons)
-        hk = int(np.argmin(hc.min(axis=1)))
-        hj = int(np.argmin(hc[hk]))
-        best = (float(hc[hk, hj]), names[hj], (float(pts_c[hk, 0]), float(pts_c[hk, 1])))
+        best = track_clearance(pts_c, zones, polygons)
         # the mission's own track from where the rejoin ended
         end = fl.track_xy_m[-1]
         i0 = min(int(np.searchsorted(along, st.along_m)), xy.shape[0] - 1)

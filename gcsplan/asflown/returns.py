@@ -30,7 +30,7 @@ import numpy as np
 from gcsplan.asflown.autoland import RTL_THEN_LAND, LandingSequence, OnwardLeg, onward_leg
 from gcsplan.flight.model import FlownLoiter, TrackingModel, simulate
 from gcsplan.units import FloatArray
-from gcsplan.waypoints.legs import point_clearances_m
+from gcsplan.waypoints.legs import track_clearance
 from gcsplan.zones import CircleZone, PolygonZone
 
 __all__ = [
@@ -161,13 +161,7 @@ def simulate_return(state: MissionState, target_xy_m: tuple[float, float], model
 def return_clearance(track_xy_m: FloatArray, zones: Sequence[CircleZone], polygons: Sequence[PolygonZone]
                      ) -> tuple[float, str, tuple[float, float]]:
     """(minimum clearance m, the zone's name, where) of a return track; (inf, "", (nan, nan)) without zones."""
-    if not (zones or polygons) or track_xy_m.shape[0] == 0:
-        return math.inf, "", (math.nan, math.nan)
-    clr = point_clearances_m(track_xy_m[:, 0], track_xy_m[:, 1], zones, polygons)
-    k = int(np.argmin(clr.min(axis=1)))
-    j = int(np.argmin(clr[k]))
-    names = [z.name for z in zones] + [p.name for p in polygons]
-    return float(clr[k, j]), names[j], (float(track_xy_m[k, 0]), float(track_xy_m[k, 1]))
+    return track_clearance(track_xy_m, zones, polygons)
 
 
 #: a return is simulated for this many turn radii of flight; beyond, it flies straight at the target (no cross-track)

@@ -183,6 +183,18 @@ def point_clearances_m(px: FloatArray, py: FloatArray, zones: Sequence[CircleZon
     return point_clearances(px, py, *zone_arrays(zones), polygon_vertices(polygons))
 
 
+def track_clearance(xy: FloatArray, zones: Sequence[CircleZone], polygons: Sequence[PolygonZone]
+                    ) -> tuple[float, str, tuple[float, float]]:
+    """(least clearance m, the zone's name, where) of a track (N, 2); (inf, "", (nan, nan)) without zones or points."""
+    if not (zones or polygons) or xy.shape[0] == 0:
+        return math.inf, "", (math.nan, math.nan)
+    clr = point_clearances_m(xy[:, 0], xy[:, 1], zones, polygons)
+    k = int(np.argmin(clr.min(axis=1)))
+    j = int(np.argmin(clr[k]))
+    names = [z.name for z in zones] + [p.name for p in polygons]
+    return float(clr[k, j]), names[j], (float(xy[k, 0]), float(xy[k, 1]))
+
+
 def flat_map_leg_deviation_m(
     frame: LocalFrame, ax_m: float, ay_m: float, bx_m: float, by_m: float, *, n: int = 33
 ) -> float:
