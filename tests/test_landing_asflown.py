@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from gcsplan.asflown.check import LandingItems, simulate_landing
+from gcsplan.asflown.landing_flight import LandingItems, simulate_landing
 from gcsplan.flight.model import FlownLoiter, default_tracking_model
 from gcsplan.mavlink.landing import MAV_CMD_NAV_LAND
 from gcsplan.mission.landing import RATE_FRACTION
@@ -184,7 +184,7 @@ def test_missions_without_landing_keep_their_closing_loiter() -> None:
 
 def test_a_late_alignment_is_measured() -> None:
     """The model flown onto a short settling segment from 30 deg off: not aligned by the glide start."""
-    from gcsplan.asflown.check import ALIGNED_CROSS_TRACK_PER_RADIUS, ALIGNED_HEADING_DEG, _alignment
+    from gcsplan.asflown.landing_flight import ALIGNED_CROSS_TRACK_PER_RADIUS, ALIGNED_HEADING_DEG, _alignment
 
     model = default_tracking_model("ardupilot", min_turn_radius_m=150.0, cruise_speed_m_s=22.0)
     items = LandingItems(faf_xy_m=(0.0, 0.0), faf_acceptance_m=1.0, spiral=None, spiral_descent_m=0.0,
@@ -209,13 +209,13 @@ def test_the_report_shows_the_approach_as_flown() -> None:
     mem = plan_in_memory(load_mission(REPO / "missions" / "uav-landing.yaml"))
     assert mem.export is not None
     doc = mem.document()
-    assert "as_flown" not in doc["landing"]
-    plain = "\n".join(landing_section(doc))
-    assert "as flown" not in plain
     ld = mem.export.built.report.flight.landing
     assert ld is not None
-    doc["landing"]["as_flown"] = json.loads(json.dumps(ld.as_json()))
-    text = "\n".join(landing_section(doc))
+    assert doc["landing"]["as_flown"] == ld.as_json()  # trajectory.json carries it
+    plain = dict(doc)
+    plain["landing"] = {k: v for k, v in doc["landing"].items() if k != "as_flown"}
+    assert "as flown" not in "\n".join(landing_section(plain))
+    text = "\n".join(landing_section(json.loads(json.dumps(doc))))
     assert "| as flown at the glide start |" in text and "aligned by the glide start" in text
     assert "(approach-mast)" in text
 

@@ -20,16 +20,12 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from gcsplan import polygon_geometry as _poly
-from gcsplan.asflown.check import (
+from gcsplan.asflown.check import FlightReport, LegReport, check_flight, check_legs, circle_clearance_m
+from gcsplan.asflown.landing_flight import (
     ALIGNED_CROSS_TRACK_PER_RADIUS,
     ALIGNED_HEADING_DEG,
-    FlightReport,
     LandingItems,
-    LegReport,
-    check_flight,
     check_landing_flight,
-    check_legs,
-    circle_clearance_m,
 )
 from gcsplan.asflown.precompensate import PathSamples, PrecompResult, PrecompSettings, Squeeze, precompensate
 from gcsplan.errors import ExportError, VerificationError

@@ -1,7 +1,7 @@
 """The report's landing section: the runway, the approach, the go-around and the altitude profile (docs/landing.md).
 
 It reads the ``landing`` block of ``trajectory.json`` (:meth:`gcsplan.mavlink.landing.LandingPlan.as_json`) and,
-when the block holds it, its ``as_flown`` part (:meth:`gcsplan.asflown.check.LandingFlightReport.as_json`: the
+when the block holds it, its ``as_flown`` part (:meth:`gcsplan.asflown.landing_flight.LandingFlightReport.as_json`: the
 alignment at the FAF or spiral exit, the glide start and the touchdown).
 """
 
