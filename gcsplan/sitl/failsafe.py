@@ -36,10 +36,13 @@ from gcsplan.sitl.flight import arm_and_auto, send_heartbeat
 from gcsplan.sitl.process import SitlError, sitl_running
 from gcsplan.units import FloatArray
 
-__all__ = ["GCS_LOSS_PARAMS", "RTL_MODE", "FailsafeFlight", "fly_failsafe"]
+__all__ = ["GCS_LOSS_PARAMS", "RTL_JUMP_TEXTS", "RTL_MODE", "FailsafeFlight", "fly_failsafe"]
 
 #: ArduPlane's custom mode number of RTL
 RTL_MODE = 11
+#: what ArduPlane says when its RTL goes straight on to AUTO (RTL_AUTOLAND 4, the return path: often within one
+#: heartbeat, so no heartbeat shows mode 11; measured in 1 of 60 flights of tools/bench_landing.py)
+RTL_JUMP_TEXTS = ("Return path started",)
 #: the vehicle's own failsafe on a lost ground-station link: RTL after FS_LONG_TIMEOUT in AUTO too
 GCS_LOSS_PARAMS: dict[str, float] = {"FS_GCS_ENABL": 1.0, "FS_LONG_ACTN": 1.0, "FS_LONG_TIMEOUT": 5.0}
 _STREAMS = (33, 30, 42)
@@ -159,6 +162,10 @@ def _record(mav: Any, params: dict[str, float], *, kind: str, trigger_along_m: f
             params[str(m.param_id).rstrip("\x00")] = float(m.param_value)
         elif typ == "STATUSTEXT":
             texts.append(f"{t_now:.1f} s: {m.text}")
+            if trigger_i >= 0 and rtl_i < 0 and any(k in str(m.text) for k in RTL_JUMP_TEXTS):
+                # RTL jumped on to AUTO at once: a heartbeat may never have shown mode 11
+                rtl_i, t_rtl = len(cols["t"]), t_now
+                say(f"RTL at {t_now:.1f} s ({m.text!s}; {t_now - cols['t'][trigger_i]:.1f} s after the trigger)")
         elif typ == "HEARTBEAT" and m.get_srcSystem() == mav.target_system and m.type != mavutil.mavlink.MAV_TYPE_GCS:
             mode = int(m.custom_mode)
             if trigger_i >= 0 and rtl_i < 0 and mode == RTL_MODE:
