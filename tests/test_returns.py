@@ -190,3 +190,18 @@ def test_cli_refuses_a_fraction_outside_the_mission() -> None:
     assert exc.value.code == 2
 
 
+
+
+def test_a_stretch_returning_to_the_mission_landing_is_named_so() -> None:
+    """PX4's Return to the mission landing (target -2) is not called "home" in the stretch's reason."""
+    from gcsplan.asflown.rally import _stretches
+    from gcsplan.asflown.returns import MissionState, ReturnSample
+
+    def sample(along: float, target: int, clr: float) -> ReturnSample:
+        st = MissionState(along_m=along, x_m=along, y_m=0.0, yaw_rad=0.0, roll_deg=0.0)
+        return ReturnSample(state=st, target=target, min_clearance_m=clr, zone="z", at_xy_m=(along, 0.0))
+
+    samples = [sample(0.0, -2, 80.0), sample(25.0, -2, 10.0), sample(50.0, -2, 20.0), sample(75.0, -1, 90.0)]
+    (stretch,) = _stretches(samples, (), (0.0, 0.0), (), (), 50.0, 25.0, [True] * 4)
+    assert (stretch.from_m, stretch.to_m, stretch.min_clearance_m) == (25.0, 50.0, 10.0)
+    assert "mission landing" in stretch.why and "home" not in stretch.why

@@ -311,6 +311,9 @@ def _place(idx: Sequence[int], home_safe: np.ndarray, pairs: _Pairs, params: Ret
 def _why(sample: ReturnSample, target_xy: tuple[float, float], zones: Sequence[CircleZone],
          polygons: Sequence[PolygonZone], margin_m: float, any_candidate: bool) -> str:
     st = sample.state
+    if sample.target < -1:  # PX4's Return to the mission landing (gcsplan.asflown.px4_returns.MISSION_LAND)
+        return ("the Return to the mission landing (straight to the item after DO_LAND_START, then the approach) "
+                "passes the zone")
     line = bool(_line_clear(st.x_m, st.y_m, np.array([target_xy]), zones, polygons, margin_m)[0])
     where = "home" if sample.target < 0 else f"rally point {sample.target + 1}"
     if sample.onward_clearance_m <= sample.min_clearance_m:
