@@ -22,7 +22,7 @@ again. :func:`check_landing_clear` checks the runway, the approach and that go-a
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -198,6 +198,19 @@ def check_landing_clear(rd: _Reader, landing: Landing, zones: Sequence[NoFlyZone
                                  f"({margin_m:g} m); move the runway point or change landing.heading_deg / "
                                  f"landing.approach_length_m")
 
+    check_pieces_clear(pieces, circles, zones, polygons, origin_deg=(lat0, lon0), margin_m=margin_m,
+                       earth_radius_m=earth_radius_m, fail=fail)
+
+
+def check_pieces_clear(pieces: Sequence[tuple[str, tuple[float, float], tuple[float, float]]],
+                       circles: Sequence[tuple[str, tuple[float, float], float]],
+                       zones: Sequence[NoFlyZone], polygons: Sequence[NoFlyPolygon], *,
+                       origin_deg: tuple[float, float], margin_m: float, earth_radius_m: float,
+                       fail: Callable[[str, str, float], None]) -> None:
+    """``fail(what, zone, clearance)`` for a named segment (a, b) or circle line (centre, radius), east/north metres
+    about ``origin_deg``, that comes within ``margin_m`` of a zone or polygon (the load-time checks of a landing and
+    of a runway start)."""
+    lat0, lon0 = origin_deg
     for z in zones:
         c = _plane(lat0, lon0, earth_radius_m, z.lat_deg, z.lon_deg)
         for what, a, b in pieces:

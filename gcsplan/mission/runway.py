@@ -35,7 +35,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 from gcsplan.errors import show_value as _show
-from gcsplan.mission.landing import _inside, _plane, _seg_point, _seg_seg
+from gcsplan.mission.landing import check_pieces_clear
 
 if TYPE_CHECKING:
     from gcsplan.mission.load import NoFlyPolygon, NoFlyZone, _Reader
@@ -147,17 +147,5 @@ def check_runway_clear(rd: _Reader, runway: RunwayStart, zones: Sequence[NoFlyZo
                                        f"({margin_m:g} m); move the runway or change start.heading_deg / "
                                        f"start.runway.climb_angle_deg")
 
-    lat0, lon0 = runway.lat_deg, runway.lon_deg
-    for z in zones:
-        c = _plane(lat0, lon0, earth_radius_m, z.lat_deg, z.lon_deg)
-        for what, a, b in pieces:
-            clr = _seg_point(*a, *b, *c) - z.radius_m
-            if clr <= margin_m:
-                fail(what, z.name, clr)
-    for p in polygons:
-        vs = [_plane(lat0, lon0, earth_radius_m, la, lo) for la, lo in p.vertices_deg]
-        edges = list(zip(vs, vs[1:] + vs[:1], strict=True))
-        for what, a, b in pieces:
-            clr = -1.0 if _inside(vs, *a) else min(_seg_seg(a, b, e0, e1) for e0, e1 in edges)
-            if clr <= margin_m:
-                fail(what, p.name, clr)
+    check_pieces_clear(pieces, (), zones, polygons, origin_deg=(runway.lat_deg, runway.lon_deg), margin_m=margin_m,
+                       earth_radius_m=earth_radius_m, fail=fail)
